@@ -1,0 +1,6 @@
+//! `accuracy_cost`: not implemented yet (work in progress on main).
+
+fn main() {
+    eprintln!("accuracy_cost: not implemented yet");
+    std::process::exit(2);
+}

@@ -1,0 +1,6 @@
+//! `claim_symmetry`: not implemented yet (work in progress on main).
+
+fn main() {
+    eprintln!("claim_symmetry: not implemented yet");
+    std::process::exit(2);
+}
