@@ -4,6 +4,7 @@
 //! * `drift run <scene> [--out DIR] [--seed S] [--time T | --steps N] [--threads N] [--force]`
 //! * `drift resume <checkpoint> [--steps N]`
 //! * `drift lammps <scene> [--out DIR] [--steps N] [--every K]`
+//! * `drift liggghts <scene> [--out DIR] [--steps N] [--every K]`
 //! * `drift crosscheck <scene> [--steps N] [--every K] [--out DIR] [--stats] [--stats-steps M]`
 
 use clap::{Parser, Subcommand};
@@ -75,6 +76,27 @@ enum Cmd {
         #[arg(long)]
         steps: Option<u64>,
         /// Dump interval in steps (0: no dump).
+        #[arg(long, default_value_t = 0)]
+        every: u64,
+        /// Build even if dt exceeds the stability estimate.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Write a LIGGGHTS-PUBLIC 3.8 deck (in.liggghts, data.liggghts and an STL mesh per
+    /// vibrating plate) holding the scene's exact initial state, with the stiffness-based Hertz
+    /// model and tangential history (the paper's coefficients unchanged), for
+    /// `liggghts -in in.liggghts` in the output directory. LIGGGHTS's friction cap, sliding
+    /// damping, lever and mesh motion differ from LAMMPS: compare statistics, not trajectories.
+    Liggghts {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "liggghts")]
+        out: PathBuf,
+        /// Steps to run (default: the scene's duration).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Dump and centre-of-mass interval in steps (0: neither).
         #[arg(long, default_value_t = 0)]
         every: u64,
         /// Build even if dt exceeds the stability estimate.
@@ -243,6 +265,28 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             println!(
                 "wrote {}/in.lammps and data.lmp ({grains} grains)",
                 out.display()
+            );
+            Ok(())
+        }
+        Cmd::Liggghts {
+            scene,
+            out,
+            steps,
+            every,
+            force,
+        } => {
+            let file = scene.display().to_string();
+            let (d, grains) =
+                granular_drift::liggghts::scene_deck(&scene, &file, steps, every, force)?;
+            granular_drift::liggghts::write_deck(&d, &out)?;
+            let meshes: Vec<&str> = d.meshes.iter().map(|m| m.0.as_str()).collect();
+            println!(
+                "wrote {}/{} and {}{}{} ({grains} grains)",
+                out.display(),
+                granular_drift::liggghts::INPUT_FILE,
+                granular_drift::liggghts::DATA_FILE,
+                if meshes.is_empty() { "" } else { ", " },
+                meshes.join(", ")
             );
             Ok(())
         }
