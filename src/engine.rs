@@ -22,7 +22,7 @@ use crate::contact::{hertz_history, Coeffs};
 use crate::error::RunError;
 use crate::neighbor::{BoxGeom, NeighborList};
 use crate::state::{State, INERTIA_FACTOR};
-use crate::walls::{Wall, WallForce};
+use crate::walls::{GrainWallContact, Wall, WallForce};
 use rayon::prelude::*;
 
 /// Which effects the built simulation contains.
@@ -84,6 +84,10 @@ pub struct Simulation {
     pub record: bool,
     /// Per-wall force totals of the last recorded step.
     pub wall_forces: Vec<WallForce>,
+    /// Also keep every grain-wall contact of recorded steps in [`Simulation::wall_contacts`].
+    pub record_contacts: bool,
+    /// Per wall, the grain contacts of the last recorded step (when `record_contacts`).
+    pub wall_contacts: Vec<Vec<GrainWallContact>>,
     /// Largest overlap over the radius of the smaller grain in the last recorded step.
     pub max_overlap: f64,
     threads: usize,
@@ -159,6 +163,8 @@ impl Simulation {
             max_overlap_fraction: cfg.max_overlap_fraction,
             record: false,
             wall_forces: vec![WallForce::default(); nwalls],
+            record_contacts: false,
+            wall_contacts: vec![Vec::new(); nwalls],
             max_overlap: 0.0,
             threads,
             pool,
@@ -609,6 +615,11 @@ impl Simulation {
         let s = &mut self.state;
         let mut tot = WallForce::default();
         let mut max_ov = self.max_overlap;
+        let keep = record && self.record_contacts;
+        let contacts = &mut self.wall_contacts[w];
+        if record {
+            contacts.clear();
+        }
         let mut dummy = [0.0; 3];
         for &k in &self.wall_cand[w] {
             let k = k as usize;
@@ -670,6 +681,18 @@ impl Simulation {
                     tot.tangential[b] += o.ft[b];
                 }
                 tot.contacts += 1;
+                if keep {
+                    let mut normal = [0.0; 3];
+                    for b in 0..3 {
+                        normal[b] = o.f[b] - o.ft[b];
+                    }
+                    contacts.push(GrainWallContact {
+                        grain: k as u32,
+                        normal,
+                        tangential: o.ft,
+                        overlap,
+                    });
+                }
             }
         }
         if record {

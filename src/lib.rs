@@ -8,12 +8,14 @@
 
 pub mod analysis;
 pub mod build;
+pub mod claims;
 pub mod contact;
 pub mod crosscheck;
 pub mod engine;
 pub mod error;
 pub mod experiment;
 pub mod lammps;
+pub mod liggghts;
 pub mod neighbor;
 pub mod packing;
 pub mod plot;

@@ -92,6 +92,20 @@ impl Wall {
     }
 }
 
+/// One grain's contact with a wall in the last recorded step (kept only when
+/// `Simulation::record_contacts` is on), forces in N on the grain, overlap in m.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GrainWallContact {
+    /// Index of the grain in the state arrays.
+    pub grain: u32,
+    /// Normal force (vector), N.
+    pub normal: [f64; 3],
+    /// Tangential force (vector), N.
+    pub tangential: [f64; 3],
+    /// Overlap `R_i - |d|`, m.
+    pub overlap: f64,
+}
+
 /// Force totals exerted by one wall on the grains during the last recorded step, N.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct WallForce {
