@@ -348,7 +348,7 @@ fn digest(checks: &[Check], pts: &[Point]) -> serde_json::Value {
 }
 
 fn ordered_members() -> Vec<DemRun> {
-    let fams: Vec<(String, Scene)> = ["bl", "br"]
+    let fams: Vec<(String, Scene)> = ["fc", "bl", "br"]
         .iter()
         .map(|l| (l.to_string(), quick_scene(&ordered::scene_name(l), 0.05)))
         .collect();
@@ -383,12 +383,17 @@ fn tiny_ordered_sweep_snapshot_threads_and_resume() {
     assert_eq!(ran_c, 0);
     assert_eq!(c, a);
     let pts = points(&a);
-    let checks = vec![
-        ordered::z_mirror_reverses(&pts),
+    let symmetry = vec![
         ordered::symmetric_no_drift(&pts),
         ordered::asymmetric_drift(&pts),
     ];
-    insta::assert_json_snapshot!("tiny_ordered_sweep", digest(&checks, &pts));
+    insta::assert_json_snapshot!("tiny_symmetry_sweep", digest(&symmetry, &pts));
+    let mirror = vec![
+        ordered::z_mirror_reverses(&pts),
+        ordered::x_reflection(&pts),
+        ordered::sign_inversions(&pts),
+    ];
+    insta::assert_json_snapshot!("tiny_mirror_sweep", digest(&mirror, &pts));
     let _ = std::fs::remove_dir_all(&d1);
     let _ = std::fs::remove_dir_all(&d2);
 }
@@ -441,7 +446,7 @@ fn tiny_random_sweep_snapshot() {
 #[test]
 fn members_measure_only_what_is_asked_and_keys_track_the_inputs() {
     let members = ordered_members();
-    let r = members[0].execute().expect("run");
+    let r = members[1].execute().expect("run");
     assert!(r.grain_stats.is_none() && r.trace.is_none());
     assert_eq!(r.vx_blocks.len(), 4);
     let keys: std::collections::BTreeSet<_> = members.iter().map(|m| m.key().to_string()).collect();
