@@ -30,6 +30,8 @@ const PROJECT_ASSUMPTIONS: &[&str] = &[
     "The quasi-2D side walls are frictionless (kt = gamma_t = mu = 0) with the grain-plate normal law, as the supplement says.",
     "Cubic 3D cell: Gamma = 10.5, the value of the supplement's cubic trajectories (the main text does not fix it).",
     "Ordered quasi-2D packings: the vacancy layouts FC, SD, BL, BR, TL, TR were designed from the paper's text and captions (its Fig. 1 images are not available to us); see packings/README.md.",
+    "DEM claims: a point's standard error is the larger of the spread over realizations / sqrt(n) and the pooled 1 s block errors; significance is |mean| > 3 se; every threshold is a named constant in src/claims/.",
+    "Softened moduli (the paper's choice) are kept in every claim; accuracy_cost/ shows that at Gamma = 1.5 they change Var Vx_cm and the mean kinetic energy far beyond noise against real steel, which the paper assumes does not matter.",
     "Neighbour-list skin 0.4 R_min by default: a numerical choice that affects rebuild timing (and hence rounding), not the physics.",
 ];
 
@@ -164,6 +166,42 @@ fn run(dir: &Path) -> Result<PathBuf, String> {
             }
         }
         md.push('\n');
+    }
+    if let Some(b) = read_json(&dir.join("bench/vs_lammps.json")) {
+        md.push_str("## Speed against LAMMPS (`cargo run --release --bin bench_vs_lammps`)\n\n");
+        let _ = writeln!(
+            md,
+            "{}\n\nMachine: {}; load average before {}, after {}.\n\n| scene | steps | ours loop s | LAMMPS loop s | ratio (LAMMPS / ours) | target | met |\n|---|---|---|---|---|---|---|",
+            b["what"].as_str().unwrap_or(""),
+            b["machine"].as_str().unwrap_or(""),
+            b["load_average_before"].as_str().unwrap_or("?"),
+            b["load_average_after"].as_str().unwrap_or("?")
+        );
+        for s in b["scenes"].as_array().into_iter().flatten() {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.3} | {:.3} | {:.2} | {} | {} |",
+                s["scene"].as_str().unwrap_or(""),
+                s["steps"],
+                s["median_ours_loop_seconds"].as_f64().unwrap_or(f64::NAN),
+                s["median_lammps_loop_seconds"].as_f64().unwrap_or(f64::NAN),
+                s["speed_ratio_ours_over_lammps"]
+                    .as_f64()
+                    .unwrap_or(f64::NAN),
+                s["target_ratio"],
+                s["meets_target"]
+            );
+        }
+        let e = &b["ensemble"];
+        let _ = writeln!(
+            md,
+            "\nEnsemble of {} independent {} runs, 1 against 2 threads: throughput ratio {:.2} (target {}, met: {}).\n",
+            e["members"],
+            e["scene"].as_str().unwrap_or(""),
+            e["throughput_ratio"].as_f64().unwrap_or(f64::NAN),
+            e["target_ratio"],
+            e["meets_target"]
+        );
     }
     // cross-checks
     let xc = dir.join("crosscheck");
