@@ -229,6 +229,8 @@ pub fn write_points_csv(path: &Path, points: &[Point]) -> Result<(), String> {
                 p.z().to_string(),
                 p.var_mean.to_string(),
                 p.var_spread.to_string(),
+                p.runs_significant.to_string(),
+                p.runs_significant_positive.to_string(),
             ]
         })
         .collect();
@@ -246,6 +248,8 @@ pub fn write_points_csv(path: &Path, points: &[Point]) -> Result<(), String> {
             "z",
             "vx_var_mean_m2_per_s2",
             "vx_var_spread_over_runs",
+            "runs_significant",
+            "runs_significant_positive",
         ],
         &rows,
     )
@@ -349,18 +353,21 @@ pub struct Finish<'a> {
 /// A Markdown table of points: family, `Gamma`, `<V_x^CM>` +- se (mm/s), `z`, runs.
 pub fn points_table(points: &[Point]) -> String {
     let mut s = String::from(
-        "| family | Gamma | <Vx_cm> (mm/s) | se (mm/s) | z = abs(mean)/se | sigma^2(Vx_cm) (mm^2/s^2) | runs |\n|---|---|---|---|---|---|---|\n",
+        "| family | Gamma | <Vx_cm> (mm/s) | se (mm/s) | z = abs(mean)/se | sigma^2(Vx_cm) (mm^2/s^2) | runs | runs drifting on their own (+x / -x) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for p in points {
         s.push_str(&format!(
-            "| {} | {} | {:.4} | {:.4} | {:.1} | {:.3} | {} |\n",
+            "| {} | {} | {:.4} | {:.4} | {:.1} | {:.3} | {} | {} ({} / {}) |\n",
             p.label.to_uppercase(),
             p.gamma,
             p.mean * 1e3,
             p.se * 1e3,
             p.z(),
             p.var_mean * 1e6,
-            p.n
+            p.n,
+            p.runs_significant,
+            p.runs_significant_positive,
+            p.runs_significant - p.runs_significant_positive
         ));
     }
     s

@@ -515,6 +515,10 @@ pub struct Point {
     pub run_means: Vec<f64>,
     /// The runs' block errors.
     pub run_se: Vec<f64>,
+    /// Runs whose own drift is significant (`|mean| > SIGNIFICANCE_K * block se`).
+    pub runs_significant: usize,
+    /// Of those, the ones drifting towards +x.
+    pub runs_significant_positive: usize,
 }
 
 impl Point {
@@ -554,6 +558,14 @@ impl Point {
             } else {
                 f64::NAN
             },
+            runs_significant: runs
+                .iter()
+                .filter(|r| r.vx_mean.abs() > SIGNIFICANCE_K * r.vx_se)
+                .count(),
+            runs_significant_positive: runs
+                .iter()
+                .filter(|r| r.vx_mean > SIGNIFICANCE_K * r.vx_se)
+                .count(),
             run_means: means,
             run_se: ses,
         }
@@ -574,6 +586,8 @@ impl Point {
             var_spread: f64::NAN,
             run_means: Vec::new(),
             run_se: Vec::new(),
+            runs_significant: 0,
+            runs_significant_positive: 0,
         }
     }
 
