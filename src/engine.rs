@@ -96,8 +96,19 @@ pub struct Simulation {
     dtirot: Vec<f64>,
     violation: Option<Violation>,
     pair_buf: Vec<PairOut>,
+    /// Touching pairs of the current step (single-thread path).
+    touch_buf: Vec<u32>,
+    /// Pairs touching in the last single-thread evaluation, and the list (rebuild count,
+    /// length) they refer to.
+    touch_prev: Vec<u32>,
+    touch_prev_key: Option<(u64, usize)>,
+    /// `(R_i + R_j)^2` per listed pair, and the rebuild it belongs to.
+    pair_cut: Vec<f64>,
+    pair_cut_rebuild: Option<u64>,
     /// Per wall, the grains that may touch it before the next rebuild.
     wall_cand: Vec<Vec<u32>>,
+    /// Candidates of one wall touching it in the current step.
+    wall_touch: Vec<u32>,
 }
 
 impl Simulation {
@@ -172,7 +183,13 @@ impl Simulation {
             dtirot,
             violation: None,
             pair_buf: Vec::new(),
+            touch_buf: Vec::new(),
+            touch_prev: Vec::new(),
+            touch_prev_key: None,
+            pair_cut: Vec::new(),
+            pair_cut_rebuild: None,
             wall_cand: Vec::new(),
+            wall_touch: Vec::new(),
         };
         sim.nl.radius = sim.state.radius.clone();
         sim.check_finite()?;
@@ -374,7 +391,23 @@ impl Simulation {
         }
     }
 
+    /// `(R_i + R_j)^2` of every listed pair, recomputed after each rebuild of the list.
+    fn refresh_pair_cut(&mut self) {
+        let nl = &self.nl;
+        if self.pair_cut_rebuild == Some(nl.rebuilds) && self.pair_cut.len() == nl.pairs.len() {
+            return;
+        }
+        let r = &self.state.radius;
+        self.pair_cut.clear();
+        self.pair_cut.extend(nl.pairs.iter().map(|&[i, j]| {
+            let radsum = r[i as usize] + r[j as usize];
+            radsum * radsum
+        }));
+        self.pair_cut_rebuild = Some(nl.rebuilds);
+    }
+
     fn pair_forces_direct<const PF: bool>(&mut self, update: bool) {
+        self.refresh_pair_cut();
         let c = self.grain_grain;
         let record = self.record;
         let s = &mut self.state;
@@ -394,12 +427,52 @@ impl Simulation {
         };
         let (force, torque) = (&mut s.force, &mut s.torque);
         let mut max_ov = self.max_overlap;
+        // phase 1: touch test of every pair, the touching ones compacted in list order.
+        // Every evaluation leaves a zero history on each pair not touching, so when the last
+        // evaluation ran here on the same list, only the pairs it found touching can hold a
+        // history to clear; otherwise every pair's history is checked.
+        let np = ctx.pairs.len();
+        let tracked = PF && self.touch_prev_key == Some((nl.rebuilds, np));
+        let geo = TouchGeom {
+            pos: &s.pos,
+            pairs: &nl.pairs,
+            cut: &self.pair_cut,
+            code: &nl.shift_code,
+            table: &nl.shift_table,
+        };
+        if self.touch_buf.len() < np {
+            self.touch_buf.resize(np, 0);
+        }
+        let n = if PF && !tracked {
+            touch_pass::<true>(&geo, &mut nl.shear, &mut self.touch_buf)
+        } else {
+            touch_pass::<false>(&geo, &mut [], &mut self.touch_buf)
+        };
+        let touching = &self.touch_buf[..n];
+        if tracked {
+            // the pairs touching in the last evaluation and not now (both lists sorted)
+            let mut b = 0usize;
+            for &p in &self.touch_prev {
+                while b < touching.len() && touching[b] < p {
+                    b += 1;
+                }
+                if b < touching.len() && touching[b] == p {
+                    continue;
+                }
+                let sh = &mut nl.shear[p as usize];
+                if *sh != [0.0; 3] {
+                    *sh = [0.0; 3];
+                }
+            }
+        }
+        // phase 2: the contact law on the touching pairs, in list order (the pairs left out
+        // add nothing, so every grain sums the same terms in the same order as a single pass)
         let mut dummy = [0.0; 3];
-        for p in 0..ctx.pairs.len() {
+        for &p in touching {
+            let p = p as usize;
+            let (del, rsq, _) = pair_geometry(&ctx, p);
             let shear = if PF { &mut nl.shear[p] } else { &mut dummy };
-            let Some((o, overlap, rmin)) = pair_eval::<PF>(&ctx, p, shear) else {
-                continue;
-            };
+            let (o, overlap, rmin) = pair_contact::<PF>(&ctx, p, del, rsq, shear);
             if overlap > ctx.frac * rmin {
                 let [i, j] = ctx.pairs[p];
                 self.violation.get_or_insert_with(|| Violation {
@@ -433,6 +506,11 @@ impl Simulation {
                 tj[2] -= radj * o.tcross[2];
             }
         }
+        if PF {
+            self.touch_prev.clear();
+            self.touch_prev.extend_from_slice(touching);
+            self.touch_prev_key = Some((nl.rebuilds, np));
+        }
         self.max_overlap = max_ov;
     }
 
@@ -440,6 +518,7 @@ impl Simulation {
     /// every grain sums exactly the same terms in exactly the same order as
     /// [`Self::pair_forces_direct`], so results are bit-identical whatever the thread count.
     fn pair_forces_threaded<const PF: bool>(&mut self, update: bool) {
+        self.touch_prev_key = None;
         let c = self.grain_grain;
         let dt = self.dt;
         let frac = self.max_overlap_fraction;
@@ -620,18 +699,38 @@ impl Simulation {
         if record {
             contacts.clear();
         }
+        // phase 1: touch test (`rsq > R^2`: apart) of every candidate, the touching ones
+        // compacted in candidate order; the history of a grain not touching is zeroed
+        let cand = &self.wall_cand[w];
+        if self.wall_touch.len() < cand.len() {
+            self.wall_touch.resize(cand.len(), 0);
+        }
+        let out = &mut self.wall_touch[..cand.len()];
+        let mut n = 0usize;
+        for &k in cand {
+            let d = s.pos[k as usize][a] - pw;
+            let rad = s.radius[k as usize];
+            let rsq = d * d;
+            let touch = !(rsq > rad * rad);
+            out[n] = k;
+            n += touch as usize;
+            if WF {
+                // as in the pair touch pass: `h != [0.0; 3]` on the bits, masked when touching
+                let h = &mut wall.history[k as usize];
+                let bits = (h[0].to_bits() | h[1].to_bits() | h[2].to_bits()) << 1;
+                let mask = std::hint::black_box((touch as u64).wrapping_sub(1));
+                if bits & mask != 0 {
+                    *h = [0.0; 3];
+                }
+            }
+        }
+        // phase 2: the contact law on the touching grains, in candidate order
         let mut dummy = [0.0; 3];
-        for &k in &self.wall_cand[w] {
+        for &k in &out[..n] {
             let k = k as usize;
             let d = s.pos[k][a] - pw;
             let rad = s.radius[k];
             let rsq = d * d;
-            if rsq > rad * rad {
-                if WF && wall.history[k] != [0.0; 3] {
-                    wall.history[k] = [0.0; 3];
-                }
-                continue;
-            }
             let r = rsq.sqrt();
             let overlap = rad - r;
             let depth = rad - wall.sign * d;
@@ -732,14 +831,9 @@ struct PairCtx<'a> {
     shifts: &'a [[f64; 3]],
 }
 
-/// One listed pair: `None` when not touching (its history is then zeroed), otherwise the
-/// contact output, the overlap and the smaller radius.
+/// `del = x_i - (x_j + shift)`, `rsq = |del|^2` and `R_i + R_j` of listed pair `p`.
 #[inline(always)]
-fn pair_eval<const PF: bool>(
-    x: &PairCtx,
-    p: usize,
-    shear: &mut [f64; 3],
-) -> Option<(crate::contact::ContactOut, f64, f64)> {
+fn pair_geometry(x: &PairCtx, p: usize) -> ([f64; 3], f64, f64) {
     let [i, j] = x.pairs[p];
     let (i, j) = (i as usize, j as usize);
     let sh = x.shifts[p];
@@ -750,14 +844,73 @@ fn pair_eval<const PF: bool>(
         xi[2] - (xj[2] + sh[2]),
     ];
     let rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
+    (del, rsq, x.radius[i] + x.radius[j])
+}
+
+/// What the touch test reads: positions, pairs, `(R_i + R_j)^2` per pair and the periodic
+/// shifts as codes into a table of the very shift vectors of the list.
+struct TouchGeom<'a> {
+    pos: &'a [[f64; 3]],
+    pairs: &'a [[u32; 2]],
+    cut: &'a [f64],
+    code: &'a [u8],
+    table: &'a [[f64; 3]; 32],
+}
+
+/// Touch test of every listed pair in list order: touching unless `rsq >= (R_i + R_j)^2`
+/// (`del = x_i - (x_j + shift)`, as in [`pair_geometry`]). The touching pairs are written, in
+/// the same order, to the front of `buf` (branch-free: each pair is stored at the next free
+/// slot, which advances only when it touches); returns their number. With `CHECK` the history
+/// of every pair not touching is zeroed (`shear` then has one entry per pair).
+#[inline(always)]
+fn touch_pass<const CHECK: bool>(g: &TouchGeom, shear: &mut [[f64; 3]], buf: &mut [u32]) -> usize {
+    let np = g.pairs.len();
+    let pos = g.pos;
+    let out = &mut buf[..np];
+    let mut n = 0usize;
+    let geom = g.pairs.iter().zip(g.code).zip(g.cut).enumerate();
+    for (p, ((pr, &code), &cut)) in geom {
+        let (xi, xj) = (pos[pr[0] as usize], pos[pr[1] as usize]);
+        let sh = &g.table[code as usize & 31];
+        let del = [
+            xi[0] - (xj[0] + sh[0]),
+            xi[1] - (xj[1] + sh[1]),
+            xi[2] - (xj[2] + sh[2]),
+        ];
+        let rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
+        // the negated test keeps a NaN distance on the contact path, as a single pass would
+        let touch = !(rsq >= cut);
+        out[n] = p as u32;
+        n += touch as usize;
+        if CHECK {
+            let s = &mut shear[p];
+            // `s != [0.0; 3]` on the bits (some component neither +0 nor -0, NaN included),
+            // masked out when touching: a single, rarely taken branch (the opaque mask keeps
+            // the compiler from splitting it into an unpredictable branch on `touch`)
+            let bits = (s[0].to_bits() | s[1].to_bits() | s[2].to_bits()) << 1;
+            let mask = std::hint::black_box((touch as u64).wrapping_sub(1));
+            if bits & mask != 0 {
+                *s = [0.0; 3];
+            }
+        }
+    }
+    n
+}
+
+/// The contact law on touching pair `p` with its `del` and `rsq` from [`pair_geometry`]: the
+/// contact output, the overlap and the smaller radius.
+#[inline(always)]
+fn pair_contact<const PF: bool>(
+    x: &PairCtx,
+    p: usize,
+    del: [f64; 3],
+    rsq: f64,
+    shear: &mut [f64; 3],
+) -> (crate::contact::ContactOut, f64, f64) {
+    let [i, j] = x.pairs[p];
+    let (i, j) = (i as usize, j as usize);
     let (radi, radj) = (x.radius[i], x.radius[j]);
     let radsum = radi + radj;
-    if rsq >= radsum * radsum {
-        if PF && *shear != [0.0; 3] {
-            *shear = [0.0; 3];
-        }
-        return None;
-    }
     let r = rsq.sqrt();
     let overlap = radsum - r;
     let polyhertz = (overlap * radi * radj / radsum).sqrt();
@@ -778,7 +931,25 @@ fn pair_eval<const PF: bool>(
     let o = hertz_history::<PF, false>(
         x.c, del, rsq, r, overlap, polyhertz, meff, vr, wsum, shear, x.dt, x.update,
     );
-    Some((o, overlap, radi.min(radj)))
+    (o, overlap, radi.min(radj))
+}
+
+/// One listed pair: `None` when not touching (its history is then zeroed), otherwise the
+/// contact output, the overlap and the smaller radius.
+#[inline(always)]
+fn pair_eval<const PF: bool>(
+    x: &PairCtx,
+    p: usize,
+    shear: &mut [f64; 3],
+) -> Option<(crate::contact::ContactOut, f64, f64)> {
+    let (del, rsq, radsum) = pair_geometry(x, p);
+    if rsq >= radsum * radsum {
+        if PF && *shear != [0.0; 3] {
+            *shear = [0.0; 3];
+        }
+        return None;
+    }
+    Some(pair_contact::<PF>(x, p, del, rsq, shear))
 }
 
 /// Pair forces of the pairs `first..first + buf.len()` into `buf` (threaded path).

@@ -25,7 +25,15 @@ pub struct NeighborList {
     pub pairs: Vec<[u32; 2]>,
     /// Vector added to `x_j` to get the image of `j` nearest to `i` (multiples of the periods).
     pub shift: Vec<[f64; 3]>,
-    /// Tangential spring (history) of each pair, m; zero while the pair does not touch.
+    /// The same shift as an index into [`NeighborList::shift_table`] (base-3 digits per axis:
+    /// 0 none, 1 `+L`, 2 `-L`): one byte per pair for the force loop.
+    pub shift_code: Vec<u8>,
+    /// The shift vectors by code (entries 27..32 unused), holding the very values in `shift`.
+    pub shift_table: [[f64; 3]; 32],
+    /// Tangential spring (history) of each pair, m; zero while the pair does not touch. Written
+    /// by the engine's force evaluation and by [`NeighborList::rebuild`] only: the engine
+    /// remembers which pairs touched in its last evaluation and clears the history of those
+    /// alone until the next rebuild.
     pub shear: Vec<[f64; 3]>,
     /// Positions at the last rebuild.
     pub xref: Vec<[f64; 3]>,
@@ -176,7 +184,20 @@ impl NeighborList {
         let per_pair = self.radius.len() == n;
         let mut new_pairs: Vec<[u32; 2]> = Vec::with_capacity(self.pairs.len().max(4 * n));
         let mut new_shift: Vec<[f64; 3]> = Vec::with_capacity(new_pairs.capacity());
-        let mut js: Vec<(u32, [f64; 3])> = Vec::with_capacity(64);
+        let mut new_code: Vec<u8> = Vec::with_capacity(new_pairs.capacity());
+        let mut table = [[0.0; 3]; 32];
+        for (code, t) in table.iter_mut().enumerate().take(27) {
+            let mut c = code;
+            for v in t.iter_mut().zip(per) {
+                *v.0 = match c % 3 {
+                    1 => v.1,
+                    2 => -v.1,
+                    _ => 0.0,
+                };
+                c /= 3;
+            }
+        }
+        let mut js: Vec<(u32, [f64; 3], u8)> = Vec::with_capacity(64);
         let mut cells: Vec<usize> = Vec::with_capacity(27);
         for i in 0..n {
             let ci = cell_of(&pos[i]);
@@ -217,14 +238,18 @@ impl NeighborList {
                     if ju > i {
                         let pj = pos[ju];
                         let mut sh = [0.0; 3];
+                        let mut code = 0u8;
                         let mut d2 = 0.0;
                         for a in 0..3 {
                             let mut d = pi[a] - pj[a];
                             if per[a] > 0.0 {
+                                let digit = [1u8, 3, 9][a];
                                 if d > 0.5 * per[a] {
                                     sh[a] = per[a];
+                                    code += digit;
                                 } else if d < -0.5 * per[a] {
                                     sh[a] = -per[a];
+                                    code += 2 * digit;
                                 }
                                 d = pi[a] - (pj[a] + sh[a]);
                             }
@@ -237,16 +262,17 @@ impl NeighborList {
                             cutsq
                         };
                         if d2 < lim {
-                            js.push((j as u32, sh));
+                            js.push((j as u32, sh, code));
                         }
                     }
                     j = self.cell_next[ju];
                 }
             }
             js.sort_unstable_by_key(|e| e.0);
-            for &(j, sh) in &js {
+            for &(j, sh, code) in &js {
                 new_pairs.push([i as u32, j]);
                 new_shift.push(sh);
+                new_code.push(code);
             }
         }
         // carry the history over by merging the two sorted key lists
@@ -272,6 +298,8 @@ impl NeighborList {
         }
         self.pairs = new_pairs;
         self.shift = new_shift;
+        self.shift_code = new_code;
+        self.shift_table = table;
         self.shear = new_shear;
         self.xref.clear();
         self.xref.extend_from_slice(pos);
@@ -306,6 +334,7 @@ impl NeighborList {
     pub fn bytes(&self) -> usize {
         self.pairs.capacity() * 8
             + self.shift.capacity() * 24
+            + self.shift_code.capacity()
             + self.shear.capacity() * 24
             + self.xref.capacity() * 24
             + self.csr_start.capacity() * 4
