@@ -10,6 +10,10 @@
 //!    scene order (each at its position at `t = step dt`), then gravity `m g`;
 //! 5. half kick `v += (dt/2) f / m`, `w += (dt/2) T / I`.
 //!
+//! Within one [`Simulation::run`], step 5 of a step and step 2 of the next share one pass over
+//! the grains, which also evaluates the rebuild criterion of step 3; every value goes through
+//! the same operations in the same order as in separate passes.
+//!
 //! The set-up force evaluation (at construction) does not update the tangential history, as in
 //! LAMMPS `setup()`.
 //!
@@ -229,10 +233,14 @@ impl Simulation {
         &mut self,
         n: u64,
     ) -> Result<(), RunError> {
-        for _ in 0..n {
-            self.step += 1;
-            self.half_kick_drift::<RF>();
-            if self.nl.needs_rebuild(&self.state.pos) {
+        if n == 0 {
+            return Ok(());
+        }
+        self.step += 1;
+        let mut far = self.kick_drift::<RF, false>();
+        let mut left = n;
+        loop {
+            if far {
                 self.check_finite()?;
                 self.wrap();
                 let geom = self.geom;
@@ -243,9 +251,66 @@ impl Simulation {
             if self.violation.is_some() {
                 self.check_violation()?;
             }
-            self.half_kick::<RF>();
+            left -= 1;
+            if left == 0 {
+                self.half_kick::<RF>();
+                return Ok(());
+            }
+            // the closing half kick of this step and the opening one of the next in one pass
+            // (both with these forces, applied one after the other as two separate steps would)
+            self.step += 1;
+            far = self.kick_drift::<RF, true>();
         }
-        Ok(())
+    }
+
+    /// Half kick and drift of one step, with (`TWICE`) the closing half kick of the previous
+    /// step first; returns whether the list needs a rebuild ([`NeighborList::needs_rebuild`],
+    /// evaluated on the drifted positions in the same pass).
+    #[inline]
+    fn kick_drift<const RF: bool, const TWICE: bool>(&mut self) -> bool {
+        let n = self.state.len();
+        if self.nl.xref.len() != n {
+            if TWICE {
+                self.half_kick::<RF>();
+            }
+            self.half_kick_drift::<RF>();
+            return true;
+        }
+        let dt = self.dt;
+        let trig = 0.25 * self.nl.skin * self.nl.skin;
+        let s = &mut self.state;
+        let mut far = false;
+        for ((((v, x), f), m), q) in s
+            .vel
+            .iter_mut()
+            .zip(s.pos.iter_mut())
+            .zip(&s.force)
+            .zip(&self.dtfm)
+            .zip(&self.nl.xref)
+        {
+            if TWICE {
+                v[0] += m * f[0];
+                v[1] += m * f[1];
+                v[2] += m * f[2];
+            }
+            v[0] += m * f[0];
+            v[1] += m * f[1];
+            v[2] += m * f[2];
+            x[0] += dt * v[0];
+            x[1] += dt * v[1];
+            x[2] += dt * v[2];
+            let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            far |= !(d2 <= trig);
+        }
+        if RF {
+            if TWICE {
+                rotate_twice(&mut s.omega, &s.torque, &self.dtirot);
+            } else {
+                rotate(&mut s.omega, &s.torque, &self.dtirot);
+            }
+        }
+        far
     }
 
     #[inline]
@@ -1057,6 +1122,19 @@ impl Simulation {
             }
         }
         Ok(sim)
+    }
+}
+
+/// Two angular half kicks with the same torques, one after the other (see [`rotate`]).
+#[inline]
+fn rotate_twice(omega: &mut [[f64; 3]], torque: &[[f64; 3]], dtirot: &[f64]) {
+    for ((w, t), r) in omega.iter_mut().zip(torque).zip(dtirot) {
+        w[0] += r * t[0];
+        w[1] += r * t[1];
+        w[2] += r * t[2];
+        w[0] += r * t[0];
+        w[1] += r * t[1];
+        w[2] += r * t[2];
     }
 }
 
