@@ -96,7 +96,8 @@ pub struct Simulation {
     pub max_overlap: f64,
     threads: usize,
     pool: Option<rayon::ThreadPool>,
-    dtfm: Vec<f64>,
+    /// `(dt/2) / m` of each grain, once per axis.
+    dtfm3: Vec<f64>,
     dtirot: Vec<f64>,
     violation: Option<Violation>,
     pair_buf: Vec<PairOut>,
@@ -143,7 +144,7 @@ impl Simulation {
         };
         let dtf = 0.5 * cfg.dt;
         let dtfrotate = dtf / INERTIA_FACTOR;
-        let dtfm = state.mass.iter().map(|m| dtf / m).collect();
+        let dtfm3 = state.mass.iter().flat_map(|m| [dtf / m; 3]).collect();
         let dtirot = state
             .radius
             .iter()
@@ -183,7 +184,7 @@ impl Simulation {
             max_overlap: 0.0,
             threads,
             pool,
-            dtfm,
+            dtfm3,
             dtirot,
             violation: None,
             pair_buf: Vec::new(),
@@ -277,28 +278,25 @@ impl Simulation {
             return true;
         }
         let dt = self.dt;
-        let trig = 0.25 * self.nl.skin * self.nl.skin;
         let s = &mut self.state;
-        let mut far = false;
-        for ((((v, x), f), m), q) in s
-            .vel
+        // per coordinate (the factor repeated for the three axes of a grain)
+        let vel = s.vel.as_flattened_mut();
+        let pos = s.pos.as_flattened_mut();
+        for (((v, x), f), m) in vel
             .iter_mut()
-            .zip(s.pos.iter_mut())
-            .zip(&s.force)
-            .zip(&self.dtfm)
-            .zip(&self.nl.xref)
+            .zip(pos.iter_mut())
+            .zip(s.force.as_flattened())
+            .zip(&self.dtfm3)
         {
             if TWICE {
-                v[0] += m * f[0];
-                v[1] += m * f[1];
-                v[2] += m * f[2];
+                *v += m * f;
             }
-            v[0] += m * f[0];
-            v[1] += m * f[1];
-            v[2] += m * f[2];
-            x[0] += dt * v[0];
-            x[1] += dt * v[1];
-            x[2] += dt * v[2];
+            *v += m * f;
+            *x += dt * *v;
+        }
+        let trig = 0.25 * self.nl.skin * self.nl.skin;
+        let mut far = false;
+        for (x, q) in s.pos.iter().zip(&self.nl.xref) {
             let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
             let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             far |= !(d2 <= trig);
@@ -317,19 +315,16 @@ impl Simulation {
     fn half_kick_drift<const RF: bool>(&mut self) {
         let dt = self.dt;
         let s = &mut self.state;
-        for (((v, x), f), m) in s
-            .vel
+        let vel = s.vel.as_flattened_mut();
+        let pos = s.pos.as_flattened_mut();
+        for (((v, x), f), m) in vel
             .iter_mut()
-            .zip(s.pos.iter_mut())
-            .zip(&s.force)
-            .zip(&self.dtfm)
+            .zip(pos.iter_mut())
+            .zip(s.force.as_flattened())
+            .zip(&self.dtfm3)
         {
-            v[0] += m * f[0];
-            v[1] += m * f[1];
-            v[2] += m * f[2];
-            x[0] += dt * v[0];
-            x[1] += dt * v[1];
-            x[2] += dt * v[2];
+            *v += m * f;
+            *x += dt * *v;
         }
         if RF {
             rotate(&mut s.omega, &s.torque, &self.dtirot);
@@ -339,10 +334,9 @@ impl Simulation {
     #[inline]
     fn half_kick<const RF: bool>(&mut self) {
         let s = &mut self.state;
-        for ((v, f), m) in s.vel.iter_mut().zip(&s.force).zip(&self.dtfm) {
-            v[0] += m * f[0];
-            v[1] += m * f[1];
-            v[2] += m * f[2];
+        let vel = s.vel.as_flattened_mut();
+        for ((v, f), m) in vel.iter_mut().zip(s.force.as_flattened()).zip(&self.dtfm3) {
+            *v += m * f;
         }
         if RF {
             rotate(&mut s.omega, &s.torque, &self.dtirot);
@@ -490,7 +484,7 @@ impl Simulation {
             pairs: &nl.pairs,
             shifts: &nl.shift,
         };
-        let (force, torque) = (&mut s.force, &mut s.torque);
+        let (force, torque) = (&mut s.force[..], &mut s.torque[..]);
         let mut max_ov = self.max_overlap;
         // phase 1: touch test of every pair, the touching ones compacted in list order.
         // Every evaluation leaves a zero history on each pair not touching, so when the last
@@ -533,10 +527,11 @@ impl Simulation {
         // phase 2: the contact law on the touching pairs, in list order (the pairs left out
         // add nothing, so every grain sums the same terms in the same order as a single pass)
         let mut dummy = [0.0; 3];
+        let shear_all = &mut nl.shear[..];
         for &p in touching {
             let p = p as usize;
             let (del, rsq, _) = pair_geometry(&ctx, p);
-            let shear = if PF { &mut nl.shear[p] } else { &mut dummy };
+            let shear = if PF { &mut shear_all[p] } else { &mut dummy };
             let (o, overlap, rmin) = pair_contact::<PF>(&ctx, p, del, rsq, shear);
             if overlap > ctx.frac * rmin {
                 let [i, j] = ctx.pairs[p];
@@ -771,17 +766,27 @@ impl Simulation {
             self.wall_touch.resize(cand.len(), 0);
         }
         let out = &mut self.wall_touch[..cand.len()];
+        // the arrays as local slices (their lengths stay in registers)
+        let (pos, vel, omega, radius, mass) = (
+            &s.pos[..],
+            &s.vel[..],
+            &s.omega[..],
+            &s.radius[..],
+            &s.mass[..],
+        );
+        let (force, torque) = (&mut s.force[..], &mut s.torque[..]);
+        let history = &mut wall.history[..];
         let mut n = 0usize;
         for &k in cand {
-            let d = s.pos[k as usize][a] - pw;
-            let rad = s.radius[k as usize];
+            let d = pos[k as usize][a] - pw;
+            let rad = radius[k as usize];
             let rsq = d * d;
             let touch = !(rsq > rad * rad);
             out[n] = k;
             n += touch as usize;
             if WF {
                 // as in the pair touch pass: `h != [0.0; 3]` on the bits, masked when touching
-                let h = &mut wall.history[k as usize];
+                let h = &mut history[k as usize];
                 let bits = (h[0].to_bits() | h[1].to_bits() | h[2].to_bits()) << 1;
                 let mask = std::hint::black_box((touch as u64).wrapping_sub(1));
                 if bits & mask != 0 {
@@ -793,8 +798,8 @@ impl Simulation {
         let mut dummy = [0.0; 3];
         for &k in &out[..n] {
             let k = k as usize;
-            let d = s.pos[k][a] - pw;
-            let rad = s.radius[k];
+            let d = pos[k][a] - pw;
+            let rad = radius[k];
             let rsq = d * d;
             let r = rsq.sqrt();
             let overlap = rad - r;
@@ -810,28 +815,28 @@ impl Simulation {
                 max_ov = max_ov.max(overlap / rad);
             }
             let polyhertz = (overlap * rad).sqrt();
-            let meff = s.mass[k];
+            let meff = mass[k];
             let mut del = [0.0; 3];
             del[a] = d;
-            let v = s.vel[k];
+            let v = vel[k];
             let mut vr = v;
             vr[a] = v[a] - vw;
             let wsum = if WF {
-                let om = s.omega[k];
+                let om = omega[k];
                 [rad * om[0], rad * om[1], rad * om[2]]
             } else {
                 [0.0; 3]
             };
-            let shear = if WF { &mut wall.history[k] } else { &mut dummy };
+            let shear = if WF { &mut history[k] } else { &mut dummy };
             let o = hertz_history::<WF, true>(
                 &c, del, rsq, r, overlap, polyhertz, meff, vr, wsum, shear, dt, update,
             );
-            let f = &mut s.force[k];
+            let f = &mut force[k];
             f[0] += o.f[0];
             f[1] += o.f[1];
             f[2] += o.f[2];
             if WF {
-                let t = &mut s.torque[k];
+                let t = &mut torque[k];
                 t[0] -= rad * o.tcross[0];
                 t[1] -= rad * o.tcross[1];
                 t[2] -= rad * o.tcross[2];
@@ -868,7 +873,8 @@ impl Simulation {
     /// Bytes held by the simulation's arrays (state, list, histories, buffers).
     pub fn bytes(&self) -> usize {
         let n = self.state.len();
-        let per_grain_state = 8 * 3 * 5 + 8 * 2 + 4 + 12 + 8 * 2;
+        // pos, vel, omega, force, torque; radius, mass; id; image; dtfm3 (per axis), dtirot
+        let per_grain_state = 8 * 3 * 5 + 8 * 2 + 4 + 12 + 8 * 3 + 8;
         n * per_grain_state
             + self.nl.bytes()
             + self
@@ -927,7 +933,7 @@ struct TouchGeom<'a> {
 /// the same order, to the front of `buf` (branch-free: each pair is stored at the next free
 /// slot, which advances only when it touches); returns their number. With `CHECK` the history
 /// of every pair not touching is zeroed (`shear` then has one entry per pair).
-#[inline(always)]
+#[inline(never)]
 fn touch_pass<const CHECK: bool>(g: &TouchGeom, shear: &mut [[f64; 3]], buf: &mut [u32]) -> usize {
     let np = g.pairs.len();
     let pos = g.pos;
