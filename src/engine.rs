@@ -99,6 +99,9 @@ pub struct Simulation {
     /// `(dt/2) / m` of each grain, once per axis.
     dtfm3: Vec<f64>,
     dtirot: Vec<f64>,
+    /// `m g` per coordinate, and the gravity it was computed with.
+    weight: Vec<f64>,
+    weight_g: Option<[f64; 3]>,
     violation: Option<Violation>,
     pair_buf: Vec<PairOut>,
     /// Touching pairs of the current step (single-thread path).
@@ -112,6 +115,8 @@ pub struct Simulation {
     pair_cut_rebuild: Option<u64>,
     /// Per wall, the grains that may touch it before the next rebuild.
     wall_cand: Vec<Vec<u32>>,
+    /// Their `R^2`, in the same order.
+    wall_cand_r2: Vec<Vec<f64>>,
     /// Candidates of one wall touching it in the current step.
     wall_touch: Vec<u32>,
 }
@@ -186,6 +191,8 @@ impl Simulation {
             pool,
             dtfm3,
             dtirot,
+            weight: Vec::new(),
+            weight_g: None,
             violation: None,
             pair_buf: Vec::new(),
             touch_buf: Vec::new(),
@@ -194,6 +201,7 @@ impl Simulation {
             pair_cut: Vec::new(),
             pair_cut_rebuild: None,
             wall_cand: Vec::new(),
+            wall_cand_r2: Vec::new(),
             wall_touch: Vec::new(),
         };
         sim.nl.radius = sim.state.radius.clone();
@@ -438,14 +446,22 @@ impl Simulation {
         }
         self.wall_forces_all(update);
         if G {
+            // the weight `m g` per coordinate, recomputed when gravity changes
             let g = self.gravity;
-            let s = &mut self.state;
-            for k in 0..s.len() {
-                let m = s.mass[k];
-                let f = &mut s.force[k];
-                f[0] += m * g[0];
-                f[1] += m * g[1];
-                f[2] += m * g[2];
+            let n = self.state.len();
+            if self.weight_g != Some(g) || self.weight.len() != 3 * n {
+                self.weight.clear();
+                self.weight.extend(
+                    self.state
+                        .mass
+                        .iter()
+                        .flat_map(|&m| [m * g[0], m * g[1], m * g[2]]),
+                );
+                self.weight_g = Some(g);
+            }
+            let force = self.state.force.as_flattened_mut();
+            for (f, w) in force.iter_mut().zip(&self.weight) {
+                *f += w;
             }
         }
     }
@@ -681,9 +697,12 @@ impl Simulation {
         let half = 0.5 * self.nl.skin;
         let s = &self.state;
         self.wall_cand.resize(self.walls.len(), Vec::new());
-        for (w, cand) in self.walls.iter_mut().zip(self.wall_cand.iter_mut()) {
+        self.wall_cand_r2.resize(self.walls.len(), Vec::new());
+        let lists = self.wall_cand.iter_mut().zip(self.wall_cand_r2.iter_mut());
+        for (w, (cand, cand_r2)) in self.walls.iter_mut().zip(lists) {
             let (lo, hi) = w.range();
             cand.clear();
+            cand_r2.clear();
             for k in 0..s.len() {
                 let x = s.pos[k][w.axis];
                 let r = s.radius[k];
@@ -704,6 +723,7 @@ impl Simulation {
                 }
                 if dist < r + half || behind {
                     cand.push(k as u32);
+                    cand_r2.push(r * r);
                 } else if w.frictional && w.history[k] != [0.0; 3] {
                     w.history[k] = [0.0; 3];
                 }
@@ -777,11 +797,10 @@ impl Simulation {
         let (force, torque) = (&mut s.force[..], &mut s.torque[..]);
         let history = &mut wall.history[..];
         let mut n = 0usize;
-        for &k in cand {
+        for (&k, &rad2) in cand.iter().zip(&self.wall_cand_r2[w]) {
             let d = pos[k as usize][a] - pw;
-            let rad = radius[k as usize];
             let rsq = d * d;
-            let touch = !(rsq > rad * rad);
+            let touch = !(rsq > rad2);
             out[n] = k;
             n += touch as usize;
             if WF {
@@ -873,8 +892,9 @@ impl Simulation {
     /// Bytes held by the simulation's arrays (state, list, histories, buffers).
     pub fn bytes(&self) -> usize {
         let n = self.state.len();
-        // pos, vel, omega, force, torque; radius, mass; id; image; dtfm3 (per axis), dtirot
-        let per_grain_state = 8 * 3 * 5 + 8 * 2 + 4 + 12 + 8 * 3 + 8;
+        // pos, vel, omega, force, torque; radius, mass; id; image; dtfm3 and weight (per
+        // axis), dtirot
+        let per_grain_state = 8 * 3 * 5 + 8 * 2 + 4 + 12 + 8 * 3 * 2 + 8;
         n * per_grain_state
             + self.nl.bytes()
             + self
