@@ -550,3 +550,15 @@ fn gammas_pm_follow_the_papers_definition() {
     );
     assert!(granular_drift::claims::gammas_pm(&samples[..2]).1.is_nan());
 }
+
+#[test]
+fn verify_accepts_stored_results_and_names_a_tampered_one() {
+    let members = ordered_members();
+    let d = tmp("verify");
+    let (mut res, _) = sweep(&members, &d, 2);
+    assert_eq!(harness::verify(&members, &res, 3), Ok(3));
+    res[2].vx_blocks[0] = f64::from_bits(res[2].vx_blocks[0].to_bits() ^ 1);
+    let e = harness::verify(&members, &res, 6).unwrap_err();
+    assert!(e.contains(members[2].key()) && e.contains("1 of 6"), "{e}");
+    let _ = std::fs::remove_dir_all(&d);
+}

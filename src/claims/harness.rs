@@ -60,6 +60,11 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Re-run N of the finished runs (evenly spread over the sweep) and check that they give
+    /// the stored results bit for bit (wall time aside), e.g. after an engine change; exits
+    /// with an error naming any run that differs.
+    #[arg(long, default_value_t = 0)]
+    pub verify: usize,
 }
 
 /// What a sweep covers.
@@ -171,8 +176,53 @@ pub enum Outcome {
     },
 }
 
-/// Run (or merge) the sweep in `<runs-dir>/<family_dir>`.
+/// Re-run `n` members spread evenly over `members` and compare with `results` (same order).
+pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usize, String> {
+    let n = n.min(members.len());
+    let picks: Vec<usize> = (0..n).map(|k| k * members.len() / n.max(1)).collect();
+    let checked: Vec<Result<(), String>> = {
+        use rayon::prelude::*;
+        picks
+            .par_iter()
+            .map(|&i| {
+                let again = members[i].execute()?;
+                let stored = &results[i];
+                let same = RunResult {
+                    wall_seconds: stored.wall_seconds,
+                    ..again
+                } == *stored;
+                if same {
+                    Ok(())
+                } else {
+                    Err(members[i].key().to_string())
+                }
+            })
+            .collect()
+    };
+    let bad: Vec<String> = checked.into_iter().filter_map(|r| r.err()).collect();
+    if bad.is_empty() {
+        Ok(n)
+    } else {
+        Err(format!(
+            "--verify: {} of {n} re-run members differ from their stored results: {}",
+            bad.len(),
+            bad.join(", ")
+        ))
+    }
+}
+
+/// Run (or merge) the sweep in `<runs-dir>/<family_dir>`; with `--verify N`, re-run `N` of the
+/// finished members and compare.
 pub fn run(members: &[DemRun], args: &SweepArgs, family_dir: &str) -> Result<Outcome, String> {
+    let out = run_sweep(members, args, family_dir)?;
+    if let (Outcome::Complete { results, .. }, true) = (&out, args.verify > 0) {
+        let n = verify(members, results, args.verify)?;
+        eprintln!("--verify: {n} re-run members match their stored results bit for bit");
+    }
+    Ok(out)
+}
+
+fn run_sweep(members: &[DemRun], args: &SweepArgs, family_dir: &str) -> Result<Outcome, String> {
     let dir = args.runs_dir.join(family_dir);
     if args.merge {
         let all = sweep::merge(members, &dir)?;
@@ -427,6 +477,56 @@ fn write_readme(dir: &Path, f: &Finish, verdict: Verdict, summary: &Summary) -> 
     experiment::write_atomic(&dir.join("README.md"), md.as_bytes()).map_err(|e| e.to_string())
 }
 
+/// Process CPU time (user + system) so far, s, from `/proc/self/stat` (Linux; `None`
+/// elsewhere).
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    // USER_HZ is 100 on every Linux configuration in practice.
+    Some((utime + stime) / 100.0)
+}
+
+/// How long the whole sweep took when it was computed in one invocation: recorded when this
+/// invocation ran every member, otherwise carried over from the claim's previous summary if
+/// that one covered the same plan (so reusing finished runs does not lose the figure).
+fn sweep_timing(args: &SweepArgs, f: &Finish) -> serde_json::Value {
+    let plan = json!({"gammas": f.plan.gammas, "seeds": f.plan.seeds, "timing": f.plan.timing});
+    if f.ran == f.results.len() && f.ran > 0 {
+        let threads = if args.threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            args.threads
+        };
+        return json!({"plan": plan, "wall_seconds": f.started.elapsed().as_secs_f64(),
+            "cpu_seconds": process_cpu_seconds(), "runs": f.ran, "threads": threads,
+            "load_average": std::fs::read_to_string("/proc/loadavg").ok().map(|s| s.trim().to_string())});
+    }
+    let old = std::fs::read_to_string(args.report.join(f.claim).join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    let Some(old) = old else {
+        return serde_json::Value::Null;
+    };
+    let m = &old["metrics"];
+    if m["sweep_timing"]["plan"] == plan {
+        return m["sweep_timing"].clone();
+    }
+    // A summary written before `sweep_timing` existed: its own invocation ran everything.
+    let same_plan = m["gammas"] == plan["gammas"]
+        && old["seeds"] == plan["seeds"]
+        && m["timing"] == plan["timing"];
+    if same_plan && m["runs_this_invocation"] == old["runs"] {
+        return json!({"plan": plan, "wall_seconds": old["wall_seconds"], "cpu_seconds": null,
+            "runs": old["runs"],
+            "note": "carried over from the summary of the invocation that ran the sweep"});
+    }
+    serde_json::Value::Null
+}
+
 /// Combine the checks, write `summary.json`, print the verdict table; returns the verdict.
 pub fn finish(args: &SweepArgs, f: Finish) -> Result<Verdict, String> {
     let verdict = Verdict::combine(f.checks.iter().map(|c| c.verdict));
@@ -452,6 +552,7 @@ pub fn finish(args: &SweepArgs, f: Finish) -> Result<Verdict, String> {
     {
         m.extend(extra);
     }
+    metrics["sweep_timing"] = sweep_timing(args, &f);
     let summary = Summary {
         claim: f.claim.to_string(),
         statement: f.statement.to_string(),
