@@ -145,29 +145,30 @@ pub fn hertz_history<const FRICTION: bool, const WALL: bool>(
     ];
     let fsmag = (fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2]).sqrt();
     let fcap = c.mu * (ccel * r).abs();
-    if fsmag > fcap {
-        if shear_nonzero {
-            let ratio = fcap / fsmag;
-            // LAMMPS divides by kt; a law without a spring (kt = 0) has nothing to
-            // back-solve (LAMMPS would produce NaN here).
-            let d = if c.kt > 0.0 {
-                [
-                    mgt * vtr[0] / c.kt,
-                    mgt * vtr[1] / c.kt,
-                    mgt * vtr[2] / c.kt,
-                ]
-            } else {
-                [0.0; 3]
-            };
-            shear[0] = ratio * (shear[0] + d[0]) - d[0];
-            shear[1] = ratio * (shear[1] + d[1]) - d[1];
-            shear[2] = ratio * (shear[2] + d[2]) - d[2];
-            fs[0] *= ratio;
-            fs[1] *= ratio;
-            fs[2] *= ratio;
-        } else {
-            fs = [0.0; 3];
-        }
+    // Coulomb cap: when `fsmag > fcap` (sliding) and the spring is non-zero, scale the force to
+    // the cap and back-solve the spring; sliding with a zero spring gives zero force. Both
+    // outcomes are computed and one is picked without a branch (a sliding test that the
+    // processor mispredicts stalls the whole contact pipeline); the picked values are the same
+    // operations as the branches would do.
+    let slide = fsmag > fcap;
+    let ratio = fcap / fsmag;
+    // LAMMPS divides by kt; a law without a spring (kt = 0) has nothing to back-solve (LAMMPS
+    // would produce NaN here).
+    let d = if c.kt > 0.0 {
+        [
+            mgt * vtr[0] / c.kt,
+            mgt * vtr[1] / c.kt,
+            mgt * vtr[2] / c.kt,
+        ]
+    } else {
+        [0.0; 3]
+    };
+    // all-ones masks, opaque to the compiler so that it keeps them as masks
+    let m_slide = std::hint::black_box((slide as u64).wrapping_neg());
+    let m_rescale = m_slide & std::hint::black_box((shear_nonzero as u64).wrapping_neg());
+    for k in 0..3 {
+        shear[k] = pick(m_rescale, ratio * (shear[k] + d[k]) - d[k], shear[k]);
+        fs[k] = pick(m_slide, pick(m_rescale, fs[k] * ratio, 0.0), fs[k]);
     }
     out.f[0] += fs[0];
     out.f[1] += fs[1];
@@ -179,6 +180,12 @@ pub fn hertz_history<const FRICTION: bool, const WALL: bool>(
         rinv * (del[0] * fs[1] - del[1] * fs[0]),
     ];
     out
+}
+
+/// `a` where the mask `m` is all ones, `b` where it is zero, on the bits.
+#[inline(always)]
+fn pick(m: u64, a: f64, b: f64) -> f64 {
+    f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m))
 }
 
 /// Hertz theory for `F = kn sqrt(R_eff) delta^{3/2}` without damping: peak overlap of a head-on

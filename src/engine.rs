@@ -903,6 +903,15 @@ impl Simulation {
                 .map(|w| w.history.capacity() * 24)
                 .sum::<usize>()
             + self.pair_buf.capacity() * std::mem::size_of::<PairOut>()
+            + self.pair_cut.capacity() * 8
+            + (self.touch_buf.capacity() + self.touch_prev.capacity()) * 4
+            + self
+                .wall_cand
+                .iter()
+                .zip(&self.wall_cand_r2)
+                .map(|(k, r)| k.capacity() * 4 + r.capacity() * 8)
+                .sum::<usize>()
+            + self.wall_touch.capacity() * 4
     }
 }
 
