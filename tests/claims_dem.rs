@@ -533,7 +533,14 @@ fn plate_probe_sees_the_weight_and_leaves_the_bits_alone() {
         "{per_grain} vs {mean_fn}"
     );
     // Nine bottom sites, all touching most of the time.
-    assert!(pl.bottom_grains.iter().filter(|g| g[4] > 0.5).count() >= 8);
+    assert!(pl.bottom_grains.iter().filter(|g| g[5] > 0.5).count() >= 8);
+    // ... and the per-grain tangential averages add up to the total too.
+    let ft: f64 = pl.samples.iter().map(|x| x[0] as f64).sum::<f64>() / pl.samples.len() as f64;
+    let ft_grains: f64 = pl.bottom_grains.iter().map(|g| g[3]).sum();
+    assert!(
+        (ft_grains - ft).abs() <= 1e-4 * mean_fn,
+        "{ft_grains} vs {ft}"
+    );
 }
 
 #[test]

@@ -618,8 +618,9 @@ pub fn binned_force(samples: &[[f32; 3]], nbins: usize) -> Vec<(f64, f64)> {
 
 /// The plate figures of the runs that recorded the plate: `<prefix>_force_velocity.png`
 /// (binned `F^T_x` against `V_b`, one series per family and seed, with `gamma+-` in the
-/// legend) and `<prefix>_bottom_profile.png` (time-averaged `|F^N|` of each bottom grain
-/// against its x). Returns the `gamma+-` table as JSON and the figures with captions.
+/// legend), `<prefix>_bottom_profile.png` (time-averaged `|F^N|` of each bottom grain
+/// against its x) and `bottom_grains.csv` (per run and bottom grain: x, time-averaged normal
+/// and x tangential force, overlap, contact fraction). Returns the `gamma+-` table as JSON and the figures with captions.
 pub fn plate_outputs(
     results: &[RunResult],
     dir: &Path,
@@ -681,6 +682,32 @@ pub fn plate_outputs(
             ));
         }
     }
+    let mut csv = Vec::new();
+    for r in &with {
+        if let Some(pl) = &r.plate {
+            for g in &pl.bottom_grains {
+                let mut row = vec![r.label.clone(), r.gamma.to_string(), r.seed.to_string()];
+                row.extend(g.iter().map(|x| x.to_string()));
+                csv.push(row);
+            }
+        }
+    }
+    experiment::write_csv_atomic(
+        &dir.join("bottom_grains.csv"),
+        &[
+            "family",
+            "gamma",
+            "seed",
+            "grain_id",
+            "x_t0_m",
+            "mean_abs_normal_force_N",
+            "mean_tangential_force_x_N",
+            "mean_overlap_m",
+            "contact_fraction",
+        ],
+        &csv,
+    )
+    .map_err(|e| e.to_string())?;
     let a = format!("{prefix}_force_velocity.png");
     let b = format!("{prefix}_bottom_profile.png");
     save(&fv, dir, &a)?;

@@ -30,6 +30,10 @@ use serde::{Deserialize, Serialize};
 /// an older analysis are never reused.
 pub const RESULT_FORMAT: u32 = 2;
 
+/// Version of [`PlateStats`]; part of the key of the members with [`Probes::plate`] only, so
+/// that a change of the plate's record re-runs just those.
+pub const PLATE_FORMAT: u32 = 2;
+
 /// A result is *significant* when `|mean| > SIGNIFICANCE_K * se` and *consistent with zero*
 /// when `|mean| <= SIGNIFICANCE_K * se` (the "3 standard errors").
 pub const SIGNIFICANCE_K: f64 = 3.0;
@@ -108,9 +112,9 @@ pub struct PlateStats {
     /// `gamma- = |<F^T_x | V_b < 0>| / |<V_b | V_b < 0>|`, N s/m.
     pub gamma_minus: f64,
     /// Per grain that touched the plate: `[id, x at t0 (wrapped, m), time-averaged |F^N| (N),
-    /// time-averaged overlap (m), fraction of samples in contact]`; averages count the samples
-    /// without contact as zero.
-    pub bottom_grains: Vec<[f64; 5]>,
+    /// time-averaged F^T_x (N), time-averaged overlap (m), fraction of samples in contact]`;
+    /// averages count the samples without contact as zero.
+    pub bottom_grains: Vec<[f64; 6]>,
 }
 
 /// `gamma+-` of the Fig. 3 caption from `(F^T_x, V_b)` samples: the conditional mean force
@@ -248,8 +252,13 @@ impl DemRun {
         h.update(scene.to_toml().as_bytes());
         h.update(
             format!(
-                "{RESULT_FORMAT}|{timing:?}|{probes:?}|{}",
-                crate::experiment::crate_version()
+                "{RESULT_FORMAT}|{timing:?}|{probes:?}|{}{}",
+                crate::experiment::crate_version(),
+                if probes.plate {
+                    format!("|plate{PLATE_FORMAT}")
+                } else {
+                    String::new()
+                }
             )
             .as_bytes(),
         );
@@ -338,7 +347,7 @@ impl DemRun {
             ));
         }
         let mut plate_samples: Vec<[f32; 3]> = Vec::new();
-        let mut per_grain = vec![[0.0f64; 3]; if bottom.is_some() { n } else { 0 }];
+        let mut per_grain = vec![[0.0f64; 4]; if bottom.is_some() { n } else { 0 }];
         let x_start: Vec<f64> = sim.state.pos.iter().map(|p| p[0]).collect();
         let mut sample_index = 0u64;
         for _ in 0..n_blocks {
@@ -361,8 +370,9 @@ impl DemRun {
                         vb += sim.state.vel[k][0];
                         let e = &mut per_grain[k];
                         e[0] += c.normal[2].abs();
-                        e[1] += c.overlap;
-                        e[2] += 1.0;
+                        e[1] += c.tangential[0];
+                        e[2] += c.overlap;
+                        e[3] += 1.0;
                     }
                     plate_samples.push([ft as f32, vb as f32, fz as f32]);
                 } else {
@@ -438,7 +448,7 @@ impl DemRun {
             let bottom_grains = per_grain
                 .iter()
                 .enumerate()
-                .filter(|(_, e)| e[2] > 0.0)
+                .filter(|(_, e)| e[3] > 0.0)
                 .map(|(k, e)| {
                     [
                         sim.state.id[k] as f64,
@@ -446,6 +456,7 @@ impl DemRun {
                         e[0] / nsf,
                         e[1] / nsf,
                         e[2] / nsf,
+                        e[3] / nsf,
                     ]
                 })
                 .collect();
