@@ -84,8 +84,11 @@ fn sanitize(s: &str) -> String {
 /// Whether the LIGGGHTS binary can be started (`liggghts -h` prints its banner; it exits with
 /// status 1 after the help text, so the banner is what is checked).
 pub fn liggghts_available() -> bool {
+    // Run in the temporary directory: LIGGGHTS writes `log.liggghts` into its working
+    // directory even for `-h`.
     Command::new(BINARY)
         .arg("-h")
+        .current_dir(std::env::temp_dir())
         .output()
         .map(|o| String::from_utf8_lossy(&o.stdout).contains("LIGGGHTS"))
         .unwrap_or(false)
