@@ -76,7 +76,7 @@ fn run(dir: &Path) -> Result<PathBuf, String> {
         .filter(|p| p.join("summary.json").exists())
         .collect();
     entries.sort();
-    md.push_str("## Claims\n\n| claim | statement | verdict | checks | runs | wall s |\n|---|---|---|---|---|---|\n");
+    md.push_str("## Claims\n\n| claim | statement | verdict | checks | runs | sweep wall s |\n|---|---|---|---|---|---|\n");
     let mut details = String::new();
     for e in &entries {
         // only claim summaries (other binaries keep their own summary formats)
@@ -101,7 +101,11 @@ fn run(dir: &Path) -> Result<PathBuf, String> {
             s["verdict"].as_str().unwrap_or("?"),
             checks.len(),
             s["runs"],
-            s["wall_seconds"].as_f64().unwrap_or(f64::NAN)
+            // The sweep's own timing when it was computed in one go (reused runs cost nothing).
+            s["metrics"]["sweep_timing"]["wall_seconds"]
+                .as_f64()
+                .or(s["wall_seconds"].as_f64())
+                .unwrap_or(f64::NAN)
         );
         let _ = writeln!(details, "### {name}\n\nDetails, the numbers behind each check and what did not reproduce: [{name}/README.md]({name}/README.md).\n");
         for c in &checks {
