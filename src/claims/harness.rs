@@ -444,13 +444,13 @@ fn write_readme(dir: &Path, f: &Finish, verdict: Verdict, summary: &Summary) -> 
             c.name,
             c.verdict,
             c.value,
-            c.criterion.replace('|', "/")
+            c.criterion.replace('|', "\\|")
         ));
     }
     md.push_str(&format!(
-        "\n{} runs; Gamma grid {:?}; seeds {:?}; per run {} s transient, {} s measured in blocks of \
+        "\n{} runs; Gamma grid {:?}; seeds {:?}; per run {} s transient, {:.3} s measured in blocks of \
          {:.5} s; wall time of this invocation {:.0} s ({} runs run now, {} reused), {:.0} s of run \
-         time in all.\n\n",
+         time in all{}.\n\n",
         summary.runs,
         f.plan.gammas,
         f.plan.seeds,
@@ -460,7 +460,11 @@ fn write_readme(dir: &Path, f: &Finish, verdict: Verdict, summary: &Summary) -> 
         summary.wall_seconds,
         f.ran,
         f.reused,
-        summary.metrics["run_seconds_total"].as_f64().unwrap_or(f64::NAN)
+        summary.metrics["run_seconds_total"].as_f64().unwrap_or(f64::NAN),
+        match summary.metrics["sweep_timing"]["wall_seconds"].as_f64() {
+            Some(w) => format!("; the whole sweep, run in one invocation, took {w:.0} s wall"),
+            None => String::new(),
+        }
     ));
     for (file, caption) in &f.figures {
         md.push_str(&format!("![{caption}]({file})\n\n*{caption}*\n\n"));
