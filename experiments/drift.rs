@@ -5,7 +5,7 @@
 //! * `drift resume <checkpoint> [--steps N]`
 //! * `drift lammps <scene> [--out DIR] [--steps N] [--every K]`
 //! * `drift liggghts <scene> [--out DIR] [--steps N] [--every K]`
-//! * `drift crosscheck <scene> [--steps N] [--every K] [--out DIR] [--stats] [--stats-steps M]`
+//! * `drift crosscheck <scene> [--steps N] [--every K] [--out DIR] [--stats] [--stats-steps M] [--liggghts]`
 
 use clap::{Parser, Subcommand};
 use granular_drift::build::{scene_info, BuildOptions};
@@ -345,6 +345,11 @@ struct CrosscheckArgs {
     /// Number of blocks of the block-averaged standard errors.
     #[arg(long, default_value_t = 20)]
     blocks: usize,
+    /// With --stats, also run LIGGGHTS (Debian's `liggghts`) from the same state and report its
+    /// variance of Vx_cm and mean kinetic energy beside ours (reported, not bounded: its
+    /// friction cap and levers differ from LAMMPS's).
+    #[arg(long)]
+    liggghts: bool,
     /// Further one-ulp controls, each perturbing another grain (evenly spaced indices), to show
     /// the spread of the self-divergence horizon.
     #[arg(long, default_value_t = 8)]
@@ -539,7 +544,52 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
                 if r.agree { "yes" } else { "NO" }
             );
         }
+        let mut liggghts_json = serde_json::Value::Null;
+        if a.liggghts {
+            let t0 = std::time::Instant::now();
+            let lig = granular_drift::liggghts::samples(
+                &s,
+                &state,
+                &file,
+                n,
+                k,
+                &a.out.join("liggghts_stats"),
+            )?;
+            let t_lig = t0.elapsed().as_secs_f64();
+            if lig.step != ours.step {
+                return Err(RunError::Io {
+                    file: a.out.join("liggghts_stats").display().to_string(),
+                    message: format!(
+                        "LIGGGHTS dumped {} samples, ours {}: the sample steps differ",
+                        lig.step.len(),
+                        ours.step.len()
+                    ),
+                });
+            }
+            let lrows: Vec<xc::StatRow> = xc::compare_stats(&ours, &lig, a.blocks)
+                .into_iter()
+                .take(2)
+                .collect();
+            println!("LIGGGHTS (reported, not bounded):");
+            for r in &lrows {
+                println!(
+                    "{:<68} {:>24} {:>24} {:>8.2}%",
+                    format!("{} [{}]", r.name, r.unit),
+                    format!("{:.4e} ± {:.1e}", r.ours.mean, r.ours.stderr),
+                    format!("{:.4e} ± {:.1e}", r.lammps.mean, r.lammps.stderr),
+                    100.0 * r.relative_difference
+                );
+            }
+            liggghts_json = serde_json::json!({
+                "note": "column `lammps` of each row holds LIGGGHTS here; reported, not bounded \
+                         (LIGGGHTS's Coulomb cap and torque levers differ from LAMMPS's, DESIGN \
+                         section 4); `agree` uses the LAMMPS criterion for reference only",
+                "rows": lrows,
+                "liggghts_wall_seconds": t_lig,
+            });
+        }
         stats_json = serde_json::json!({
+            "liggghts": liggghts_json,
             "steps": n,
             "seconds": n as f64 * dt,
             "sample_every_steps": k,
@@ -614,7 +664,7 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
     granular_drift::run::write_atomic(&a.out.join("crosscheck.json"), json.as_bytes())?;
     plot_divergence(&traj, &own, dt, &a.out.join("position_diff.png"))?;
     if !a.keep_lammps {
-        for d in ["lammps_trajectory", "lammps_stats"] {
+        for d in ["lammps_trajectory", "lammps_stats", "liggghts_stats"] {
             let _ = std::fs::remove_dir_all(a.out.join(d));
         }
     }

@@ -269,6 +269,15 @@ pub fn deck_with(
         );
     }
     data.push_str("\nAtoms # sphere\n\n");
+    write_atoms_and_velocities(&mut data, state, rho);
+    Ok(Deck { input, data })
+}
+
+/// The `Atoms` lines (`id type diameter density x y z`, atom style sphere, type 1) and the
+/// `Velocities` section (`id vx vy vz wx wy wz`) of a data file, exact to the last digit
+/// ([`num`]); shared by the LAMMPS and LIGGGHTS decks. Appends to `data` after the `Atoms`
+/// header, which differs between the two codes.
+pub fn write_atoms_and_velocities(data: &mut String, state: &State, rho: f64) {
     for k in 0..state.len() {
         let p = state.pos[k];
         let _ = writeln!(
@@ -297,7 +306,6 @@ pub fn deck_with(
             num(w[2])
         );
     }
-    Ok(Deck { input, data })
 }
 
 fn sanitize(s: &str) -> String {

@@ -447,35 +447,7 @@ pub fn deck(
         );
     }
     data.push_str("\nAtoms\n\n");
-    let rho = scene.grains.density;
-    for k in 0..state.len() {
-        let p = state.pos[k];
-        let _ = writeln!(
-            data,
-            "{} 1 {} {} {} {} {}",
-            state.id[k],
-            num(2.0 * state.radius[k]),
-            num(rho),
-            num(p[0]),
-            num(p[1]),
-            num(p[2])
-        );
-    }
-    data.push_str("\nVelocities\n\n");
-    for k in 0..state.len() {
-        let (v, w) = (state.vel[k], state.omega[k]);
-        let _ = writeln!(
-            data,
-            "{} {} {} {} {} {} {}",
-            state.id[k],
-            num(v[0]),
-            num(v[1]),
-            num(v[2]),
-            num(w[0]),
-            num(w[1]),
-            num(w[2])
-        );
-    }
+    crate::lammps::write_atoms_and_velocities(&mut data, state, scene.grains.density);
     Ok(LiggghtsDeck {
         input,
         data,
@@ -518,4 +490,52 @@ pub fn run_liggghts(dir: &Path) -> Result<(), crate::error::RunError> {
         });
     }
     Ok(())
+}
+
+/// Run LIGGGHTS from `state` for `steps` in `work` and read, every `every` steps of its dump,
+/// the centre-of-mass x velocity `sum m v_x / sum m` and the translational kinetic energy
+/// `sum m v^2 / 2` (J), with `m = 4/3 pi R^3 rho` from the dumped radii and the scene's
+/// density. The other columns of [`crate::crosscheck::Samples`] stay empty: this comparison is
+/// statistical and reported, not bounded (LIGGGHTS's Coulomb cap and levers differ from
+/// LAMMPS's, DESIGN section 4).
+pub fn samples(
+    scene: &Scene,
+    state: &State,
+    file: &str,
+    steps: u64,
+    every: u64,
+    work: &Path,
+) -> Result<crate::crosscheck::Samples, crate::error::RunError> {
+    let every = every.max(1);
+    let d = deck(scene, state, file, &LiggghtsOptions { steps, every })?;
+    write_deck(&d, work)?;
+    run_liggghts(work)?;
+    let path = work.join(DUMP_FILE);
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| crate::error::RunError::io(&path, e))?;
+    let bad = |m: String| crate::error::RunError::Io {
+        file: path.display().to_string(),
+        message: m,
+    };
+    let frames = crate::lammps::read_dump(&text).map_err(bad)?;
+    let rho = scene.grains.density;
+    let mut out = crate::crosscheck::Samples::default();
+    for f in frames.iter().filter(|f| f.step > 0) {
+        let (mut m_sum, mut px, mut ke) = (0.0, 0.0, 0.0);
+        for (id, row) in &f.rows {
+            // columns after id: radius xu yu zu vx vy vz omegax omegay omegaz
+            if row.len() < 7 {
+                return Err(bad(format!("step {}: grain {id} has {} columns, expected 10", f.step, row.len())));
+            }
+            let m = 4.0 / 3.0 * std::f64::consts::PI * row[0].powi(3) * rho;
+            let v = [row[4], row[5], row[6]];
+            m_sum += m;
+            px += m * v[0];
+            ke += 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        }
+        out.step.push(f.step);
+        out.vx_cm.push(px / m_sum);
+        out.kinetic_energy.push(ke);
+    }
+    Ok(out)
 }
