@@ -511,8 +511,7 @@ pub fn samples(
     write_deck(&d, work)?;
     run_liggghts(work)?;
     let path = work.join(DUMP_FILE);
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| crate::error::RunError::io(&path, e))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| crate::error::RunError::io(&path, e))?;
     let bad = |m: String| crate::error::RunError::Io {
         file: path.display().to_string(),
         message: m,
@@ -525,7 +524,11 @@ pub fn samples(
         for (id, row) in &f.rows {
             // columns after id: radius xu yu zu vx vy vz omegax omegay omegaz
             if row.len() < 7 {
-                return Err(bad(format!("step {}: grain {id} has {} columns, expected 10", f.step, row.len())));
+                return Err(bad(format!(
+                    "step {}: grain {id} has {} columns, expected 10",
+                    f.step,
+                    row.len()
+                )));
             }
             let m = 4.0 / 3.0 * std::f64::consts::PI * row[0].powi(3) * rho;
             let v = [row[4], row[5], row[6]];
