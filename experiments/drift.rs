@@ -381,14 +381,8 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
                 .into(),
         });
     }
-    let s = load_scene(&a.scene)?;
-    let opts = BuildOptions {
-        threads: 1,
-        force: a.force,
-        base_dir: a.scene.parent().map(|p| p.to_path_buf()),
-    };
     eprintln!("building {file} ...");
-    let sim = granular_drift::build::build(&s, &file, &opts)?;
+    let (s, sim) = granular_drift::build::build_file(&a.scene, &file, a.force)?;
     let state = sim.state.clone();
     drop(sim);
     std::fs::create_dir_all(&a.out).map_err(|e| RunError::io(&a.out, e))?;

@@ -740,6 +740,20 @@ pub fn build(scene: &Scene, file: &str, opts: &BuildOptions) -> Result<Simulatio
     Simulation::new(st, cfg)
 }
 
+/// Load and validate the scene file at `path` and build it on one thread, with its relative
+/// paths taken from the file's directory: the set-up every deck writer and cross-check shares
+/// (`file` names the scene in errors and decks).
+pub fn build_file(path: &Path, file: &str, force: bool) -> Result<(Scene, Simulation), RunError> {
+    let scene = crate::run::load_scene(path)?;
+    let opts = BuildOptions {
+        threads: 1,
+        force,
+        base_dir: path.parent().map(|p| p.to_path_buf()),
+    };
+    let sim = build(&scene, file, &opts)?;
+    Ok((scene, sim))
+}
+
 /// Refuse a time step above the stability estimate unless forced.
 pub fn check_dt(scene: &Scene, file: &str, radii: &[f64], force: bool) -> Result<(), SceneError> {
     if radii.is_empty() {

@@ -84,13 +84,7 @@ pub fn scene_deck(
     every: u64,
     force: bool,
 ) -> Result<(Deck, usize), crate::error::RunError> {
-    let s = crate::run::load_scene(path)?;
-    let opts = crate::build::BuildOptions {
-        threads: 1,
-        force,
-        base_dir: path.parent().map(|p| p.to_path_buf()),
-    };
-    let sim = crate::build::build(&s, file, &opts)?;
+    let (s, sim) = crate::build::build_file(path, file, force)?;
     let d = deck(
         &s,
         &sim.state,
