@@ -193,7 +193,7 @@ fn main() {
         // Fig. 2b: <Vx_cm> and sigma^2(Vx_cm) against Gamma, error bars = spread over packings.
         let mut sorted: Vec<_> = pts.iter().collect();
         sorted.sort_by(|a, b| a.gamma.total_cmp(&b.gamma));
-        let mean = Figure::new(
+        let mut mean = Figure::new(
             "<Vx_cm> over packings (bars: std)",
             "Gamma",
             "<Vx_cm> (mm/s)",
@@ -210,7 +210,6 @@ fn main() {
             "single packings",
             results.iter().map(|r| (r.gamma, r.vx_mean * 1e3)).collect(),
         ));
-        let mut mean = mean;
         mean.h_lines.push(0.0);
         let var = Figure::new(
             "sigma^2(Vx_cm) over packings (bars: std)",

@@ -115,8 +115,7 @@ pub fn variance_set_by_driving(points: &[Point]) -> Check {
 /// Value: the largest `|mean| / se`.
 pub fn drift_vanishes_when_fluidized(runs: &[RunResult]) -> Check {
     let sel: Vec<&RunResult> = runs.iter().filter(|r| r.gamma > FLUID_GAMMA_MIN).collect();
-    let z = |r: &RunResult| r.vx_mean.abs() / r.vx_se;
-    let zmax = sel.iter().map(|r| z(r)).fold(f64::NAN, f64::max);
+    let zmax = sel.iter().map(|r| r.z()).fold(f64::NAN, f64::max);
     let verdict = if sel.is_empty() {
         Verdict::Inconclusive
     } else {
@@ -135,7 +134,7 @@ pub fn drift_vanishes_when_fluidized(runs: &[RunResult]) -> Check {
         verdict,
         value: zmax,
         details: json!({"runs": sel.iter().map(|r| json!({"gamma": r.gamma, "seed": r.seed,
-            "mean": r.vx_mean, "se": r.vx_se, "z": z(r)})).collect::<Vec<_>>()}),
+            "mean": r.vx_mean, "se": r.vx_se, "z": r.z()})).collect::<Vec<_>>()}),
     }
 }
 
@@ -174,9 +173,6 @@ pub fn sizes() -> super::harness::Sizes {
 /// Fraction of the runs with `Gamma <= DRIFT_GAMMA_MAX` whose own drift is significant.
 pub fn drifting_fraction(runs: &[RunResult]) -> f64 {
     let sel: Vec<&RunResult> = runs.iter().filter(|r| r.gamma <= DRIFT_GAMMA_MAX).collect();
-    let sig = sel
-        .iter()
-        .filter(|r| r.vx_mean.abs() > SIGNIFICANCE_K * r.vx_se)
-        .count();
+    let sig = sel.iter().filter(|r| r.drifts()).count();
     sig as f64 / sel.len() as f64
 }

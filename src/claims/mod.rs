@@ -179,6 +179,18 @@ pub struct RunResult {
     pub wall_seconds: f64,
 }
 
+impl RunResult {
+    /// `|<V_x^CM>| / se` of this run alone (its block error).
+    pub fn z(&self) -> f64 {
+        self.vx_mean.abs() / self.vx_se
+    }
+
+    /// The run drifts on its own: `|<V_x^CM>| > SIGNIFICANCE_K * se`.
+    pub fn drifts(&self) -> bool {
+        self.z() > SIGNIFICANCE_K
+    }
+}
+
 /// Set the vibration of every vibrating wall to `gamma` (amplitude from `Gamma`).
 pub fn set_gamma(scene: &mut Scene, gamma: f64) {
     for w in &mut scene.walls {
@@ -569,13 +581,10 @@ impl Point {
             } else {
                 f64::NAN
             },
-            runs_significant: runs
-                .iter()
-                .filter(|r| r.vx_mean.abs() > SIGNIFICANCE_K * r.vx_se)
-                .count(),
+            runs_significant: runs.iter().filter(|r| r.drifts()).count(),
             runs_significant_positive: runs
                 .iter()
-                .filter(|r| r.vx_mean > SIGNIFICANCE_K * r.vx_se)
+                .filter(|r| r.drifts() && r.vx_mean > 0.0)
                 .count(),
             run_means: means,
             run_se: ses,
