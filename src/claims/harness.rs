@@ -519,15 +519,6 @@ fn sweep_timing(args: &SweepArgs, f: &Finish) -> serde_json::Value {
     if m["sweep_timing"]["plan"] == plan {
         return m["sweep_timing"].clone();
     }
-    // A summary written before `sweep_timing` existed: its own invocation ran everything.
-    let same_plan = m["gammas"] == plan["gammas"]
-        && old["seeds"] == plan["seeds"]
-        && m["timing"] == plan["timing"];
-    if same_plan && m["runs_this_invocation"] == old["runs"] {
-        return json!({"plan": plan, "wall_seconds": old["wall_seconds"], "cpu_seconds": null,
-            "runs": old["runs"],
-            "note": "carried over from the summary of the invocation that ran the sweep"});
-    }
     serde_json::Value::Null
 }
 
