@@ -38,16 +38,17 @@
 //! single thread (runs execute two at a time on a pool of `--threads` threads).
 
 use clap::Parser;
-use granular_drift::analysis::{block_average, mean, Estimate};
 use granular_drift::build::{build, BuildOptions};
-use granular_drift::contact::Coeffs;
 use granular_drift::engine::{SimConfig, Simulation};
-use granular_drift::neighbor::BoxGeom;
-use granular_drift::plot::{palette, save_panels_png, Figure, Series};
-use granular_drift::run::{load_scene, write_atomic};
+use granular_drift::model::contact::Coeffs;
+use granular_drift::model::neighbor::BoxGeom;
+use granular_drift::model::state::State;
+use granular_drift::model::walls::{Motion, Wall};
+use granular_drift::run::write_atomic;
+use granular_drift::scene::load_scene;
 use granular_drift::scene::{rayleigh_time, Scene};
-use granular_drift::state::State;
-use granular_drift::walls::{Motion, Wall};
+use granular_drift::util::plot::{palette, save_panels_png, Figure, Series};
+use granular_drift::util::stats::{block_average, mean, Estimate};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -252,7 +253,7 @@ fn stat_scene(base: &Scene, v: Variant, dt: f64, seed: u64) -> Scene {
     s.run.seed = seed;
     s.output = Default::default();
     for c in s.contacts.values_mut() {
-        let k = scale_law(Coeffs::from(*c), v.young_factor, true);
+        let k = scale_law(*c, v.young_factor, true);
         c.kn = k.kn;
         c.kt = k.kt;
         c.gamma_n = k.gamma_n;
@@ -290,8 +291,8 @@ fn stat_run(
     let (mut vx, mut ke) = (Vec::new(), Vec::new());
     for _ in 0..samples {
         sim.run(every).map_err(|e| format!("{}: {e}", v.key()))?;
-        vx.push(granular_drift::probe::centre_of_mass(&sim).1[0]);
-        ke.push(granular_drift::probe::kinetic_energy(&sim));
+        vx.push(granular_drift::observe::centre_of_mass(&sim).1[0]);
+        ke.push(granular_drift::observe::kinetic_energy(&sim));
     }
     let wall = t0.elapsed().as_secs_f64();
     let steps = warm_steps + samples * every;
@@ -326,7 +327,7 @@ fn combine(runs: &[&StatRun], f: fn(&StatRun) -> Estimate) -> Estimate {
         .sqrt()
         / n;
     let se_seeds = if runs.len() >= 2 {
-        granular_drift::analysis::std_error(&means)
+        granular_drift::util::stats::std_error(&means)
     } else {
         0.0
     };
@@ -413,7 +414,7 @@ fn real_main(cli: &Cli) -> Result<(), String> {
         }
     };
     let t_ray1 = rayleigh_time(T_RAY_RADIUS, rho, y1, nu);
-    let plate1 = Coeffs::from(base.contacts["plate"]);
+    let plate1 = base.contacts["plate"];
 
     // the two series; the paper's point (x1, 0.2) belongs to both
     let mut variants: Vec<Variant> = DT_RATIOS
@@ -536,10 +537,9 @@ fn real_main(cli: &Cli) -> Result<(), String> {
         }
     }
     let cost_of = |v: &Variant| -> f64 {
-        finals
-            .iter()
-            .position(|f| f.0 == *v)
-            .map_or(f64::NAN, |k| granular_drift::analysis::median(&timings[k]))
+        finals.iter().position(|f| f.0 == *v).map_or(f64::NAN, |k| {
+            granular_drift::util::stats::median(&timings[k])
+        })
     };
     let of = |v: &Variant| -> Vec<&StatRun> { runs.iter().filter(|r| r.variant == *v).collect() };
     let est = |v: &Variant| {

@@ -10,8 +10,9 @@
 
 use clap::Parser;
 use granular_drift::build::{build, BuildOptions};
-use granular_drift::probe::TimeSeries;
-use granular_drift::run::{load_scene, write_atomic};
+use granular_drift::observe::TimeSeries;
+use granular_drift::run::write_atomic;
+use granular_drift::scene::load_scene;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -6,10 +6,11 @@
 //! time gives steps/s. The target of the issue is `>= 5e7` Euler–Maruyama steps/s per thread.
 
 use clap::Parser;
-use granular_drift::experiment::{write_json_atomic, Verdict};
 use granular_drift::ratchet::{
     run_euler, run_euler_events, run_exact, Model, ModelParams, RunParams,
 };
+use granular_drift::study::experiment::Verdict;
+use granular_drift::util::fs::write_json_atomic;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -133,7 +134,7 @@ fn main() {
         "euler_worst_steps_per_second": em_worst,
         "target_met": verdict == Verdict::Reproduced,
         "entries": entries,
-        "version": granular_drift::experiment::crate_version(),
+        "version": granular_drift::study::experiment::crate_version(),
         "checksum_ignore": sink,
     });
     if let Err(e) = write_json_atomic(&args.out, &doc) {

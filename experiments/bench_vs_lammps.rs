@@ -3,7 +3,7 @@
 //!
 //! **Engine against LAMMPS.** For quasi2d_random and cubic3d the parent builds the scene once
 //! (pour and settle, as `drift lammps` does), writes the LAMMPS deck of the settled state with
-//! the shared deck writer ([`granular_drift::lammps::deck`]) and the same state as a CSV file
+//! the shared deck writer ([`granular_drift::interop::lammps::deck`]) and the same state as a CSV file
 //! (every number printed so that it reads back to the same bits). Then it runs, alternately,
 //! ours, LAMMPS, ours, LAMMPS, ... each in its own process for the same number of steps:
 //! - ours: a child process of this binary reads the scene with `builder = "csv"` on that file,
@@ -27,10 +27,11 @@
 
 use clap::Parser;
 use granular_drift::build::{build, BuildOptions};
-use granular_drift::lammps::{deck, DeckOptions};
-use granular_drift::run::{load_scene, write_atomic};
+use granular_drift::interop::lammps::{deck, DeckOptions};
+use granular_drift::model::state::State;
+use granular_drift::run::write_atomic;
+use granular_drift::scene::load_scene;
 use granular_drift::scene::{ParticlesSpec, Scene};
-use granular_drift::state::State;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -529,7 +530,7 @@ fn real_main(cli: &Cli) -> Result<(), String> {
     if cli.ensemble < 2 {
         return Err(format!("--ensemble = {}: must be >= 2", cli.ensemble));
     }
-    if !granular_drift::crosscheck::lammps_available() {
+    if !granular_drift::interop::crosscheck::lammps_available() {
         return Err(
             "cannot start LAMMPS (`lmp -h` failed); install Debian's lammps package".into(),
         );

@@ -9,9 +9,9 @@
 //! fig2b.png).
 
 use clap::Parser;
-use granular_drift::claims::harness::{self, Finish, Outcome, SweepArgs};
-use granular_drift::claims::{fluid, points, Probes, RunResult};
-use granular_drift::plot::{save_panels_png, Figure, Series};
+use granular_drift::study::claims::harness::{self, Finish, Outcome, SweepArgs};
+use granular_drift::study::claims::{fluid, points, Probes, RunResult};
+use granular_drift::util::plot::{save_panels_png, Figure, Series};
 use std::process::exit;
 use std::time::Instant;
 
@@ -88,7 +88,7 @@ fn main() {
     let probes = |g: f64| Probes {
         grains: true,
         trace_every: Some(fluid::TRACE_SECONDS),
-        plate: g == granular_drift::claims::ordered::PLATE_GAMMA,
+        plate: g == granular_drift::study::claims::ordered::PLATE_GAMMA,
     };
     let members = harness::members(&scenes, &plan, probes).unwrap_or_else(|e| fail(e));
     eprintln!(
@@ -142,7 +142,7 @@ fn main() {
                 }
             }
         }
-        granular_drift::experiment::write_csv_atomic(
+        granular_drift::util::fs::write_csv_atomic(
             &dir.join("grains.csv"),
             &[
                 "gamma",

@@ -10,8 +10,8 @@
 //! them.
 
 use clap::Parser;
-use granular_drift::claims::harness::{self, Finish, SweepArgs};
-use granular_drift::claims::ordered;
+use granular_drift::study::claims::harness::{self, Finish, SweepArgs};
+use granular_drift::study::claims::ordered;
 use std::process::exit;
 use std::time::Instant;
 

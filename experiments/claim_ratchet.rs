@@ -4,17 +4,17 @@
 //! drift.csv, points.csv, README.md, *.png}`.
 
 use clap::Parser;
-use granular_drift::experiment::{
-    crate_version, hash_bytes, print_verdict_table, write_atomic, write_csv_atomic,
-    write_json_atomic, Summary, Verdict,
-};
-use granular_drift::plot::{palette, save_panels_png, save_png, Figure, Series};
 use granular_drift::ratchet::claims::{evaluate, Criteria};
 use granular_drift::ratchet::integrate::PCG_STATE_MIX;
 use granular_drift::ratchet::sweep::{
     integrate, job_count, point_params, resolve_integrator, run_sweep, ClaimFile,
 };
 use granular_drift::ratchet::{IntegratorKind, Model, PointResult, RunParams};
+use granular_drift::study::experiment::{
+    crate_version, hash_bytes, print_verdict_table, Summary, Verdict,
+};
+use granular_drift::util::fs::{write_atomic, write_csv_atomic, write_json_atomic};
+use granular_drift::util::plot::{palette, save_panels_png, save_png, Figure, Series};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Instant;

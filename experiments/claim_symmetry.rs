@@ -8,8 +8,8 @@
 //! points.csv, runs.csv, fig2c.png, fig2d.png). The runs are shared with `claim_mirror`.
 
 use clap::Parser;
-use granular_drift::claims::harness::{self, Finish, SweepArgs};
-use granular_drift::claims::ordered;
+use granular_drift::study::claims::harness::{self, Finish, SweepArgs};
+use granular_drift::study::claims::ordered;
 use std::process::exit;
 use std::time::Instant;
 

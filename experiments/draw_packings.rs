@@ -9,10 +9,11 @@
 //! empty after settling, a grain counting as on a site within [`ON_SITE_TOLERANCE`] radii).
 
 use granular_drift::build::{initial_state, BuildOptions};
-use granular_drift::packing::{Lattice, LatticeSpec, Layout, Site};
-use granular_drift::plot::{palette, save_panels_png, Figure, Series};
+use granular_drift::model::lattice::{Lattice, Layout, Site};
+use granular_drift::model::state::State;
+use granular_drift::scene::lattice::LatticeSpec;
 use granular_drift::scene::Scene;
-use granular_drift::state::State;
+use granular_drift::util::plot::{palette, save_panels_png, Figure, Series};
 use std::path::{Path, PathBuf};
 
 /// A grain is on a site when its centre is within this many radii of it (x modulo the period).

@@ -9,8 +9,9 @@
 
 use clap::{Parser, Subcommand};
 use granular_drift::build::{scene_info, BuildOptions};
-use granular_drift::error::RunError;
-use granular_drift::run::{install_ctrlc, load_scene, RunOptions, Runner};
+use granular_drift::run::{install_ctrlc, RunOptions, Runner};
+use granular_drift::scene::load_scene;
+use granular_drift::util::error::RunError;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -181,7 +182,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
                 );
             }
             if s.run.dt > i.dt_stability {
-                return Err(granular_drift::error::SceneError::invalid(
+                return Err(granular_drift::util::error::SceneError::invalid(
                     &scene.display().to_string(),
                     "run.dt",
                     s.run.dt,
@@ -208,7 +209,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             }
             if let Some(t) = time {
                 if !(t >= 0.0 && t.is_finite()) {
-                    return Err(granular_drift::error::SceneError::invalid(
+                    return Err(granular_drift::util::error::SceneError::invalid(
                         &file,
                         "--time",
                         t,
@@ -258,7 +259,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
         } => {
             let file = scene.display().to_string();
             let (d, grains) =
-                granular_drift::lammps::scene_deck(&scene, &file, steps, every, force)?;
+                granular_drift::interop::lammps::scene_deck(&scene, &file, steps, every, force)?;
             std::fs::create_dir_all(&out).map_err(|e| RunError::io(&out, e))?;
             granular_drift::run::write_atomic(&out.join("in.lammps"), d.input.as_bytes())?;
             granular_drift::run::write_atomic(&out.join("data.lmp"), d.data.as_bytes())?;
@@ -277,14 +278,14 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
         } => {
             let file = scene.display().to_string();
             let (d, grains) =
-                granular_drift::liggghts::scene_deck(&scene, &file, steps, every, force)?;
-            granular_drift::liggghts::write_deck(&d, &out)?;
+                granular_drift::interop::liggghts::scene_deck(&scene, &file, steps, every, force)?;
+            granular_drift::interop::liggghts::write_deck(&d, &out)?;
             let meshes: Vec<&str> = d.meshes.iter().map(|m| m.0.as_str()).collect();
             println!(
                 "wrote {}/{} and {}{}{} ({grains} grains)",
                 out.display(),
-                granular_drift::liggghts::INPUT_FILE,
-                granular_drift::liggghts::DATA_FILE,
+                granular_drift::interop::liggghts::INPUT_FILE,
+                granular_drift::interop::liggghts::DATA_FILE,
                 if meshes.is_empty() { "" } else { ", " },
                 meshes.join(", ")
             );
@@ -365,8 +366,8 @@ struct CrosscheckArgs {
 
 /// `drift crosscheck`.
 fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
-    use granular_drift::crosscheck as xc;
-    use granular_drift::error::SceneError;
+    use granular_drift::interop::crosscheck as xc;
+    use granular_drift::util::error::SceneError;
     let file = a.scene.display().to_string();
     if a.every == 0 {
         return Err(SceneError::invalid(&file, "--every", 0, "must be >= 1 step").into());
@@ -541,7 +542,7 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
         let mut liggghts_json = serde_json::Value::Null;
         if a.liggghts {
             let t0 = std::time::Instant::now();
-            let lig = granular_drift::liggghts::samples(
+            let lig = granular_drift::interop::liggghts::samples(
                 &s,
                 &state,
                 &file,
@@ -649,7 +650,7 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
         "position_diff_series_columns": ["step", "ours_vs_lammps_m", "ours_vs_ours_1ulp_m"],
         "position_diff_series": series,
         "statistics": stats_json,
-        "lammps": "Debian lmp (GRANULAR package); deck from granular_drift::lammps",
+        "lammps": "Debian lmp (GRANULAR package); deck from granular_drift::interop::lammps",
     });
     let json = serde_json::to_string_pretty(&doc).map_err(|e| RunError::Io {
         file: "crosscheck.json".into(),
@@ -670,12 +671,12 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
 }
 
 fn plot_divergence(
-    traj: &granular_drift::crosscheck::TrajectoryCheck,
-    own: &granular_drift::crosscheck::SelfDivergence,
+    traj: &granular_drift::interop::crosscheck::TrajectoryCheck,
+    own: &granular_drift::interop::crosscheck::SelfDivergence,
     dt: f64,
     path: &std::path::Path,
 ) -> Result<(), RunError> {
-    use granular_drift::plot::{palette, save_png, Figure, Series};
+    use granular_drift::util::plot::{palette, save_png, Figure, Series};
     let pts = |s: &[(u64, f64)]| -> Vec<(f64, f64)> {
         s.iter()
             .filter(|p| p.1 > 0.0)

@@ -30,7 +30,7 @@ const PROJECT_ASSUMPTIONS: &[&str] = &[
     "The quasi-2D side walls are frictionless (kt = gamma_t = mu = 0) with the grain-plate normal law, as the supplement says.",
     "Cubic 3D cell: Gamma = 10.5, the value of the supplement's cubic trajectories (the main text does not fix it).",
     "Ordered quasi-2D packings: the vacancy layouts FC, SD, BL, BR, TL, TR were designed from the paper's text and captions (its Fig. 1 images are not available to us); see packings/README.md.",
-    "DEM claims: a point's standard error is the larger of the spread over realizations / sqrt(n) and the pooled 1 s block errors; significance is |mean| > 3 se; every threshold is a named constant in src/claims/.",
+    "DEM claims: a point's standard error is the larger of the spread over realizations / sqrt(n) and the pooled 1 s block errors; significance is |mean| > 3 se; every threshold is a named constant in src/study/claims/.",
     "Softened moduli (the paper's choice) are kept in every claim; accuracy_cost/ shows that at Gamma = 1.5 they change Var Vx_cm and the mean kinetic energy far beyond noise against real steel, which the paper assumes does not matter.",
     "Neighbour-list skin 0.4 R_min by default: a numerical choice that affects rebuild timing (and hence rounding), not the physics.",
 ];

@@ -9,13 +9,14 @@
 //! largest step whose error and the errors of all smaller steps tried are `<= 1 %`.
 
 use clap::Parser;
-use granular_drift::experiment::{crate_version, write_csv_atomic, write_json_atomic};
-use granular_drift::plot::{palette, save_png, Figure, Series};
 use granular_drift::ratchet::observe::run_stats;
 use granular_drift::ratchet::sweep::ClaimFile;
 use granular_drift::ratchet::{
     run_euler, run_euler_events, run_exact, Model, ModelParams, RunParams,
 };
+use granular_drift::study::experiment::crate_version;
+use granular_drift::util::fs::{write_csv_atomic, write_json_atomic};
+use granular_drift::util::plot::{palette, save_png, Figure, Series};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -1,28 +1,55 @@
 //! granular-drift: reproduction of Plati & Puglisi, *Collective drifts in vibrated granular
 //! packings: the interplay of friction and structure*.
+//!
+//! # Map of the crate
+//!
+//! The modules form layers; a module imports only from the layers below it and never from a
+//! sibling of its own layer (`tests/architecture.rs` fails on any other import):
+//!
+//! | layer | module | what it holds |
+//! |---|---|---|
+//! | 0 | [`util`] | durable atomic files, statistics, spectra, plotting, error types |
+//! | 1 | [`model`] | particle state, contact laws, walls, neighbour list, lattice geometry |
+//! | 2 | [`engine`] | the stepper (LAMMPS `nve/sphere` order), pair and wall passes, snapshots |
+//! | 3 | [`scene`] | the TOML scene format, its validation, the lattice and start checks |
+//! | 4 | [`build`] | scene to simulation: pour, settle, lattices, CSV, dt checks |
+//! | 5 | [`observe`] | observables and probes, each computed only when asked for |
+//! | 6 | [`run`], [`interop`] | one scene run with outputs and checkpoints; LAMMPS / LIGGGHTS decks and the cross-check |
+//! | 7 | [`study`] | verdicts, sweeps, the claim harness and the claims |
+//! | 8 | [`ratchet`] | the stick-slip ratchet model (independent of the DEM) |
+//!
+//! The binaries of `experiments/` sit on top: they parse the command line, call the library and
+//! set the exit code.
+//!
+//! # Claims
+//!
+//! | claim (paper) | binary | decision rules | test | figures |
+//! |---|---|---|---|---|
+//! | FC/SD never drift, asymmetric layouts do (Fig. 2c) | `claim_symmetry` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_symmetry/fig2c.png`, `fig2d.png` |
+//! | z-mirror reverses the drift; x-reflection; sign changes with Gamma (Fig. 2c-d) | `claim_mirror` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_mirror/fig2c.png`, `fig2d.png`, `fig3_*.png` |
+//! | random packings: coherent drift, variance set by the driving, no drift once fluidized (Fig. 2a-b) | `claim_fluidization` | [`study::claims::fluid`] | `tests/claims_dem.rs` | `report/claim_fluidization/fig2a.png`, `fig2b.png` |
+//! | the stick-slip ratchet model (SM Fig. 4) | `claim_ratchet` | [`ratchet::claims`] | `tests/ratchet_claims.rs` | `report/claim_ratchet/*.png` |
 
 // Index loops over the three axes read like the formulas they implement.
 #![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 // `!(x > 0.0)` is the NaN-rejecting form of a range check, used on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod analysis;
-pub mod build;
-pub mod claims;
-pub mod contact;
-pub mod crosscheck;
+pub mod util;
+
+pub mod model;
+
 pub mod engine;
-pub mod error;
-pub mod experiment;
-pub mod lammps;
-pub mod liggghts;
-pub mod neighbor;
-pub mod packing;
-pub mod plot;
-pub mod probe;
-pub mod ratchet;
-pub mod run;
+
 pub mod scene;
-pub mod state;
-pub mod sweep;
-pub mod walls;
+
+pub mod build;
+
+pub mod observe;
+
+pub mod interop;
+pub mod run;
+
+pub mod study;
+
+pub mod ratchet;

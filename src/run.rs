@@ -11,9 +11,9 @@
 
 use crate::build::{build, sim_config, BuildOptions};
 use crate::engine::{EngineSnapshot, Simulation};
-use crate::error::{RunError, SceneError};
-use crate::probe::TimeSeries;
+use crate::observe::TimeSeries;
 use crate::scene::{steps_in, Scene};
+use crate::util::error::RunError;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
@@ -78,15 +78,9 @@ pub struct RunSummary {
     pub final_state_digest: String,
 }
 
-/// Write `bytes` to `path` atomically: temporary file in the same directory, fsync, rename.
+/// Write `bytes` to `path` atomically ([`crate::util::fs::write_atomic`]), as a [`RunError`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
-    let tmp = path.with_extension("tmp");
-    {
-        let mut f = File::create(&tmp).map_err(|e| RunError::io(&tmp, e))?;
-        f.write_all(bytes).map_err(|e| RunError::io(&tmp, e))?;
-        f.sync_all().map_err(|e| RunError::io(&tmp, e))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| RunError::io(path, e))
+    crate::util::fs::write_atomic(path, bytes).map_err(|e| RunError::io(path, e))
 }
 
 struct Outputs {
@@ -445,11 +439,4 @@ impl Runner {
         write_atomic(&self.opts.out_dir.join("meta.json"), json.as_bytes())?;
         Ok(summary)
     }
-}
-
-/// Load and validate a scene file.
-pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let s = Scene::from_file(path)?;
-    s.validate(&path.display().to_string())?;
-    Ok(s)
 }

@@ -2,12 +2,12 @@
 //! rule returns each of its verdicts on synthetic inputs, a tiny real sweep of each claim is
 //! snapshotted, and the sweep's results do not depend on the thread count and resume.
 
-use granular_drift::claims::{
+use granular_drift::scene::{ParticlesSpec, Scene};
+use granular_drift::study::claims::{
     fluid, harness, ordered, points, DemRun, GrainStats, Point, Probes, RunResult, Timing,
 };
-use granular_drift::experiment::{Check, Verdict};
-use granular_drift::scene::{ParticlesSpec, Scene};
-use granular_drift::sweep::{run_members, Shard, SweepOptions};
+use granular_drift::study::experiment::{Check, Verdict};
+use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use std::path::{Path, PathBuf};
 
 use Verdict::{Inconclusive, NotReproduced, Reproduced};
@@ -293,8 +293,8 @@ fn scenes_dir() -> PathBuf {
 
 /// A scene from `experiments/scenes` with a short settling time (tiny sweeps only).
 fn quick_scene(name: &str, settle: f64) -> Scene {
-    let mut s =
-        granular_drift::run::load_scene(&scenes_dir().join(format!("{name}.toml"))).expect("scene");
+    let mut s = granular_drift::scene::load_scene(&scenes_dir().join(format!("{name}.toml")))
+        .expect("scene");
     match &mut s.particles {
         ParticlesSpec::Hexagonal { settle_time, .. }
         | ParticlesSpec::Poured { settle_time, .. } => *settle_time = settle,
@@ -550,12 +550,14 @@ fn gammas_pm_follow_the_papers_definition() {
         .iter()
         .map(|&v| [if v > 0.0 { -2.0 * v } else { -0.5 * v }, v, 1.0])
         .collect();
-    let (gp, gm) = granular_drift::claims::gammas_pm(&samples);
+    let (gp, gm) = granular_drift::study::claims::gammas_pm(&samples);
     assert!(
         (gp - 2.0).abs() < 1e-12 && (gm - 0.5).abs() < 1e-12,
         "{gp} {gm}"
     );
-    assert!(granular_drift::claims::gammas_pm(&samples[..2]).1.is_nan());
+    assert!(granular_drift::study::claims::gammas_pm(&samples[..2])
+        .1
+        .is_nan());
 }
 
 #[test]

@@ -4,7 +4,8 @@
 //! time, and keeps the last good checkpoint.
 
 use granular_drift::build::BuildOptions;
-use granular_drift::run::{load_scene, RunOptions, Runner};
+use granular_drift::run::{RunOptions, Runner};
+use granular_drift::scene::load_scene;
 use granular_drift::scene::{Duration, Scene};
 use std::path::{Path, PathBuf};
 use std::process::Command;

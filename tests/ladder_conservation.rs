@@ -10,8 +10,8 @@ mod common;
 use common::*;
 use granular_drift::build;
 use granular_drift::engine::Simulation;
-use granular_drift::probe::{kinetic_energy, normal_elastic_energy};
-use granular_drift::state::State;
+use granular_drift::model::state::State;
+use granular_drift::observe::{kinetic_energy, normal_elastic_energy};
 
 /// The gas of the energy and momentum tests: 240 grains (radii 1.5/2/2.5 mm) in the periodic
 /// cube of side 31.25 mm, packing fraction 0.296, velocity components uniform in

@@ -4,9 +4,9 @@
 mod common;
 
 use common::*;
-use granular_drift::contact::{hertz_contact_time, hertz_peak_overlap};
 use granular_drift::engine::Simulation;
-use granular_drift::state::State;
+use granular_drift::model::contact::{hertz_contact_time, hertz_peak_overlap};
+use granular_drift::model::state::State;
 use statrs::function::gamma::gamma;
 use std::fmt::Write as _;
 

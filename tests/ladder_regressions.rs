@@ -4,9 +4,9 @@
 mod common;
 
 use common::*;
-use granular_drift::contact::Coeffs;
 use granular_drift::engine::Simulation;
-use granular_drift::state::State;
+use granular_drift::model::contact::Coeffs;
+use granular_drift::model::state::State;
 
 #[test]
 fn mu_zero_law_with_kt_zero_and_gamma_t_forced_through_frictional_kernel() {

@@ -6,10 +6,10 @@ mod common;
 
 use common::*;
 use granular_drift::build;
-use granular_drift::contact::stability_dt;
 use granular_drift::engine::Simulation;
+use granular_drift::model::contact::stability_dt;
+use granular_drift::model::state::State;
 use granular_drift::scene::{MotionSpec, Scene};
-use granular_drift::state::State;
 
 /// Run a built quasi-2D simulation for `steps`, recording overlaps on every step; returns the
 /// largest overlap fraction and the largest grain speed seen (sampled every 10 steps) and
@@ -340,7 +340,7 @@ fn ten_metres_per_second_head_on_stays_finite() {
     let v = 10.0;
     let limit = stability_dt(&GRAIN_GRAIN, reff, meff, 0.5 * r);
     assert!(PAPER_DT < limit);
-    let dm = granular_drift::contact::hertz_peak_overlap(GRAIN_GRAIN.kn, reff, meff, v);
+    let dm = granular_drift::model::contact::hertz_peak_overlap(GRAIN_GRAIN.kn, reff, meff, v);
     for dt in [limit, PAPER_DT] {
         let imp = head_on(GRAIN_GRAIN, r, v, dt, 0.5);
         println!(

@@ -8,11 +8,11 @@
 //! Without `lmp` the tests say so and pass, unless REQUIRE_LAMMPS=1.
 
 use granular_drift::build::{build, initial_state, BuildOptions};
-use granular_drift::crosscheck::{
+use granular_drift::interop::crosscheck::{
     chaos_check, compare_stats, lammps_available, lammps_samples, our_samples, self_divergence,
     trajectory, CHAOS_THRESHOLD,
 };
-use granular_drift::run::load_scene;
+use granular_drift::scene::load_scene;
 use granular_drift::scene::{MotionSpec, Scene};
 use std::path::{Path, PathBuf};
 
@@ -159,7 +159,7 @@ fn settled_quasi2d_random_under_weak_vibration() {
 }
 
 /// quasi2d_random as committed (Gamma = 1.5) and its settled packing.
-fn quasi2d_random() -> (Scene, granular_drift::state::State) {
+fn quasi2d_random() -> (Scene, granular_drift::model::state::State) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_random.toml");
     let s = load_scene(&p).expect("scene");
     let sim = build(&s, "quasi2d_random", &BuildOptions::default()).expect("build");

@@ -1,4 +1,4 @@
-//! LIGGGHTS-PUBLIC 3.8 decks (`drift liggghts`, `granular_drift::liggghts`):
+//! LIGGGHTS-PUBLIC 3.8 decks (`drift liggghts`, `granular_drift::interop::liggghts`):
 //! - the deck of quasi2d_random is pinned by a snapshot, and its data file holds the same
 //!   grains, to the byte, as the committed LAMMPS reference deck;
 //! - a scene LIGGGHTS cannot express is refused with a message naming the wall;
@@ -8,8 +8,8 @@
 //!   box. Without `liggghts` these say so and pass, unless `REQUIRE_LIGGGHTS=1`.
 
 use granular_drift::build::{build, BuildOptions};
-use granular_drift::lammps::read_dump;
-use granular_drift::liggghts::{
+use granular_drift::interop::lammps::read_dump;
+use granular_drift::interop::liggghts::{
     deck, liggghts_available, run_liggghts, scene_deck, write_deck, LiggghtsOptions, COM_FILE,
     DUMP_FILE,
 };
@@ -96,7 +96,7 @@ fn wall_on_periodic_axis_is_refused() {
     let mut s = Scene::from_file(&path).expect("scene");
     // make y periodic: the side walls (normal +-y) cannot be planes any more
     s.domain.periodic[1] = true;
-    let mut st = granular_drift::state::State::default();
+    let mut st = granular_drift::model::state::State::default();
     st.push(2e-3, 8000.0, [0.01, 0.0025, 0.01], [0.0; 3], [0.0; 3]);
     let e = deck(
         &s,
@@ -192,7 +192,7 @@ fn grain_on_vibrating_plate_follows_our_wall_motion() {
     let w = 2.0 * std::f64::consts::PI * 100.0;
     let a = 0.5 * 9.81 / (w * w);
     let (r, kn) = (2.0e-3, 61.7e6);
-    let m = granular_drift::state::sphere_mass(r, 8000.0);
+    let m = granular_drift::model::state::sphere_mass(r, 8000.0);
     let mut worst = 0.0f64;
     for f in frames
         .iter()

@@ -1,13 +1,14 @@
-//! Ordered quasi-2D packings (`src/packing.rs`): lattice geometry, the named layouts and their
+//! Ordered quasi-2D packings (`src/model/lattice.rs`, `src/scene/lattice.rs`): lattice geometry, the named layouts and their
 //! symmetries, the mirror of a state, and the `quasi2d_ordered_*` scenes.
 
 use granular_drift::build::{check_start, initial_state, BuildOptions};
-use granular_drift::packing::{
-    gaussian_velocities, mirrored_x, tile_x, Lattice, LatticeSpec, Layout, Site, DOUBLE_DEFECT,
-    MODULE_COLUMNS, MODULE_ROWS,
+use granular_drift::model::lattice::{
+    gaussian_velocities, mirrored_x, tile_x, Lattice, Layout, Site, DOUBLE_DEFECT, MODULE_COLUMNS,
+    MODULE_ROWS,
 };
+use granular_drift::model::state::State;
+use granular_drift::scene::lattice::LatticeSpec;
 use granular_drift::scene::{ParticlesSpec, Scene};
-use granular_drift::state::State;
 use std::path::Path;
 
 const MANIFEST: &str = env!("CARGO_MANIFEST_DIR");

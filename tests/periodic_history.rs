@@ -6,7 +6,7 @@
 
 use granular_drift::build::{build, sim_config, BuildOptions};
 use granular_drift::engine::Simulation;
-use granular_drift::run::load_scene;
+use granular_drift::scene::load_scene;
 use std::path::Path;
 
 /// Largest allowed difference of positions between the two frames after 1000 steps, m.

@@ -2,7 +2,8 @@
 //! list for the coordination number) must not change the dynamics, and must measure what they
 //! say: on average the bottom plate carries the packing's weight.
 
-use granular_drift::run::{load_scene, RunOptions, Runner};
+use granular_drift::run::{RunOptions, Runner};
+use granular_drift::scene::load_scene;
 use granular_drift::scene::Duration;
 use std::path::Path;
 

@@ -6,7 +6,7 @@
 //! To refresh after a scene or the deck writer changed, from the repository root:
 //! `cargo run --release --bin drift -- lammps experiments/scenes/<scene>.toml --out reference/<scene>`.
 
-use granular_drift::lammps::scene_deck;
+use granular_drift::interop::lammps::scene_deck;
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {

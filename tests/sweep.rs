@@ -2,7 +2,7 @@
 //! members, merge collects every shard in member order and names what is missing, and results
 //! do not depend on the thread count.
 
-use granular_drift::sweep::{merge, run_members, Member, Shard, SweepOptions};
+use granular_drift::study::sweep::{merge, run_members, Member, Shard, SweepOptions};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 static RUNS: AtomicUsize = AtomicUsize::new(0);

@@ -21,8 +21,8 @@
 use super::model::Model;
 use super::observe::PointResult;
 use super::params::ModelParams;
-use crate::analysis;
-use crate::experiment::{Check, Verdict};
+use crate::study::experiment::{Check, Verdict};
+use crate::util::stats;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
@@ -346,11 +346,11 @@ pub fn evaluate(c: &Criteria, base: &ModelParams, rows: &[PointResult]) -> Vec<C
             let s1: Vec<f64> = c1.iter().map(|r| r.snr).collect();
             let v0: Vec<f64> = c0.iter().map(|r| r.drift).collect();
             let v1: Vec<f64> = c1.iter().map(|r| r.drift).collect();
-            let d_snr = analysis::relative_l2_distance(&s1, &s0);
+            let d_snr = stats::relative_l2_distance(&s1, &s0);
             dists.push(json!({"epsilon": e, "snr_rel_l2": d_snr,
-                "drift_rel_l2": analysis::relative_l2_distance(&v1, &v0),
-                "snr_pearson": analysis::pearson(&s1, &s0),
-                "drift_pearson": analysis::pearson(&v1, &v0)}));
+                "drift_rel_l2": stats::relative_l2_distance(&v1, &v0),
+                "snr_pearson": stats::pearson(&s1, &s0),
+                "drift_pearson": stats::pearson(&v1, &v0)}));
             if worst.is_nan() || d_snr > worst {
                 worst = d_snr;
             }

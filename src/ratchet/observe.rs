@@ -15,7 +15,7 @@
 
 use super::integrate::RunOutput;
 use super::params::RunParams;
-use crate::analysis;
+use crate::util::stats;
 use serde::{Deserialize, Serialize};
 
 /// Statistics of one run.
@@ -42,7 +42,7 @@ pub fn run_stats(out: &RunOutput, run: &RunParams) -> RunStats {
         .map(|w| (w[1] - w[0]) / h)
         .collect();
     let block_len = (run.block_seconds / h).round() as usize;
-    let blk = analysis::block_average(&u, block_len);
+    let blk = stats::block_average(&u, block_len);
     RunStats {
         drift,
         drift_block_stderr: blk.stderr,
@@ -56,9 +56,9 @@ pub fn snr(u: &[f64]) -> f64 {
     if u.is_empty() {
         return 0.0;
     }
-    let s = analysis::std_dev_population(u);
+    let s = stats::std_dev_population(u);
     if s > 0.0 {
-        analysis::mean(u) / s
+        stats::mean(u) / s
     } else {
         0.0
     }
@@ -96,12 +96,12 @@ pub fn aggregate(point: (f64, f64, f64, f64), runs: &[RunStats], block_len: usiz
     let (epsilon, a_x, noise_d, f_star) = point;
     let drifts: Vec<f64> = runs.iter().map(|r| r.drift).collect();
     let (drift, drift_stderr) = if runs.len() >= 2 {
-        let e = analysis::Estimate::from_samples(&drifts);
+        let e = stats::Estimate::from_samples(&drifts);
         let blocks: Vec<f64> = runs
             .iter()
-            .flat_map(|r| analysis::block_means(&r.u, block_len))
+            .flat_map(|r| stats::block_means(&r.u, block_len))
             .collect();
-        let pooled = analysis::std_error(&blocks);
+        let pooled = stats::std_error(&blocks);
         (
             e.mean,
             e.stderr.max(if pooled.is_nan() { 0.0 } else { pooled }),

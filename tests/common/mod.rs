@@ -7,12 +7,12 @@
 #![allow(clippy::needless_range_loop)]
 
 use granular_drift::build::BuildOptions;
-use granular_drift::contact::Coeffs;
 use granular_drift::engine::{SimConfig, Simulation};
-use granular_drift::neighbor::BoxGeom;
+use granular_drift::model::contact::Coeffs;
+use granular_drift::model::neighbor::BoxGeom;
+use granular_drift::model::state::State;
+use granular_drift::model::walls::{Motion, Wall};
 use granular_drift::scene::Scene;
-use granular_drift::state::State;
-use granular_drift::walls::{Motion, Wall};
 
 /// Grain density, kg/m^3 (DESIGN.md section 8: reproduces t_ray = 6.75e-5 s for R = 2 mm).
 pub const RHO: f64 = 8000.0;
@@ -62,7 +62,7 @@ pub fn normal_only(c: Coeffs) -> Coeffs {
 
 /// Mass of a solid sphere of radius `r` at density [`RHO`], kg.
 pub fn mass(r: f64) -> f64 {
-    granular_drift::state::sphere_mass(r, RHO)
+    granular_drift::model::state::sphere_mass(r, RHO)
 }
 
 /// A configuration with no walls, no gravity, a non-periodic box `[-l, l]^3`. Keep `l` small:
@@ -128,7 +128,7 @@ pub fn follow_impact(
     max_steps: u64,
 ) -> Impact {
     let energy = |s: &Simulation| {
-        granular_drift::probe::kinetic_energy(s) + granular_drift::probe::rotational_energy(s)
+        granular_drift::observe::kinetic_energy(s) + granular_drift::observe::rotational_energy(s)
     };
     let v_in = -vn(sim);
     assert!(v_in > 0.0, "the grains must approach at the start");
@@ -244,7 +244,7 @@ pub fn strip_output(scene: &mut Scene) {
 
 /// Kinetic + rotational energy, J.
 pub fn kinetic_total(sim: &Simulation) -> f64 {
-    granular_drift::probe::kinetic_energy(sim) + granular_drift::probe::rotational_energy(sim)
+    granular_drift::observe::kinetic_energy(sim) + granular_drift::observe::rotational_energy(sim)
 }
 
 /// True when every position, velocity and angular velocity is finite.

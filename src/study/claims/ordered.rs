@@ -2,10 +2,10 @@
 //! symmetries"), as functions of the combined [`Point`]s of the ordered packings.
 //!
 //! Every threshold is a named constant here, fixed before any run. Layout labels are the
-//! [`crate::packing::Layout`] keys: `fc`, `sd`, `bl`, `br`, `tl`, `tr`.
+//! [`crate::model::lattice::Layout`] keys: `fc`, `sd`, `bl`, `br`, `tl`, `tr`.
 
 use super::{find, Point, NULL_FAIL_K, SIGNIFICANCE_K};
-use crate::experiment::{Check, Verdict};
+use crate::study::experiment::{Check, Verdict};
 use serde_json::json;
 
 /// The mirror-symmetric layouts (no drift expected).

@@ -71,7 +71,7 @@ pub fn coordination(sim: &Simulation, delta: f64) -> f64 {
         return 0.0;
     }
     let rmax = s.radius.iter().cloned().fold(0.0, f64::max);
-    let mut nl = crate::neighbor::NeighborList::new(delta, rmax, false);
+    let mut nl = crate::model::neighbor::NeighborList::new(delta, rmax, false);
     nl.radius = s.radius.clone();
     let mut pos = s.pos.clone();
     let g = sim.geom;
@@ -159,7 +159,7 @@ pub fn rotational_energy(sim: &Simulation) -> f64 {
     (0..s.len())
         .map(|k| {
             let w = s.omega[k];
-            let i = crate::state::INERTIA_FACTOR * s.mass[k] * s.radius[k] * s.radius[k];
+            let i = crate::model::state::INERTIA_FACTOR * s.mass[k] * s.radius[k] * s.radius[k];
             0.5 * i * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
         })
         .sum()

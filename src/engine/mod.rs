@@ -22,11 +22,11 @@
 //! frictionless contact law has no tangential branch, history or torque, and without any friction
 //! the angular velocities are not integrated at all.
 
-use crate::contact::{hertz_history, Coeffs};
-use crate::error::RunError;
-use crate::neighbor::{BoxGeom, NeighborList};
-use crate::state::{State, INERTIA_FACTOR};
-use crate::walls::{GrainWallContact, Wall, WallForce};
+use crate::model::contact::{hertz_history, Coeffs};
+use crate::model::neighbor::{BoxGeom, NeighborList};
+use crate::model::state::{State, INERTIA_FACTOR};
+use crate::model::walls::{GrainWallContact, Wall, WallForce};
+use crate::util::error::RunError;
 use rayon::prelude::*;
 
 /// Which effects the built simulation contains.
@@ -127,7 +127,7 @@ impl Simulation {
     pub fn new(state: State, cfg: SimConfig) -> Result<Simulation, RunError> {
         let n = state.len();
         let rmax = state.radius.iter().cloned().fold(0.0, f64::max);
-        let skin = crate::neighbor::clamp_skin(cfg.skin, rmax, &cfg.geom);
+        let skin = crate::model::neighbor::clamp_skin(cfg.skin, rmax, &cfg.geom);
         let pair_friction = cfg.grain_grain.mu > 0.0
             && (cfg.grain_grain.kt > 0.0 || cfg.grain_grain.gamma_t > 0.0)
             || cfg.force_friction_kernel;
@@ -1006,7 +1006,7 @@ fn pair_contact<const PF: bool>(
     del: [f64; 3],
     rsq: f64,
     shear: &mut [f64; 3],
-) -> (crate::contact::ContactOut, f64, f64) {
+) -> (crate::model::contact::ContactOut, f64, f64) {
     let [i, j] = x.pairs[p];
     let (i, j) = (i as usize, j as usize);
     let (radi, radj) = (x.radius[i], x.radius[j]);
@@ -1041,7 +1041,7 @@ fn pair_eval<const PF: bool>(
     x: &PairCtx,
     p: usize,
     shear: &mut [f64; 3],
-) -> Option<(crate::contact::ContactOut, f64, f64)> {
+) -> Option<(crate::model::contact::ContactOut, f64, f64)> {
     let (del, rsq, radsum) = pair_geometry(x, p);
     if rsq >= radsum * radsum {
         if PF && *shear != [0.0; 3] {

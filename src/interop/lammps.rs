@@ -10,10 +10,10 @@
 //! bits. Anything the deck cannot express is refused with a message, never dropped.
 
 use crate::build::{default_skin, geometry};
-use crate::error::SceneError;
-use crate::neighbor::clamp_skin;
+use crate::model::neighbor::clamp_skin;
+use crate::model::state::State;
 use crate::scene::{parse_normal, MotionSpec, Scene, AXES};
-use crate::state::State;
+use crate::util::error::SceneError;
 use std::fmt::Write as _;
 
 /// Options of the generated deck.
@@ -83,7 +83,7 @@ pub fn scene_deck(
     steps: Option<u64>,
     every: u64,
     force: bool,
-) -> Result<(Deck, usize), crate::error::RunError> {
+) -> Result<(Deck, usize), crate::util::error::RunError> {
     let (s, sim) = crate::build::build_file(path, file, force)?;
     let d = deck(
         &s,

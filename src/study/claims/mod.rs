@@ -20,10 +20,10 @@ pub mod fluid;
 pub mod harness;
 pub mod ordered;
 
-use crate::analysis;
 use crate::build::{build, BuildOptions};
-use crate::probe;
+use crate::observe;
 use crate::scene::{MotionSpec, ParticlesSpec, Scene};
+use crate::util::stats;
 use serde::{Deserialize, Serialize};
 
 /// Version of [`RunResult`]'s meaning; part of every member key, so that results written by
@@ -265,7 +265,7 @@ impl DemRun {
         h.update(
             format!(
                 "{RESULT_FORMAT}|{timing:?}|{probes:?}|{}{}",
-                crate::experiment::crate_version(),
+                crate::study::experiment::crate_version(),
                 if probes.plate {
                     format!("|plate{PLATE_FORMAT}")
                 } else {
@@ -317,13 +317,13 @@ impl DemRun {
             .cloned()
             .fold(f64::INFINITY, f64::min);
         let periods = sim.geom.periods();
-        let err = |e: crate::error::RunError| format!("{file}: {e}");
+        let err = |e: crate::util::error::RunError| format!("{file}: {e}");
         if transient_steps > 0 {
             sim.run(transient_steps).map_err(err)?;
         }
         let ux = |sim: &crate::engine::Simulation, k: usize| sim.state.unwrapped(k, periods)[0];
         // The grains are kept in id order by the engine, so index k is grain id k + 1.
-        let x0_cm = probe::centre_of_mass(&sim).0[0];
+        let x0_cm = observe::centre_of_mass(&sim).0[0];
         let x0: Vec<f64> = if self.probes.grains {
             (0..n).map(|k| ux(&sim, k)).collect()
         } else {
@@ -345,7 +345,7 @@ impl DemRun {
         });
         let mut x_prev = x0_cm;
         let bottom = if self.probes.plate {
-            Some(probe::bottom_wall(&sim).ok_or_else(|| {
+            Some(observe::bottom_wall(&sim).ok_or_else(|| {
                 format!(
                     "{file}: the plate probe needs a bottom plate (a wall facing against gravity)"
                 )
@@ -391,7 +391,7 @@ impl DemRun {
                     sim.run(sample_steps).map_err(err)?;
                 }
                 sample_index += 1;
-                let (x, v) = probe::centre_of_mass(&sim);
+                let (x, v) = observe::centre_of_mass(&sim);
                 let (xc, vx) = (x[0], v[0]);
                 bv += vx;
                 bvv += vx * vx;
@@ -417,7 +417,7 @@ impl DemRun {
                     }
                 }
             }
-            let xc = probe::centre_of_mass(&sim).0[0];
+            let xc = observe::centre_of_mass(&sim).0[0];
             vx_blocks.push((xc - x_prev) / (block_steps as f64 * dt));
             x_prev = xc;
             let m = bv / block_samples as f64;
@@ -444,10 +444,7 @@ impl DemRun {
             let coherence = (rms_dev.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt() / rmin;
             GrainStats {
                 mean_u,
-                mean_u_se: u_block_means
-                    .iter()
-                    .map(|b| analysis::std_error(b))
-                    .collect(),
+                mean_u_se: u_block_means.iter().map(|b| stats::std_error(b)).collect(),
                 var_u,
                 rms_dev,
                 max_dev,
@@ -487,10 +484,10 @@ impl DemRun {
             measured,
             block: block_steps as f64 * dt,
             vx_mean,
-            vx_se: analysis::std_error(&vx_blocks),
+            vx_se: stats::std_error(&vx_blocks),
             vx_blocks,
             vx_var: svv / ns as f64 - mv * mv,
-            vx_var_se: analysis::std_error(&var_blocks),
+            vx_var_se: stats::std_error(&var_blocks),
             grain_stats,
             trace,
             plate,
@@ -499,7 +496,7 @@ impl DemRun {
     }
 }
 
-impl crate::sweep::Member for DemRun {
+impl crate::study::sweep::Member for DemRun {
     type Output = RunResult;
     fn key(&self) -> String {
         self.key.clone()
@@ -552,7 +549,7 @@ impl Point {
         let vars: Vec<f64> = runs.iter().map(|r| r.vx_var).collect();
         let n = runs.len();
         let se_spread = if n > 1 {
-            analysis::std_error(&means)
+            stats::std_error(&means)
         } else {
             f64::NAN
         };
@@ -566,18 +563,18 @@ impl Point {
             label: runs.first().map(|r| r.label.clone()).unwrap_or_default(),
             gamma: runs.first().map(|r| r.gamma).unwrap_or(f64::NAN),
             n,
-            mean: analysis::mean(&means),
+            mean: stats::mean(&means),
             se,
             se_spread,
             se_blocks,
             spread: if n > 1 {
-                analysis::std_dev(&means)
+                stats::std_dev(&means)
             } else {
                 f64::NAN
             },
-            var_mean: analysis::mean(&vars),
+            var_mean: stats::mean(&vars),
             var_spread: if n > 1 {
-                analysis::std_dev(&vars)
+                stats::std_dev(&vars)
             } else {
                 f64::NAN
             },
@@ -657,8 +654,8 @@ pub fn blocking_ratio(blocks: &[f64], k: usize) -> f64 {
     if k == 0 || blocks.len() < 2 * k {
         return f64::NAN;
     }
-    let coarse: Vec<f64> = blocks.chunks_exact(k).map(analysis::mean).collect();
-    analysis::std_error(&coarse) / analysis::std_error(blocks)
+    let coarse: Vec<f64> = blocks.chunks_exact(k).map(stats::mean).collect();
+    stats::std_error(&coarse) / stats::std_error(blocks)
 }
 
 /// Median over runs of [`blocking_ratio`] with `k = 4` (runs with too few blocks skipped),
@@ -680,7 +677,7 @@ pub fn blocking_by_gamma(results: &[RunResult]) -> Vec<(f64, f64)> {
                 if r.is_empty() {
                     f64::NAN
                 } else {
-                    analysis::median(&r)
+                    stats::median(&r)
                 },
             )
         })

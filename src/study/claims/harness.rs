@@ -1,17 +1,17 @@
 //! Command line and sweep driver shared by `claim_symmetry`, `claim_mirror` and
 //! `claim_fluidization`.
 //!
-//! Each run's result is kept in `<runs-dir>/<family>/<key>.json` (see [`crate::sweep`]): a
+//! Each run's result is kept in `<runs-dir>/<family>/<key>.json` (see [`crate::study::sweep`]): a
 //! sweep that is interrupted (Ctrl-C, crash, time limit) and restarted runs only the members
 //! that have no result yet, and two claims that need the same run (same scene, `Gamma`, seed,
 //! windows) share it. `--shard k/n` runs one slice for a cluster job array and writes no
 //! summary; `--merge` collects all slices and writes it.
 
 use super::{DemRun, Point, Probes, RunResult, Timing};
-use crate::experiment::{self, Check, Summary, Verdict};
-use crate::plot::{save_png, Figure, Series};
 use crate::scene::Scene;
-use crate::sweep::{self, Shard, SweepOptions};
+use crate::study::experiment::{self, Check, Summary, Verdict};
+use crate::study::sweep::{self, Shard, SweepOptions};
+use crate::util::plot::{save_png, Figure, Series};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -138,7 +138,7 @@ impl SweepArgs {
                 p.display()
             ));
         }
-        crate::run::load_scene(&p).map_err(|e| e.to_string())
+        crate::scene::load_scene(&p).map_err(|e| e.to_string())
     }
 }
 
@@ -284,7 +284,7 @@ pub fn write_points_csv(path: &Path, points: &[Point]) -> Result<(), String> {
             ]
         })
         .collect();
-    experiment::write_csv_atomic(
+    crate::util::fs::write_csv_atomic(
         path,
         &[
             "family",
@@ -328,7 +328,7 @@ pub fn write_runs_csv(path: &Path, runs: &[RunResult]) -> Result<(), String> {
             ]
         })
         .collect();
-    experiment::write_csv_atomic(
+    crate::util::fs::write_csv_atomic(
         path,
         &[
             "family",
@@ -478,7 +478,7 @@ fn write_readme(dir: &Path, f: &Finish, verdict: Verdict, summary: &Summary) -> 
         md.push('\n');
         md.push_str(&d);
     }
-    experiment::write_atomic(&dir.join("README.md"), md.as_bytes()).map_err(|e| e.to_string())
+    crate::util::fs::write_atomic(&dir.join("README.md"), md.as_bytes()).map_err(|e| e.to_string())
 }
 
 /// Process CPU time (user + system) so far, s, from `/proc/self/stat` (Linux; `None`
@@ -687,7 +687,7 @@ pub fn plate_outputs(
             }
         }
     }
-    experiment::write_csv_atomic(
+    crate::util::fs::write_csv_atomic(
         &dir.join("bottom_grains.csv"),
         &[
             "family",
@@ -712,10 +712,10 @@ pub fn plate_outputs(
         .map(|(l, g)| {
             let gp: Vec<f64> = g.iter().map(|x| x.0).collect();
             let gm: Vec<f64> = g.iter().map(|x| x.1).collect();
-            json!({"family": l, "gamma_plus_mean": crate::analysis::mean(&gp),
-                "gamma_minus_mean": crate::analysis::mean(&gm),
-                "gamma_plus_se": crate::analysis::std_error(&gp),
-                "gamma_minus_se": crate::analysis::std_error(&gm)})
+            json!({"family": l, "gamma_plus_mean": crate::util::stats::mean(&gp),
+                "gamma_minus_mean": crate::util::stats::mean(&gm),
+                "gamma_plus_se": crate::util::stats::std_error(&gp),
+                "gamma_minus_se": crate::util::stats::std_error(&gm)})
         })
         .collect();
     Ok((

@@ -6,7 +6,7 @@
 //! `post_force`). Peak-to-peak displacement is `2A` and `Gamma = A w^2 / |g|`. The paper writes
 //! `z(t) = A cos(2 pi f t)`, which is the same motion up to a phase.
 
-use crate::contact::Coeffs;
+use crate::model::contact::Coeffs;
 
 /// Closed-form wall motion.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -36,10 +36,10 @@
 //! have no extent.
 
 use crate::build::{default_skin, geometry};
-use crate::error::SceneError;
-use crate::neighbor::clamp_skin;
+use crate::model::neighbor::clamp_skin;
+use crate::model::state::State;
 use crate::scene::{parse_normal, MotionSpec, Scene, AXES};
-use crate::state::State;
+use crate::util::error::SceneError;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
@@ -160,7 +160,7 @@ pub fn scene_deck(
     steps: Option<u64>,
     every: u64,
     force: bool,
-) -> Result<(LiggghtsDeck, usize), crate::error::RunError> {
+) -> Result<(LiggghtsDeck, usize), crate::util::error::RunError> {
     let (s, sim) = crate::build::build_file(path, file, force)?;
     let d = deck(
         &s,
@@ -175,12 +175,17 @@ pub fn scene_deck(
 }
 
 /// Write `d` into `dir` (created): the input, the data file and the meshes.
-pub fn write_deck(d: &LiggghtsDeck, dir: &Path) -> Result<(), crate::error::RunError> {
-    std::fs::create_dir_all(dir).map_err(|e| crate::error::RunError::io(dir, e))?;
-    crate::run::write_atomic(&dir.join(INPUT_FILE), d.input.as_bytes())?;
-    crate::run::write_atomic(&dir.join(DATA_FILE), d.data.as_bytes())?;
+pub fn write_deck(d: &LiggghtsDeck, dir: &Path) -> Result<(), crate::util::error::RunError> {
+    std::fs::create_dir_all(dir).map_err(|e| crate::util::error::RunError::io(dir, e))?;
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        crate::util::fs::write_atomic(&p, text.as_bytes())
+            .map_err(|e| crate::util::error::RunError::io(&p, e))
+    };
+    write(INPUT_FILE, &d.input)?;
+    write(DATA_FILE, &d.data)?;
     for (name, text) in &d.meshes {
-        crate::run::write_atomic(&dir.join(name), text.as_bytes())?;
+        write(name, text)?;
     }
     Ok(())
 }
@@ -264,7 +269,7 @@ pub fn deck(
             scene.contacts[&laws[t - 2]]
         }
     };
-    let matrix = |name: &str, f: &dyn Fn(&crate::scene::ContactParams) -> f64| {
+    let matrix = |name: &str, f: &dyn Fn(&crate::model::contact::Coeffs) -> f64| {
         let mut s = format!("fix m_{name} all property/global {name} peratomtypepair {ntypes}");
         for i in 1..=ntypes {
             for j in 1..=ntypes {
@@ -441,7 +446,7 @@ pub fn deck(
         );
     }
     data.push_str("\nAtoms\n\n");
-    crate::lammps::write_atoms_and_velocities(&mut data, state, scene.grains.density);
+    crate::interop::lammps::write_atoms_and_velocities(&mut data, state, scene.grains.density);
     Ok(LiggghtsDeck {
         input,
         data,
@@ -451,7 +456,7 @@ pub fn deck(
 
 /// Run LIGGGHTS on the deck in `dir` (written by [`write_deck`]); the log goes to
 /// `dir/log.liggghts`, the screen output to `dir/screen.liggghts`. Errors carry the log's last lines.
-pub fn run_liggghts(dir: &Path) -> Result<(), crate::error::RunError> {
+pub fn run_liggghts(dir: &Path) -> Result<(), crate::util::error::RunError> {
     let out = Command::new(BINARY)
         .args([
             "-in",
@@ -468,13 +473,13 @@ pub fn run_liggghts(dir: &Path) -> Result<(), crate::error::RunError> {
         .env("OMP_NUM_THREADS", "1")
         .current_dir(dir)
         .output()
-        .map_err(|e| crate::error::RunError::Io {
+        .map_err(|e| crate::util::error::RunError::Io {
             file: BINARY.into(),
             message: format!("cannot start LIGGGHTS: {e}"),
         })?;
     let log = std::fs::read_to_string(dir.join("log.liggghts")).unwrap_or_default();
     if !out.status.success() || log.contains("ERROR") {
-        return Err(crate::error::RunError::Io {
+        return Err(crate::util::error::RunError::Io {
             file: dir.join("log.liggghts").display().to_string(),
             message: format!(
                 "LIGGGHTS failed ({}): {}",
@@ -489,7 +494,7 @@ pub fn run_liggghts(dir: &Path) -> Result<(), crate::error::RunError> {
 /// Run LIGGGHTS from `state` for `steps` in `work` and read, every `every` steps of its dump,
 /// the centre-of-mass x velocity `sum m v_x / sum m` and the translational kinetic energy
 /// `sum m v^2 / 2` (J), with `m = 4/3 pi R^3 rho` from the dumped radii and the scene's
-/// density. The other columns of [`crate::crosscheck::Samples`] stay empty: this comparison is
+/// density. The other columns of [`crate::interop::crosscheck::Samples`] stay empty: this comparison is
 /// statistical and reported, not bounded (LIGGGHTS's Coulomb cap and levers differ from
 /// LAMMPS's, DESIGN section 4).
 pub fn samples(
@@ -499,20 +504,21 @@ pub fn samples(
     steps: u64,
     every: u64,
     work: &Path,
-) -> Result<crate::crosscheck::Samples, crate::error::RunError> {
+) -> Result<crate::interop::crosscheck::Samples, crate::util::error::RunError> {
     let every = every.max(1);
     let d = deck(scene, state, file, &LiggghtsOptions { steps, every })?;
     write_deck(&d, work)?;
     run_liggghts(work)?;
     let path = work.join(DUMP_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| crate::error::RunError::io(&path, e))?;
-    let bad = |m: String| crate::error::RunError::Io {
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| crate::util::error::RunError::io(&path, e))?;
+    let bad = |m: String| crate::util::error::RunError::Io {
         file: path.display().to_string(),
         message: m,
     };
-    let frames = crate::lammps::read_dump(&text).map_err(bad)?;
+    let frames = crate::interop::lammps::read_dump(&text).map_err(bad)?;
     let rho = scene.grains.density;
-    let mut out = crate::crosscheck::Samples::default();
+    let mut out = crate::interop::crosscheck::Samples::default();
     for f in frames.iter().filter(|f| f.step > 0) {
         let (mut m_sum, mut px, mut ke) = (0.0, 0.0, 0.0);
         for (id, row) in &f.rows {

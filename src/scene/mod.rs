@@ -55,38 +55,14 @@
 //! sample_interval = 1e-3       # s, a multiple of dt
 //! ```
 
-use crate::error::SceneError;
+pub mod lattice;
+pub mod start;
+
+use crate::model::contact::Coeffs;
+use crate::util::error::SceneError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// Hertz-Mindlin contact coefficients with LAMMPS `gran/hertz/history` meaning.
-///
-/// `F_n = sqrt(R_eff delta) (kn delta - m_eff gamma_n v_n)`,
-/// `F_t = -sqrt(R_eff delta) (kt s + m_eff gamma_t v_t)`, capped at `mu |F_n|`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ContactParams {
-    /// Normal elastic constant, Pa (= 4/3 of the effective Young modulus).
-    pub kn: f64,
-    /// Tangential elastic constant, Pa.
-    pub kt: f64,
-    /// Normal damping, 1/(s m).
-    pub gamma_n: f64,
-    /// Tangential damping, 1/(s m).
-    pub gamma_t: f64,
-    /// Coulomb friction coefficient (dimensionless).
-    pub mu: f64,
-}
-
-impl ContactParams {
-    /// True when the tangential law can produce a force: `mu > 0` and some tangential stiffness
-    /// or damping. With `mu = 0` the LAMMPS law caps the tangential force at exactly zero, so the
-    /// frictionless law is exact.
-    pub fn frictional(&self) -> bool {
-        self.mu > 0.0 && (self.kt > 0.0 || self.gamma_t > 0.0)
-    }
-}
 
 /// How long to run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -174,7 +150,11 @@ impl MotionSpec {
                 frequency,
                 ..
             } => amplitude.unwrap_or_else(|| {
-                crate::walls::Motion::amplitude_for_gamma(gamma.unwrap_or(0.0), frequency, gnorm)
+                crate::model::walls::Motion::amplitude_for_gamma(
+                    gamma.unwrap_or(0.0),
+                    frequency,
+                    gnorm,
+                )
             }),
         }
     }
@@ -239,7 +219,7 @@ pub enum ParticlesSpec {
         #[serde(default = "default_fill")]
         fill_fraction: f64,
     },
-    /// Equal spheres on a hexagonal lattice in the x-z plane ([`crate::packing`]): `rows` rows of
+    /// Equal spheres on a hexagonal lattice in the x-z plane ([`crate::model::lattice`]): `rows` rows of
     /// `columns` sites, spacing `2 radius`, rows `sqrt(3) radius` apart with alternate rows
     /// offset by `radius`, the bottom row on the floor (`+z` wall), the cell starting at
     /// `domain.lo[0]` with x period `2 radius columns` (must equal the domain's), the plane in
@@ -322,7 +302,7 @@ pub struct Scene {
     pub description: Option<String>,
     pub run: RunSpec,
     pub grains: GrainMaterial,
-    pub contacts: BTreeMap<String, ContactParams>,
+    pub contacts: BTreeMap<String, Coeffs>,
     pub domain: Domain,
     #[serde(default)]
     pub walls: Vec<WallSpec>,
@@ -927,6 +907,13 @@ pub fn steps_in(interval: f64, dt: f64) -> Option<u64> {
     }
 }
 
+/// Load a scene file and validate it (the file's path names it in errors).
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let s = Scene::from_file(path)?;
+    s.validate(&path.display().to_string())?;
+    Ok(s)
+}
+
 impl Scene {
     /// Read and parse a scene file (no validation).
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
@@ -993,12 +980,11 @@ impl Scene {
                     .iter()
                     .fold(0usize, |n, s| n.saturating_add(s.count)),
             ),
-            ParticlesSpec::Hexagonal { .. } => {
-                crate::packing::LatticeSpec::from_scene(self).map(|l| {
+            ParticlesSpec::Hexagonal { .. } => crate::scene::lattice::LatticeSpec::from_scene(self)
+                .map(|l| {
                     (l.lattice.rows.saturating_mul(l.lattice.columns))
                         .saturating_sub(l.vacancies.len())
-                })
-            }
+                }),
             ParticlesSpec::Csv { .. } => None,
         }
     }
@@ -1013,7 +999,7 @@ impl Scene {
     }
 
     /// Field-by-field validation of everything that can be checked without building the
-    /// particles (and, for an explicit `list`, the start checks of [`crate::build::check_start`]:
+    /// particles (and, for an explicit `list`, the start checks of [`crate::scene::start::check_start`]:
     /// overlaps, grains outside the box or behind a wall). `file` names the scene in messages.
     ///
     /// After `Ok(())` every contact key, wall normal and radius the builder relies on is
@@ -1402,15 +1388,15 @@ impl Scene {
             }
         }
         if let ParticlesSpec::List { grains } = &self.particles {
-            let mut st = crate::state::State::default();
+            let mut st = crate::model::state::State::default();
             for gr in grains {
                 st.push(gr.radius, self.grains.density, gr.pos, gr.vel, gr.omega);
             }
-            crate::build::check_start(self, &st, file)?;
+            crate::scene::start::check_start(self, &st, file)?;
         }
-        if let Some(spec) = crate::packing::LatticeSpec::from_scene(self) {
+        if let Some(spec) = crate::scene::lattice::LatticeSpec::from_scene(self) {
             // the lattice before settling: exact contacts, no overlap, inside the box
-            crate::build::check_start(self, &spec.state(self.grains.density), file)?;
+            crate::scene::start::check_start(self, &spec.state(self.grains.density), file)?;
         }
         Ok(())
     }
@@ -1465,10 +1451,10 @@ impl Scene {
         }
         let layout = match layout {
             None => None,
-            Some(name) => match crate::packing::Layout::from_name(name) {
+            Some(name) => match crate::model::lattice::Layout::from_name(name) {
                 Some(l) => Some(l),
                 None => {
-                    let names: Vec<String> = crate::packing::Layout::ALL
+                    let names: Vec<String> = crate::model::lattice::Layout::ALL
                         .iter()
                         .map(|l| format!("\"{}\"", l.key()))
                         .collect();
@@ -1490,17 +1476,20 @@ impl Scene {
             }
             (Some(l), None)
                 if (rows, columns)
-                    != (crate::packing::MODULE_ROWS, crate::packing::MODULE_COLUMNS) =>
+                    != (
+                        crate::model::lattice::MODULE_ROWS,
+                        crate::model::lattice::MODULE_COLUMNS,
+                    ) =>
             {
                 return inv(
                     "particles.layout",
                     format!("{:?}", l.key()),
                     &format!(
                         "the named layouts are defined on the {} x {} module, but the lattice is {rows} x {columns}: set rows = {}, columns = {} or give explicit `vacancies`",
-                        crate::packing::MODULE_ROWS,
-                        crate::packing::MODULE_COLUMNS,
-                        crate::packing::MODULE_ROWS,
-                        crate::packing::MODULE_COLUMNS
+                        crate::model::lattice::MODULE_ROWS,
+                        crate::model::lattice::MODULE_COLUMNS,
+                        crate::model::lattice::MODULE_ROWS,
+                        crate::model::lattice::MODULE_COLUMNS
                     ),
                 );
             }
@@ -1597,7 +1586,7 @@ impl Scene {
                 "the hexagonal builder needs a floor: a wall with normal \"+z\"",
             );
         }
-        let Some(spec) = crate::packing::LatticeSpec::from_scene(self) else {
+        let Some(spec) = crate::scene::lattice::LatticeSpec::from_scene(self) else {
             return Ok(());
         };
         let top = spec.lattice.floor + spec.lattice.height();
@@ -1682,7 +1671,7 @@ impl Scene {
                 }
                 let gap = wm.position - wp.position;
                 // the same tolerance as a grain against one wall in `check_start`
-                let tol = 1.0 - crate::build::START_OVERLAP_TOLERANCE;
+                let tol = 1.0 - crate::scene::start::START_OVERLAP_TOLERANCE;
                 if !(gap >= 2.0 * rmax * tol) {
                     return Err(SceneError::invalid(
                         file,
@@ -1769,7 +1758,7 @@ pub(crate) fn norm(v: [f64; 3]) -> f64 {
 mod tests {
     use super::*;
 
-    const BASE: &str = include_str!("../tests/scenes/base.toml");
+    const BASE: &str = include_str!("../../tests/scenes/base.toml");
 
     fn err(text: &str) -> String {
         Scene::from_toml_str(text, "t.toml")

@@ -1,7 +1,7 @@
 //! One house style for every figure of the project (plotters, PNG, no system libraries).
 //!
-//! The font is DejaVu Sans, bundled in `src/plot/DejaVuSans.ttf` (licence in
-//! `src/plot/DejaVuSans-LICENSE.txt`) and registered with plotters' `ab_glyph` backend under the
+//! The font is DejaVu Sans, bundled in `src/util/plot/DejaVuSans.ttf` (licence in
+//! `src/util/plot/DejaVuSans-LICENSE.txt`) and registered with plotters' `ab_glyph` backend under the
 //! family name `sans-serif` the first time a figure is drawn, so rendering text needs no
 //! fontconfig/freetype on the machine.
 //!

@@ -4,24 +4,22 @@
 //!
 //! Random streams: the pouring builder draws from `Pcg64::new(seed, POUR_STREAM)` where `seed`
 //! is `particles.pour_seed` or else `run.seed`; the hexagonal builder draws its initial
-//! velocities from `Pcg64::new(seed, packing::VELOCITY_STREAM)` where `seed` is
+//! velocities from `Pcg64::new(seed, model::lattice::VELOCITY_STREAM)` where `seed` is
 //! `particles.velocity_seed` or else `run.seed`; the list and CSV builders draw nothing.
 
-use crate::contact::{stability_dt, Coeffs};
 use crate::engine::{SimConfig, Simulation};
-use crate::error::{RunError, SceneError};
-use crate::neighbor::BoxGeom;
+use crate::model::contact::{stability_dt, Coeffs};
+use crate::model::neighbor::BoxGeom;
+use crate::model::state::{sphere_mass, State};
+use crate::model::walls::{Motion, Wall};
+pub use crate::scene::start::{check_start, geometry, start_tolerance, START_OVERLAP_TOLERANCE};
 use crate::scene::{parse_normal, rayleigh_time, MotionSpec, ParticlesSpec, Scene, AXES};
-use crate::state::{sphere_mass, State};
-use crate::walls::{Motion, Wall};
+use crate::util::error::{RunError, SceneError};
 use rand::Rng;
 use std::path::Path;
 
 /// PCG stream of the pouring builder ("pour").
 pub const POUR_STREAM: u128 = 0x706f_7572;
-
-/// Grains may overlap at the start by at most this fraction of the smaller radius.
-pub const START_OVERLAP_TOLERANCE: f64 = 0.01;
 
 /// Maximum random insertion attempts per grain before the pour gives up.
 const MAX_INSERT_ATTEMPTS: usize = 100_000;
@@ -51,7 +49,7 @@ pub struct SceneInfo {
 
 /// Resolve the grain-grain law.
 pub fn grain_grain(scene: &Scene) -> Coeffs {
-    Coeffs::from(scene.contacts["grain_grain"])
+    scene.contacts["grain_grain"]
 }
 
 /// Build the walls. `settling` makes every wall static and drops the walls whose normal points
@@ -79,22 +77,13 @@ pub fn walls(scene: &Scene, settling: bool) -> Vec<Wall> {
             sign,
             p0: w.position,
             motion,
-            coeffs: Coeffs::from(p),
+            coeffs: p,
             frictional: p.frictional(),
             contact: w.contact.clone(),
             history: Vec::new(),
         });
     }
     out
-}
-
-/// Box geometry of the scene.
-pub fn geometry(scene: &Scene) -> BoxGeom {
-    BoxGeom {
-        lo: scene.domain.lo,
-        hi: scene.domain.hi,
-        periodic: scene.domain.periodic,
-    }
 }
 
 /// The default skin: a fifth of the smallest diameter. A numerical choice only (it sets when the
@@ -124,7 +113,7 @@ pub fn stability_estimate(scene: &Scene, radii: &[f64]) -> f64 {
         for w in &scene.walls {
             // validation guarantees the key; an unknown one cannot constrain dt
             if let Some(&p) = scene.contacts.get(&w.contact) {
-                let c = Coeffs::from(p);
+                let c = p;
                 best = best.min(stability_dt(&c, ra, sphere_mass(ra, rho), f * ra));
             }
         }
@@ -337,133 +326,6 @@ pub fn read_csv(path: &Path, density: f64) -> Result<State, SceneError> {
     Ok(st)
 }
 
-/// Check the start: no grain outside the box or behind/into a wall, no pair overlapping beyond
-/// [`START_OVERLAP_TOLERANCE`], and the sizes checks of [`Scene::check_grain_size`] with the
-/// largest radius present. Errors name the grains by their source (`particles.grains[k]`, the CSV
-/// data row, or the poured grain's index).
-pub fn check_start(scene: &Scene, st: &State, file: &str) -> Result<(), SceneError> {
-    let d = &scene.domain;
-    let tol = start_tolerance(scene);
-    let label = |k: usize| -> String {
-        match &scene.particles {
-            ParticlesSpec::List { .. } => format!("`particles.grains[{k}]`"),
-            ParticlesSpec::Csv { path } => format!("`{}` data row {}", path.display(), k + 1),
-            ParticlesSpec::Poured { .. } => format!("poured grain {k}"),
-            ParticlesSpec::Hexagonal { .. } => format!("lattice grain {k}"),
-        }
-    };
-    let coord = |k: usize, a: usize| -> String {
-        match &scene.particles {
-            ParticlesSpec::List { .. } => format!("field `particles.grains[{k}].pos[{a}]`"),
-            _ => format!("{} column `{}`", label(k), AXES[a]),
-        }
-    };
-    let rmax = st.radius.iter().cloned().fold(0.0, f64::max);
-    if !(rmax > 0.0 && rmax.is_finite()) {
-        return Err(SceneError::invalid(
-            file,
-            "particles",
-            format!("{} grains, largest radius {rmax:?}", st.len()),
-            "needs at least one grain, every radius finite and > 0 m",
-        ));
-    }
-    scene.check_grain_size(rmax, file)?;
-    for k in 0..st.len() {
-        for a in 0..3 {
-            let x = st.pos[k][a];
-            let inside = if d.periodic[a] {
-                x >= d.lo[a] && x < d.hi[a]
-            } else {
-                x >= d.lo[a] && x <= d.hi[a]
-            };
-            if !inside {
-                return Err(SceneError::Outside {
-                    file: file.into(),
-                    grain: st.id[k],
-                    field: coord(k, a),
-                    coord: x,
-                    lo: d.lo[a],
-                    hi: d.hi[a],
-                    why: format!(
-                        "outside the domain along {}{}",
-                        AXES[a],
-                        if d.periodic[a] {
-                            " (periodic: hi excluded)"
-                        } else {
-                            ""
-                        }
-                    ),
-                });
-            }
-        }
-        for w in &scene.walls {
-            let Some((a, sign)) = parse_normal(&w.normal) else {
-                return Err(SceneError::invalid(
-                    file,
-                    format!("wall `{}` normal", w.name),
-                    format!("{:?}", w.normal),
-                    "must be one of \"+x\", \"-x\", \"+y\", \"-y\", \"+z\", \"-z\"",
-                ));
-            };
-            let r = st.radius[k];
-            let gap = sign * (st.pos[k][a] - w.position);
-            let need = r * (1.0 - tol);
-            if !(gap >= need) {
-                let (lo, hi) = if sign > 0.0 {
-                    (w.position + need, f64::INFINITY)
-                } else {
-                    (f64::NEG_INFINITY, w.position - need)
-                };
-                return Err(SceneError::Outside {
-                    file: file.into(),
-                    grain: st.id[k],
-                    field: coord(k, a),
-                    coord: st.pos[k][a],
-                    lo,
-                    hi,
-                    why: format!(
-                        "behind or into wall `{}` ({} at {} = {:?} m; radius {:?} m, overlap tolerance {tol} of the radius)",
-                        w.name, w.normal, AXES[a], w.position, r
-                    ),
-                });
-            }
-        }
-    }
-    let geom = geometry(scene);
-    let mut nl = crate::neighbor::NeighborList::new(0.0, rmax, false);
-    nl.rebuild(&st.pos, &geom, false);
-    for (p, &[i, j]) in nl.pairs.iter().enumerate() {
-        let (i, j) = (i as usize, j as usize);
-        let sh = nl.shift[p];
-        let del: Vec<f64> = (0..3)
-            .map(|a| st.pos[i][a] - (st.pos[j][a] + sh[a]))
-            .collect();
-        let r = (del[0] * del[0] + del[1] * del[1] + del[2] * del[2]).sqrt();
-        let ov = st.radius[i] + st.radius[j] - r;
-        let rmin = st.radius[i].min(st.radius[j]);
-        if ov > tol * rmin {
-            return Err(SceneError::Overlap {
-                file: file.into(),
-                a: st.id[i],
-                b: st.id[j],
-                who: format!(
-                    "{} at {:?} m (radius {:?} m) and {} at {:?} m (radius {:?} m)",
-                    label(i),
-                    st.pos[i],
-                    st.radius[i],
-                    label(j),
-                    st.pos[j],
-                    st.radius[j]
-                ),
-                overlap: ov,
-                fraction: ov / rmin,
-                tolerance: tol,
-            });
-        }
-    }
-    Ok(())
-}
-
 /// Random insertion without overlap in the box above the bottom wall, filling a region tall
 /// enough for `fill_fraction`, then settling with static walls and no lid.
 fn pour(scene: &Scene, file: &str, seed: u64, opts: &BuildOptions) -> Result<State, RunError> {
@@ -649,19 +511,6 @@ fn settle(
     Ok(st)
 }
 
-/// Overlap tolerated at the start, as a fraction of the smaller radius: grains given by the user
-/// (list, CSV) may overlap by [`START_OVERLAP_TOLERANCE`]; a poured packing carries its own
-/// weight in its overlaps, so the run's `max_overlap_fraction` applies to it.
-pub fn start_tolerance(scene: &Scene) -> f64 {
-    match scene.particles {
-        ParticlesSpec::Poured { .. } => scene.run.max_overlap_fraction,
-        ParticlesSpec::Hexagonal { settle_time, .. } if settle_time > 0.0 => {
-            scene.run.max_overlap_fraction
-        }
-        _ => START_OVERLAP_TOLERANCE,
-    }
-}
-
 /// The seed a scene's builder uses.
 pub fn builder_seed(scene: &Scene) -> u64 {
     match &scene.particles {
@@ -699,7 +548,7 @@ pub fn initial_state(scene: &Scene, file: &str, opts: &BuildOptions) -> Result<S
             settle_time,
             ..
         } => {
-            let Some(spec) = crate::packing::LatticeSpec::from_scene(scene) else {
+            let Some(spec) = crate::scene::lattice::LatticeSpec::from_scene(scene) else {
                 unreachable!("a hexagonal scene resolves to a lattice")
             };
             let st = spec.state(rho);
@@ -744,7 +593,7 @@ pub fn build(scene: &Scene, file: &str, opts: &BuildOptions) -> Result<Simulatio
 /// paths taken from the file's directory: the set-up every deck writer and cross-check shares
 /// (`file` names the scene in errors and decks).
 pub fn build_file(path: &Path, file: &str, force: bool) -> Result<(Scene, Simulation), RunError> {
-    let scene = crate::run::load_scene(path)?;
+    let scene = crate::scene::load_scene(path)?;
     let opts = BuildOptions {
         threads: 1,
         force,

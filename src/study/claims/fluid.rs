@@ -4,7 +4,7 @@
 //! Every threshold is a named constant here, fixed before any run.
 
 use super::{Point, RunResult, NULL_FAIL_K, SIGNIFICANCE_K};
-use crate::experiment::{Check, Verdict};
+use crate::study::experiment::{Check, Verdict};
 use serde_json::json;
 
 /// "Low Gamma" where the packing keeps its structure: `Gamma <= COHERENT_GAMMA_MAX`.
@@ -89,7 +89,7 @@ pub fn variance_set_by_driving(points: &[Point]) -> Check {
     let med = if ratios.is_empty() {
         f64::NAN
     } else {
-        crate::analysis::median(&ratios)
+        crate::util::stats::median(&ratios)
     };
     Check {
         name: "variance_set_by_driving".into(),

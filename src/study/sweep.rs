@@ -100,7 +100,7 @@ fn load<T: DeserializeOwned>(p: &Path) -> Option<T> {
 }
 
 fn write_atomic(p: &Path, bytes: &[u8]) -> Result<(), String> {
-    crate::run::write_atomic(p, bytes).map_err(|e| e.to_string())
+    crate::util::fs::write_atomic(p, bytes).map_err(|e| e.to_string())
 }
 
 /// Run this shard's members (reusing finished ones) and return `(index, key, output)` in

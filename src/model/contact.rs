@@ -22,27 +22,33 @@
 //! Kernels are generic over `FRICTION`: with `false` the tangential branch, its history and the
 //! torque vanish at compile time.
 
-use crate::scene::ContactParams;
+use serde::{Deserialize, Serialize};
 
-/// Coefficients resolved for the kernels.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Hertz-Mindlin contact coefficients with LAMMPS `gran/hertz/history` meaning (the scene
+/// file's `[contacts.NAME]` tables deserialize straight into this type):
+/// `F_n = sqrt(R_eff delta) (kn delta - m_eff gamma_n v_n)`,
+/// `F_t = -sqrt(R_eff delta) (kt s + m_eff gamma_t v_t)`, capped at `mu |F_n|`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Coeffs {
+    /// Normal elastic constant, Pa (= 4/3 of the effective Young modulus).
     pub kn: f64,
+    /// Tangential elastic constant, Pa.
     pub kt: f64,
+    /// Normal damping, 1/(s m).
     pub gamma_n: f64,
+    /// Tangential damping, 1/(s m).
     pub gamma_t: f64,
+    /// Coulomb friction coefficient (dimensionless).
     pub mu: f64,
 }
 
-impl From<ContactParams> for Coeffs {
-    fn from(c: ContactParams) -> Self {
-        Coeffs {
-            kn: c.kn,
-            kt: c.kt,
-            gamma_n: c.gamma_n,
-            gamma_t: c.gamma_t,
-            mu: c.mu,
-        }
+impl Coeffs {
+    /// True when the tangential law can produce a force: `mu > 0` and some tangential stiffness
+    /// or damping. With `mu = 0` the LAMMPS law caps the tangential force at exactly zero, so the
+    /// frictionless law is exact.
+    pub fn frictional(&self) -> bool {
+        self.mu > 0.0 && (self.kt > 0.0 || self.gamma_t > 0.0)
     }
 }
 

@@ -1,5 +1,5 @@
 //! Trajectory cross-check against LAMMPS: run our engine and `lmp` from the identical initial
-//! state (the deck of [`crate::lammps`]) and compare unwrapped positions, velocities and angular
+//! state (the deck of [`crate::interop::lammps`]) and compare unwrapped positions, velocities and angular
 //! velocities frame by frame.
 //!
 //! Besides the trajectory comparison ([`trajectory`]) this module holds the controls and
@@ -12,13 +12,15 @@
 //!   every K steps (variance of Vx_cm, kinetic energy, coordination number, normal and
 //!   tangential force of the bottom plate) compared with block-averaged standard errors.
 
-use crate::analysis::{block_average, mean, Estimate};
 use crate::build::{sim_config, BuildOptions};
 use crate::engine::Simulation;
-use crate::error::RunError;
-use crate::lammps::{bottom_wall, deck, deck_with, read_dump, Deck, DeckExtras, DeckOptions};
+use crate::interop::lammps::{
+    bottom_wall, deck, deck_with, read_dump, Deck, DeckExtras, DeckOptions,
+};
+use crate::model::state::State;
 use crate::scene::Scene;
-use crate::state::State;
+use crate::util::error::RunError;
+use crate::util::stats::{block_average, mean, Estimate};
 use serde::Serialize;
 use std::path::Path;
 use std::process::Command;
@@ -171,7 +173,7 @@ pub fn growth_rate(series: &[(u64, f64)], dt: f64, lo: f64, hi: f64) -> Option<f
     if t.len() < 3 {
         return None;
     }
-    crate::analysis::linear_fit(&t, &l).map(|f| f.slope)
+    crate::util::stats::linear_fit(&t, &l).map(|f| f.slope)
 }
 
 /// Band of differences over which [`growth_rate`] fits the exponential regime, m.
@@ -358,7 +360,7 @@ fn contacts(sim: &Simulation) -> usize {
 }
 
 fn bottom_index(scene: &Scene, file: &str) -> Result<(usize, usize), RunError> {
-    let b = bottom_wall(scene).ok_or_else(|| crate::error::SceneError::Unsupported {
+    let b = bottom_wall(scene).ok_or_else(|| crate::util::error::SceneError::Unsupported {
         file: file.to_string(),
         message: "statistics need a bottom plate (a wall whose normal points against gravity)"
             .into(),
@@ -388,7 +390,7 @@ pub fn our_samples(
         sim.record = true;
         sim.run(1)?;
         sim.record = false;
-        let (_, v) = crate::probe::centre_of_mass(&sim);
+        let (_, v) = crate::observe::centre_of_mass(&sim);
         let wf = sim.wall_forces[b];
         let f: Vec<f64> = (0..3).map(|a| wf.normal[a] + wf.tangential[a]).collect();
         let ft: f64 = (0..3)
@@ -398,7 +400,8 @@ pub fn our_samples(
             .sqrt();
         out.step.push(sim.step);
         out.vx_cm.push(v[0]);
-        out.kinetic_energy.push(crate::probe::kinetic_energy(&sim));
+        out.kinetic_energy
+            .push(crate::observe::kinetic_energy(&sim));
         out.coordination.push(2.0 * contacts(&sim) as f64 / n);
         out.bottom_normal_force.push(f[axis]);
         out.bottom_tangential_force.push(ft);
@@ -456,13 +459,13 @@ pub fn lammps_samples(
             .map(|x| x.parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|e| bad(ln + 1, &e.to_string()))?;
-        if v.len() != crate::lammps::STATS_COLUMNS.len() {
+        if v.len() != crate::interop::lammps::STATS_COLUMNS.len() {
             return Err(bad(
                 ln + 1,
                 &format!(
                     "{} values, expected {}",
                     v.len(),
-                    crate::lammps::STATS_COLUMNS.len()
+                    crate::interop::lammps::STATS_COLUMNS.len()
                 ),
             ));
         }

@@ -1,0 +1,6 @@
+//! Other codes: LAMMPS and LIGGGHTS decks written from a scene, and the cross-check that runs
+//! LAMMPS from the same state as our engine.
+
+pub mod crosscheck;
+pub mod lammps;
+pub mod liggghts;

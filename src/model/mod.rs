@@ -1,0 +1,9 @@
+//! What the physics is made of, free of any file format: the particle state, the contact laws,
+//! the walls, the neighbour list and the hexagonal lattice geometry of the ordered packings.
+//! Imports only [`crate::util`].
+
+pub mod contact;
+pub mod lattice;
+pub mod neighbor;
+pub mod state;
+pub mod walls;

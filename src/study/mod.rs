@@ -1,0 +1,5 @@
+//! Verdicts, sweeps and the claims: everything that turns runs into the paper's answers.
+
+pub mod claims;
+pub mod experiment;
+pub mod sweep;

@@ -1,0 +1,7 @@
+//! The bottom layer: durable files, statistics, plotting and the error types. Imports nothing
+//! else of the crate.
+
+pub mod error;
+pub mod fs;
+pub mod plot;
+pub mod stats;
