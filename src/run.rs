@@ -10,7 +10,7 @@
 //! * `meta.json`: seed, scene hash, crate version, steps, wall seconds, final digest.
 
 use crate::build::{build, sim_config, BuildOptions};
-use crate::engine::{EngineSnapshot, Simulation};
+use crate::engine::{EngineSnapshot, Needs, Simulation};
 use crate::observe::TimeSeries;
 use crate::scene::{steps_in, Scene};
 use crate::util::error::RunError;
@@ -370,19 +370,20 @@ impl Runner {
                 .min(every(self.outputs.ckpt_every, s))
                 .min(self.end_step)
                 .min(s + CHUNK_STEPS);
-            // a column that needs the wall forces has them recorded in the sampled step only
-            let record = self.outputs.sample_every > 0
-                && next % self.outputs.sample_every == 0
-                && self
-                    .outputs
+            // the engine data the columns need, computed in the sampled step only
+            let needs = if self.outputs.sample_every > 0 && next % self.outputs.sample_every == 0 {
+                self.outputs
                     .ts
                     .as_ref()
-                    .is_some_and(|(p, _)| p.needs_record());
-            let stepped = if record {
+                    .map_or(Needs::NONE, |(p, _)| p.needs())
+            } else {
+                Needs::NONE
+            };
+            let stepped = if !needs.is_empty() {
                 self.sim.run(next - s - 1).and_then(|()| {
-                    self.sim.record = true;
+                    self.sim.set_needs(needs);
                     let r = self.sim.run(1);
-                    self.sim.record = false;
+                    self.sim.set_needs(Needs::NONE);
                     r
                 })
             } else {

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use granular_drift::build;
-use granular_drift::engine::Simulation;
+use granular_drift::engine::{Needs, Simulation};
 use granular_drift::model::contact::stability_dt;
 use granular_drift::model::state::State;
 use granular_drift::scene::{MotionSpec, Scene};
@@ -15,13 +15,13 @@ use granular_drift::scene::{MotionSpec, Scene};
 /// largest overlap fraction and the largest grain speed seen (sampled every 10 steps) and
 /// checks the state stays finite.
 fn run_watched(sim: &mut Simulation, steps: u64) -> (f64, f64) {
-    sim.record = true;
+    sim.set_needs(Needs::MAX_OVERLAP);
     let mut max_ov = 0.0f64;
     let mut max_v = 0.0f64;
     for k in 0..steps {
         sim.run(1)
             .expect("run stays within the overlap limit and finite");
-        max_ov = max_ov.max(sim.max_overlap);
+        max_ov = max_ov.max(sim.max_overlap());
         if k % 10 == 0 {
             for v in &sim.state.vel {
                 max_v = max_v.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());

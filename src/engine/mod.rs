@@ -22,12 +22,17 @@
 //! frictionless contact law has no tangential branch, history or torque, and without any friction
 //! the angular velocities are not integrated at all.
 
+#![warn(missing_docs)]
+
 use crate::model::contact::{hertz_history, Coeffs};
 use crate::model::neighbor::{BoxGeom, NeighborList};
 use crate::model::state::{State, INERTIA_FACTOR};
 use crate::model::walls::{GrainWallContact, Wall, WallForce};
 use crate::util::error::RunError;
 use rayon::prelude::*;
+
+mod needs;
+pub use needs::Needs;
 
 /// Which effects the built simulation contains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,13 +48,21 @@ pub struct Effects {
 /// Everything needed to build a [`Simulation`] besides the state.
 #[derive(Debug, Clone)]
 pub struct SimConfig {
+    /// Time step, s.
     pub dt: f64,
+    /// The box and its periodic axes.
     pub geom: BoxGeom,
+    /// Gravity, m/s^2.
     pub gravity: [f64; 3],
+    /// The grain-grain contact law.
     pub grain_grain: Coeffs,
+    /// The walls, in scene order.
     pub walls: Vec<Wall>,
+    /// Neighbour-list skin, m (clamped to what the box allows).
     pub skin: f64,
+    /// A step stops with an error when an overlap exceeds this fraction of the smaller radius.
     pub max_overlap_fraction: f64,
+    /// Threads inside one step (1 for the single-thread path).
     pub threads: usize,
     /// Use the frictional kernel even when the law is frictionless (tests only).
     pub force_friction_kernel: bool,
@@ -58,8 +71,11 @@ pub struct SimConfig {
 /// A contact that went beyond the allowed overlap.
 #[derive(Debug, Clone)]
 pub struct Violation {
+    /// The grains (or grain and wall) in contact.
     pub who: String,
+    /// The overlap, m.
     pub overlap: f64,
+    /// The overlap over the smaller radius.
     pub fraction: f64,
 }
 
@@ -72,28 +88,35 @@ struct PairOut {
 
 /// A built simulation.
 pub struct Simulation {
+    /// The grains.
     pub state: State,
     /// Steps taken since t = 0.
     pub step: u64,
+    /// Time step, s.
     pub dt: f64,
+    /// The box and its periodic axes.
     pub geom: BoxGeom,
+    /// Gravity, m/s^2.
     pub gravity: [f64; 3],
+    /// The grain-grain contact law.
     pub grain_grain: Coeffs,
+    /// The walls with their tangential histories.
     pub walls: Vec<Wall>,
+    /// The neighbour (pair) list with the pairs' tangential histories.
     pub nl: NeighborList,
+    /// The effects compiled into the stepping loop.
     pub effects: Effects,
+    /// A step stops with an error when an overlap exceeds this fraction of the smaller radius.
     pub max_overlap_fraction: f64,
-    /// When true, the force evaluation also fills [`Simulation::wall_forces`] and
-    /// [`Simulation::max_overlap`] (set it for the steps a probe samples).
-    pub record: bool,
-    /// Per-wall force totals of the last recorded step.
-    pub wall_forces: Vec<WallForce>,
-    /// Also keep every grain-wall contact of recorded steps in [`Simulation::wall_contacts`].
-    pub record_contacts: bool,
-    /// Per wall, the grain contacts of the last recorded step (when `record_contacts`).
-    pub wall_contacts: Vec<Vec<GrainWallContact>>,
-    /// Largest overlap over the radius of the smaller grain in the last recorded step.
-    pub max_overlap: f64,
+    /// What the force evaluations compute besides the forces (see [`Needs`]).
+    needs: Needs,
+    /// Per-wall force totals of the last step with [`Needs::records`].
+    wall_forces: Vec<WallForce>,
+    /// Per wall, the grain contacts of the last step with [`Needs::WALL_CONTACTS`].
+    wall_contacts: Vec<Vec<GrainWallContact>>,
+    /// Largest overlap over the radius of the smaller grain in the last step with
+    /// [`Needs::records`].
+    max_overlap: f64,
     threads: usize,
     pool: Option<rayon::ThreadPool>,
     /// `(dt/2) / m` of each grain, once per axis.
@@ -182,9 +205,8 @@ impl Simulation {
             nl: NeighborList::new(skin, rmax, pair_friction),
             effects,
             max_overlap_fraction: cfg.max_overlap_fraction,
-            record: false,
+            needs: Needs::NONE,
             wall_forces: vec![WallForce::default(); nwalls],
-            record_contacts: false,
             wall_contacts: vec![Vec::new(); nwalls],
             max_overlap: 0.0,
             threads,
@@ -223,6 +245,34 @@ impl Simulation {
     /// Threads used inside one step.
     pub fn threads(&self) -> usize {
         self.threads
+    }
+
+    /// What the next force evaluations compute besides the forces; [`Needs::NONE`] (the
+    /// default) computes nothing else.
+    pub fn set_needs(&mut self, needs: Needs) {
+        self.needs = needs;
+    }
+
+    /// The current [`Needs`].
+    pub fn needs(&self) -> Needs {
+        self.needs
+    }
+
+    /// Per wall, the force totals of the last step taken with [`Needs::records`] (N).
+    pub fn wall_forces(&self) -> &[WallForce] {
+        &self.wall_forces
+    }
+
+    /// The grain contacts of wall `w` in the last step taken with [`Needs::WALL_CONTACTS`]
+    /// (empty until such a step).
+    pub fn wall_contacts(&self, w: usize) -> &[GrainWallContact] {
+        &self.wall_contacts[w]
+    }
+
+    /// The largest overlap over the smaller radius in the last step taken with
+    /// [`Needs::records`].
+    pub fn max_overlap(&self) -> f64 {
+        self.max_overlap
     }
 
     /// Advance `n` steps.
@@ -436,7 +486,7 @@ impl Simulation {
                 }
             }
         }
-        if self.record {
+        if self.needs.records() {
             self.max_overlap = 0.0;
         }
         if self.pool.is_some() {
@@ -484,7 +534,7 @@ impl Simulation {
     fn pair_forces_direct<const PF: bool>(&mut self, update: bool) {
         self.refresh_pair_cut();
         let c = self.grain_grain;
-        let record = self.record;
+        let record = self.needs.records();
         let s = &mut self.state;
         let nl = &mut self.nl;
         let ctx = PairCtx {
@@ -675,7 +725,7 @@ impl Simulation {
                     }
                 });
         });
-        if self.record {
+        if self.needs.records() {
             self.max_overlap = self.max_overlap.max(max_ov);
         }
         if let Some((p, overlap, fraction)) = viol {
@@ -734,7 +784,7 @@ impl Simulation {
     fn wall_forces_all(&mut self, update: bool) {
         let step = self.step;
         let dt = self.dt;
-        let record = self.record;
+        let record = self.needs.records();
         for w in 0..self.walls.len() {
             let wf = if self.walls[w].frictional {
                 match self.walls[w].axis {
@@ -764,7 +814,7 @@ impl Simulation {
         dt: f64,
         update: bool,
     ) -> WallForce {
-        let record = self.record;
+        let record = self.needs.records();
         let frac = self.max_overlap_fraction;
         let wall = &mut self.walls[w];
         let (pw, vw) = wall.position(step, dt);
@@ -774,7 +824,7 @@ impl Simulation {
         let s = &mut self.state;
         let mut tot = WallForce::default();
         let mut max_ov = self.max_overlap;
-        let keep = record && self.record_contacts;
+        let keep = self.needs.contains(Needs::WALL_CONTACTS);
         let contacts = &mut self.wall_contacts[w];
         if record {
             contacts.clear();
@@ -879,6 +929,7 @@ impl Simulation {
                         normal,
                         tangential: o.ft,
                         overlap,
+                        capped: WF && o.capped,
                     });
                 }
             }
@@ -1087,10 +1138,15 @@ fn pair_chunk<const PF: bool>(
 /// every non-zero tangential history, so that a resumed run continues bit for bit.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct EngineSnapshot {
+    /// Steps taken since t = 0.
     pub step: u64,
+    /// The grains.
     pub state: State,
+    /// The positions the neighbour list was last built from, m.
     pub xref: Vec<[f64; 3]>,
+    /// Every pair with a non-zero tangential history, in list order, and its history, m.
     pub pair_history: Vec<([u32; 2], [f64; 3])>,
+    /// Per wall, one tangential history per grain (empty for a frictionless wall), m.
     pub wall_history: Vec<Vec<[f64; 3]>>,
 }
 

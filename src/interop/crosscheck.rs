@@ -13,7 +13,7 @@
 //!   tangential force of the bottom plate) compared with block-averaged standard errors.
 
 use crate::build::{sim_config, BuildOptions};
-use crate::engine::Simulation;
+use crate::engine::{Needs, Simulation};
 use crate::interop::lammps::{
     bottom_wall, deck, deck_with, read_dump, Deck, DeckExtras, DeckOptions,
 };
@@ -387,11 +387,11 @@ pub fn our_samples(
     let mut out = Samples::default();
     while sim.step + every <= steps {
         sim.run(every - 1)?;
-        sim.record = true;
+        sim.set_needs(Needs::WALL_FORCES);
         sim.run(1)?;
-        sim.record = false;
+        sim.set_needs(Needs::NONE);
         let (_, v) = crate::observe::centre_of_mass(&sim);
-        let wf = sim.wall_forces[b];
+        let wf = sim.wall_forces()[b];
         let f: Vec<f64> = (0..3).map(|a| wf.normal[a] + wf.tangential[a]).collect();
         let ft: f64 = (0..3)
             .filter(|&a| a != axis)

@@ -63,6 +63,9 @@ pub struct ContactOut {
     pub fnormal: f64,
     /// Tangential force on i, N.
     pub ft: [f64; 3],
+    /// The Coulomb cap was active (`|F_t| > mu |F_n|` before capping: the contact slides);
+    /// false for the frictionless law.
+    pub capped: bool,
 }
 
 /// Grain-grain (or grain-wall, with `radj = 0` conventions handled by the caller through
@@ -100,6 +103,7 @@ pub fn hertz_history<const FRICTION: bool, const WALL: bool>(
         tcross: [0.0; 3],
         fnormal: ccel * r,
         ft: [0.0; 3],
+        capped: false,
     };
     if !FRICTION {
         return out;
@@ -180,6 +184,7 @@ pub fn hertz_history<const FRICTION: bool, const WALL: bool>(
     out.f[1] += fs[1];
     out.f[2] += fs[2];
     out.ft = fs;
+    out.capped = slide;
     out.tcross = [
         rinv * (del[1] * fs[2] - del[2] * fs[1]),
         rinv * (del[2] * fs[0] - del[0] * fs[2]),

@@ -92,8 +92,8 @@ impl Wall {
     }
 }
 
-/// One grain's contact with a wall in the last recorded step (kept only when
-/// `Simulation::record_contacts` is on), forces in N on the grain, overlap in m.
+/// One grain's contact with a wall in a step whose needs asked for the contacts, forces in N on
+/// the grain, overlap in m.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct GrainWallContact {
     /// Index of the grain in the state arrays.
@@ -104,6 +104,9 @@ pub struct GrainWallContact {
     pub tangential: [f64; 3],
     /// Overlap `R_i - |d|`, m.
     pub overlap: f64,
+    /// The Coulomb cap of the tangential law was active: `|F_t|` was set to `mu |F_n|`
+    /// (sliding); always false for a frictionless law.
+    pub capped: bool,
 }
 
 /// Force totals exerted by one wall on the grains during the last recorded step, N.

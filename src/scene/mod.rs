@@ -55,6 +55,7 @@
 //! sample_interval = 1e-3       # s, a multiple of dt
 //! ```
 
+pub mod columns;
 pub mod lattice;
 pub mod start;
 
@@ -257,28 +258,11 @@ pub enum ParticlesSpec {
 /// Largest number of rows or columns of a hexagonal lattice.
 pub const MAX_LATTICE_SIDE: usize = 100_000;
 
-/// Names of the time-series observables.
-pub const OBSERVABLES: &[&str] = &[
-    "x_cm",
-    "y_cm",
-    "z_cm",
-    "vx_cm",
-    "vy_cm",
-    "vz_cm",
-    "kinetic_energy",
-    "rotational_energy",
-    "max_overlap",
-    "coordination",
-    "plate_normal_force",
-    "plate_tangential_force_x",
-    "bottom_vx",
-];
-
 /// The `[output]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
-    /// Columns of `timeseries.csv` (see [`OBSERVABLES`]); empty means no time series.
+    /// Columns of `timeseries.csv` (see [`columns::Column`]); empty means no time series.
     #[serde(default)]
     pub observables: Vec<String>,
     /// Sampling interval of the time series, s (a multiple of dt).
@@ -1347,11 +1331,11 @@ impl Scene {
         }
         let o = &self.output;
         for (k, name) in o.observables.iter().enumerate() {
-            if !OBSERVABLES.contains(&name.as_str()) {
+            if columns::Column::from_name(name).is_none() {
                 return inv(
                     &format!("output.observables[{k}]"),
                     format!("{name:?}"),
-                    &format!("must be one of {}", OBSERVABLES.join(", ")),
+                    &format!("must be one of {}", columns::Column::names()),
                 );
             }
             if o.observables[..k].contains(name) {

@@ -137,6 +137,10 @@ pub enum RunError {
     /// Scene problem discovered while building.
     #[error(transparent)]
     Scene(#[from] SceneError),
+
+    /// An observer was set up wrongly (a zero sampling interval, a schedule that overflows).
+    #[error("observer: {message}")]
+    Observer { message: String },
 }
 
 impl RunError {

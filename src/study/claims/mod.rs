@@ -21,7 +21,12 @@ pub mod harness;
 pub mod ordered;
 
 use crate::build::{build, BuildOptions};
-use crate::observe;
+pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
+use crate::observe::{
+    self,
+    drift::{CmDrift, GrainTracks, PlateRecorder, TraceRecorder},
+    Observer,
+};
 use crate::scene::{MotionSpec, ParticlesSpec, Scene};
 use crate::util::stats;
 use serde::{Deserialize, Serialize};
@@ -81,74 +86,6 @@ pub struct DemRun {
     pub timing: Timing,
     pub probes: Probes,
     key: String,
-}
-
-/// Per-grain results of a run with [`Probes::grains`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GrainStats {
-    /// Time mean of `u_i(t) = x_i(t) - x_i(t_0)` (unwrapped), m, per grain (id order).
-    pub mean_u: Vec<f64>,
-    /// Block standard error of `mean_u`, m.
-    pub mean_u_se: Vec<f64>,
-    /// Time variance of `u_i(t)`, m^2.
-    pub var_u: Vec<f64>,
-    /// RMS over time of `d_i(t) = u_i(t) - (X_cm(t) - X_cm(t_0))`, m: how far grain `i`
-    /// strays from following the centre of mass.
-    pub rms_dev: Vec<f64>,
-    /// Largest `|d_i(t)|` over grains and samples, m.
-    pub max_dev: f64,
-    /// Coherence measure: RMS over grains of `rms_dev`, in units of the smallest radius.
-    pub coherence: f64,
-}
-
-/// The bottom plate seen by a run with [`Probes::plate`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PlateStats {
-    /// Per sample `[F^T_x, V_b, F^N]`: total x tangential force of the plate on the grains
-    /// (N), total `v_x` of the grains touching it (m/s), total normal force (N, along +z).
-    pub samples: Vec<[f32; 3]>,
-    /// `gamma+ = |<F^T_x | V_b > 0>| / <V_b | V_b > 0>`, N s/m (paper Fig. 3 caption).
-    pub gamma_plus: f64,
-    /// `gamma- = |<F^T_x | V_b < 0>| / |<V_b | V_b < 0>|`, N s/m.
-    pub gamma_minus: f64,
-    /// Per grain that touched the plate: `[id, x at t0 (wrapped, m), time-averaged |F^N| (N),
-    /// time-averaged F^T_x (N), time-averaged overlap (m), fraction of samples in contact]`;
-    /// averages count the samples without contact as zero.
-    pub bottom_grains: Vec<[f64; 6]>,
-}
-
-/// `gamma+-` of the Fig. 3 caption from `(F^T_x, V_b)` samples: the conditional mean force
-/// over the conditional mean velocity, for `V_b > 0` and for `V_b < 0`, as magnitudes. `NaN`
-/// when a side has no sample.
-pub fn gammas_pm(samples: &[[f32; 3]]) -> (f64, f64) {
-    let side = |pos: bool| {
-        let (mut f, mut v, mut n) = (0.0, 0.0, 0usize);
-        for s in samples {
-            let vb = s[1] as f64;
-            if (pos && vb > 0.0) || (!pos && vb < 0.0) {
-                f += s[0] as f64;
-                v += vb;
-                n += 1;
-            }
-        }
-        if n == 0 {
-            f64::NAN
-        } else {
-            (f / n as f64).abs() / (v / n as f64).abs()
-        }
-    };
-    (side(true), side(false))
-}
-
-/// Sampled curves for figures.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Trace {
-    /// Time since the start of the measured window, s.
-    pub t: Vec<f64>,
-    /// `X_cm(t) - X_cm(t_0)`, m.
-    pub x_cm: Vec<f64>,
-    /// Per grain `u_i(t)`, m (empty without [`Probes::grains`]).
-    pub x: Vec<Vec<f32>>,
 }
 
 /// What one run leaves behind.
@@ -292,7 +229,8 @@ impl DemRun {
         &self.key
     }
 
-    /// Run the simulation and measure.
+    /// Run the simulation and measure: the transient, then the measured window of whole blocks
+    /// with the observers the probes ask for ([`crate::observe::drift`]).
     pub fn execute(&self) -> Result<RunResult, String> {
         let started = std::time::Instant::now();
         let file = format!("{} (Gamma {}, seed {})", self.label, self.gamma, self.seed);
@@ -305,45 +243,11 @@ impl DemRun {
         let block_steps = block_samples * sample_steps;
         let n_blocks = ((t.measure / (block_steps as f64 * dt)).round() as u64).max(2);
         let transient_steps = steps(t.transient, dt);
-        let trace_samples = self
-            .probes
-            .trace_every
-            .map(|e| steps(e, dt * sample_steps as f64));
         let n = sim.state.len();
-        let rmin = sim
-            .state
-            .radius
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
-        let periods = sim.geom.periods();
         let err = |e: crate::util::error::RunError| format!("{file}: {e}");
         if transient_steps > 0 {
             sim.run(transient_steps).map_err(err)?;
         }
-        let ux = |sim: &crate::engine::Simulation, k: usize| sim.state.unwrapped(k, periods)[0];
-        // The grains are kept in id order by the engine, so index k is grain id k + 1.
-        let x0_cm = observe::centre_of_mass(&sim).0[0];
-        let x0: Vec<f64> = if self.probes.grains {
-            (0..n).map(|k| ux(&sim, k)).collect()
-        } else {
-            Vec::new()
-        };
-        let mut vx_blocks = Vec::with_capacity(n_blocks as usize);
-        let mut var_blocks = Vec::with_capacity(n_blocks as usize);
-        let (mut sv, mut svv, mut ns) = (0.0, 0.0, 0u64);
-        let g = self.probes.grains;
-        let mut su = vec![0.0; if g { n } else { 0 }];
-        let mut suu = su.clone();
-        let mut sdd = su.clone();
-        let mut u_block_means: Vec<Vec<f64>> = vec![Vec::new(); su.len()];
-        let mut max_dev: f64 = 0.0;
-        let mut trace = trace_samples.map(|_| Trace {
-            t: Vec::new(),
-            x_cm: Vec::new(),
-            x: vec![Vec::new(); if g { n } else { 0 }],
-        });
-        let mut x_prev = x0_cm;
         let bottom = if self.probes.plate {
             Some(observe::bottom_wall(&sim).ok_or_else(|| {
                 format!(
@@ -353,144 +257,45 @@ impl DemRun {
         } else {
             None
         };
-        if bottom.is_some() && sample_steps < 2 {
-            return Err(format!(
-                "{file}: the plate probe needs a sample interval of at least 2 steps"
-            ));
-        }
-        let mut plate_samples: Vec<[f32; 3]> = Vec::new();
-        let mut per_grain = vec![[0.0f64; 4]; if bottom.is_some() { n } else { 0 }];
-        let x_start: Vec<f64> = sim.state.pos.iter().map(|p| p[0]).collect();
-        let mut sample_index = 0u64;
-        for _ in 0..n_blocks {
-            let (mut bv, mut bvv) = (0.0, 0.0);
-            let mut bu = vec![0.0; su.len()];
-            for _ in 0..block_samples {
-                if let Some(b) = bottom {
-                    // Record the plate's contacts in the sampled step only.
-                    sim.run(sample_steps - 1).map_err(err)?;
-                    sim.record = true;
-                    sim.record_contacts = true;
-                    sim.run(1).map_err(err)?;
-                    sim.record = false;
-                    sim.record_contacts = false;
-                    let (mut ft, mut fz, mut vb) = (0.0, 0.0, 0.0);
-                    for c in &sim.wall_contacts[b] {
-                        let k = c.grain as usize;
-                        ft += c.tangential[0];
-                        fz += c.normal[2];
-                        vb += sim.state.vel[k][0];
-                        let e = &mut per_grain[k];
-                        e[0] += c.normal[2].abs();
-                        e[1] += c.tangential[0];
-                        e[2] += c.overlap;
-                        e[3] += 1.0;
-                    }
-                    plate_samples.push([ft as f32, vb as f32, fz as f32]);
-                } else {
-                    sim.run(sample_steps).map_err(err)?;
-                }
-                sample_index += 1;
-                let (x, v) = observe::centre_of_mass(&sim);
-                let (xc, vx) = (x[0], v[0]);
-                bv += vx;
-                bvv += vx * vx;
-                let dcm = xc - x0_cm;
-                if g {
-                    for k in 0..n {
-                        let u = ux(&sim, k) - x0[k];
-                        su[k] += u;
-                        suu[k] += u * u;
-                        bu[k] += u;
-                        let d = u - dcm;
-                        sdd[k] += d * d;
-                        max_dev = max_dev.max(d.abs());
-                    }
-                }
-                if let (Some(tr), Some(every)) = (trace.as_mut(), trace_samples) {
-                    if sample_index % every == 0 {
-                        tr.t.push(sample_index as f64 * sample_steps as f64 * dt);
-                        tr.x_cm.push(dcm);
-                        for k in 0..tr.x.len() {
-                            tr.x[k].push((ux(&sim, k) - x0[k]) as f32);
-                        }
-                    }
-                }
-            }
-            let xc = observe::centre_of_mass(&sim).0[0];
-            vx_blocks.push((xc - x_prev) / (block_steps as f64 * dt));
-            x_prev = xc;
-            let m = bv / block_samples as f64;
-            var_blocks.push(bvv / block_samples as f64 - m * m);
-            sv += bv;
-            svv += bvv;
-            ns += block_samples;
-            for k in 0..bu.len() {
-                u_block_means[k].push(bu[k] / block_samples as f64);
-            }
-        }
-        let measured = n_blocks as f64 * block_steps as f64 * dt;
-        let vx_mean = (x_prev - x0_cm) / measured;
-        let mv = sv / ns as f64;
-        let grain_stats = g.then(|| {
-            let nsf = ns as f64;
-            let mean_u: Vec<f64> = su.iter().map(|s| s / nsf).collect();
-            let var_u = suu
-                .iter()
-                .zip(&mean_u)
-                .map(|(s2, m)| (s2 / nsf - m * m).max(0.0))
-                .collect();
-            let rms_dev: Vec<f64> = sdd.iter().map(|s| (s / nsf).sqrt()).collect();
-            let coherence = (rms_dev.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt() / rmin;
-            GrainStats {
-                mean_u,
-                mean_u_se: u_block_means.iter().map(|b| stats::std_error(b)).collect(),
-                var_u,
-                rms_dev,
-                max_dev,
-                coherence,
-            }
+        let mut cm = CmDrift::start(&sim, sample_steps, block_samples);
+        let mut grains = self
+            .probes
+            .grains
+            .then(|| GrainTracks::start(&sim, sample_steps, block_samples));
+        let mut trace = self.probes.trace_every.map(|e| {
+            let every = steps(e, dt * sample_steps as f64);
+            TraceRecorder::start(&sim, sample_steps, every, self.probes.grains)
         });
-        let plate = bottom.map(|_| {
-            let (gamma_plus, gamma_minus) = gammas_pm(&plate_samples);
-            let nsf = ns as f64;
-            let bottom_grains = per_grain
-                .iter()
-                .enumerate()
-                .filter(|(_, e)| e[3] > 0.0)
-                .map(|(k, e)| {
-                    [
-                        sim.state.id[k] as f64,
-                        x_start[k],
-                        e[0] / nsf,
-                        e[1] / nsf,
-                        e[2] / nsf,
-                        e[3] / nsf,
-                    ]
-                })
-                .collect();
-            PlateStats {
-                samples: plate_samples,
-                gamma_plus,
-                gamma_minus,
-                bottom_grains,
+        let mut plate = bottom.map(|b| PlateRecorder::start(&sim, b, sample_steps));
+        {
+            let mut obs: Vec<&mut dyn Observer> = vec![&mut cm];
+            if let Some(o) = plate.as_mut() {
+                obs.push(o);
             }
-        });
+            if let Some(o) = grains.as_mut() {
+                obs.push(o);
+            }
+            if let Some(o) = trace.as_mut() {
+                obs.push(o);
+            }
+            observe::drive(&mut sim, n_blocks * block_steps, &mut obs).map_err(err)?;
+        }
+        let d = cm.finish();
         Ok(RunResult {
             label: self.label.clone(),
             gamma: self.gamma,
             seed: self.seed,
             grains: n,
-            measured,
-            block: block_steps as f64 * dt,
-            vx_mean,
-            vx_se: stats::std_error(&vx_blocks),
-            vx_blocks,
-            vx_var: svv / ns as f64 - mv * mv,
-            vx_var_se: stats::std_error(&var_blocks),
-            grain_stats,
-            trace,
-            plate,
+            measured: d.measured,
+            block: d.block,
+            vx_mean: d.vx_mean,
+            vx_se: d.vx_se,
+            vx_blocks: d.vx_blocks,
+            vx_var: d.vx_var,
+            vx_var_se: d.vx_var_se,
+            grain_stats: grains.map(|g| g.finish()),
+            trace: trace.map(TraceRecorder::finish),
+            plate: plate.map(|p| p.finish(&sim, d.samples)),
             wall_seconds: started.elapsed().as_secs_f64(),
         })
     }
