@@ -17,6 +17,7 @@ pub mod experiment;
 pub mod lammps;
 pub mod liggghts;
 pub mod neighbor;
+pub mod observe;
 pub mod packing;
 pub mod plot;
 pub mod probe;
