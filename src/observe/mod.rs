@@ -13,11 +13,14 @@
 //!   overlaps, the bottom plate);
 //! * [`series`]: the scene's time series (`output.observables`);
 //! * [`drift`]: the claims' per-run measurements (centre-of-mass drift with block errors,
-//!   per-grain tracks, traces, the bottom plate's forces).
+//!   per-grain tracks, traces, the bottom plate's forces);
+//! * [`structure`]: the ordered packings' lattice sites, vacancies and whether the layout is
+//!   intact.
 
 pub mod drift;
 pub mod quantities;
 pub mod series;
+pub mod structure;
 
 pub use crate::engine::Needs;
 use crate::engine::Simulation;
