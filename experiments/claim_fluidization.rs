@@ -89,6 +89,7 @@ fn main() {
         grains: true,
         trace_every: Some(fluid::TRACE_SECONDS),
         plate: g == granular_drift::study::claims::ordered::PLATE_GAMMA,
+        ..Default::default()
     };
     let members = harness::members(&scenes, &plan, probes).unwrap_or_else(|e| fail(e));
     eprintln!(

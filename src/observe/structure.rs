@@ -748,3 +748,160 @@ impl StructureTrack {
         Ok(())
     }
 }
+
+/// Snapshot interval of the structure probe in the claims' runs, s (0.05 s = 5 driving periods
+/// at 100 Hz; fine enough that a break is dated within 0.05 s, coarse enough to cost nothing
+/// against the dynamics).
+pub const SNAPSHOT_SECONDS: f64 = 0.05;
+
+/// The structure probe as an observer: one [`Snapshot`] every `every` steps, fed to a
+/// [`StructureTrack`], with the centre of mass's unwrapped x at each snapshot (for the drift
+/// over the intact part of a window, [`intact_drift`]).
+pub struct StructureProbe {
+    spec: StructureSpec,
+    period: f64,
+    every: u64,
+    origin: u64,
+    track: StructureTrack,
+    x_cm: Vec<f64>,
+    error: Option<StructureError>,
+}
+
+/// What a [`StructureProbe`] saw: the track and the centre of mass at each snapshot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StructureRecord {
+    /// The track: intact flags, survival time, defect distance, highest vacancy row per
+    /// snapshot (times counted from the probe's origin, s).
+    pub track: StructureTrack,
+    /// `X_cm` (unwrapped) at each snapshot, m.
+    pub x_cm: Vec<f64>,
+}
+
+impl StructureProbe {
+    /// Start at the simulation's current step with snapshots every `every` steps, including
+    /// one of the current state (time 0).
+    pub fn start(
+        sim: &crate::engine::Simulation,
+        spec: StructureSpec,
+        every: u64,
+    ) -> Result<StructureProbe, StructureError> {
+        spec.check()?;
+        let period = sim.geom.periods()[0];
+        let mut p = StructureProbe {
+            spec,
+            period,
+            every: every.max(1),
+            origin: sim.step,
+            track: StructureTrack::new(),
+            x_cm: Vec::new(),
+            error: None,
+        };
+        p.snap(sim, 0.0, crate::observe::centre_of_mass(sim).0[0]);
+        if let Some(e) = p.error.take() {
+            return Err(e);
+        }
+        Ok(p)
+    }
+
+    fn snap(&mut self, sim: &crate::engine::Simulation, t: f64, x_cm: f64) {
+        if self.error.is_some() {
+            return;
+        }
+        let r =
+            match_state(&self.spec, &sim.state, self.period).and_then(|s| self.track.push(t, &s));
+        match r {
+            Ok(()) => self.x_cm.push(x_cm),
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// The record, or the first error a snapshot met.
+    pub fn finish(self) -> Result<StructureRecord, StructureError> {
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(StructureRecord {
+                track: self.track,
+                x_cm: self.x_cm,
+            }),
+        }
+    }
+}
+
+impl crate::observe::Observer for StructureProbe {
+    fn every(&self) -> u64 {
+        self.every
+    }
+    fn origin(&self) -> u64 {
+        self.origin
+    }
+    fn observe(&mut self, f: &crate::observe::Frame) {
+        let t = (f.sim.step - self.origin) as f64 * f.sim.dt;
+        self.snap(f.sim, t, f.cm().0[0]);
+    }
+}
+
+/// The drift of a run over the intact part of a window.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IntactDrift {
+    /// The window, s (in the record's time base).
+    pub window: (f64, f64),
+    /// Time covered by intact segments inside the window, s.
+    pub intact_time: f64,
+    /// `intact_time` over the window's length.
+    pub intact_fraction: f64,
+    /// `<V_x^CM>` over the intact segments: their summed displacement over their summed
+    /// duration, m/s (`NaN` without intact time).
+    pub vx_mean: f64,
+    /// Standard error from the block velocities (`NaN` with fewer than two blocks), m/s.
+    pub vx_se: f64,
+    /// Block velocities: each intact segment cut into whole blocks, m/s.
+    pub blocks: Vec<f64>,
+}
+
+/// The drift over the intact part of `[t0, t1]`: the snapshots inside the window are grouped
+/// into maximal runs of consecutive intact snapshots (a *segment* spans from its first to its
+/// last snapshot); `vx_mean = sum(dX) / sum(dt)` over the segments; every segment is cut into
+/// whole blocks of `block_snaps` snapshot intervals, whose velocities give
+/// `vx_se = std / sqrt(n)`.
+pub fn intact_drift(rec: &StructureRecord, t0: f64, t1: f64, block_snaps: usize) -> IntactDrift {
+    let tr = &rec.track;
+    let inside: Vec<usize> = (0..tr.times.len())
+        .filter(|&j| tr.times[j] >= t0 - 1e-9 && tr.times[j] <= t1 + 1e-9)
+        .collect();
+    let (mut dx, mut dt) = (0.0, 0.0);
+    let mut blocks = Vec::new();
+    let b = block_snaps.max(1);
+    let mut j = 0usize;
+    while j < inside.len() {
+        if !tr.intact[inside[j]] {
+            j += 1;
+            continue;
+        }
+        let start = j;
+        while j + 1 < inside.len() && tr.intact[inside[j + 1]] {
+            j += 1;
+        }
+        let (a, e) = (inside[start], inside[j]);
+        dx += rec.x_cm[e] - rec.x_cm[a];
+        dt += tr.times[e] - tr.times[a];
+        let mut k = a;
+        while k + b <= e {
+            blocks.push((rec.x_cm[k + b] - rec.x_cm[k]) / (tr.times[k + b] - tr.times[k]));
+            k += b;
+        }
+        j += 1;
+    }
+    let len = t1 - t0;
+    IntactDrift {
+        window: (t0, t1),
+        intact_time: dt,
+        intact_fraction: if len > 0.0 { dt / len } else { f64::NAN },
+        vx_mean: if dt > 0.0 { dx / dt } else { f64::NAN },
+        vx_se: if blocks.len() >= 2 {
+            crate::util::stats::std_error(&blocks)
+        } else {
+            f64::NAN
+        },
+        blocks,
+    }
+}

@@ -25,7 +25,7 @@ pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
 use crate::observe::{
     self,
     drift::{CmDrift, GrainTracks, PlateRecorder, TraceRecorder},
-    Observer,
+    structure, Observer,
 };
 use crate::scene::{MotionSpec, ParticlesSpec, Scene};
 use crate::util::stats;
@@ -72,6 +72,43 @@ pub struct Probes {
     /// x tangential and normal force against the total `v_x` of the grains touching it, and
     /// per bottom grain the time-averaged normal force and overlap (paper Fig. 3e-h).
     pub plate: bool,
+    /// The structure probe ([`crate::observe::structure`]) every
+    /// [`crate::observe::structure::SNAPSHOT_SECONDS`] from the start of the vibration: whether
+    /// the ordered layout is intact, its survival time, and the drift over the intact part of
+    /// the measured window. Ordered (hexagonal) scenes only.
+    #[serde(default)]
+    pub structure: bool,
+}
+
+impl Probes {
+    /// The part of a member's key that names the probes. The probes that existed before the
+    /// structure probe keep the text of the derived `Debug` of that time, so that the keys of
+    /// runs without the new probe (and their stored results) stay valid.
+    fn key_text(&self) -> String {
+        let mut t = format!(
+            "Probes {{ grains: {:?}, trace_every: {:?}, plate: {:?} }}",
+            self.grains, self.trace_every, self.plate
+        );
+        if self.structure {
+            t.push_str(&format!(
+                "|structure{STRUCTURE_FORMAT}@{}",
+                crate::observe::structure::SNAPSHOT_SECONDS
+            ));
+        }
+        t
+    }
+}
+
+/// Version of [`StructureSummary`]; part of the key of the members with [`Probes::structure`].
+pub const STRUCTURE_FORMAT: u32 = 1;
+
+/// What the structure probe found in a run (see [`Probes::structure`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StructureSummary {
+    /// The record from the start of the vibration (t = 0) to the end of the measured window.
+    pub record: crate::observe::structure::StructureRecord,
+    /// The drift over the intact part of the measured window.
+    pub intact: crate::observe::structure::IntactDrift,
 }
 
 /// One sweep member: a scene at one `Gamma` with one seed.
@@ -112,6 +149,9 @@ pub struct RunResult {
     pub grain_stats: Option<GrainStats>,
     pub trace: Option<Trace>,
     pub plate: Option<PlateStats>,
+    /// The structure probe's record and the drift over the intact part of the window.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureSummary>,
     /// Wall-clock seconds this run took (build and settling included).
     pub wall_seconds: f64,
 }
@@ -151,6 +191,19 @@ pub fn set_seed(scene: &mut Scene, seed: u64) {
         ParticlesSpec::Hexagonal { velocity_seed, .. } => *velocity_seed = Some(seed),
         _ => {}
     }
+}
+
+/// The structure probe's reference for a hexagonal scene: its lattice and its vacancies (those
+/// of the built state: mirrored when the scene mirrors the packing); `None` for another
+/// builder.
+pub fn structure_spec(scene: &Scene) -> Option<structure::StructureSpec> {
+    let l = crate::scene::lattice::LatticeSpec::from_scene(scene)?;
+    let reference = if l.mirror_x {
+        l.lattice.mirror_sites_x(&l.vacancies)
+    } else {
+        l.vacancies.clone()
+    };
+    structure::StructureSpec::with_default_tolerance(l.lattice, &reference).ok()
 }
 
 fn steps(interval: f64, dt: f64) -> u64 {
@@ -201,7 +254,8 @@ impl DemRun {
         h.update(scene.to_toml().as_bytes());
         h.update(
             format!(
-                "{RESULT_FORMAT}|{timing:?}|{probes:?}|{}{}",
+                "{RESULT_FORMAT}|{timing:?}|{}|{}{}",
+                probes.key_text(),
                 crate::study::experiment::crate_version(),
                 if probes.plate {
                     format!("|plate{PLATE_FORMAT}")
@@ -245,8 +299,23 @@ impl DemRun {
         let transient_steps = steps(t.transient, dt);
         let n = sim.state.len();
         let err = |e: crate::util::error::RunError| format!("{file}: {e}");
+        let mut structure = if self.probes.structure {
+            let spec = structure_spec(&self.scene).ok_or_else(|| {
+                format!("{file}: the structure probe needs an ordered (hexagonal) packing")
+            })?;
+            let every = steps(structure::SNAPSHOT_SECONDS, dt);
+            Some(
+                structure::StructureProbe::start(&sim, spec, every)
+                    .map_err(|e| format!("{file}: {e}"))?,
+            )
+        } else {
+            None
+        };
         if transient_steps > 0 {
-            sim.run(transient_steps).map_err(err)?;
+            match structure.as_mut() {
+                Some(p) => observe::drive(&mut sim, transient_steps, &mut [p]).map_err(err)?,
+                None => sim.run(transient_steps).map_err(err)?,
+            }
         }
         let bottom = if self.probes.plate {
             Some(observe::bottom_wall(&sim).ok_or_else(|| {
@@ -278,9 +347,23 @@ impl DemRun {
             if let Some(o) = trace.as_mut() {
                 obs.push(o);
             }
+            if let Some(o) = structure.as_mut() {
+                obs.push(o);
+            }
             observe::drive(&mut sim, n_blocks * block_steps, &mut obs).map_err(err)?;
         }
         let d = cm.finish();
+        let structure = match structure {
+            Some(p) => {
+                let record = p.finish().map_err(|e| format!("{file}: {e}"))?;
+                let t0 = transient_steps as f64 * dt;
+                let t1 = (transient_steps + n_blocks * block_steps) as f64 * dt;
+                let block_snaps = (t.block / structure::SNAPSHOT_SECONDS).round().max(1.0) as usize;
+                let intact = structure::intact_drift(&record, t0, t1, block_snaps);
+                Some(StructureSummary { record, intact })
+            }
+            None => None,
+        };
         Ok(RunResult {
             label: self.label.clone(),
             gamma: self.gamma,
@@ -296,6 +379,7 @@ impl DemRun {
             grain_stats: grains.map(|g| g.finish()),
             trace: trace.map(TraceRecorder::finish),
             plate: plate.map(|p| p.finish(&sim, d.samples)),
+            structure,
             wall_seconds: started.elapsed().as_secs_f64(),
         })
     }
