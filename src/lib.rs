@@ -25,4 +25,5 @@ pub mod run;
 pub mod scene;
 pub mod state;
 pub mod sweep;
+pub mod util;
 pub mod walls;
