@@ -405,3 +405,128 @@ fn bl_and_br_keep_their_layout_under_the_scene_vibration() {
         assert_eq!(empty, layout.vacancies(), "{rel} after {TEST_VIBRATION} s");
     }
 }
+
+// ---- readings of Fig. 1b-g (model::lattice::Reading) ----
+
+use granular_drift::model::lattice::Reading;
+
+#[test]
+fn every_reading_keeps_the_layouts_symmetries_and_about_sixty_grains() {
+    for r in Reading::ALL {
+        let lat = r.lattice(2e-3);
+        let sites = lat.rows * lat.columns;
+        for l in Layout::ALL {
+            let v = r.vacancies(l);
+            assert!(
+                v.iter().all(|s| lat.contains(*s)),
+                "{} {}",
+                r.name(),
+                l.name()
+            );
+            // the bottom row is full: the plate carries a whole row of grains
+            assert!(v.iter().all(|s| s.row > 0), "{} {}", r.name(), l.name());
+            let n = sites - v.len();
+            assert!(
+                (59..=64).contains(&n),
+                "{} {}: {n} grains",
+                r.name(),
+                l.name()
+            );
+            let expect = match l {
+                Layout::Fc => 0,
+                Layout::Sd => 4,
+                _ => 3,
+            };
+            assert_eq!(v.len(), expect, "{} {}", r.name(), l.name());
+            let symmetric = lat.is_mirror_symmetric(&v);
+            assert_eq!(
+                symmetric,
+                matches!(l, Layout::Fc | Layout::Sd),
+                "{} {}: symmetric = {symmetric}",
+                r.name(),
+                l.name()
+            );
+            // the grain that breaks the symmetry is one of SD's vacancies (B) or its image (T),
+            // and it is occupied in the layout
+            if let Some(g) = r.symmetry_breaking_grain(l) {
+                assert!(!v.contains(&g), "{} {}", r.name(), l.name());
+            }
+        }
+        // BR and TR are the exact mirror images of BL and TL
+        assert_eq!(
+            r.vacancies(Layout::Br),
+            lat.mirror_sites_x(&r.vacancies(Layout::Bl)),
+            "{}",
+            r.name()
+        );
+        assert_eq!(
+            r.vacancies(Layout::Tr),
+            lat.mirror_sites_x(&r.vacancies(Layout::Tl)),
+            "{}",
+            r.name()
+        );
+        // the four asymmetric layouts are four different layouts (not translations of each
+        // other), and BL differs from BR in handedness
+        let asym = [Layout::Bl, Layout::Br, Layout::Tl, Layout::Tr];
+        for (i, a) in asym.iter().enumerate() {
+            for b in &asym[i + 1..] {
+                assert!(
+                    !lat.same_layout(&r.vacancies(*a), &r.vacancies(*b)),
+                    "{}: {} and {} are the same layout",
+                    r.name(),
+                    a.name(),
+                    b.name()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn today_s_reading_is_the_named_layouts_of_the_scenes() {
+    for l in Layout::ALL {
+        assert_eq!(
+            Reading::PlateMirror.vacancies(l),
+            l.vacancies(),
+            "{}",
+            l.name()
+        );
+        assert_eq!(
+            Reading::PlateMirror.symmetry_breaking_grain(l),
+            l.symmetry_breaking_grain(),
+            "{}",
+            l.name()
+        );
+    }
+}
+
+#[test]
+fn the_cluster_readings_keep_both_defect_clusters_near_the_plate() {
+    // in ClusterFlip and EightColumns every vacancy of every layout is within the four lowest
+    // rows; in PlateMirror the T layouts reach row 5 (under the free surface)
+    for r in [Reading::ClusterFlip, Reading::EightColumns] {
+        for l in Layout::ALL {
+            assert!(
+                r.vacancies(l).iter().all(|s| s.row <= 3),
+                "{} {}: {:?}",
+                r.name(),
+                l.name(),
+                r.vacancies(l)
+            );
+        }
+    }
+    assert!(Reading::PlateMirror
+        .vacancies(Layout::Tl)
+        .iter()
+        .any(|s| s.row == 5));
+    // ClusterFlip's TL is its BL reflected through row 2
+    let tl = Reading::ClusterFlip.vacancies(Layout::Tl);
+    let mut refl: Vec<Site> = Reading::ClusterFlip
+        .vacancies(Layout::Bl)
+        .iter()
+        .map(|s| Site::new(4 - s.row, s.col))
+        .collect();
+    refl.sort();
+    assert_eq!(tl, refl);
+    assert_eq!(tl, vec![Site::new(2, 4), Site::new(3, 0), Site::new(3, 5)]);
+}

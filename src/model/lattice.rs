@@ -413,3 +413,199 @@ pub fn mirrored_x(st: &State, x_lo: f64, period: f64) -> State {
     }
     m
 }
+
+/// Rows of the eight-column reading's lattice: 8 rows of 8 sites (64 sites; 60 grains for SD's
+/// four vacancies).
+pub const EIGHT_COLUMN_ROWS: usize = 8;
+/// Sites per row of the eight-column reading: the 32 mm period the paper's text gives for the
+/// quasi-2D setups, `32 mm / (2 R)` with `R = 2 mm`.
+pub const EIGHT_COLUMNS: usize = 8;
+
+/// A reading of the paper's Fig. 1b-g, whose images are not in the LaTeX source: where the
+/// vacancies of the named layouts sit. Each reading keeps about 60 grains, FC without vacancy,
+/// SD symmetric under `x -> -x`, BR the exact mirror image of BL and TR of TL. What the
+/// readings share: "the defect nomenclature is related to the position of the grain that breaks
+/// the symmetry"; SD's "four symmetric defects" are a triangular cluster of three vacancies
+/// centred on a mirror line plus a single vacancy on the other mirror line; the asymmetric
+/// layouts put one grain back into such a cluster, leaving a double defect ("site 4 is under
+/// the double defect" for the z-mirrored pair of Fig. 1b-c).
+///
+/// * [`Reading::PlateMirror`] (today's reading, `report/packings/README.md`): 7 x 9 sites; the
+///   B cluster is the up-pointing triangle `(1,4), (1,5), (2,4)` over bottom site `(0,4)` with
+///   the single at `(1,0)`; BL puts the grain back at `(1,4)`; the T layouts are the B layouts
+///   reflected through the packing's mid-plane (`row -> 6 - row`), so their double defect sits
+///   under the free surface.
+/// * [`Reading::ClusterFlip`]: 7 x 9 sites; the B layouts as in `PlateMirror`; "T" names the
+///   place of the symmetry-breaking grain within a defect cluster kept near the plate: the
+///   cluster and its single are reflected through the horizontal line of the cluster's apex
+///   row (row 2), which maps the lattice's sites onto sites (rows 1 and 3 have the same
+///   parity): TL = `(3,0), (2,4), (3,5)` (the down-pointing triangle `(2,4), (3,4), (3,5)`
+///   with the grain back at its top-left `(3,4)`).
+/// * [`Reading::EightColumns`]: 8 x 8 sites with the 32 mm period of the text (FC 64, SD 60,
+///   the asymmetric layouts 61 grains). With 8 columns the mirror lines `x = 0` and `x = 8R`
+///   pass through odd-row sites, so a centred triangle has its apex on an odd row: the lowest
+///   up-pointing one is `(2,3), (2,4), (3,4)` (base in row 2, the B cluster) and the lowest
+///   down-pointing one `(1,4), (2,3), (2,4)` (the T cluster, its reflection through row 2); SD
+///   = the B cluster + `(1,0)`; BL puts the grain back at the cluster's bottom-left `(2,3)`;
+///   the T layouts are the B layouts reflected through row 2 (the single goes to `(3,0)`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reading {
+    /// Today's reading: T layouts reflected through the packing's mid-plane.
+    PlateMirror,
+    /// T layouts reflected through the cluster's own row, near the plate.
+    ClusterFlip,
+    /// 8 sites per row (32 mm period), clusters near the plate.
+    EightColumns,
+}
+
+impl Reading {
+    /// Every reading, in the order of the report (the order also breaks ties of the selection
+    /// rule).
+    pub const ALL: [Reading; 3] = [
+        Reading::PlateMirror,
+        Reading::ClusterFlip,
+        Reading::EightColumns,
+    ];
+
+    /// The name used on the command line and in the report (`plate_mirror`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Reading::PlateMirror => "plate_mirror",
+            Reading::ClusterFlip => "cluster_flip",
+            Reading::EightColumns => "eight_columns",
+        }
+    }
+
+    /// The reading of a name, if any.
+    pub fn from_name(name: &str) -> Option<Reading> {
+        Reading::ALL.into_iter().find(|r| r.name() == name)
+    }
+
+    /// One line saying what the reading is.
+    pub fn description(self) -> &'static str {
+        match self {
+            Reading::PlateMirror => {
+                "7 x 9 sites (36 mm); B cluster (1,4),(1,5),(2,4) + single (1,0) near the plate; \
+                 T = B reflected through the packing's mid-plane (defects under the free surface)"
+            }
+            Reading::ClusterFlip => {
+                "7 x 9 sites (36 mm); B as plate_mirror; T = the cluster reflected through its own \
+                 apex row 2 (down-pointing triangle (2,4),(3,4),(3,5), single (3,0)), kept near the plate"
+            }
+            Reading::EightColumns => {
+                "8 x 8 sites (32 mm, the text's period); B cluster (2,3),(2,4),(3,4) + single (1,0); \
+                 T = reflected through row 2 (cluster (1,4),(2,3),(2,4), single (3,0))"
+            }
+        }
+    }
+
+    /// The lattice's rows and columns.
+    pub fn shape(self) -> (usize, usize) {
+        match self {
+            Reading::PlateMirror | Reading::ClusterFlip => (MODULE_ROWS, MODULE_COLUMNS),
+            Reading::EightColumns => (EIGHT_COLUMN_ROWS, EIGHT_COLUMNS),
+        }
+    }
+
+    /// The reading's lattice of radius `radius` (m), placed at the origin.
+    pub fn lattice(self, radius: f64) -> Lattice {
+        let (rows, columns) = self.shape();
+        Lattice::hexagonal(radius, rows, columns)
+    }
+
+    /// SD's four vacancies: the B cluster and the single.
+    fn sd(self) -> Vec<Site> {
+        match self {
+            Reading::PlateMirror | Reading::ClusterFlip => SD_VACANCIES.to_vec(),
+            Reading::EightColumns => vec![
+                Site::new(1, 0),
+                Site::new(2, 3),
+                Site::new(2, 4),
+                Site::new(3, 4),
+            ],
+        }
+    }
+
+    /// The grain BL puts back into SD (the bottom-left of the B cluster).
+    fn bl_grain(self) -> Site {
+        match self {
+            Reading::PlateMirror | Reading::ClusterFlip => BL_GRAIN,
+            Reading::EightColumns => Site::new(2, 3),
+        }
+    }
+
+    /// The map from a B layout's sites to the T layout's: the mid-plane reflection for
+    /// `PlateMirror`, the reflection through row 2 otherwise (`row -> 4 - row`, exact on the
+    /// sites because rows `r` and `4 - r` have the same parity).
+    fn to_t(self, s: Site) -> Site {
+        match self {
+            Reading::PlateMirror => self.lattice(1.0).reflect_z(s),
+            Reading::ClusterFlip | Reading::EightColumns => Site::new(4 - s.row, s.col),
+        }
+    }
+
+    /// The vacancies of a named layout under this reading, sorted.
+    pub fn vacancies(self, layout: Layout) -> Vec<Site> {
+        let m = self.lattice(1.0);
+        let bl: Vec<Site> = self
+            .sd()
+            .into_iter()
+            .filter(|&s| s != self.bl_grain())
+            .collect();
+        let tl: Vec<Site> = bl.iter().map(|&s| self.to_t(s)).collect();
+        let mut v = match layout {
+            Layout::Fc => Vec::new(),
+            Layout::Sd => self.sd(),
+            Layout::Bl => bl,
+            Layout::Br => m.mirror_sites_x(&bl),
+            Layout::Tl => tl,
+            Layout::Tr => m.mirror_sites_x(&tl),
+        };
+        v.sort();
+        v
+    }
+
+    /// The grain that breaks the symmetry of a layout (`None` for FC and SD).
+    pub fn symmetry_breaking_grain(self, layout: Layout) -> Option<Site> {
+        let m = self.lattice(1.0);
+        let g = self.bl_grain();
+        match layout {
+            Layout::Fc | Layout::Sd => None,
+            Layout::Bl => Some(g),
+            Layout::Br => Some(m.mirror_x(g)),
+            Layout::Tl => Some(self.to_t(g)),
+            Layout::Tr => Some(m.mirror_x(self.to_t(g))),
+        }
+    }
+}
+
+impl Lattice {
+    /// `sites` translated by `k` columns along x: `(row, col) -> (row, (col + k) mod columns)`
+    /// (a translation by `2 k R`, which maps the lattice onto itself), sorted.
+    pub fn translate_sites(&self, sites: &[Site], k: usize) -> Vec<Site> {
+        let mut v: Vec<Site> = sites
+            .iter()
+            .map(|s| Site::new(s.row, (s.col + k) % self.columns))
+            .collect();
+        v.sort();
+        v
+    }
+
+    /// Whether a vacancy set is its own mirror image under some mirror line of the periodic
+    /// lattice: `x -> -x` about any of its mirror lines is [`Lattice::mirror_x`] followed by a
+    /// translation by whole columns.
+    pub fn is_mirror_symmetric(&self, sites: &[Site]) -> bool {
+        let mut own = sites.to_vec();
+        own.sort();
+        let m = self.mirror_sites_x(sites);
+        (0..self.columns).any(|k| self.translate_sites(&m, k) == own)
+    }
+
+    /// Whether two vacancy sets are the same layout up to a translation by whole columns.
+    pub fn same_layout(&self, a: &[Site], b: &[Site]) -> bool {
+        let mut b = b.to_vec();
+        b.sort();
+        (0..self.columns).any(|k| self.translate_sites(a, k) == b)
+    }
+}

@@ -18,6 +18,7 @@
 
 pub mod fluid;
 pub mod harness;
+pub mod layouts;
 pub mod ordered;
 
 use crate::build::{build, BuildOptions};
@@ -436,7 +437,25 @@ impl Point {
         let means: Vec<f64> = runs.iter().map(|r| r.vx_mean).collect();
         let ses: Vec<f64> = runs.iter().map(|r| r.vx_se).collect();
         let vars: Vec<f64> = runs.iter().map(|r| r.vx_var).collect();
-        let n = runs.len();
+        Point::from_estimates(
+            &runs.first().map(|r| r.label.clone()).unwrap_or_default(),
+            runs.first().map(|r| r.gamma).unwrap_or(f64::NAN),
+            means,
+            ses,
+            vars,
+        )
+    }
+
+    /// Combine per-run estimates `means +- ses` (and the runs' `sigma^2(V_x^CM)`, `vars`) of one
+    /// family at one `Gamma` (see the type's documentation for `se`).
+    pub fn from_estimates(
+        label: &str,
+        gamma: f64,
+        means: Vec<f64>,
+        ses: Vec<f64>,
+        vars: Vec<f64>,
+    ) -> Point {
+        let n = means.len();
         let se_spread = if n > 1 {
             stats::std_error(&means)
         } else {
@@ -448,9 +467,10 @@ impl Point {
         } else {
             se_spread.max(se_blocks)
         };
+        let drifts = |m: f64, e: f64| m.abs() / e > SIGNIFICANCE_K;
         Point {
-            label: runs.first().map(|r| r.label.clone()).unwrap_or_default(),
-            gamma: runs.first().map(|r| r.gamma).unwrap_or(f64::NAN),
+            label: label.to_string(),
+            gamma,
             n,
             mean: stats::mean(&means),
             se,
@@ -467,10 +487,15 @@ impl Point {
             } else {
                 f64::NAN
             },
-            runs_significant: runs.iter().filter(|r| r.drifts()).count(),
-            runs_significant_positive: runs
+            runs_significant: means
                 .iter()
-                .filter(|r| r.drifts() && r.vx_mean > 0.0)
+                .zip(&ses)
+                .filter(|(m, e)| drifts(**m, **e))
+                .count(),
+            runs_significant_positive: means
+                .iter()
+                .zip(&ses)
+                .filter(|(m, e)| drifts(**m, **e) && **m > 0.0)
                 .count(),
             run_means: means,
             run_se: ses,
@@ -525,6 +550,60 @@ pub fn points(results: &[RunResult]) -> Vec<Point> {
         groups.entry(k).or_default().push(r);
     }
     order.iter().map(|k| Point::from_runs(&groups[k])).collect()
+}
+
+/// A run's drift over the intact part of its window counts when the structure held for at
+/// least this long inside the window, s (two of the 1 s blocks, the fewest that give a block
+/// error).
+pub const MIN_INTACT_SECONDS: f64 = 2.0;
+
+/// A point over intact parts needs at least this many runs whose structure held for
+/// [`MIN_INTACT_SECONDS`] (with five seeds: more than half).
+pub const MIN_INTACT_RUNS: usize = 3;
+
+/// The run's drift over the intact part of its window, `(mean, se)`, when it counts (the
+/// structure probe ran, the structure held for [`MIN_INTACT_SECONDS`] and gave a block error).
+pub fn intact_estimate(r: &RunResult) -> Option<(f64, f64)> {
+    let s = r.structure.as_ref()?;
+    let d = &s.intact;
+    (d.intact_time >= MIN_INTACT_SECONDS - 1e-9 && d.vx_se.is_finite() && d.vx_mean.is_finite())
+        .then_some((d.vx_mean, d.vx_se))
+}
+
+/// The point of one family at one `Gamma` over the intact parts of its runs' windows: the runs
+/// with an [`intact_estimate`] combined like [`Point::from_runs`]; `None` with fewer than
+/// [`MIN_INTACT_RUNS`] such runs (the structure the family names does not hold there, so the
+/// point cannot test a claim about it).
+pub fn intact_point(runs: &[&RunResult]) -> Option<Point> {
+    let est: Vec<(f64, f64, f64)> = runs
+        .iter()
+        .filter_map(|r| intact_estimate(r).map(|(m, e)| (m, e, r.vx_var)))
+        .collect();
+    if est.len() < MIN_INTACT_RUNS {
+        return None;
+    }
+    let first = runs.first()?;
+    Some(Point::from_estimates(
+        &first.label,
+        first.gamma,
+        est.iter().map(|e| e.0).collect(),
+        est.iter().map(|e| e.1).collect(),
+        est.iter().map(|e| e.2).collect(),
+    ))
+}
+
+/// [`intact_point`] of every family and `Gamma` that has one, in order of first appearance.
+pub fn intact_points(results: &[RunResult]) -> Vec<Point> {
+    points(results)
+        .iter()
+        .filter_map(|p| {
+            let runs: Vec<&RunResult> = results
+                .iter()
+                .filter(|r| r.label == p.label && r.gamma.to_bits() == p.gamma.to_bits())
+                .collect();
+            intact_point(&runs)
+        })
+        .collect()
 }
 
 /// The point of `label` at `gamma`, if any.
