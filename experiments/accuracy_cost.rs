@@ -45,7 +45,6 @@ use granular_drift::model::neighbor::BoxGeom;
 use granular_drift::model::state::State;
 use granular_drift::model::walls::{Motion, Wall};
 use granular_drift::run::write_atomic;
-use granular_drift::scene::load_scene;
 use granular_drift::scene::{rayleigh_time, Scene};
 use granular_drift::util::plot::{palette, save_panels_png, Figure, Series};
 use granular_drift::util::stats::{block_average, mean, Estimate};
@@ -278,8 +277,7 @@ fn stat_run(
     let scene = stat_scene(base, v, dt, seed);
     let opts = BuildOptions {
         threads: 1,
-        force: false,
-        base_dir: None,
+        ..BuildOptions::default()
     };
     let mut sim = build(&scene, file, &opts).map_err(|e| format!("{}: {e}", v.key()))?;
     let every = ((SAMPLE_INTERVAL / dt).round() as u64).max(1);
@@ -403,7 +401,7 @@ fn real_main(cli: &Cli) -> Result<(), String> {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_random.toml");
     let file = "experiments/scenes/quasi2d_random.toml";
-    let base = load_scene(&path).map_err(|e| e.to_string())?;
+    let base = Scene::from_file(&path).map_err(|e| e.to_string())?;
     let rho = base.grains.density;
     let (y1, nu) = match (base.grains.young, base.grains.poisson) {
         (Some(y), Some(nu)) => (y, nu),

@@ -12,7 +12,7 @@ use clap::Parser;
 use granular_drift::build::{build, BuildOptions};
 use granular_drift::observe::TimeSeries;
 use granular_drift::run::write_atomic;
-use granular_drift::scene::load_scene;
+use granular_drift::scene::Scene;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -103,12 +103,11 @@ fn child(spec: &str) -> Result<One, String> {
     };
     let secs: f64 = secs.parse().map_err(|_| format!("bad seconds `{secs}`"))?;
     let path = scene_path(name);
-    let mut scene = load_scene(&path).map_err(|e| e.to_string())?;
+    let mut scene = Scene::from_file(&path).map_err(|e| e.to_string())?;
     let file = path.display().to_string();
     let opts = BuildOptions {
         threads: 1,
-        force: false,
-        base_dir: None,
+        ..BuildOptions::default()
     };
     // the packing is always poured and settled with the scene's own laws
     let mut sim = build(&scene, &file, &opts).map_err(|e| e.to_string())?;
@@ -118,7 +117,8 @@ fn child(spec: &str) -> Result<One, String> {
         for c in scene.contacts.values_mut() {
             c.mu = 0.0;
         }
-        let cfg = granular_drift::build::sim_config(&scene, &sim.state, &opts);
+        let valid = scene.validate(&file).map_err(|e| e.to_string())?;
+        let cfg = granular_drift::build::sim_config(&valid, &sim.state, &opts);
         sim = granular_drift::engine::Simulation::new(sim.state.clone(), cfg)
             .map_err(|e| e.to_string())?;
     }

@@ -26,12 +26,11 @@
 //! the command and every single run.
 
 use clap::Parser;
-use granular_drift::build::{build, BuildOptions};
+use granular_drift::build::{build, build_valid, BuildOptions};
 use granular_drift::interop::lammps::{deck, DeckOptions};
 use granular_drift::model::state::State;
 use granular_drift::run::write_atomic;
-use granular_drift::scene::load_scene;
-use granular_drift::scene::{ParticlesSpec, Scene};
+use granular_drift::scene::{CsvSpec, ParticlesSpec, Scene, ValidScene};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -199,18 +198,17 @@ fn state_csv(st: &State) -> String {
 /// The scene `name` with its particles read from `csv` (single-thread build).
 fn csv_scene(name: &str, csv: &Path) -> Result<(Scene, String), String> {
     let path = scene_path(name);
-    let mut scene = load_scene(&path).map_err(|e| e.to_string())?;
-    scene.particles = ParticlesSpec::Csv {
+    let mut scene = Scene::from_file(&path).map_err(|e| e.to_string())?;
+    scene.particles = ParticlesSpec::Csv(CsvSpec {
         path: csv.to_path_buf(),
-    };
+    });
     Ok((scene, path.display().to_string()))
 }
 
 fn opts1() -> BuildOptions {
     BuildOptions {
         threads: 1,
-        force: false,
-        base_dir: None,
+        ..BuildOptions::default()
     }
 }
 
@@ -361,14 +359,15 @@ fn lammps_version() -> String {
 
 /// Build `name` (poured and settled, single thread) with run seed `seed` (the scene's when
 /// `None`).
-fn settled(name: &str, seed: Option<u64>) -> Result<(Scene, State, String), String> {
+fn settled(name: &str, seed: Option<u64>) -> Result<(ValidScene, State, String), String> {
     let path = scene_path(name);
-    let mut scene = load_scene(&path).map_err(|e| e.to_string())?;
+    let mut scene = Scene::from_file(&path).map_err(|e| e.to_string())?;
     if let Some(s) = seed {
         scene.run.seed = s;
     }
     let file = path.display().to_string();
-    let sim = build(&scene, &file, &opts1()).map_err(|e| e.to_string())?;
+    let scene = scene.validate(&file).map_err(|e| e.to_string())?;
+    let sim = build_valid(&scene, &opts1()).map_err(|e| e.to_string())?;
     Ok((scene, sim.state, file))
 }
 
@@ -382,7 +381,7 @@ fn bench_scene(
 ) -> Result<SceneBench, String> {
     eprintln!("{name}: building (pour and settle) ...");
     let (scene, state, file) = settled(name, None)?;
-    let steps = ((secs / scene.run.dt).round() as u64).max(1);
+    let steps = ((secs / scene.dt()).round() as u64).max(1);
     let dir = work.join(name);
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let d = deck(
@@ -442,7 +441,7 @@ fn bench_scene(
         scene: name.into(),
         grains: state.len(),
         steps,
-        simulated_seconds: steps as f64 * scene.run.dt,
+        simulated_seconds: steps as f64 * scene.dt(),
         median_ours_loop_seconds: ol,
         median_lammps_loop_seconds: ll,
         median_ours_process_seconds: opr,
@@ -475,7 +474,7 @@ fn bench_ensemble(
             k + 1
         );
         let (scene, state, _) = settled("quasi2d_random", Some(k as u64 + 1))?;
-        dt = scene.run.dt;
+        dt = scene.dt();
         let p = dir.join(format!("member_{k}.csv"));
         std::fs::write(&p, state_csv(&state)).map_err(|e| format!("{}: {e}", p.display()))?;
     }

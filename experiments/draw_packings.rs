@@ -11,7 +11,6 @@
 use granular_drift::build::{initial_state, BuildOptions};
 use granular_drift::model::lattice::{Lattice, Layout, Site};
 use granular_drift::model::state::State;
-use granular_drift::scene::lattice::LatticeSpec;
 use granular_drift::scene::Scene;
 use granular_drift::util::plot::{palette, save_panels_png, Figure, Series};
 use std::path::{Path, PathBuf};
@@ -187,24 +186,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let key = layout.key().to_string();
         let rel = format!("experiments/scenes/quasi2d_ordered_{key}.toml");
         let path = root.join(&rel);
-        let scene = Scene::from_file(&path)?;
-        scene.validate(&rel)?;
-        let spec = LatticeSpec::from_scene(&scene).ok_or("not a hexagonal scene")?;
+        let scene = Scene::from_file(&path)?.validate(&rel)?;
+        let spec = scene.lattice().ok_or("not a hexagonal scene")?;
         let lat = spec.lattice;
-        let st0 = spec.state(scene.grains.density);
+        let st0 = spec.state(scene.density());
         let t0 = std::time::Instant::now();
         let opts = BuildOptions {
             threads: 1,
-            force: false,
             base_dir: path.parent().map(Path::to_path_buf),
+            ..BuildOptions::default()
         };
-        let st1 = initial_state(&scene, &rel, &opts)?;
+        let st1 = initial_state(&scene, &opts)?;
         let secs = t0.elapsed().as_secs_f64();
         let hot = layout.symmetry_breaking_grain();
-        let settle = match scene.particles {
-            granular_drift::scene::ParticlesSpec::Hexagonal { settle_time, .. } => settle_time,
-            _ => 0.0,
-        };
+        let settle = scene.settle().map_or(0.0, |s| s.time);
         let a = panel(
             &format!("{} initial ({} grains)", layout.name(), st0.len()),
             &lat,

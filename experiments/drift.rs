@@ -8,12 +8,14 @@
 //! * `drift crosscheck <scene> [--steps N] [--every K] [--out DIR] [--stats] [--stats-steps M] [--liggghts]`
 
 use clap::{Parser, Subcommand};
-use granular_drift::build::{scene_info, BuildOptions};
+use granular_drift::build::{scene_info, BuildOptions, BuildProgress, BuildStage, ProgressFn};
 use granular_drift::run::{install_ctrlc, RunOptions, Runner};
-use granular_drift::scene::load_scene;
+use granular_drift::scene::{load_scene, Scene};
 use granular_drift::util::error::RunError;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 #[derive(Parser)]
 #[command(
@@ -129,7 +131,9 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("error: {e}");
             match e {
-                RunError::Interrupted { .. } => ExitCode::from(130),
+                RunError::Interrupted { .. } | RunError::BuildInterrupted { .. } => {
+                    ExitCode::from(130)
+                }
                 _ => ExitCode::from(1),
             }
         }
@@ -140,12 +144,13 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
     match cli.cmd {
         Cmd::Check { scene } => {
             let s = load_scene(&scene)?;
-            let i = scene_info(&s);
+            let opts = BuildOptions {
+                base_dir: scene.parent().map(|p| p.to_path_buf()),
+                ..BuildOptions::default()
+            };
+            let i = scene_info(&s, &opts)?;
             println!("scene: {}", scene.display());
-            match i.grains {
-                Some(n) => println!("grains: {n}"),
-                None => println!("grains: (read from CSV at build time)"),
-            }
+            println!("grains: {}", i.grains);
             println!(
                 "steps: {} (dt = {:.4e} s, {:.4e} s simulated)",
                 i.steps,
@@ -174,18 +179,17 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             for e in &i.effects {
                 println!("  - {e}");
             }
-            if let Some(b) = i.expected_bytes {
-                println!(
-                    "expected memory: {:.1} kB ({} B per grain)",
-                    b as f64 / 1024.0,
-                    b / i.grains.unwrap_or(1).max(1)
-                );
-            }
-            if s.run.dt > i.dt_stability {
+            let b = i.expected_bytes;
+            println!(
+                "expected memory: {:.1} kB ({} B per grain)",
+                b as f64 / 1024.0,
+                b / i.grains.max(1)
+            );
+            if s.dt() > i.dt_stability {
                 return Err(granular_drift::util::error::SceneError::invalid(
                     &scene.display().to_string(),
                     "run.dt",
-                    s.run.dt,
+                    s.dt(),
                     format!("must be <= the stability estimate {:.4e} s (pass --force to `drift run` to run anyway)", i.dt_stability),
                 )
                 .into());
@@ -203,7 +207,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             quiet,
         } => {
             let file = scene.display().to_string();
-            let mut s = load_scene(&scene)?;
+            let mut s = Scene::from_file(&scene)?;
             if let Some(seed) = seed {
                 s.run.seed = seed;
             }
@@ -228,13 +232,15 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
                     seconds: None,
                 };
             }
-            install_ctrlc();
+            let cancel = install_ctrlc_with_cancel();
             let opts = RunOptions {
                 out_dir: out.clone(),
                 build: BuildOptions {
                     threads,
                     force,
                     base_dir: scene.parent().map(|p| p.to_path_buf()),
+                    cancel: Some(cancel),
+                    progress: (!quiet).then(build_progress_bar),
                 },
                 progress: !quiet,
             };
@@ -305,6 +311,43 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             Ok(())
         }
     }
+}
+
+/// Ctrl-C sets the run loop's flag ([`granular_drift::run::INTERRUPTED`]: checkpoint and stop)
+/// and the returned cancel flag of the build (the pour or the settling stops, nothing written).
+fn install_ctrlc_with_cancel() -> Arc<AtomicBool> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    let _ = ctrlc::set_handler(move || {
+        granular_drift::run::INTERRUPTED.store(true, Ordering::SeqCst);
+        flag.store(true, Ordering::SeqCst);
+    });
+    cancel
+}
+
+/// A progress bar on stderr for the pour and the settling.
+fn build_progress_bar() -> ProgressFn {
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{elapsed_precise}] {bar:40} {pos}/{len} ({per_sec}, eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let stage: Mutex<Option<BuildStage>> = Mutex::new(None);
+    Arc::new(move |p: BuildProgress| {
+        let mut last = stage.lock().unwrap_or_else(|e| e.into_inner());
+        if *last != Some(p.stage) {
+            *last = Some(p.stage);
+            bar.reset();
+            bar.set_message(format!("{} ({})", p.stage.describe(), p.stage.unit()));
+            bar.set_length(p.total);
+        }
+        bar.set_position(p.done);
+        if p.stage == BuildStage::Settling && p.done >= p.total {
+            bar.finish_and_clear();
+        }
+    })
 }
 
 fn report(s: &granular_drift::run::RunSummary) {
@@ -387,7 +430,7 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
     let state = sim.state.clone();
     drop(sim);
     std::fs::create_dir_all(&a.out).map_err(|e| RunError::io(&a.out, e))?;
-    let dt = s.run.dt;
+    let dt = s.dt();
     eprintln!(
         "trajectory: {} grains, {} steps, compared every {}",
         state.len(),
@@ -469,13 +512,10 @@ fn crosscheck_cmd(a: CrosscheckArgs) -> Result<(), RunError> {
     }
     let mut stats_json = serde_json::Value::Null;
     if a.stats {
-        let n = a.stats_steps.unwrap_or(s.total_steps());
+        let n = a.stats_steps.unwrap_or(s.steps());
         let k = match a.stats_every {
             Some(k) => k,
-            None => s
-                .output
-                .sample_interval
-                .map_or(100, |t| ((t / dt).round() as u64).max(1)),
+            None => s.output().sample_every.unwrap_or(100),
         };
         if k == 0 {
             return Err(SceneError::invalid(&file, "--stats-every", 0, "must be >= 1 step").into());

@@ -9,10 +9,10 @@
 //! * `checkpoint.bin`: the latest checkpoint (written to a temporary file, fsynced, renamed);
 //! * `meta.json`: seed, scene hash, crate version, steps, wall seconds, final digest.
 
-use crate::build::{build, sim_config, BuildOptions};
+use crate::build::{build_valid, sim_config, BuildOptions};
 use crate::engine::{EngineSnapshot, Simulation};
 use crate::observe::TimeSeries;
-use crate::scene::{steps_in, Scene};
+use crate::scene::{Scene, ValidScene};
 use crate::util::error::RunError;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
@@ -93,16 +93,16 @@ struct Outputs {
 }
 
 impl Outputs {
-    fn open(scene: &Scene, dir: &Path, resume: Option<&Checkpoint>) -> Result<Outputs, RunError> {
+    fn open(
+        scene: &ValidScene,
+        dir: &Path,
+        resume: Option<&Checkpoint>,
+    ) -> Result<Outputs, RunError> {
         std::fs::create_dir_all(dir).map_err(|e| RunError::io(dir, e))?;
-        let dt = scene.run.dt;
-        let o = &scene.output;
-        let sample_every = o.sample_interval.and_then(|v| steps_in(v, dt)).unwrap_or(0);
-        let dump_every = o.dump_interval.and_then(|v| steps_in(v, dt)).unwrap_or(0);
-        let ckpt_every = o
-            .checkpoint_interval
-            .and_then(|v| steps_in(v, dt))
-            .unwrap_or(0);
+        let o = scene.output();
+        let sample_every = o.sample_every.unwrap_or(0);
+        let dump_every = o.dump_every.unwrap_or(0);
+        let ckpt_every = o.checkpoint_every.unwrap_or(0);
         let open = |name: &str, keep: Option<u64>| -> Result<BufWriter<File>, RunError> {
             let p = dir.join(name);
             let f = match keep {
@@ -219,7 +219,7 @@ fn scene_label(file: &str) -> String {
 
 /// Run a scene from its start, or from a checkpoint.
 pub struct Runner {
-    pub scene: Scene,
+    pub scene: ValidScene,
     pub scene_file: String,
     pub sim: Simulation,
     pub end_step: u64,
@@ -231,11 +231,12 @@ pub struct Runner {
 }
 
 impl Runner {
-    /// Build a scene's simulation and open its outputs.
+    /// Validate a scene, build its simulation and open its outputs.
     pub fn new(scene: Scene, scene_file: &str, opts: RunOptions) -> Result<Runner, RunError> {
-        let sim = build(&scene, scene_file, &opts.build)?;
+        let scene = scene.validate(scene_file)?;
+        let sim = build_valid(&scene, &opts.build)?;
         let outputs = Outputs::open(&scene, &opts.out_dir, None)?;
-        let end_step = scene.total_steps();
+        let end_step = scene.steps();
         let mut r = Runner {
             scene,
             scene_file: scene_label(scene_file),
@@ -279,11 +280,13 @@ impl Runner {
                 env!("CARGO_PKG_VERSION")
             );
         }
-        let scene = Scene::from_toml_str(&ck.scene_toml, &format!("{file} (embedded scene)"))?;
+        let embedded = format!("{file} (embedded scene)");
+        let scene = Scene::from_toml_str(&ck.scene_toml, &embedded)?.validate(&embedded)?;
         let bopts = BuildOptions {
             threads: ck.threads,
             force: ck.force,
             base_dir: ck.base_dir.clone(),
+            ..BuildOptions::default()
         };
         let cfg = sim_config(&scene, &ck.engine.state, &bopts);
         let sim = Simulation::restore(ck.engine.clone(), cfg).map_err(|e| match e {
@@ -324,7 +327,7 @@ impl Runner {
         let ck = Checkpoint {
             format: CHECKPOINT_VERSION,
             crate_version: env!("CARGO_PKG_VERSION").into(),
-            scene_toml: self.scene.to_toml(),
+            scene_toml: self.scene.to_toml().to_string(),
             scene_file: self.scene_file.clone(),
             base_dir: self.opts.build.base_dir.clone(),
             threads: self.opts.build.threads,
@@ -421,7 +424,7 @@ impl Runner {
         let summary = RunSummary {
             scene: self.scene_file.clone(),
             scene_hash: self.scene.hash(),
-            seed: self.scene.run.seed,
+            seed: self.scene.seed(),
             crate_version: env!("CARGO_PKG_VERSION").into(),
             grains: self.sim.state.len(),
             steps: self.sim.step,

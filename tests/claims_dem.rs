@@ -293,11 +293,12 @@ fn scenes_dir() -> PathBuf {
 
 /// A scene from `experiments/scenes` with a short settling time (tiny sweeps only).
 fn quick_scene(name: &str, settle: f64) -> Scene {
-    let mut s = granular_drift::scene::load_scene(&scenes_dir().join(format!("{name}.toml")))
-        .expect("scene");
+    let mut s = Scene::from_file(&scenes_dir().join(format!("{name}.toml"))).expect("scene");
     match &mut s.particles {
-        ParticlesSpec::Hexagonal { settle_time, .. }
-        | ParticlesSpec::Poured { settle_time, .. } => *settle_time = settle,
+        ParticlesSpec::Hexagonal(granular_drift::scene::HexagonalSpec { settle_time, .. })
+        | ParticlesSpec::Poured(granular_drift::scene::PouredSpec { settle_time, .. }) => {
+            *settle_time = settle
+        }
         _ => {}
     }
     s

@@ -5,7 +5,6 @@
 
 use granular_drift::build::BuildOptions;
 use granular_drift::run::{RunOptions, Runner};
-use granular_drift::scene::load_scene;
 use granular_drift::scene::{Duration, Scene};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -25,8 +24,12 @@ fn tmp(name: &str) -> PathBuf {
 
 /// quasi2d_random with a short pour, to keep the tests quick.
 fn quick_scene(steps: u64) -> Scene {
-    let mut s = load_scene(&scene_path("quasi2d_random.toml")).expect("scene");
-    if let granular_drift::scene::ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
+    let mut s = Scene::from_file(&scene_path("quasi2d_random.toml")).expect("scene");
+    if let granular_drift::scene::ParticlesSpec::Poured(granular_drift::scene::PouredSpec {
+        settle_time,
+        ..
+    }) = &mut s.particles
+    {
         *settle_time = 0.3;
     }
     s.run.duration = Duration {
@@ -39,18 +42,18 @@ fn quick_scene(steps: u64) -> Scene {
 
 /// A small 3D periodic box (x and y periodic), so that 2 threads split a real pair list.
 fn quick_3d(steps: u64) -> Scene {
-    let mut s = load_scene(&scene_path("cubic3d.toml")).expect("scene");
+    let mut s = Scene::from_file(&scene_path("cubic3d.toml")).expect("scene");
     s.domain.hi = [0.03, 0.03, 0.04];
     for w in &mut s.walls {
         if w.name == "top" {
             w.position = 0.04;
         }
     }
-    if let granular_drift::scene::ParticlesSpec::Poured {
+    if let granular_drift::scene::ParticlesSpec::Poured(granular_drift::scene::PouredSpec {
         species,
         settle_time,
         ..
-    } = &mut s.particles
+    }) = &mut s.particles
     {
         species[0].count = 300;
         *settle_time = 0.2;
@@ -68,8 +71,7 @@ fn run(scene: Scene, dir: &Path, threads: usize) -> String {
         out_dir: dir.to_path_buf(),
         build: BuildOptions {
             threads,
-            force: false,
-            base_dir: None,
+            ..BuildOptions::default()
         },
         progress: false,
     };
@@ -115,7 +117,7 @@ fn two_t_equals_t_plus_checkpoint_plus_resume_t() {
 
 fn write_scene(s: &Scene, dir: &Path) -> PathBuf {
     let p = dir.join("scene.toml");
-    std::fs::write(&p, s.to_toml()).expect("write scene");
+    std::fs::write(&p, s.to_toml().expect("scene as TOML")).expect("write scene");
     p
 }
 

@@ -169,15 +169,15 @@ fn mu_zero_frictional_kernel_equals_frictionless_law_bit_for_bit() {
     // grain-grain collisions have e ~ 0.9997.)
     let file = "quasi2d_random.toml";
     let mut scene = load_scene(scene_path!("quasi2d_random.toml"));
-    scene.validate(file).expect("valid scene");
+    let valid = scene.validate(file).expect("valid scene");
     let o = opts();
-    let st = build::initial_state(&scene, file, &o).expect("poured state");
+    let st = build::initial_state(&valid, &o).expect("poured state");
     for c in scene.contacts.values_mut() {
         c.mu = 0.0;
     }
-    scene.validate(file).expect("valid scene with mu = 0");
+    let valid = scene.validate(file).expect("valid scene with mu = 0");
     let run = |force: bool| {
-        let mut cfg = build::sim_config(&scene, &st, &o);
+        let mut cfg = build::sim_config(&valid, &st, &o);
         cfg.force_friction_kernel = force;
         let mut sim = Simulation::new(st.clone(), cfg).expect("simulation");
         sim.run(20_000).expect("run");

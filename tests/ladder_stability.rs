@@ -9,7 +9,7 @@ use granular_drift::build;
 use granular_drift::engine::Simulation;
 use granular_drift::model::contact::stability_dt;
 use granular_drift::model::state::State;
-use granular_drift::scene::{MotionSpec, Scene};
+use granular_drift::scene::{MotionSpec, Scene, VibratingSpec};
 
 /// Run a built quasi-2D simulation for `steps`, recording overlaps on every step; returns the
 /// largest overlap fraction and the largest grain speed seen (sampled every 10 steps) and
@@ -37,12 +37,12 @@ fn quasi2d_at_gamma(gamma: f64) -> Scene {
     let mut scene = load_scene(scene_path!("quasi2d_random.toml"));
     strip_output(&mut scene);
     for w in scene.walls.iter_mut().filter(|w| w.contact == "plate") {
-        w.motion = MotionSpec::Vibrating {
+        w.motion = MotionSpec::Vibrating(VibratingSpec {
             amplitude: None,
             gamma: Some(gamma),
             frequency: 100.0,
             phase: 0.0,
-        };
+        });
     }
     scene
 }
@@ -91,7 +91,8 @@ fn half_rayleigh_time_step_stays_stable() {
     let rmin = scene.min_radius().expect("radii");
     let t_ray = granular_drift::scene::rayleigh_time(rmin, scene.grains.density, y, nu);
     scene.run.dt = 0.5 * t_ray;
-    assert!(scene.run.dt < build::stability_estimate(&scene, &scene.radii()));
+    let valid = scene.validate("q").expect("valid scene");
+    assert!(scene.run.dt < build::stability_estimate(&valid, &scene.radii()));
     let mut sim = build::build(&scene, "quasi2d_random.toml (dt = t_ray/2)", &opts())
         .expect("build at dt = t_ray / 2");
     let steps = (3.0 / scene.run.dt).round() as u64;
@@ -112,10 +113,12 @@ fn half_rayleigh_time_step_stays_stable() {
 fn time_step_above_stability_limit_is_refused() {
     let mut scene = load_scene(scene_path!("quasi2d_random.toml"));
     strip_output(&mut scene);
-    let est = build::stability_estimate(&scene, &scene.radii());
+    let valid = scene.validate("q").expect("valid scene");
+    let est = build::stability_estimate(&valid, &scene.radii());
     // just below the estimate: accepted
     scene.run.dt = 0.99 * est;
-    build::check_dt(&scene, "q", &scene.radii(), false).expect("dt below the estimate");
+    let valid = scene.validate("q").expect("valid scene");
+    build::check_dt(&valid, &scene.radii(), false).expect("dt below the estimate");
     // above: refused by build, with the field named
     scene.run.dt = 1.01 * est;
     let err = match build::build(&scene, "quasi2d_random.toml", &opts()) {
@@ -127,7 +130,8 @@ fn time_step_above_stability_limit_is_refused() {
     assert!(err.contains("stability"), "error does not say why: {err}");
     // and --force overrides it
     scene.run.dt = 1.01 * est;
-    let forced = build::check_dt(&scene, "q", &scene.radii(), true);
+    let valid = scene.validate("q").expect("valid scene");
+    let forced = build::check_dt(&valid, &scene.radii(), true);
     assert!(forced.is_ok());
 }
 

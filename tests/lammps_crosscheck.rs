@@ -7,13 +7,12 @@
 //! energy must agree within 10% or within their combined statistical error.
 //! Without `lmp` the tests say so and pass, unless REQUIRE_LAMMPS=1.
 
-use granular_drift::build::{build, initial_state, BuildOptions};
+use granular_drift::build::{build, build_valid, initial_state, BuildOptions};
 use granular_drift::interop::crosscheck::{
     chaos_check, compare_stats, lammps_available, lammps_samples, our_samples, self_divergence,
     trajectory, CHAOS_THRESHOLD,
 };
-use granular_drift::scene::load_scene;
-use granular_drift::scene::{MotionSpec, Scene};
+use granular_drift::scene::{load_scene, ListSpec, MotionSpec, Scene, ValidScene};
 use std::path::{Path, PathBuf};
 
 /// Agreement required over the horizon, m (issue: non-chaotic cases agree within 1e-10 m).
@@ -65,8 +64,9 @@ periodic = [true, true, false]
 "#;
 
 fn check(scene: &Scene, steps: u64, name: &str) -> f64 {
-    let st = initial_state(scene, name, &BuildOptions::default()).expect("state");
-    let r = trajectory(scene, &st, steps, 10, &work(name)).expect("cross-check");
+    let scene = scene.validate(name).expect("valid scene");
+    let st = initial_state(&scene, &BuildOptions::default()).expect("state");
+    let r = trajectory(&scene, &st, steps, 10, &work(name)).expect("cross-check");
     eprintln!(
         "{name}: {} grains, {} steps: max |dx| = {:.3e} m, max |dv| = {:.3e} m/s, max |dw| = {:.3e} rad/s",
         r.grains, r.steps, r.max_position_diff, r.max_velocity_diff, r.max_angular_velocity_diff
@@ -137,15 +137,15 @@ fn settled_quasi2d_random_under_weak_vibration() {
         return;
     }
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_random.toml");
-    let mut s = load_scene(&p).expect("scene");
+    let mut s = Scene::from_file(&p).expect("scene");
     for w in &mut s.walls {
-        if let MotionSpec::Vibrating { gamma, .. } = &mut w.motion {
-            *gamma = Some(0.5);
+        if let MotionSpec::Vibrating(v) = &mut w.motion {
+            v.gamma = Some(0.5);
         }
     }
     // the settled packing, used as the initial state of both codes
     let sim = build(&s, "quasi2d_random", &BuildOptions::default()).expect("build");
-    s.particles = granular_drift::scene::ParticlesSpec::List {
+    s.particles = granular_drift::scene::ParticlesSpec::List(ListSpec {
         grains: (0..sim.state.len())
             .map(|k| granular_drift::scene::GrainSpec {
                 radius: sim.state.radius[k],
@@ -154,15 +154,15 @@ fn settled_quasi2d_random_under_weak_vibration() {
                 omega: sim.state.omega[k],
             })
             .collect(),
-    };
+    });
     check(&s, 2000, "quasi2d_weak");
 }
 
 /// quasi2d_random as committed (Gamma = 1.5) and its settled packing.
-fn quasi2d_random() -> (Scene, granular_drift::model::state::State) {
+fn quasi2d_random() -> (ValidScene, granular_drift::model::state::State) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_random.toml");
     let s = load_scene(&p).expect("scene");
-    let sim = build(&s, "quasi2d_random", &BuildOptions::default()).expect("build");
+    let sim = build_valid(&s, &BuildOptions::default()).expect("build");
     (s, sim.state)
 }
 
@@ -179,7 +179,7 @@ fn chaotic_quasi2d_agrees_with_lammps_up_to_the_one_ulp_self_divergence_horizon(
     let (steps, every) = (6000, 10);
     let lmp = trajectory(&s, &st, steps, every, &work("quasi2d_chaos")).expect("cross-check");
     let own = self_divergence(&s, &st, steps, every).expect("self-divergence");
-    let c = chaos_check(&lmp, &own, s.run.dt);
+    let c = chaos_check(&lmp, &own, s.dt());
     eprintln!(
         "quasi2d_random Gamma 1.5: first step over 1e-10 m: ours vs LAMMPS {:?}, ours vs ours (1 ulp) {:?}; \
          largest ours-vs-LAMMPS difference before the self horizon {:.3e} m; growth rates {:?} vs {:?} 1/s",
@@ -213,9 +213,9 @@ fn quasi2d_random_ten_seconds_statistics_agree_with_lammps() {
         return;
     }
     let (s, st) = quasi2d_random();
-    let steps = s.total_steps();
+    let steps = s.steps();
     assert!(
-        steps as f64 * s.run.dt >= 10.0,
+        steps as f64 * s.dt() >= 10.0,
         "the scene runs 10 s ({} steps)",
         steps
     );

@@ -7,7 +7,7 @@
 //!   `viblin` translation), and quasi2d_random runs 300 steps with every grain kept inside the
 //!   box. Without `liggghts` these say so and pass, unless `REQUIRE_LIGGGHTS=1`.
 
-use granular_drift::build::{build, BuildOptions};
+use granular_drift::build::{build_valid, BuildOptions};
 use granular_drift::interop::lammps::read_dump;
 use granular_drift::interop::liggghts::{
     deck, liggghts_available, run_liggghts, scene_deck, write_deck, LiggghtsOptions, COM_FILE,
@@ -96,21 +96,13 @@ fn wall_on_periodic_axis_is_refused() {
     let mut s = Scene::from_file(&path).expect("scene");
     // make y periodic: the side walls (normal +-y) cannot be planes any more
     s.domain.periodic[1] = true;
-    let mut st = granular_drift::model::state::State::default();
-    st.push(2e-3, 8000.0, [0.01, 0.0025, 0.01], [0.0; 3], [0.0; 3]);
-    let e = deck(
-        &s,
-        &st,
-        "quasi2d_random.toml",
-        &LiggghtsOptions {
-            steps: 10,
-            every: 0,
-        },
-    )
-    .expect_err("a wall on a periodic axis must be refused");
+    // the deck takes a validated scene, and validation refuses it
+    let e = s
+        .validate("quasi2d_random.toml")
+        .expect_err("a wall on a periodic axis must be refused");
     let m = e.to_string();
     assert!(
-        m.contains("walls[2]") && m.contains("front") && m.contains("periodic axis y"),
+        m.contains("walls[2]") && m.contains("periodic axis y"),
         "message: {m}"
     );
 }
@@ -159,14 +151,17 @@ fn grain_on_vibrating_plate_follows_our_wall_motion() {
     if !have_liggghts("grain_on_vibrating_plate_follows_our_wall_motion") {
         return;
     }
-    let s = Scene::from_toml_str(RESTING_GRAIN, "resting_grain.toml").expect("scene");
-    let sim = build(
+    let s = Scene::from_toml_str(RESTING_GRAIN, "resting_grain.toml")
+        .expect("scene")
+        .validate("resting_grain.toml")
+        .expect("valid scene");
+    let sim = build_valid(
         &s,
-        "resting_grain.toml",
         &BuildOptions {
             threads: 1,
             force: false,
             base_dir: None,
+            ..BuildOptions::default()
         },
     )
     .expect("build");
@@ -196,9 +191,9 @@ fn grain_on_vibrating_plate_follows_our_wall_motion() {
     let mut worst = 0.0f64;
     for f in frames
         .iter()
-        .filter(|f| f.step as f64 * s.run.dt > 0.25 / 100.0)
+        .filter(|f| f.step as f64 * s.dt() > 0.25 / 100.0)
     {
-        let t = f.step as f64 * s.run.dt;
+        let t = f.step as f64 * s.dt();
         let z = f.rows[0].1[3]; // radius xu yu zu ...
         let plate = a * (1.0 - (w * t).cos());
         let acc = a * w * w * (w * t).cos();

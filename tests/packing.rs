@@ -7,7 +7,6 @@ use granular_drift::model::lattice::{
     MODULE_ROWS,
 };
 use granular_drift::model::state::State;
-use granular_drift::scene::lattice::LatticeSpec;
 use granular_drift::scene::{ParticlesSpec, Scene};
 use std::path::Path;
 
@@ -311,22 +310,26 @@ fn every_ordered_scene_validates_and_builds_without_overlap() {
     for layout in Layout::ALL {
         let key = layout.key().to_string();
         let (mut s, rel) = scene(&key);
-        s.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
-        let spec = LatticeSpec::from_scene(&s).expect("hexagonal");
+        let v = s.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
+        let spec = v.lattice().expect("hexagonal").clone();
         assert_eq!(spec.vacancies, layout.vacancies(), "{rel}");
         let n = spec.lattice.state(&spec.vacancies, RHO).len();
-        assert_eq!(s.grain_count(), Some(n), "{rel}");
+        assert_eq!(v.grain_count(), Some(n), "{rel}");
         // the lattice before settling: no overlap at all, on the floor, between the side walls
-        let st0 = spec.state(s.grains.density);
-        check_start(&s, &st0, &rel).unwrap_or_else(|e| panic!("{e}"));
+        let st0 = spec.state(v.density());
+        check_start(&v, &st0).unwrap_or_else(|e| panic!("{e}"));
         let zmin = st0.pos.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
         assert_eq!(zmin, R, "{rel}: bottom row on the plate");
         assert!(st0.pos.iter().all(|p| p[1] == 2.0e-3), "{rel}: y = gap / 2");
         // a short settle, then the build's start checks
-        if let ParticlesSpec::Hexagonal { settle_time, .. } = &mut s.particles {
+        if let ParticlesSpec::Hexagonal(granular_drift::scene::HexagonalSpec {
+            settle_time, ..
+        }) = &mut s.particles
+        {
             *settle_time = TEST_SETTLE;
         }
-        let st = initial_state(&s, &rel, &opts).unwrap_or_else(|e| panic!("{e}"));
+        let v = s.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
+        let st = initial_state(&v, &opts).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(st.len(), n, "{rel}");
         // the crystal is kept: every grain within a tenth of a radius of a lattice site
         for (k, p) in st.pos.iter().enumerate() {
@@ -341,17 +344,22 @@ fn every_ordered_scene_validates_and_builds_without_overlap() {
 #[test]
 fn mirror_x_scene_builds_the_mirror_image() {
     let (mut s, rel) = scene("bl");
-    if let ParticlesSpec::Hexagonal { settle_time, .. } = &mut s.particles {
+    if let ParticlesSpec::Hexagonal(granular_drift::scene::HexagonalSpec { settle_time, .. }) =
+        &mut s.particles
+    {
         *settle_time = 0.0;
     }
     let opts = BuildOptions::default();
-    let a = initial_state(&s, &rel, &opts).unwrap_or_else(|e| panic!("{e}"));
-    if let ParticlesSpec::Hexagonal { mirror_x, .. } = &mut s.particles {
+    let v = s.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
+    let a = initial_state(&v, &opts).unwrap_or_else(|e| panic!("{e}"));
+    if let ParticlesSpec::Hexagonal(granular_drift::scene::HexagonalSpec { mirror_x, .. }) =
+        &mut s.particles
+    {
         *mirror_x = true;
     }
-    s.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
-    let b = initial_state(&s, &rel, &opts).unwrap_or_else(|e| panic!("{e}"));
-    let lat = LatticeSpec::from_scene(&s).expect("hexagonal").lattice;
+    let v = s.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
+    let b = initial_state(&v, &opts).unwrap_or_else(|e| panic!("{e}"));
+    let lat = v.lattice().expect("hexagonal").lattice;
     let m = mirrored_x(&a, lat.x_lo, lat.period_x());
     for k in 0..a.len() {
         assert!((m.pos[k][0] - b.pos[k][0]).abs() < POS_TOL, "grain {k}");
@@ -392,9 +400,10 @@ fn bl_and_br_keep_their_layout_under_the_scene_vibration() {
     };
     for layout in [Layout::Bl, Layout::Br] {
         let (s, rel) = scene(layout.key());
-        let lat = LatticeSpec::from_scene(&s).expect("hexagonal").lattice;
+        let v = s.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
+        let lat = v.lattice().expect("hexagonal").lattice;
         let mut sim =
-            granular_drift::build::build(&s, &rel, &opts).unwrap_or_else(|e| panic!("{e}"));
+            granular_drift::build::build_valid(&v, &opts).unwrap_or_else(|e| panic!("{e}"));
         let n = sim.state.len();
         let l = [lat.period_x(), 0.0, 0.0];
         let x0: f64 = (0..n).map(|k| sim.state.unwrapped(k, l)[0]).sum::<f64>() / n as f64;

@@ -4,9 +4,9 @@
 //! trajectory to rounding. Losing or misassigning one tangential spring would show up as a
 //! difference of order (force / mass) dt^2, many orders above rounding.
 
-use granular_drift::build::{build, sim_config, BuildOptions};
+use granular_drift::build::{build_valid, sim_config, BuildOptions};
 use granular_drift::engine::Simulation;
-use granular_drift::scene::load_scene;
+use granular_drift::scene::Scene;
 use std::path::Path;
 
 /// Largest allowed difference of positions between the two frames after 1000 steps, m.
@@ -16,12 +16,17 @@ const BOUND: f64 = 1e-10;
 #[test]
 fn history_survives_periodic_crossings_and_rebuilds() {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_random.toml");
-    let mut scene = load_scene(&p).expect("scene");
-    if let granular_drift::scene::ParticlesSpec::Poured { settle_time, .. } = &mut scene.particles {
+    let mut scene = Scene::from_file(&p).expect("scene");
+    if let granular_drift::scene::ParticlesSpec::Poured(granular_drift::scene::PouredSpec {
+        settle_time,
+        ..
+    }) = &mut scene.particles
+    {
         *settle_time = 0.3;
     }
-    let base = build(&scene, "quasi2d", &BuildOptions::default()).expect("build");
-    let l = scene.domain.hi[0] - scene.domain.lo[0];
+    let scene = scene.validate("quasi2d").expect("valid scene");
+    let base = build_valid(&scene, &BuildOptions::default()).expect("build");
+    let l = scene.geom().hi[0] - scene.geom().lo[0];
     let mut st = base.state.clone();
     for v in st.vel.iter_mut() {
         v[0] += 0.05; // the whole packing slides along x and crosses the boundary

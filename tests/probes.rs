@@ -3,15 +3,19 @@
 //! say: on average the bottom plate carries the packing's weight.
 
 use granular_drift::run::{RunOptions, Runner};
-use granular_drift::scene::load_scene;
 use granular_drift::scene::Duration;
+use granular_drift::scene::Scene;
 use std::path::Path;
 
 /// Run a short quasi2d_random with these columns: (digest, rows, header, weight in N).
 fn run(columns: &[&str], dir: &str) -> (String, Vec<Vec<f64>>, Vec<String>, f64) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_random.toml");
-    let mut s = load_scene(&p).expect("scene");
-    if let granular_drift::scene::ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
+    let mut s = Scene::from_file(&p).expect("scene");
+    if let granular_drift::scene::ParticlesSpec::Poured(granular_drift::scene::PouredSpec {
+        settle_time,
+        ..
+    }) = &mut s.particles
+    {
         *settle_time = 0.5;
     }
     s.run.duration = Duration {

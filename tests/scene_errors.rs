@@ -45,6 +45,7 @@ fn load_and_build(rel: &str, force: bool) -> Result<(), String> {
         threads: 1,
         force,
         base_dir: path.parent().map(Path::to_path_buf),
+        ..BuildOptions::default()
     };
     build(&scene, rel, &opts)
         .map(|_| ())
@@ -146,8 +147,8 @@ fn experiment_scenes_parse_and_validate() {
             continue;
         }
         let scene = Scene::from_toml_str(&text, &rel).unwrap_or_else(|e| panic!("{e}"));
-        scene.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
-        let info = scene_info(&scene);
+        let scene = scene.validate(&rel).unwrap_or_else(|e| panic!("{e}"));
+        let info = scene_info(&scene, &BuildOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         assert!(
             info.dt <= info.dt_stability,
             "{rel}: dt {} above the stability estimate {}",

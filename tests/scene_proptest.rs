@@ -167,7 +167,8 @@ fn apply(text: &str, m: &Mutation) -> String {
 /// Replace a poured packing by a short explicit list: one grain per species radius (at most
 /// six), spread along x, centred on y and resting one radius above the lowest wall along z.
 fn as_short_list(scene: &mut Scene) {
-    let ParticlesSpec::Poured { species, .. } = &scene.particles else {
+    let ParticlesSpec::Poured(granular_drift::scene::PouredSpec { species, .. }) = &scene.particles
+    else {
         return;
     };
     let radii: Vec<f64> = species.iter().map(|s| s.radius).take(6).collect();
@@ -196,7 +197,7 @@ fn as_short_list(scene: &mut Scene) {
             omega: [0.0; 3],
         })
         .collect();
-    scene.particles = ParticlesSpec::List { grains };
+    scene.particles = ParticlesSpec::List(granular_drift::scene::ListSpec { grains });
 }
 
 /// Everything a user's scene goes through before a run; any panic fails the property.
@@ -206,8 +207,9 @@ fn exercise(text: &str, force: bool) -> bool {
     let Ok(mut scene) = Scene::from_toml_str(text, file) else {
         return false;
     };
-    if scene.validate(file).is_ok() {
-        let _ = scene_info(&scene);
+    if let Ok(valid) = scene.validate(file) {
+        let _ = scene_info(&valid, &BuildOptions::default());
+        let _ = valid.hash();
         let _ = scene.hash();
     }
     as_short_list(&mut scene);
@@ -217,7 +219,7 @@ fn exercise(text: &str, force: bool) -> bool {
     let opts = BuildOptions {
         threads: 1,
         force,
-        base_dir: None,
+        ..BuildOptions::default()
     };
     build(&scene, file, &opts).is_ok()
 }

@@ -18,7 +18,7 @@ use crate::interop::lammps::{
     bottom_wall, deck, deck_with, read_dump, Deck, DeckExtras, DeckOptions,
 };
 use crate::model::state::State;
-use crate::scene::Scene;
+use crate::scene::ValidScene;
 use crate::util::error::RunError;
 use crate::util::stats::{block_average, mean, Estimate};
 use serde::Serialize;
@@ -58,7 +58,7 @@ pub fn lammps_available() -> bool {
 /// Run both engines for `steps` from `state` and compare every `every` steps; LAMMPS runs in
 /// `work` (created).
 pub fn trajectory(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     steps: u64,
     every: u64,
@@ -234,7 +234,7 @@ pub struct SelfDivergence {
 /// Run our engine twice from `state`, the second time with grain index 0's x moved up by one
 /// ulp, and compare unwrapped positions at step 0 and every `every` steps up to `steps`.
 pub fn self_divergence(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     steps: u64,
     every: u64,
@@ -244,7 +244,7 @@ pub fn self_divergence(
 
 /// [`self_divergence`] with grain index `k` perturbed instead of grain index 0.
 pub fn self_divergence_of(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     k: usize,
     steps: u64,
@@ -359,21 +359,18 @@ fn contacts(sim: &Simulation) -> usize {
     n
 }
 
-fn bottom_index(scene: &Scene, file: &str) -> Result<(usize, usize), RunError> {
+fn bottom_index(scene: &ValidScene, file: &str) -> Result<(usize, usize), RunError> {
     let b = bottom_wall(scene).ok_or_else(|| crate::util::error::SceneError::Unsupported {
         file: file.to_string(),
         message: "statistics need a bottom plate (a wall whose normal points against gravity)"
             .into(),
     })?;
-    let axis = crate::scene::parse_normal(&scene.walls[b].normal)
-        .map(|p| p.0)
-        .unwrap_or(2);
-    Ok((b, axis))
+    Ok((b, scene.walls()[b].axis))
 }
 
 /// Run our engine from `state` for `steps`, sampling every `every` steps.
 pub fn our_samples(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     file: &str,
     steps: u64,
@@ -412,7 +409,7 @@ pub fn our_samples(
 /// Run LAMMPS from `state` for `steps` in `work`, sampling the same quantities every `every`
 /// steps with the deck's statistics output ([`DeckExtras`]).
 pub fn lammps_samples(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     file: &str,
     steps: u64,

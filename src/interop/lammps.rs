@@ -9,10 +9,10 @@
 //! velocities, angular velocities) with every number printed so that it reads back to the same
 //! bits. Anything the deck cannot express is refused with a message, never dropped.
 
-use crate::build::{default_skin, geometry};
+use crate::build::default_skin;
 use crate::model::neighbor::clamp_skin;
 use crate::model::state::State;
-use crate::scene::{parse_normal, MotionSpec, Scene, AXES};
+use crate::scene::{ValidScene, AXES};
 use crate::util::error::SceneError;
 use std::fmt::Write as _;
 
@@ -66,12 +66,9 @@ pub const STATS_COLUMNS: [&str; 6] = [
 ];
 
 /// Index of the bottom plate: the first wall whose normal points against gravity.
-pub fn bottom_wall(scene: &Scene) -> Option<usize> {
-    let g = scene.run.gravity;
-    scene
-        .walls
-        .iter()
-        .position(|w| parse_normal(&w.normal).is_some_and(|(axis, sign)| sign * g[axis] < 0.0))
+pub fn bottom_wall(scene: &ValidScene) -> Option<usize> {
+    let g = scene.gravity();
+    scene.walls().iter().position(|w| w.is_floor(g))
 }
 
 /// Build a scene file exactly as `drift lammps` does (validation, time-step check, building or
@@ -90,7 +87,7 @@ pub fn scene_deck(
         &sim.state,
         file,
         &DeckOptions {
-            steps: steps.unwrap_or(s.total_steps()),
+            steps: steps.unwrap_or(s.steps()),
             dump_every: every,
             data_file: "data.lmp".into(),
             dump_file: "dump.lammpstrj".into(),
@@ -101,7 +98,7 @@ pub fn scene_deck(
 
 /// Write the deck for `scene` starting from `state` (at step 0).
 pub fn deck(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     file: &str,
     opts: &DeckOptions,
@@ -111,7 +108,7 @@ pub fn deck(
 
 /// [`deck`] with the optional additions of `extras`.
 pub fn deck_with(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     file: &str,
     opts: &DeckOptions,
@@ -121,9 +118,9 @@ pub fn deck_with(
         file: file.to_string(),
         message: m,
     };
-    let geom = geometry(scene);
-    let rho = scene.grains.density;
-    let g = scene.run.gravity;
+    let geom = scene.geom();
+    let rho = scene.density();
+    let g = scene.gravity();
     let gnorm = crate::scene::norm(g);
     let mut input = String::new();
     let _ = writeln!(
@@ -144,7 +141,7 @@ pub fn deck_with(
     let _ = writeln!(input, "boundary {} {} {}", bnd[0], bnd[1], bnd[2]);
     input.push_str("newton off\ncomm_modify vel yes\natom_modify map array sort 0 0.0\n");
     let _ = writeln!(input, "read_data {}", opts.data_file);
-    let gg = scene.contacts["grain_grain"];
+    let gg = scene.grain_grain();
     let _ = writeln!(
         input,
         "pair_style gran/hertz/history {} {} {} {} {} 1",
@@ -157,10 +154,10 @@ pub fn deck_with(
     input.push_str("pair_coeff * *\n");
     let rmax = state.radius.iter().cloned().fold(0.0, f64::max);
     let rmin = state.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-    let skin = clamp_skin(scene.run.skin.unwrap_or(default_skin(rmin)), rmax, &geom);
+    let skin = clamp_skin(scene.skin().unwrap_or(default_skin(rmin)), rmax, &geom);
     let _ = writeln!(input, "neighbor {} bin", num(skin));
     input.push_str("neigh_modify delay 0 every 1 check yes\n");
-    let _ = writeln!(input, "timestep {}", num(scene.run.dt));
+    let _ = writeln!(input, "timestep {}", num(scene.dt()));
     input.push_str("fix integ all nve/sphere\n");
     let bottom = if extras.stats_every > 0 {
         Some(bottom_wall(scene).ok_or_else(|| {
@@ -172,28 +169,31 @@ pub fn deck_with(
     } else {
         None
     };
-    for (k, w) in scene.walls.iter().enumerate() {
-        let (axis, sign) =
-            parse_normal(&w.normal).ok_or_else(|| unsupported(format!("walls[{k}].normal")))?;
-        let c = scene.contacts[&w.contact];
+    for (k, w) in scene.walls().iter().enumerate() {
+        let (axis, sign) = (w.axis, w.sign);
+        let c = w.coeffs;
         let style = ["xplane", "yplane", "zplane"][axis];
         let plane = if sign > 0.0 {
             format!("{} NULL", num(w.position))
         } else {
             format!("NULL {}", num(w.position))
         };
-        let wiggle = match w.motion {
-            MotionSpec::Static => String::new(),
-            MotionSpec::Vibrating {
-                frequency, phase, ..
-            } => {
-                if phase != 0.0 {
+        let wiggle = match &w.vibration {
+            None => String::new(),
+            Some(v) => {
+                if v.phase != 0.0 {
                     return Err(unsupported(format!(
-                        "walls[{k}].motion.phase = {phase}: LAMMPS wiggle has no phase (only phase = 0 can be exported)"
+                        "walls[{k}].motion.phase = {}: LAMMPS wiggle has no phase (only phase = 0 can be exported)",
+                        v.phase
                     )));
                 }
-                let a = w.motion.amplitude(gnorm);
-                format!(" wiggle {} {} {}", AXES[axis], num(a), num(1.0 / frequency))
+                let a = w.motion.amplitude;
+                format!(
+                    " wiggle {} {} {}",
+                    AXES[axis],
+                    num(a),
+                    num(1.0 / v.frequency)
+                )
             }
         };
         // tangential coefficients of a frictionless law are passed as zero
@@ -228,7 +228,7 @@ pub fn deck_with(
         input.push_str("dump_modify d sort id format float %.17g\n");
     }
     if let Some(b) = bottom {
-        let wall = format!("wall_{}", sanitize(&scene.walls[b].name));
+        let wall = format!("wall_{}", sanitize(&scene.walls()[b].name));
         input.push_str("compute xc_ke all ke\ncompute xc_cn all contact/atom\n");
         input.push_str("compute xc_cnsum all reduce sum c_xc_cn\n");
         let _ = writeln!(

@@ -35,10 +35,10 @@
 //! periodic axis, an unknown wall normal or contact law, a vibrating wall whose mesh would
 //! have no extent.
 
-use crate::build::{default_skin, geometry};
+use crate::build::default_skin;
 use crate::model::neighbor::clamp_skin;
 use crate::model::state::State;
-use crate::scene::{parse_normal, MotionSpec, Scene, AXES};
+use crate::scene::{ValidScene, AXES};
 use crate::util::error::SceneError;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -167,7 +167,7 @@ pub fn scene_deck(
         &sim.state,
         file,
         &LiggghtsOptions {
-            steps: steps.unwrap_or(s.total_steps()),
+            steps: steps.unwrap_or(s.steps()),
             every,
         },
     )?;
@@ -192,68 +192,46 @@ pub fn write_deck(d: &LiggghtsDeck, dir: &Path) -> Result<(), crate::util::error
 
 /// Write the LIGGGHTS deck for `scene` starting from `state` (at step 0).
 pub fn deck(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     file: &str,
     opts: &LiggghtsOptions,
 ) -> Result<LiggghtsDeck, SceneError> {
-    let unsupported = |m: String| SceneError::Unsupported {
-        file: file.to_string(),
-        message: m,
-    };
-    let geom = geometry(scene);
-    let g = scene.run.gravity;
+    let geom = scene.geom();
+    let g = scene.gravity();
     let gnorm = crate::scene::norm(g);
     let rmax = state.radius.iter().cloned().fold(0.0, f64::max);
     let rmin = state.radius.iter().cloned().fold(f64::INFINITY, f64::min);
 
     // material types: 1 = grains, then one per wall contact law in order of first use
+    // (validation: every wall is normal to a non-periodic axis and names a known law)
     let mut laws: Vec<String> = Vec::new();
+    let mut law_coeffs = Vec::new();
     let mut wall_type = Vec::new();
     let mut lo = geom.lo;
     let mut hi = geom.hi;
-    for (k, w) in scene.walls.iter().enumerate() {
-        let (axis, _) = parse_normal(&w.normal).ok_or_else(|| {
-            unsupported(format!(
-                "walls[{k}].normal = {:?}: not one of +x -x +y -y +z -z",
-                w.normal
-            ))
-        })?;
-        if geom.periodic[axis] {
-            return Err(unsupported(format!(
-                "walls[{k}] (`{}`) is normal to the periodic axis {}: LIGGGHTS planar walls need a non-periodic axis",
-                w.name, AXES[axis]
-            )));
-        }
-        if !scene.contacts.contains_key(&w.contact) {
-            return Err(unsupported(format!(
-                "walls[{k}].contact = {:?}: no such [contacts] table",
-                w.contact
-            )));
-        }
+    for w in scene.walls() {
+        let axis = w.axis;
         let t = match laws.iter().position(|l| *l == w.contact) {
             Some(i) => i + 2,
             None => {
                 laws.push(w.contact.clone());
+                law_coeffs.push(w.coeffs);
                 laws.len() + 1
             }
         };
         wall_type.push(t);
-        if let MotionSpec::Vibrating { phase, .. } = w.motion {
+        if let Some(v) = &w.vibration {
             // the mesh sweeps p0 + A cos(phi) -/+ A; keep it inside the box with a margin
-            let a = w.motion.amplitude(gnorm);
-            let centre = w.position + a * phase.cos();
+            let a = w.motion.amplitude;
+            let centre = w.position + a * v.phase.cos();
             let margin = rmax;
             lo[axis] = lo[axis].min(centre - a - margin);
             hi[axis] = hi[axis].max(centre + a + margin);
         }
     }
     let ntypes = laws.len() + 1;
-    let gg = scene
-        .contacts
-        .get("grain_grain")
-        .copied()
-        .ok_or_else(|| unsupported("no [contacts.grain_grain] table".into()))?;
+    let gg = scene.grain_grain();
     let law_of = |i: usize, j: usize| {
         // types are 1-based; (1, t) and (t, 1) hold the wall law of type t
         let t = if i == 1 {
@@ -266,7 +244,7 @@ pub fn deck(
         if t == 1 {
             gg
         } else {
-            scene.contacts[&laws[t - 2]]
+            law_coeffs[t - 2]
         }
     };
     let matrix = |name: &str, f: &dyn Fn(&crate::model::contact::Coeffs) -> f64| {
@@ -311,7 +289,7 @@ pub fn deck(
     let _ = writeln!(input, "boundary {} {} {}", bnd[0], bnd[1], bnd[2]);
     input.push_str("newton off\ncommunicate single vel yes\n");
     let _ = writeln!(input, "read_data {DATA_FILE}");
-    let skin = clamp_skin(scene.run.skin.unwrap_or(default_skin(rmin)), rmax, &geom);
+    let skin = clamp_skin(scene.skin().unwrap_or(default_skin(rmin)), rmax, &geom);
     let _ = writeln!(input, "neighbor {} bin", num(skin));
     input.push_str("neigh_modify delay 0 every 1 check yes\n");
     input.push_str(&matrix("kn", &|c| c.kn));
@@ -320,7 +298,7 @@ pub fn deck(
     input.push_str(&matrix("gammat", &|c| c.gamma_t));
     input.push_str(&matrix("coefficientFriction", &|c| c.mu));
     input.push_str("pair_style gran model hertz/stiffness tangential history\npair_coeff * *\n");
-    let _ = writeln!(input, "timestep {}", num(scene.run.dt));
+    let _ = writeln!(input, "timestep {}", num(scene.dt()));
     if gnorm > 0.0 {
         let _ = writeln!(
             input,
@@ -333,12 +311,12 @@ pub fn deck(
     }
     let mut meshes = Vec::new();
     let mut moving = Vec::new();
-    for (k, w) in scene.walls.iter().enumerate() {
-        let (axis, sign) = parse_normal(&w.normal).unwrap_or((2, 1.0));
+    for (k, w) in scene.walls().iter().enumerate() {
+        let (axis, sign) = (w.axis, w.sign);
         let name = sanitize(&w.name);
         let t = wall_type[k];
-        match w.motion {
-            MotionSpec::Static => {
+        match &w.vibration {
+            None => {
                 let _ = writeln!(
                     input,
                     "fix wall_{name} all wall/gran model hertz/stiffness tangential history primitive type {t} {}plane {}",
@@ -346,18 +324,8 @@ pub fn deck(
                     num(w.position)
                 );
             }
-            MotionSpec::Vibrating {
-                frequency, phase, ..
-            } => {
-                let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-                for b in [u, v] {
-                    if !(geom.hi[b] > geom.lo[b]) {
-                        return Err(unsupported(format!(
-                            "walls[{k}] (`{}`): the box has no extent along {}, so the plate mesh would be empty",
-                            w.name, AXES[b]
-                        )));
-                    }
-                }
+            Some(vib) => {
+                // (validation: the box has an extent along every axis, so the mesh is not empty)
                 let stl = format!("mesh_{name}.stl");
                 meshes.push((
                     stl.clone(),
@@ -367,7 +335,7 @@ pub fn deck(
                     input,
                     "fix mesh_{name} all mesh/surface file {stl} type {t}"
                 );
-                let a = w.motion.amplitude(gnorm);
+                let a = w.motion.amplitude;
                 let mut ax = [0.0; 3];
                 ax[axis] = 1.0;
                 moving.push(format!(
@@ -376,16 +344,16 @@ pub fn deck(
                     num(ax[1]),
                     num(ax[2]),
                     num(-a),
-                    num(phase),
-                    num(1.0 / frequency)
+                    num(vib.phase),
+                    num(1.0 / vib.frequency)
                 ));
             }
         }
     }
     let mesh_names: Vec<String> = scene
-        .walls
+        .walls()
         .iter()
-        .filter(|w| matches!(w.motion, MotionSpec::Vibrating { .. }))
+        .filter(|w| w.vibration.is_some())
         .map(|w| format!("mesh_{}", sanitize(&w.name)))
         .collect();
     if !mesh_names.is_empty() {
@@ -446,7 +414,7 @@ pub fn deck(
         );
     }
     data.push_str("\nAtoms\n\n");
-    crate::interop::lammps::write_atoms_and_velocities(&mut data, state, scene.grains.density);
+    crate::interop::lammps::write_atoms_and_velocities(&mut data, state, scene.density());
     Ok(LiggghtsDeck {
         input,
         data,
@@ -498,7 +466,7 @@ pub fn run_liggghts(dir: &Path) -> Result<(), crate::util::error::RunError> {
 /// statistical and reported, not bounded (LIGGGHTS's Coulomb cap and levers differ from
 /// LAMMPS's, DESIGN section 4).
 pub fn samples(
-    scene: &Scene,
+    scene: &ValidScene,
     state: &State,
     file: &str,
     steps: u64,
@@ -517,7 +485,7 @@ pub fn samples(
         message: m,
     };
     let frames = crate::interop::lammps::read_dump(&text).map_err(bad)?;
-    let rho = scene.grains.density;
+    let rho = scene.density();
     let mut out = crate::interop::crosscheck::Samples::default();
     for f in frames.iter().filter(|f| f.step > 0) {
         let (mut m_sum, mut px, mut ke) = (0.0, 0.0, 0.0);

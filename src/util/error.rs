@@ -126,6 +126,19 @@ pub enum RunError {
     #[error("interrupted at step {step}; checkpoint written to {checkpoint}")]
     Interrupted { step: u64, checkpoint: PathBuf },
 
+    /// Building was stopped by the caller's cancel flag (Ctrl-C in the binaries) while the
+    /// initial packing was poured or settled; nothing was written.
+    #[error(
+        "{file}: interrupted while {stage} ({done} of {total} {unit} done); nothing was written"
+    )]
+    BuildInterrupted {
+        file: String,
+        stage: &'static str,
+        done: u64,
+        total: u64,
+        unit: &'static str,
+    },
+
     /// I/O failure on an output file.
     #[error("{file}: {message}")]
     Io { file: String, message: String },

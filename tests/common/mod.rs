@@ -233,6 +233,7 @@ pub fn opts() -> BuildOptions {
         threads: 1,
         force: false,
         base_dir: None,
+        ..BuildOptions::default()
     }
 }
 

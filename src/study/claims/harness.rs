@@ -138,7 +138,9 @@ impl SweepArgs {
                 p.display()
             ));
         }
-        crate::scene::load_scene(&p).map_err(|e| e.to_string())
+        crate::scene::load_scene(&p)
+            .map(crate::scene::ValidScene::into_scene)
+            .map_err(|e| e.to_string())
     }
 }
 
@@ -559,8 +561,9 @@ pub fn finish(args: &SweepArgs, f: Finish) -> Result<Verdict, String> {
         scene_hashes: f
             .scenes
             .iter()
-            .map(|(l, s)| format!("{l}:{}", s.hash()))
-            .collect(),
+            .map(|(l, s)| Ok(format!("{l}:{}", s.hash()?)))
+            .collect::<Result<_, crate::util::error::SceneError>>()
+            .map_err(|e| e.to_string())?,
         version: experiment::crate_version(),
         wall_seconds: f.started.elapsed().as_secs_f64(),
     };

@@ -22,7 +22,7 @@ pub mod ordered;
 
 use crate::build::{build, BuildOptions};
 use crate::observe;
-use crate::scene::{MotionSpec, ParticlesSpec, Scene};
+use crate::scene::{HexagonalSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene, VibratingSpec};
 use crate::util::stats;
 use serde::{Deserialize, Serialize};
 
@@ -194,11 +194,11 @@ impl RunResult {
 /// Set the vibration of every vibrating wall to `gamma` (amplitude from `Gamma`).
 pub fn set_gamma(scene: &mut Scene, gamma: f64) {
     for w in &mut scene.walls {
-        if let MotionSpec::Vibrating {
+        if let MotionSpec::Vibrating(VibratingSpec {
             amplitude: a,
             gamma: g,
             ..
-        } = &mut w.motion
+        }) = &mut w.motion
         {
             *a = None;
             *g = Some(gamma);
@@ -210,8 +210,10 @@ pub fn set_gamma(scene: &mut Scene, gamma: f64) {
 pub fn set_seed(scene: &mut Scene, seed: u64) {
     scene.run.seed = seed;
     match &mut scene.particles {
-        ParticlesSpec::Poured { pour_seed, .. } => *pour_seed = Some(seed),
-        ParticlesSpec::Hexagonal { velocity_seed, .. } => *velocity_seed = Some(seed),
+        ParticlesSpec::Poured(PouredSpec { pour_seed, .. }) => *pour_seed = Some(seed),
+        ParticlesSpec::Hexagonal(HexagonalSpec { velocity_seed, .. }) => {
+            *velocity_seed = Some(seed)
+        }
         _ => {}
     }
 }
@@ -261,7 +263,7 @@ impl DemRun {
         scene.run.duration.steps = None;
         scene.run.duration.seconds = Some(timing.transient + timing.measure);
         let mut h = blake3::Hasher::new();
-        h.update(scene.to_toml().as_bytes());
+        h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
         h.update(
             format!(
                 "{RESULT_FORMAT}|{timing:?}|{probes:?}|{}{}",

@@ -1,0 +1,231 @@
+//! The builders that make their packing: the pour (random insertion) and the settling stage of
+//! the poured and lattice builders, with progress reports and cancellation.
+
+use super::{default_skin, walls, BuildOptions, BuildProgress, BuildStage};
+use crate::engine::{SimConfig, Simulation};
+use crate::model::neighbor::BoxGeom;
+use crate::model::state::{sphere_mass, State};
+use crate::scene::{Pour, Settle, ValidScene};
+use crate::util::error::{RunError, SceneError};
+use rand::Rng;
+
+/// PCG stream of the pouring builder ("pour").
+pub const POUR_STREAM: u128 = 0x706f_7572;
+
+/// Maximum random insertion attempts per grain before the pour gives up.
+const MAX_INSERT_ATTEMPTS: usize = 100_000;
+
+/// Steps between two looks at the cancel flag (and two progress reports) while settling.
+pub const SETTLE_CHUNK_STEPS: u64 = 2000;
+
+/// Grains inserted between two looks at the cancel flag (and two progress reports) while
+/// pouring.
+pub const POUR_CHUNK_GRAINS: usize = 1000;
+
+impl BuildOptions {
+    /// Whether the caller asked to stop.
+    fn cancelled(&self) -> bool {
+        self.cancel
+            .as_ref()
+            .is_some_and(|c| c.load(std::sync::atomic::Ordering::SeqCst))
+    }
+
+    /// Report progress to the caller's callback, if any.
+    fn report(&self, stage: BuildStage, done: u64, total: u64) {
+        if let Some(p) = &self.progress {
+            p(BuildProgress { stage, done, total });
+        }
+    }
+}
+
+/// The error of a build stopped by the cancel flag.
+fn interrupted(scene: &ValidScene, stage: BuildStage, done: u64, total: u64) -> RunError {
+    RunError::BuildInterrupted {
+        file: scene.file().to_string(),
+        stage: stage.describe(),
+        done,
+        total,
+        unit: stage.unit(),
+    }
+}
+
+/// Random insertion without overlap in the box above the bottom wall, filling a region tall
+/// enough for `fill_fraction`, then settling with static walls and no lid.
+pub(super) fn pour(scene: &ValidScene, p: &Pour, opts: &BuildOptions) -> Result<State, RunError> {
+    let g = scene.gravity();
+    // the gravity axis: largest |g| component (validation: not periodic)
+    let ga = p.gravity_axis;
+    let down = g[ga].signum();
+    let rho = scene.density();
+    let mut radii: Vec<f64> = p
+        .species
+        .iter()
+        .flat_map(|s| std::iter::repeat_n(s.radius, s.count))
+        .collect();
+    let mut rng = rand_pcg::Pcg64::new(p.seed as u128, POUR_STREAM);
+    // Fisher-Yates with our own stream, for a documented order
+    for k in (1..radii.len()).rev() {
+        let j = rng.gen_range(0..=k);
+        radii.swap(k, j);
+    }
+    // lateral extent along each non-gravity axis: between the walls on that axis (or the
+    // domain), and along gravity from the floor wall up
+    let (lo, hi) = scene.between_walls();
+    let vol: f64 = radii.iter().map(|&r| sphere_mass(r, 1.0)).sum();
+    let mut area = 1.0;
+    for a in 0..3 {
+        if a != ga {
+            area *= hi[a] - lo[a];
+        }
+    }
+    let height = vol / (p.fill_fraction * area);
+    let (zlo, zhi) = if down < 0.0 {
+        (lo[ga], lo[ga] + height)
+    } else {
+        (hi[ga] - height, hi[ga])
+    };
+    let rmax = radii.iter().cloned().fold(0.0, f64::max);
+    let periodic = scene.geom().periodic;
+    let per = scene.geom().periods();
+    let total = radii.len() as u64;
+    opts.report(BuildStage::Pouring, 0, total);
+    let mut st = State::default();
+    for &r in &radii {
+        let mut placed = false;
+        for _ in 0..MAX_INSERT_ATTEMPTS {
+            let mut q = [0.0; 3];
+            let mut ok = true;
+            for a in 0..3 {
+                let (l, h) = if a == ga { (zlo, zhi) } else { (lo[a], hi[a]) };
+                let (l, h) = if periodic[a] && a != ga {
+                    (l, h)
+                } else {
+                    (l + r, h - r)
+                };
+                if h < l {
+                    ok = false;
+                    break;
+                }
+                q[a] = if h > l { rng.gen_range(l..h) } else { l };
+            }
+            if !ok {
+                break;
+            }
+            let clear = (0..st.len()).all(|k| {
+                let mut d2 = 0.0;
+                for a in 0..3 {
+                    let mut d = q[a] - st.pos[k][a];
+                    if per[a] > 0.0 {
+                        d -= per[a] * (d / per[a]).round();
+                    }
+                    d2 += d * d;
+                }
+                let s = r + st.radius[k];
+                d2 > s * s
+            });
+            if clear {
+                st.push(r, rho, q, [0.0; 3], [0.0; 3]);
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            return Err(SceneError::invalid(
+                scene.file(),
+                "particles.fill_fraction",
+                p.fill_fraction,
+                format!(
+                    "could not insert grain {} of radius {r} m without overlap after {MAX_INSERT_ATTEMPTS} attempts: lower fill_fraction",
+                    st.len() + 1
+                ),
+            )
+            .into());
+        }
+        if st.len() % POUR_CHUNK_GRAINS == 0 {
+            opts.report(BuildStage::Pouring, st.len() as u64, total);
+            if opts.cancelled() {
+                return Err(interrupted(
+                    scene,
+                    BuildStage::Pouring,
+                    st.len() as u64,
+                    total,
+                ));
+            }
+        }
+    }
+    opts.report(BuildStage::Pouring, total, total);
+    // settle: static walls, lids removed, domain stretched to hold the insertion region
+    let mut geom = scene.geom();
+    geom.lo[ga] = geom.lo[ga].min(zlo - rmax);
+    geom.hi[ga] = geom.hi[ga].max(zhi + rmax);
+    let rmin = radii.iter().cloned().fold(f64::INFINITY, f64::min);
+    settle(scene, st, p.settle, geom, rmin, opts)
+}
+
+/// Run `st` for `settle.steps` steps under the scene's gravity with every wall static and the
+/// lids removed ([`walls`] with `settling`), in the box `geom`, in chunks of
+/// [`SETTLE_CHUNK_STEPS`] (bit-identical to one run: the engine's steps do not depend on how
+/// they are grouped), reporting progress and honouring the cancel flag after each; then bring
+/// it back to step 0: positions unwrapped and wrapped again (image counts zero), forces and
+/// torques dropped, contact history discarded. Used by the poured and the hexagonal builders.
+pub(super) fn settle(
+    scene: &ValidScene,
+    st: State,
+    settle: Settle,
+    geom: BoxGeom,
+    rmin: f64,
+    opts: &BuildOptions,
+) -> Result<State, RunError> {
+    let steps = settle.steps;
+    let mut sim = Simulation::new(
+        st,
+        SimConfig {
+            dt: scene.dt(),
+            geom,
+            gravity: scene.gravity(),
+            grain_grain: scene.grain_grain(),
+            walls: walls(scene, true),
+            skin: scene.skin().unwrap_or(default_skin(rmin)),
+            max_overlap_fraction: scene.max_overlap_fraction(),
+            threads: opts.threads,
+            force_friction_kernel: false,
+        },
+    )?;
+    opts.report(BuildStage::Settling, 0, steps);
+    while sim.step < steps {
+        if opts.cancelled() {
+            return Err(interrupted(scene, BuildStage::Settling, sim.step, steps));
+        }
+        sim.run(SETTLE_CHUNK_STEPS.min(steps - sim.step))?;
+        opts.report(BuildStage::Settling, sim.step, steps);
+    }
+    let mut st = sim.state;
+    // back to step 0: unwrapped positions wrapped again, history and forces dropped
+    let len = geom.len();
+    for k in 0..st.len() {
+        let u = st.unwrapped(
+            k,
+            [
+                if geom.periodic[0] { len[0] } else { 0.0 },
+                if geom.periodic[1] { len[1] } else { 0.0 },
+                if geom.periodic[2] { len[2] } else { 0.0 },
+            ],
+        );
+        st.pos[k] = u;
+        st.image[k] = [0; 3];
+        for a in 0..3 {
+            if geom.periodic[a] {
+                let l = len[a];
+                let x = &mut st.pos[k][a];
+                *x -= l * ((*x - geom.lo[a]) / l).floor();
+                if *x >= geom.hi[a] {
+                    *x -= l;
+                }
+                *x = x.max(geom.lo[a]);
+            }
+        }
+        st.force[k] = [0.0; 3];
+        st.torque[k] = [0.0; 3];
+    }
+    Ok(st)
+}
