@@ -274,29 +274,54 @@ fn read_scene_csv(
     Ok(st)
 }
 
-/// The start checks of a settled packing: a grain outside the box or behind a wall after
-/// settling means the settling was too short, and the message says so (naming
-/// `particles.settle_time`).
-fn check_settled(scene: &ValidScene, st: &State, settle: Settle) -> Result<(), SceneError> {
+/// The start checks of a settled packing. A grain still above the box along the gravity axis
+/// `axis` after settling means the settling was too short, and the message says so (naming
+/// `particles.settle_time`); a grain that left through a side with no wall is named as such.
+fn check_settled(
+    scene: &ValidScene,
+    st: &State,
+    settle: Settle,
+    axis: usize,
+) -> Result<(), SceneError> {
     check_start(scene, st).map_err(|e| match e {
         SceneError::Outside {
+            file,
             grain,
             field,
             coord,
             lo,
             hi,
             why,
-            ..
-        } => SceneError::invalid(
-            scene.file(),
-            "particles.settle_time",
-            num(settle.time),
-            format!(
-                "after settling for {} s ({} steps), {field} = {coord:?} m: grain id {grain} is {why} (allowed range [{lo:?}, {hi:?}] m): the packing has not come to rest inside the box; raise particles.settle_time",
-                num(settle.time),
-                settle.steps
-            ),
-        ),
+        } => {
+            let after = format!("after settling for {} s ({} steps)", num(settle.time), settle.steps);
+            let (blo, bhi) = scene.between_walls();
+            let up = -scene.gravity()[axis].signum();
+            let k = st.id.iter().position(|&id| id == grain).unwrap_or(0);
+            let (x, r) = (st.pos[k][axis], st.radius[k]);
+            let above = if up > 0.0 { x + r > bhi[axis] } else { x - r < blo[axis] };
+            if above {
+                SceneError::invalid(
+                    &file,
+                    "particles.settle_time",
+                    num(settle.time),
+                    format!(
+                        "{after}, {field} = {coord:?} m: grain id {grain} is {why} (allowed range [{lo:?}, {hi:?}] m): the packing has not come down into the box; raise particles.settle_time"
+                    ),
+                )
+            } else {
+                SceneError::Outside {
+                    file,
+                    grain,
+                    field,
+                    coord,
+                    lo,
+                    hi,
+                    why: format!(
+                        "{why} {after}: it left through a side with no wall (bound that axis with walls or make it periodic)"
+                    ),
+                }
+            }
+        }
         e => e,
     })
 }
@@ -310,13 +335,14 @@ pub fn initial_state(scene: &ValidScene, opts: &BuildOptions) -> Result<State, R
         Particles::Csv(path) => read_scene_csv(scene, path, opts)?,
         Particles::Poured(p) => {
             let st = pack::pour(scene, p, opts)?;
-            check_settled(scene, &st, p.settle)?;
+            check_settled(scene, &st, p.settle, p.gravity_axis)?;
             st
         }
         Particles::Lattice(l) if l.settle.time > 0.0 => {
             let r = l.spec.lattice.radius;
             let st = pack::settle(scene, l.state.clone(), l.settle, scene.geom(), r, opts)?;
-            check_settled(scene, &st, l.settle)?;
+            // the lattice stacks along z, gravity along -z
+            check_settled(scene, &st, l.settle, 2)?;
             st
         }
         // checked by validation

@@ -95,11 +95,14 @@ pub const DOUBLE_DEFECT: [Site; 2] = [Site::new(1, 5), Site::new(2, 4)];
 /// A lattice site: `row` from the floor up, `col` along x.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct Site {
+    /// Row, 0 on the floor.
     pub row: usize,
+    /// Column, 0 at the cell's left edge.
     pub col: usize,
 }
 
 impl Site {
+    /// The site at `row`, `col`.
     pub const fn new(row: usize, col: usize) -> Site {
         Site { row, col }
     }
@@ -203,7 +206,9 @@ impl Layout {
 pub struct Lattice {
     /// Grain radius, m.
     pub radius: f64,
+    /// Number of rows (along z).
     pub rows: usize,
+    /// Number of sites per row (along x).
     pub columns: usize,
     /// Left edge of the periodic cell along x, m.
     pub x_lo: f64,

@@ -2,6 +2,8 @@
 //! the walls, the neighbour list and the hexagonal lattice geometry of the ordered packings.
 //! Imports only [`crate::util`].
 
+#![warn(missing_docs)]
+
 pub mod contact;
 pub mod lattice;
 pub mod neighbor;

@@ -19,7 +19,9 @@
 /// The neighbour list and the per-pair tangential history.
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
+    /// Skin, m (after [`clamp_skin`]).
     pub skin: f64,
+    /// Cell size and largest pair distance listed: `2 R_max + skin`, m.
     pub cutoff: f64,
     /// Pairs `(i, j)`, `i < j`, sorted.
     pub pairs: Vec<[u32; 2]>,
@@ -46,6 +48,7 @@ pub struct NeighborList {
     pub radius: Vec<f64>,
     /// Per-grain lists of pair indices (CSR), for the threaded gather.
     pub csr_start: Vec<u32>,
+    /// Pair indices of the CSR lists (grain `k`'s are `csr_pair[csr_start[k]..csr_start[k + 1]]`).
     pub csr_pair: Vec<u32>,
     cell_head: Vec<i32>,
     cell_next: Vec<i32>,
@@ -54,8 +57,11 @@ pub struct NeighborList {
 /// Box geometry needed by the list.
 #[derive(Debug, Clone, Copy)]
 pub struct BoxGeom {
+    /// Lower corner, m.
     pub lo: [f64; 3],
+    /// Upper corner, m.
     pub hi: [f64; 3],
+    /// Periodic along x, y, z.
     pub periodic: [bool; 3],
 }
 
@@ -93,6 +99,8 @@ pub fn clamp_skin(skin: f64, rmax: f64, geom: &BoxGeom) -> f64 {
 }
 
 impl NeighborList {
+    /// An empty list with skin `skin` (m) for grains up to radius `rmax` (m); `history`: pairs
+    /// carry a tangential history. The first [`NeighborList::rebuild`] fills it.
     pub fn new(skin: f64, rmax: f64, history: bool) -> Self {
         NeighborList {
             skin,

@@ -10,14 +10,23 @@ pub const INERTIA_FACTOR: f64 = 0.4;
 /// and `image` counts the periods crossed, so the unwrapped position is `pos + image * L`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct State {
+    /// Stable ids, 1-based.
     pub id: Vec<u32>,
+    /// Radii, m.
     pub radius: Vec<f64>,
+    /// Masses, kg.
     pub mass: Vec<f64>,
+    /// Positions (wrapped into the box along periodic axes), m.
     pub pos: Vec<[f64; 3]>,
+    /// Velocities, m/s.
     pub vel: Vec<[f64; 3]>,
+    /// Angular velocities, rad/s.
     pub omega: Vec<[f64; 3]>,
+    /// Forces of the last evaluation, N.
     pub force: Vec<[f64; 3]>,
+    /// Torques of the last evaluation, N m.
     pub torque: Vec<[f64; 3]>,
+    /// Periods crossed along each axis.
     pub image: Vec<[i32; 3]>,
 }
 
@@ -27,6 +36,7 @@ impl State {
         self.pos.len()
     }
 
+    /// True when there is no grain.
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
     }

@@ -20,6 +20,7 @@ pub struct Motion {
 }
 
 impl Motion {
+    /// No motion.
     pub const STATIC: Motion = Motion {
         amplitude: 0.0,
         omega: 0.0,
@@ -60,6 +61,7 @@ impl Motion {
 /// A flat wall.
 #[derive(Debug, Clone)]
 pub struct Wall {
+    /// Name (from the scene), for messages.
     pub name: String,
     /// Axis of the normal (0, 1, 2).
     pub axis: usize,
@@ -67,7 +69,9 @@ pub struct Wall {
     pub sign: f64,
     /// Rest position of the plane along its axis, m.
     pub p0: f64,
+    /// How the plane moves.
     pub motion: Motion,
+    /// The grain-wall contact law.
     pub coeffs: Coeffs,
     /// Whether the grain-wall law has a tangential part.
     pub frictional: bool,

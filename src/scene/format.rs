@@ -9,7 +9,7 @@
 //! [`Scene::validate`](super::Scene::validate) turns a [`Scene`] into a
 //! [`ValidScene`](super::ValidScene); nothing downstream reads these types without it.
 
-use super::locate::{line_col, schema_error};
+use super::locate::{schema_error, syntax_error};
 use crate::model::contact::Coeffs;
 use crate::util::error::SceneError;
 use serde::{Deserialize, Serialize};
@@ -327,14 +327,7 @@ impl Scene {
     /// (`walls[1].motion.gama`).
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scene, SceneError> {
         if let Err(e) = text.parse::<toml::Table>() {
-            let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
-            let msg: Vec<&str> = e.message().lines().map(str::trim).collect();
-            return Err(SceneError::Parse {
-                file: file.to_string(),
-                line,
-                column,
-                message: format!("TOML syntax error: {}", msg.join("; ")),
-            });
+            return Err(syntax_error(text, file, &e));
         }
         toml::from_str::<Scene>(text).map_err(|e| schema_error(text, file, &e))
     }

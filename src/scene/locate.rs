@@ -429,6 +429,35 @@ pub fn resolve(entries: &[Entry], start: usize, end: usize) -> Option<&Entry> {
         })
 }
 
+/// A TOML syntax error with its line and column. An integer beyond TOML's signed 64 bits (a
+/// seed of 2^63 or more) is a syntax error to the parser: it is reported against its field.
+pub(crate) fn syntax_error(text: &str, file: &str, err: &toml::de::Error) -> SceneError {
+    let span = err.span();
+    let (line, column) = span.as_ref().map_or((1, 1), |s| line_col(text, s.start));
+    let msg: Vec<&str> = err.message().lines().map(str::trim).collect();
+    let mut message = format!("TOML syntax error: {}", msg.join("; "));
+    if err.message().contains("fit in target type") {
+        if let Some(s) = &span {
+            let entries = scan(text);
+            if let Some(e) = resolve(&entries, s.start, s.end).filter(|e| e.kind == Kind::Value) {
+                message = format!(
+                    "field `{}` = {}: does not fit a TOML integer (signed 64-bit: [{}, {}])",
+                    fmt_path(&e.path),
+                    text.get(e.start..e.end).unwrap_or("?").trim(),
+                    i64::MIN,
+                    i64::MAX
+                );
+            }
+        }
+    }
+    SceneError::Parse {
+        file: file.to_string(),
+        line,
+        column,
+        message,
+    }
+}
+
 /// The first backquoted word of a serde message (`unknown field `dtt`, ...` gives `dtt`).
 fn quoted_name(message: &str, prefix: &str) -> Option<String> {
     let rest = message.strip_prefix(prefix)?.strip_prefix('`')?;

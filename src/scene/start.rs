@@ -161,15 +161,16 @@ pub fn check_speeds(scene: &ValidScene, st: &State) -> Result<(), SceneError> {
     let limit = START_STEP_FRACTION * rmin;
     for k in 0..st.len() {
         let v = st.vel[k];
-        let speed = super::norm(v);
+        // |v| without overflow for huge components
+        let speed = v.iter().fold(0.0f64, |acc, x| acc.hypot(*x));
         if !(speed * dt <= limit) {
             let why = format!(
-                "moves |v| dt = {} m per step (|v| = {} m/s, run.dt = {} s), more than {START_STEP_FRACTION} of the smallest radius ({} m): at most {} m/s is allowed; lower the speed or run.dt",
-                num(speed * dt),
-                num(speed),
+                "would move |v| dt = {} m per step (|v| = {} m/s, run.dt = {} s), more than {START_STEP_FRACTION} of the smallest radius ({} m): at most {} m/s is allowed; lower the speed or run.dt",
+                num(sig4(speed * dt)),
+                num(sig4(speed)),
                 num(dt),
                 num(rmin),
-                num(limit / dt)
+                num(sig4(limit / dt))
             );
             let file = scene.file();
             return Err(match (scene.particles(), &scene.scene().particles) {
@@ -183,10 +184,7 @@ pub fn check_speeds(scene: &ValidScene, st: &State) -> Result<(), SceneError> {
                     file,
                     "particles.velocity_std",
                     num(h.velocity_std),
-                    format!(
-                        "the draw gives lattice grain {k} (id {}) a speed that {why}",
-                        st.id[k]
-                    ),
+                    format!("with this draw, lattice grain {k} (id {}) {why}", st.id[k]),
                 ),
                 _ => SceneError::invalid(
                     file,
@@ -198,6 +196,11 @@ pub fn check_speeds(scene: &ValidScene, st: &State) -> Result<(), SceneError> {
         }
     }
     Ok(())
+}
+
+/// `x` rounded to 4 significant digits (for computed values in messages).
+fn sig4(x: f64) -> f64 {
+    format!("{x:.3e}").parse().unwrap_or(x)
 }
 
 /// Checks that depend on the largest grain radius `rmax` (known before building except for

@@ -785,6 +785,18 @@ impl Check<'_> {
         let every = |nm: &str, v: Option<f64>| -> Result<Option<u64>, SceneError> {
             let Some(v) = v else { return Ok(None) };
             let field = format!("output.{nm}");
+            let n = (v / dt).round();
+            if v > 0.0 && v.is_finite() && !(n <= MAX_STEPS as f64) {
+                return self.inv(
+                    &field,
+                    num(v),
+                    &format!(
+                        "is {n:e} steps of run.dt = {} s; at most {MAX_STEPS} ({:e}) steps are supported",
+                        num(dt),
+                        MAX_STEPS as f64
+                    ),
+                );
+            }
             let Some(n) = steps_in(v, dt) else {
                 return self.inv(
                     &field,
@@ -795,17 +807,6 @@ impl Check<'_> {
                     ),
                 );
             };
-            if n > MAX_STEPS {
-                return self.inv(
-                    &field,
-                    num(v),
-                    &format!(
-                        "is {n} steps of run.dt = {} s; at most {MAX_STEPS} ({:e}) steps are supported",
-                        num(dt),
-                        MAX_STEPS as f64
-                    ),
-                );
-            }
             Ok(Some(n))
         };
         Ok(Output {
