@@ -259,6 +259,97 @@ mod tests {
         );
     }
 
+    /// The base scene with its `[particles]` table replaced by `particles`.
+    fn with_particles(particles: &str) -> String {
+        let i = BASE.find("[particles]").expect("[particles]");
+        let j = BASE.find("[output]").expect("[output]");
+        format!("{}{particles}\n\n{}", &BASE[..i], &BASE[j..])
+    }
+
+    #[test]
+    fn errors_inside_tagged_tables_name_the_field() {
+        let poured = with_particles(
+            "[particles]\nbuilder = \"poured\"\nspecies = [{ radius = 2e-3, count = 5 }]\nsettle_time = \"long\"",
+        );
+        assert!(
+            err(&poured).contains("field `particles.settle_time`: invalid type: string \"long\""),
+            "{}",
+            err(&poured)
+        );
+        let species = poured
+            .replace("count = 5", "count = -5")
+            .replace("\"long\"", "0.1");
+        assert!(
+            err(&species)
+                .contains("field `particles.species[0].count`: invalid value: integer `-5`"),
+            "{}",
+            err(&species)
+        );
+        let hex = with_particles(
+            "[particles]\nbuilder = \"hexagonal\"\nradius = 2e-3\nrows = 2\ncolumns = 5\nvacancies = [[0, 1.5]]\nvelocity_std = 0.0\nsettle_time = 0.0",
+        );
+        assert!(
+            err(&hex)
+                .contains("field `particles.vacancies[0][1]`: invalid type: floating point `1.5`"),
+            "{}",
+            err(&hex)
+        );
+        let csv = with_particles("[particles]\nbuilder = \"csv\"\npath = 3");
+        assert!(
+            err(&csv).contains("field `particles.path`: invalid type: integer `3`"),
+            "{}",
+            err(&csv)
+        );
+        let motion = BASE.replace("gamma = 1.5, frequency", "gamma = \"x\", frequency");
+        assert!(
+            err(&motion).contains("field `walls[0].motion.gamma`: invalid type: string \"x\""),
+            "{}",
+            err(&motion)
+        );
+    }
+
+    #[test]
+    fn every_tag_has_its_variant_pass() {
+        // the tags the second look at a tagged table knows are the serde names of the variants
+        let scene = Scene::from_toml_str(BASE, "t.toml").expect("base");
+        let hex = HexagonalSpec {
+            radius: 1.0,
+            rows: 1,
+            columns: 2,
+            layout: None,
+            vacancies: None,
+            mirror_x: false,
+            reflect_z: false,
+            velocity_std: 0.0,
+            velocity_seed: None,
+            settle_time: 0.0,
+        };
+        let poured = PouredSpec {
+            species: vec![],
+            settle_time: 0.0,
+            pour_seed: None,
+            fill_fraction: 0.2,
+        };
+        for p in [
+            ParticlesSpec::List(ListSpec { grains: vec![] }),
+            ParticlesSpec::Csv(CsvSpec { path: "a".into() }),
+            ParticlesSpec::Poured(poured),
+            ParticlesSpec::Hexagonal(hex),
+        ] {
+            let mut s = scene.clone();
+            s.particles = p;
+            let t: toml::Table = s.to_toml().expect("toml").parse().expect("table");
+            let tag = t["particles"]["builder"]
+                .as_str()
+                .expect("builder")
+                .to_string();
+            assert!(locate::BUILDERS.iter().any(|(n, _)| *n == tag), "{tag}");
+        }
+        let t: toml::Table = scene.to_toml().expect("toml").parse().expect("table");
+        let kind = t["walls"][0]["motion"]["kind"].as_str().expect("kind");
+        assert!(locate::MOTIONS.iter().any(|(n, _)| *n == kind), "{kind}");
+    }
+
     #[test]
     fn numbers_are_short() {
         assert_eq!(num(1e-5), "1e-5");
