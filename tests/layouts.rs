@@ -3,14 +3,14 @@
 
 use granular_drift::build::{build, BuildOptions};
 use granular_drift::model::lattice::{Layout, Reading};
-use granular_drift::scene::load_scene;
+use granular_drift::scene::Scene;
 use granular_drift::study::claims::layouts::{
     admission, candidate_scene, families, select, Candidate, Preparation, Survival, ADMISSION_GAMMA,
 };
 use std::path::Path;
 
-fn base() -> granular_drift::scene::Scene {
-    load_scene(
+fn base() -> Scene {
+    Scene::from_file(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_ordered_fc.toml"),
     )
     .expect("scene")
@@ -52,7 +52,7 @@ fn every_candidate_scene_validates_and_builds_its_reading() {
         &BuildOptions::default(),
     )
     .unwrap();
-    let bl = load_scene(
+    let bl = Scene::from_file(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_ordered_bl.toml"),
     )
     .unwrap();

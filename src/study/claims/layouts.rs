@@ -129,7 +129,7 @@ pub fn candidate_scene(
     layout: Layout,
 ) -> Result<Scene, String> {
     let mut s = base.clone();
-    let ParticlesSpec::Hexagonal {
+    let ParticlesSpec::Hexagonal(crate::scene::HexagonalSpec {
         radius,
         rows,
         columns,
@@ -139,7 +139,7 @@ pub fn candidate_scene(
         reflect_z,
         settle_time,
         ..
-    } = &mut s.particles
+    }) = &mut s.particles
     else {
         return Err(format!(
             "scene `{}`: the layout exploration needs an ordered (hexagonal) base scene",
@@ -532,7 +532,7 @@ pub fn write_outputs(
         "run_seconds_total": e.results.iter().map(|r| r.wall_seconds).sum::<f64>(),
         "wall_seconds": wall_seconds,
         "version": crate::study::experiment::crate_version(),
-        "scene_hashes": e.families.iter().map(|(f, s)| format!("{f}:{}", s.hash())).collect::<Vec<_>>(),
+        "scene_hashes": e.families.iter().map(|(f, s)| format!("{f}:{}", s.hash().unwrap_or_default())).collect::<Vec<_>>(),
     });
     write_json_atomic(&dir.join("summary.json"), &summary).map_err(|e| e.to_string())?;
     let rows: Vec<Vec<String>> = e

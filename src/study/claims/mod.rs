@@ -21,14 +21,14 @@ pub mod harness;
 pub mod layouts;
 pub mod ordered;
 
-use crate::build::{build, BuildOptions};
+use crate::build::{build_valid, BuildOptions};
 pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
 use crate::observe::{
     self,
     drift::{CmDrift, GrainTracks, PlateRecorder, TraceRecorder},
     structure, Observer,
 };
-use crate::scene::{MotionSpec, ParticlesSpec, Scene};
+use crate::scene::{HexagonalSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene, VibratingSpec};
 use crate::util::stats;
 use serde::{Deserialize, Serialize};
 
@@ -172,11 +172,11 @@ impl RunResult {
 /// Set the vibration of every vibrating wall to `gamma` (amplitude from `Gamma`).
 pub fn set_gamma(scene: &mut Scene, gamma: f64) {
     for w in &mut scene.walls {
-        if let MotionSpec::Vibrating {
+        if let MotionSpec::Vibrating(VibratingSpec {
             amplitude: a,
             gamma: g,
             ..
-        } = &mut w.motion
+        }) = &mut w.motion
         {
             *a = None;
             *g = Some(gamma);
@@ -188,8 +188,10 @@ pub fn set_gamma(scene: &mut Scene, gamma: f64) {
 pub fn set_seed(scene: &mut Scene, seed: u64) {
     scene.run.seed = seed;
     match &mut scene.particles {
-        ParticlesSpec::Poured { pour_seed, .. } => *pour_seed = Some(seed),
-        ParticlesSpec::Hexagonal { velocity_seed, .. } => *velocity_seed = Some(seed),
+        ParticlesSpec::Poured(PouredSpec { pour_seed, .. }) => *pour_seed = Some(seed),
+        ParticlesSpec::Hexagonal(HexagonalSpec { velocity_seed, .. }) => {
+            *velocity_seed = Some(seed)
+        }
         _ => {}
     }
 }
@@ -197,8 +199,8 @@ pub fn set_seed(scene: &mut Scene, seed: u64) {
 /// The structure probe's reference for a hexagonal scene: its lattice and its vacancies (those
 /// of the built state: mirrored when the scene mirrors the packing); `None` for another
 /// builder.
-pub fn structure_spec(scene: &Scene) -> Option<structure::StructureSpec> {
-    let l = crate::scene::lattice::LatticeSpec::from_scene(scene)?;
+pub fn structure_spec(scene: &crate::scene::ValidScene) -> Option<structure::StructureSpec> {
+    let l = scene.lattice()?;
     let reference = if l.mirror_x {
         l.lattice.mirror_sites_x(&l.vacancies)
     } else {
@@ -252,7 +254,7 @@ impl DemRun {
         scene.run.duration.steps = None;
         scene.run.duration.seconds = Some(timing.transient + timing.measure);
         let mut h = blake3::Hasher::new();
-        h.update(scene.to_toml().as_bytes());
+        h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
         h.update(
             format!(
                 "{RESULT_FORMAT}|{timing:?}|{}|{}{}",
@@ -289,8 +291,8 @@ impl DemRun {
     pub fn execute(&self) -> Result<RunResult, String> {
         let started = std::time::Instant::now();
         let file = format!("{} (Gamma {}, seed {})", self.label, self.gamma, self.seed);
-        let mut sim =
-            build(&self.scene, &file, &BuildOptions::default()).map_err(|e| e.to_string())?;
+        let valid = self.scene.validate(&file).map_err(|e| e.to_string())?;
+        let mut sim = build_valid(&valid, &BuildOptions::default()).map_err(|e| e.to_string())?;
         let dt = sim.dt;
         let t = self.timing;
         let sample_steps = steps(t.sample, dt);
@@ -301,7 +303,7 @@ impl DemRun {
         let n = sim.state.len();
         let err = |e: crate::util::error::RunError| format!("{file}: {e}");
         let mut structure = if self.probes.structure {
-            let spec = structure_spec(&self.scene).ok_or_else(|| {
+            let spec = structure_spec(&valid).ok_or_else(|| {
                 format!("{file}: the structure probe needs an ordered (hexagonal) packing")
             })?;
             let every = steps(structure::SNAPSHOT_SECONDS, dt);
