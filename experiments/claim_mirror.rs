@@ -32,6 +32,12 @@ Writes report/claim_mirror/{summary.json, points.csv, runs.csv, fig2c.png, fig2d
 struct Cli {
     #[command(flatten)]
     sweep: SweepArgs,
+    /// The reading of the paper's layouts (see report/packings/README.md): plate_mirror-settle,
+    /// plate_mirror-nosettle, cluster_flip-settle, cluster_flip-nosettle, eight_columns-settle,
+    /// eight_columns-nosettle. Default: the one explore_layouts selected. Another reading
+    /// writes under <report>/readings/<reading>/.
+    #[arg(long)]
+    reading: Option<String>,
 }
 
 fn fail(msg: impl std::fmt::Display) -> ! {
@@ -42,21 +48,28 @@ fn fail(msg: impl std::fmt::Display) -> ! {
 fn main() {
     let started = Instant::now();
     let cli = Cli::parse();
-    let args = &cli.sweep;
-    let Some(sweep) = ordered::run_sweep("claim_mirror", args).unwrap_or_else(|e| fail(e)) else {
+    let reading = ordered::reading(cli.reading.as_deref()).unwrap_or_else(|e| fail(e));
+    let mut args = cli.sweep.clone();
+    if reading.name() != ordered::DEFAULT_READING {
+        args.report = args.report.join("readings").join(reading.name());
+    }
+    let args = &args;
+    let Some(sweep) = ordered::run_sweep("claim_mirror", args, reading).unwrap_or_else(|e| fail(e))
+    else {
         return;
     };
     let pts = &sweep.points;
-    let checks = vec![
-        ordered::z_mirror_reverses(pts),
-        ordered::x_reflection(pts),
-        ordered::sign_inversions(pts),
-    ];
+    let checks = ordered::mirror_checks(&sweep);
     let (plate, figures) = ordered::write_outputs(&args.report.join("claim_mirror"), &sweep)
         .unwrap_or_else(|e| fail(e));
     let sign_counts: Vec<_> = ordered::ASYMMETRIC
         .iter()
-        .map(|l| (l.to_string(), ordered::sign_changes(pts, l, ordered::ZOOM)))
+        .map(|l| {
+            (
+                l.to_string(),
+                ordered::sign_changes(&sweep.intact, l, ordered::ZOOM),
+            )
+        })
         .collect();
     harness::finish(
         args,
@@ -70,10 +83,13 @@ fn main() {
             checks,
             metrics: serde_json::json!({
                 "points": pts,
+                "intact_points": sweep.intact,
+                "reading": reading.name(),
+                "whole_window_checks": ordered::whole_window_checks(pts, "claim_mirror"),
                 "plate": plate,
                 "sign_changes_in_zoom": sign_counts,
             }),
-            assumptions: ordered::assumptions(),
+            assumptions: ordered::assumptions(reading),
             results: &sweep.results,
             plan: &sweep.plan,
             scenes: &sweep.scenes,
@@ -81,7 +97,7 @@ fn main() {
             ran: sweep.ran,
             reused: sweep.reused,
             figures,
-            tables: format!("## Points\n\n{}", harness::points_table(pts)),
+            tables: ordered::tables(&sweep, "claim_mirror"),
         },
     )
     .unwrap_or_else(|e| fail(e));

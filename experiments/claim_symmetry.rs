@@ -30,6 +30,12 @@ Writes report/claim_symmetry/{summary.json, points.csv, runs.csv, fig2c.png, fig
 struct Cli {
     #[command(flatten)]
     sweep: SweepArgs,
+    /// The reading of the paper's layouts (see report/packings/README.md): plate_mirror-settle,
+    /// plate_mirror-nosettle, cluster_flip-settle, cluster_flip-nosettle, eight_columns-settle,
+    /// eight_columns-nosettle. Default: the one explore_layouts selected. Another reading
+    /// writes under <report>/readings/<reading>/.
+    #[arg(long)]
+    reading: Option<String>,
 }
 
 fn fail(msg: impl std::fmt::Display) -> ! {
@@ -40,15 +46,19 @@ fn fail(msg: impl std::fmt::Display) -> ! {
 fn main() {
     let started = Instant::now();
     let cli = Cli::parse();
-    let args = &cli.sweep;
-    let Some(sweep) = ordered::run_sweep("claim_symmetry", args).unwrap_or_else(|e| fail(e)) else {
+    let reading = ordered::reading(cli.reading.as_deref()).unwrap_or_else(|e| fail(e));
+    let mut args = cli.sweep.clone();
+    if reading.name() != ordered::DEFAULT_READING {
+        args.report = args.report.join("readings").join(reading.name());
+    }
+    let args = &args;
+    let Some(sweep) =
+        ordered::run_sweep("claim_symmetry", args, reading).unwrap_or_else(|e| fail(e))
+    else {
         return;
     };
     let pts = &sweep.points;
-    let checks = vec![
-        ordered::symmetric_no_drift(pts),
-        ordered::asymmetric_drift(pts),
-    ];
+    let checks = ordered::symmetry_checks(&sweep);
     let (plate, figures) = ordered::write_outputs(&args.report.join("claim_symmetry"), &sweep)
         .unwrap_or_else(|e| fail(e));
     let gmax = sweep.plan.gammas.iter().cloned().fold(f64::NAN, f64::max);
@@ -64,12 +74,16 @@ fn main() {
             metrics: serde_json::json!({
                 "points": pts,
                 "plate": plate,
-                "vanishing_gamma": ordered::vanishing_gamma(pts),
+                "intact_points": sweep.intact,
+                "reading": reading.name(),
+                "whole_window_checks": ordered::whole_window_checks(pts, "claim_symmetry"),
+                "vanishing_gamma": ordered::vanishing_gamma(&sweep.intact),
+                "vanishing_gamma_whole_window": ordered::vanishing_gamma(pts),
                 "vanishing_gamma_note": format!(
                     "smallest grid Gamma from which on no asymmetric layout has |<Vx_cm>| > 3 se \
                      (null if one still drifts at the largest grid Gamma, {gmax}); paper: about 3"),
             }),
-            assumptions: ordered::assumptions(),
+            assumptions: ordered::assumptions(reading),
             results: &sweep.results,
             plan: &sweep.plan,
             scenes: &sweep.scenes,
@@ -77,7 +91,7 @@ fn main() {
             ran: sweep.ran,
             reused: sweep.reused,
             figures,
-            tables: format!("## Points\n\n{}", harness::points_table(pts)),
+            tables: ordered::tables(&sweep, "claim_symmetry"),
         },
     )
     .unwrap_or_else(|e| fail(e));

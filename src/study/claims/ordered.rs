@@ -294,10 +294,27 @@ pub const PLATE_GAMMA: f64 = 0.7;
 /// Sampling interval of `V_x^CM`: 100 steps of the paper's dt (1.35 ms).
 pub const SAMPLE_SECONDS: f64 = 1.35e-3;
 
+/// The step of the full sweep's grid inside [`ZOOM`] (Fig. 2d's window), where the sign of the
+/// drift is said to change several times.
+pub const FULL_ZOOM_STEP: f64 = 0.025;
+
+/// Realizations of the full sweep at the `Gamma` inside [`ZOOM`] (elsewhere the plan's
+/// seeds, five).
+pub const FULL_ZOOM_SEEDS: usize = 10;
+
+/// The full sweep's grid inside [`ZOOM`]: `0.8, 0.825, ..., 1.05`.
+pub fn full_zoom_gammas() -> Vec<f64> {
+    let n = ((ZOOM.1 - ZOOM.0) / FULL_ZOOM_STEP).round() as usize;
+    (0..=n)
+        .map(|k| ((ZOOM.0 + k as f64 * FULL_ZOOM_STEP) * 1000.0).round() / 1000.0)
+        .collect()
+}
+
 /// Sizes of the ordered-packing sweeps, shared by `claim_symmetry` and `claim_mirror` so that
 /// their runs coincide and are computed once. Default: `Gamma` in {0.7, 0.8, 0.9, 1.0, 1.25},
 /// 5 velocity seeds, 1 s transient, 10 s measured in 1 s blocks. Full: the paper's grid
-/// 0.6-3.0 with the zoom 0.8-1.05 in steps of 0.05, 5 seeds, 20 s measured.
+/// 0.6-3.0 with the zoom 0.8-1.05 in steps of [`FULL_ZOOM_STEP`] ([`FULL_ZOOM_SEEDS`] seeds
+/// there, 5 elsewhere), 20 s measured.
 pub fn sizes() -> super::harness::Sizes {
     let timing = super::Timing {
         transient: 1.0,
@@ -309,9 +326,11 @@ pub fn sizes() -> super::harness::Sizes {
         gammas: vec![0.7, 0.8, 0.9, 1.0, 1.25],
         seeds: 5,
         timing,
-        full_gammas: vec![
-            0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.25, 1.5, 2.0, 2.5, 3.0,
-        ],
+        full_gammas: [0.6, 0.7]
+            .into_iter()
+            .chain(full_zoom_gammas())
+            .chain([1.25, 1.5, 2.0, 2.5, 3.0])
+            .collect(),
         full_seeds: 5,
         full_timing: super::Timing {
             measure: 20.0,
@@ -323,35 +342,115 @@ pub fn sizes() -> super::harness::Sizes {
 /// The six layouts, in the order of the figures.
 pub const LAYOUTS: [&str; 6] = ["fc", "sd", "bl", "br", "tl", "tr"];
 
+/// The reading of the paper's layouts the ordered claims run by default: selected by the rule
+/// of [`super::layouts`] from the full exploration (`explore_layouts --full`,
+/// `report/explore_layouts/summary.json`; `tests/layouts.rs` checks that the committed
+/// summary selects this candidate).
+pub const DEFAULT_READING: &str = "plate_mirror-settle";
+
+/// The committed scenes' reading (today's): kept as a row with its own verdicts.
+pub const TODAY_READING: &str = "plate_mirror-settle";
+
+/// The candidate of a `--reading` name (`None`: [`DEFAULT_READING`]), or an error listing the
+/// names.
+pub fn reading(name: Option<&str>) -> Result<super::layouts::Candidate, String> {
+    let name = name.unwrap_or(DEFAULT_READING);
+    super::layouts::Candidate::from_name(name).ok_or_else(|| {
+        let names: Vec<String> = super::layouts::Candidate::all()
+            .iter()
+            .map(|c| c.name())
+            .collect();
+        format!("--reading {name:?}: must be one of {}", names.join(", "))
+    })
+}
+
 /// A finished ordered-packing sweep.
 pub struct Sweep {
+    /// The reading the layouts follow.
+    pub reading: super::layouts::Candidate,
+    /// The plan (inside [`ZOOM`] a full sweep has [`FULL_ZOOM_SEEDS`] seeds).
     pub plan: super::harness::Plan,
+    /// The layouts' scenes.
     pub scenes: Vec<(String, crate::scene::Scene)>,
+    /// Every run, in member order.
     pub results: Vec<super::RunResult>,
+    /// Points over the whole measured windows.
     pub points: Vec<Point>,
+    /// Points over the intact parts of the windows (only where the structure held,
+    /// [`super::intact_point`]): the ones the checks decide on.
+    pub intact: Vec<Point>,
+    /// Runs run now and reused.
     pub ran: usize,
+    /// Runs reused.
     pub reused: usize,
 }
 
-/// Run (or resume, or merge) the sweep of the six layouts shared by `claim_symmetry` and
-/// `claim_mirror`; `None` after a `--shard` slice. Progress and the size go to stderr.
-pub fn run_sweep(claim: &str, args: &super::harness::SweepArgs) -> Result<Option<Sweep>, String> {
+/// The members of an ordered sweep: every layout, `Gamma` and seed; in a full sweep without a
+/// `--gammas` override the `Gamma` inside [`ZOOM`] get [`FULL_ZOOM_SEEDS`] seeds.
+pub fn members(
+    scenes: &[(String, crate::scene::Scene)],
+    plan: &super::harness::Plan,
+    zoom_seeds: Option<usize>,
+) -> Result<Vec<super::DemRun>, String> {
+    let mut out = Vec::new();
+    let first = plan.seeds.first().copied().unwrap_or(1);
+    for (label, scene) in scenes {
+        for &g in &plan.gammas {
+            let seeds: Vec<u64> = match zoom_seeds {
+                Some(n) if (ZOOM.0..=ZOOM.1).contains(&g) && n > plan.seeds.len() => {
+                    (0..n as u64).map(|i| first + i).collect()
+                }
+                _ => plan.seeds.clone(),
+            };
+            let probes = super::Probes {
+                plate: g == PLATE_GAMMA,
+                structure: true,
+                ..Default::default()
+            };
+            for s in seeds {
+                out.push(super::DemRun::new(label, scene, g, s, plan.timing, probes)?);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Run (or resume, or merge) the sweep of the six layouts of `reading` shared by
+/// `claim_symmetry` and `claim_mirror`; `None` after a `--shard` slice. Progress and the size go
+/// to stderr.
+pub fn run_sweep(
+    claim: &str,
+    args: &super::harness::SweepArgs,
+    reading: super::layouts::Candidate,
+) -> Result<Option<Sweep>, String> {
     use super::harness::{self, Outcome};
     let plan = args.plan(&sizes())?;
+    let base = args.scene(super::layouts::BASE_SCENE)?;
     let scenes = LAYOUTS
         .iter()
-        .map(|l| Ok((l.to_string(), args.scene(&scene_name(l))?)))
+        .map(|l| {
+            let layout = crate::model::lattice::Layout::from_name(l)
+                .ok_or_else(|| format!("unknown layout {l}"))?;
+            Ok((
+                l.to_string(),
+                super::layouts::candidate_scene(&base, reading, layout)?,
+            ))
+        })
         .collect::<Result<Vec<_>, String>>()?;
-    let members = harness::members(&scenes, &plan, |g| super::Probes {
-        plate: g == PLATE_GAMMA,
-        ..Default::default()
-    })?;
+    let zoom = (args.full && args.gammas.is_none()).then_some(FULL_ZOOM_SEEDS);
+    let members = members(&scenes, &plan, zoom)?;
     eprintln!(
-        "{claim}: {} runs ({} layouts x {} Gamma x {} seeds, {} s transient + {} s measured each)",
+        "{claim}: {} runs (reading {}: {} layouts x {} Gamma x {} seeds{}, {} s transient + {} s measured each)",
         members.len(),
+        reading.name(),
         LAYOUTS.len(),
         plan.gammas.len(),
         plan.seeds.len(),
+        if zoom.is_some() {
+            format!(" ({FULL_ZOOM_SEEDS} inside {} <= Gamma <= {})", ZOOM.0, ZOOM.1)
+        } else {
+            String::new()
+        },
         plan.timing.transient,
         plan.timing.measure
     );
@@ -372,7 +471,9 @@ pub fn run_sweep(claim: &str, args: &super::harness::SweepArgs) -> Result<Option
             ran,
             reused,
         } => Ok(Some(Sweep {
+            reading,
             points: super::points(&results),
+            intact: super::intact_points(&results),
             plan,
             scenes,
             results,
@@ -392,28 +493,33 @@ pub fn write_outputs(
     use super::harness;
     harness::write_points_csv(&dir.join("points.csv"), &sweep.points)?;
     harness::write_runs_csv(&dir.join("runs.csv"), &sweep.results)?;
-    harness::save(
-        &harness::drift_figure(
-            "Fig. 2c: drift of the ordered packings (error bars: 1 se)",
-            &sweep.points,
-            &LAYOUTS,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-        ),
-        dir,
-        "fig2c.png",
-    )?;
-    harness::save(
-        &harness::drift_figure(
-            "Fig. 2d: zoom on 0.8 <= Gamma <= 1.05",
-            &sweep.points,
-            &LAYOUTS,
-            ZOOM.0,
-            ZOOM.1,
-        ),
-        dir,
-        "fig2d.png",
-    )?;
+    for (pts, suffix, what) in [
+        (&sweep.intact, "", "intact parts of the windows"),
+        (&sweep.points, "_whole", "whole windows"),
+    ] {
+        harness::save(
+            &harness::drift_figure(
+                &format!("Fig. 2c: drift of the ordered packings, {what} (error bars: 1 se)"),
+                pts,
+                &LAYOUTS,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+            ),
+            dir,
+            &format!("fig2c{suffix}.png"),
+        )?;
+        harness::save(
+            &harness::drift_figure(
+                &format!("Fig. 2d: zoom on 0.8 <= Gamma <= 1.05, {what}"),
+                pts,
+                &LAYOUTS,
+                ZOOM.0,
+                ZOOM.1,
+            ),
+            dir,
+            &format!("fig2d{suffix}.png"),
+        )?;
+    }
     let (plate, plate_figs) = harness::plate_outputs(&sweep.results, dir, "fig3")?;
     let mut figs = figures();
     figs.extend(plate_figs);
@@ -421,10 +527,18 @@ pub fn write_outputs(
 }
 
 /// The assumptions both ordered claims state.
-pub fn assumptions() -> Vec<String> {
+pub fn assumptions(reading: super::layouts::Candidate) -> Vec<String> {
     vec![
-        "Layouts as in report/packings: a 7 x 9 module, our reading of Fig. 1b-g (the images are not \
-         in the LaTeX source)."
+        format!(
+            "Layouts of reading {} ({}); the paper's Fig. 1 images are not in the LaTeX source, the \
+             readings and the rule that selects one are in report/packings/README.md and \
+             report/explore_layouts/.",
+            reading.name(),
+            reading.reading.description()
+        ),
+        "Decided on the intact parts of the windows (structure probe every 0.05 s; a run counts \
+         when its layout held >= 2 s of the window, a point needs >= 3 such runs); the whole-window \
+         results are shown beside."
             .into(),
         "Standard error of a point: the larger of (spread over seeds) / sqrt(n) and the pooled block \
          errors of the runs."
@@ -441,11 +555,237 @@ fn figures() -> Vec<(String, String)> {
     vec![
         (
             "fig2c.png".into(),
-            "Fig. 2c: <Vx_cm> against Gamma for the six layouts, mean over the velocity seeds, error bars one standard error".into(),
+            "Fig. 2c: <Vx_cm> against Gamma for the six layouts over the intact parts of the windows (decided on; points only where the structure held), mean over the velocity seeds, error bars one standard error".into(),
         ),
         (
             "fig2d.png".into(),
             "Fig. 2d: the same, zoomed on 0.8 <= Gamma <= 1.05 where the paper sees the sign change".into(),
         ),
+        (
+            "fig2c_whole.png".into(),
+            "Fig. 2c over the whole measured windows, whatever the structure became (not decided on)".into(),
+        ),
+        (
+            "fig2d_whole.png".into(),
+            "Fig. 2d over the whole measured windows (not decided on)".into(),
+        ),
     ]
+}
+
+/// The balance test of the symmetric layouts needs at least this many runs that drift on their
+/// own (fewer: inconclusive).
+pub const BALANCE_MIN_RUNS: usize = 6;
+
+/// Two-sided binomial p-value at or above this: the directions are balanced (reproduced).
+pub const BALANCE_PASS_P: f64 = 0.05;
+
+/// Two-sided binomial p-value below this: the directions are not balanced (not reproduced);
+/// between the two, inconclusive.
+pub const BALANCE_FAIL_P: f64 = 0.01;
+
+/// Two-sided p-value of `k` successes in `n` fair Bernoulli trials: `min(1, 2 min(P(X <= k),
+/// P(X >= k)))`, `X ~ Binomial(n, 1/2)`.
+pub fn binomial_two_sided(k: u64, n: u64) -> f64 {
+    use statrs::distribution::{Binomial, DiscreteCDF};
+    if n == 0 {
+        return 1.0;
+    }
+    let Ok(b) = Binomial::new(0.5, n) else {
+        return f64::NAN;
+    };
+    let lower = b.cdf(k);
+    let upper = if k == 0 { 1.0 } else { 1.0 - b.cdf(k - 1) };
+    (2.0 * lower.min(upper)).min(1.0)
+}
+
+/// Each run's own drift over the intact part of its window when it counts, else `None`.
+fn run_intact_z(r: &super::RunResult) -> Option<(f64, f64)> {
+    super::intact_estimate(r)
+}
+
+/// FC and SD run by run: the runs that drift significantly on their own (over the intact part
+/// of their window, `|mean| > SIGNIFICANCE_K` block errors) must drift in both directions alike
+/// if no direction is preferred. Per symmetric layout, pooled over every `Gamma`: `k` of the `n`
+/// such runs drift towards +x; two-sided binomial test against 1/2. Reproduced when every
+/// layout with at least [`BALANCE_MIN_RUNS`] such runs has `p >= BALANCE_PASS_P` (and at least
+/// one layout has that many), not reproduced when some layout has `p < BALANCE_FAIL_P`,
+/// otherwise inconclusive. Value: the smallest p.
+pub fn symmetric_directions_balanced(results: &[super::RunResult]) -> Check {
+    let mut rows = Vec::new();
+    let mut pmin = f64::NAN;
+    let mut tested = 0usize;
+    let mut fail = false;
+    for l in SYMMETRIC {
+        let sig: Vec<(f64, f64, u64)> = results
+            .iter()
+            .filter(|r| r.label == l)
+            .filter_map(|r| run_intact_z(r).map(|(m, e)| (m, e, r.seed)))
+            .filter(|(m, e, _)| m.abs() > SIGNIFICANCE_K * e)
+            .collect();
+        let n = sig.len() as u64;
+        let k = sig.iter().filter(|x| x.0 > 0.0).count() as u64;
+        let p = binomial_two_sided(k, n);
+        if sig.len() >= BALANCE_MIN_RUNS {
+            tested += 1;
+            pmin = if pmin.is_nan() { p } else { pmin.min(p) };
+            fail |= p < BALANCE_FAIL_P;
+        }
+        let per_gamma: Vec<serde_json::Value> = {
+            let mut gs: Vec<f64> = results
+                .iter()
+                .filter(|r| r.label == l)
+                .map(|r| r.gamma)
+                .collect();
+            gs.sort_by(f64::total_cmp);
+            gs.dedup();
+            gs.iter()
+                .map(|&g| {
+                    let runs: Vec<serde_json::Value> = results
+                        .iter()
+                        .filter(|r| r.label == l && r.gamma == g)
+                        .map(|r| {
+                            let (m, e) = run_intact_z(r).unwrap_or((f64::NAN, f64::NAN));
+                            json!({"seed": r.seed, "whole_mean": r.vx_mean, "whole_se": r.vx_se,
+                                "intact_mean": m, "intact_se": e})
+                        })
+                        .collect();
+                    json!({"gamma": g, "runs": runs})
+                })
+                .collect()
+        };
+        rows.push(
+            json!({"layout": l, "drifting_runs": n, "towards_plus_x": k, "p_two_sided": p,
+            "per_gamma": per_gamma}),
+        );
+    }
+    let verdict = if fail {
+        Verdict::NotReproduced
+    } else if tested > 0 && pmin >= BALANCE_PASS_P {
+        Verdict::Reproduced
+    } else {
+        Verdict::Inconclusive
+    };
+    Check {
+        name: "symmetric_layouts_drift_both_ways".into(),
+        statement: "Net drifts are never observed in the FC and SD cases: single runs that drift do so \
+                    in either direction alike"
+            .into(),
+        criterion: format!(
+            "per FC, SD over all Gamma: runs drifting on their own (intact part, |mean| > {SIGNIFICANCE_K} \
+             block se), k towards +x of n; two-sided binomial p vs 1/2: reproduced if every layout with \
+             n >= {BALANCE_MIN_RUNS} has p >= {BALANCE_PASS_P} (>= 1 such layout), not_reproduced if any \
+             p < {BALANCE_FAIL_P}, else inconclusive; value = smallest p"
+        ),
+        verdict,
+        value: pmin,
+        details: json!({"layouts": rows}),
+    }
+}
+
+/// The checks of `claim_symmetry`, decided on the intact parts of the windows.
+pub fn symmetry_checks(sw: &Sweep) -> Vec<Check> {
+    vec![
+        symmetric_no_drift(&sw.intact),
+        asymmetric_drift(&sw.intact),
+        symmetric_directions_balanced(&sw.results),
+    ]
+}
+
+/// The checks of `claim_mirror`, decided on the intact parts of the windows.
+pub fn mirror_checks(sw: &Sweep) -> Vec<Check> {
+    vec![
+        z_mirror_reverses(&sw.intact),
+        x_reflection(&sw.intact),
+        sign_inversions(&sw.intact),
+    ]
+}
+
+/// The same checks on the whole windows (the structure not asked for), shown beside the
+/// decided ones: `(name, verdict, value)`.
+pub fn whole_window_checks(points: &[Point], claim: &str) -> Vec<(String, Verdict, f64)> {
+    let checks = if claim == "claim_mirror" {
+        vec![
+            z_mirror_reverses(points),
+            x_reflection(points),
+            sign_inversions(points),
+        ]
+    } else {
+        vec![symmetric_no_drift(points), asymmetric_drift(points)]
+    };
+    checks
+        .into_iter()
+        .map(|c| (c.name, c.verdict, c.value))
+        .collect()
+}
+
+/// Per layout and `Gamma`: runs, runs whose structure held long enough to count
+/// ([`super::intact_estimate`]), and the median intact fraction of the windows.
+pub fn survival_rows(results: &[super::RunResult]) -> Vec<(String, f64, usize, usize, f64)> {
+    let mut keys: Vec<(String, u64)> = Vec::new();
+    for r in results {
+        let k = (r.label.clone(), r.gamma.to_bits());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.into_iter()
+        .map(|(l, g)| {
+            let runs: Vec<&super::RunResult> = results
+                .iter()
+                .filter(|r| r.label == l && r.gamma.to_bits() == g)
+                .collect();
+            let fr: Vec<f64> = runs
+                .iter()
+                .map(|r| super::layouts::window_intact(r))
+                .filter(|x| x.is_finite())
+                .collect();
+            (
+                l,
+                f64::from_bits(g),
+                runs.len(),
+                runs.iter()
+                    .filter(|r| super::intact_estimate(r).is_some())
+                    .count(),
+                if fr.is_empty() {
+                    f64::NAN
+                } else {
+                    crate::util::stats::median(&fr)
+                },
+            )
+        })
+        .collect()
+}
+
+/// The Markdown tables of an ordered claim's README: the structure's survival, the points
+/// decided on (intact parts) and the whole-window points, and the whole-window verdicts.
+pub fn tables(sw: &Sweep, claim: &str) -> String {
+    let mut md = format!(
+        "## Reading and structure\n\nLayouts of reading `{}` ({}). The checks decide on the intact parts \
+         of the windows: per run, the drift over the snapshots (every 0.05 s) at which the layout is \
+         intact, counted when it held for at least {} s inside the measured window; a point needs at \
+         least {} such runs, otherwise the structure the layout names does not exist there and the \
+         point is left out of the checks.\n\n| layout | Gamma | runs | runs with the structure held | \
+         median intact fraction of the window |\n|---|---|---|---|---|\n",
+        sw.reading.name(),
+        sw.reading.reading.description(),
+        super::MIN_INTACT_SECONDS,
+        super::MIN_INTACT_RUNS
+    );
+    for (l, g, n, k, f) in survival_rows(&sw.results) {
+        md.push_str(&format!(
+            "| {} | {g} | {n} | {k} | {f:.2} |\n",
+            l.to_uppercase()
+        ));
+    }
+    md.push_str("\n## Points over the intact parts (decided on)\n\n");
+    md.push_str(&super::harness::points_table(&sw.intact));
+    md.push_str("\n## Points over the whole windows (not decided on)\n\n");
+    md.push_str(&super::harness::points_table(&sw.points));
+    md.push_str(
+        "\nThe same checks on the whole windows:\n\n| check | verdict | value |\n|---|---|---|\n",
+    );
+    for (n, v, x) in whole_window_checks(&sw.points, claim) {
+        md.push_str(&format!("| `{n}` | {v} | {x:.4} |\n"));
+    }
+    md
 }
