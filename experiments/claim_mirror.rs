@@ -4,16 +4,16 @@
 //! Runs the six ordered layouts (FC, SD, BL, BR, TL, TR) on a `Gamma` grid with five velocity
 //! seeds each, and decides: BL/BR and TL/TR drift in opposite directions with comparable
 //! magnitude; the x-reflection (BL/TL, BR/TR) changes the magnitude and only sometimes the
-//! sign; the sign changes at least twice with `Gamma` in 0.8-1.05 at fixed layout. Writes
-//! `report/claim_mirror/` (summary.json, points.csv, runs.csv, fig2c.png, fig2d.png). The runs
-//! are shared with `claim_symmetry` (same directory, same keys): whichever runs second reuses
-//! them.
+//! sign; the sign changes at least twice with `Gamma` in 0.8-1.05 at fixed layout
+//! ([`granular_drift::study::claims::ordered::claim_mirror`]). The quick default writes
+//! `report/quick/claim_mirror/`, `--full` writes `report/claim_mirror/`. The runs are shared
+//! with `claim_symmetry` (same directory, same keys): whichever runs second reuses them.
+
+#[path = "cli/mod.rs"]
+mod cli;
 
 use clap::Parser;
-use granular_drift::study::claims::harness::{self, Finish, SweepArgs};
 use granular_drift::study::claims::ordered;
-use std::process::exit;
-use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -22,67 +22,22 @@ use std::time::Instant;
     long_about = "Paper Fig. 2c-d: mirror-image defect layouts (BL/BR, TL/TR) drift in opposite \
 directions with comparable magnitude; the x-reflection (BL/TL, BR/TR) changes the magnitude and \
 only sometimes the sign; the sign of the drift changes more than once with Gamma in 0.8-1.05.\n\n\
-Default (about 8 minutes on 2 cores): the six ordered layouts at Gamma = 0.7, 0.8, 0.9, 1.0, \
+Default (about 5 minutes on 2 cores): the six ordered layouts at Gamma = 0.7, 0.8, 0.9, 1.0, \
 1.25, five velocity seeds, 1 s transient and 10 s measured per run. --full: the paper's grid \
 0.6-3.0 with the zoom 0.8-1.05 in steps of 0.05, 20 s measured. The runs are shared with \
 claim_symmetry. Interrupted sweeps resume from the finished runs in --runs-dir; --shard k/n and \
 --merge split a sweep over a job array.\n\n\
-Writes report/claim_mirror/{summary.json, points.csv, runs.csv, fig2c.png, fig2d.png}."
+Writes summary.json, points.csv, runs.csv, fig2c.png, fig2d.png, the plate figures and README.md \
+into report/quick/claim_mirror/ (the quick default, not tracked by git, so it never overwrites \
+the committed full-size results) or report/claim_mirror/ (--full); --report DIR writes \
+DIR/claim_mirror/."
 )]
 struct Cli {
     #[command(flatten)]
-    sweep: SweepArgs,
+    sweep: cli::SweepArgs,
 }
 
-fn fail(msg: impl std::fmt::Display) -> ! {
-    eprintln!("claim_mirror: {msg}");
-    exit(2)
-}
-
-fn main() {
-    let started = Instant::now();
+fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let args = &cli.sweep;
-    let Some(sweep) = ordered::run_sweep("claim_mirror", args).unwrap_or_else(|e| fail(e)) else {
-        return;
-    };
-    let pts = &sweep.points;
-    let checks = vec![
-        ordered::z_mirror_reverses(pts),
-        ordered::x_reflection(pts),
-        ordered::sign_inversions(pts),
-    ];
-    let (plate, figures) = ordered::write_outputs(&args.report.join("claim_mirror"), &sweep)
-        .unwrap_or_else(|e| fail(e));
-    let sign_counts: Vec<_> = ordered::ASYMMETRIC
-        .iter()
-        .map(|l| (l.to_string(), ordered::sign_changes(pts, l, ordered::ZOOM)))
-        .collect();
-    harness::finish(
-        args,
-        Finish {
-            claim: "claim_mirror",
-            statement: "when the defect configuration is mirrored with respect to the z-axis, e.g. BL -> BR \
-                        or TR -> TL, at a given Gamma <Vx_cm> changes its sign remaining with comparable \
-                        magnitude; a reflection with respect to x changes the magnitude, the sign only for \
-                        a few Gamma; at fixed layout the sign changes several times in 0.8 <= Gamma <= 1.05",
-            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
-            checks,
-            metrics: serde_json::json!({
-                "points": pts,
-                "plate": plate,
-                "sign_changes_in_zoom": sign_counts,
-            }),
-            assumptions: ordered::assumptions(),
-            results: &sweep.results,
-            plan: &sweep.plan,
-            scenes: &sweep.scenes,
-            started,
-            ran: sweep.ran,
-            reused: sweep.reused,
-            figures,
-            tables: format!("## Points\n\n{}", harness::points_table(pts)),
-        },
-    )
-    .unwrap_or_else(|e| fail(e));
+    cli::run_claim("claim_mirror", &cli.sweep, ordered::claim_mirror)
 }

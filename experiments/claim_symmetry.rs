@@ -4,14 +4,16 @@
 //! Runs the six ordered layouts on a `Gamma` grid with five velocity seeds each and decides:
 //! FC and SD have `|<V_x^CM>|` within 3 standard errors of zero at every `Gamma`; the
 //! asymmetric layouts drift significantly at low `Gamma`. Reports where the drift stops being
-//! resolved (the paper: about `Gamma = 3`). Writes `report/claim_symmetry/` (summary.json,
-//! points.csv, runs.csv, fig2c.png, fig2d.png). The runs are shared with `claim_mirror`.
+//! resolved (the paper: about `Gamma = 3`)
+//! ([`granular_drift::study::claims::ordered::claim_symmetry`]). The quick default writes
+//! `report/quick/claim_symmetry/`, `--full` writes `report/claim_symmetry/`. The runs are
+//! shared with `claim_mirror`.
+
+#[path = "cli/mod.rs"]
+mod cli;
 
 use clap::Parser;
-use granular_drift::study::claims::harness::{self, Finish, SweepArgs};
 use granular_drift::study::claims::ordered;
-use std::process::exit;
-use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -20,65 +22,22 @@ use std::time::Instant;
     long_about = "Paper Fig. 2c: the mirror-symmetric ordered packings FC and SD do not drift \
 (|<Vx_cm>| within 3 standard errors of zero at every Gamma), the asymmetric BL, BR, TL, TR do \
 at low Gamma; reports the Gamma from which no drift is resolved (the paper: about 3).\n\n\
-Default (about 8 minutes on 2 cores): the six ordered layouts at Gamma = 0.7, 0.8, 0.9, 1.0, \
+Default (about 5 minutes on 2 cores): the six ordered layouts at Gamma = 0.7, 0.8, 0.9, 1.0, \
 1.25, five velocity seeds, 1 s transient and 10 s measured per run. --full: the paper's grid \
 0.6-3.0 with the zoom 0.8-1.05 in steps of 0.05, 20 s measured. The runs are shared with \
 claim_mirror. Interrupted sweeps resume from the finished runs in --runs-dir; --shard k/n and \
 --merge split a sweep over a job array.\n\n\
-Writes report/claim_symmetry/{summary.json, points.csv, runs.csv, fig2c.png, fig2d.png}."
+Writes summary.json, points.csv, runs.csv, fig2c.png, fig2d.png, the plate figures and README.md \
+into report/quick/claim_symmetry/ (the quick default, not tracked by git, so it never overwrites \
+the committed full-size results) or report/claim_symmetry/ (--full); --report DIR writes \
+DIR/claim_symmetry/."
 )]
 struct Cli {
     #[command(flatten)]
-    sweep: SweepArgs,
+    sweep: cli::SweepArgs,
 }
 
-fn fail(msg: impl std::fmt::Display) -> ! {
-    eprintln!("claim_symmetry: {msg}");
-    exit(2)
-}
-
-fn main() {
-    let started = Instant::now();
+fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let args = &cli.sweep;
-    let Some(sweep) = ordered::run_sweep("claim_symmetry", args).unwrap_or_else(|e| fail(e)) else {
-        return;
-    };
-    let pts = &sweep.points;
-    let checks = vec![
-        ordered::symmetric_no_drift(pts),
-        ordered::asymmetric_drift(pts),
-    ];
-    let (plate, figures) = ordered::write_outputs(&args.report.join("claim_symmetry"), &sweep)
-        .unwrap_or_else(|e| fail(e));
-    let gmax = sweep.plan.gammas.iter().cloned().fold(f64::NAN, f64::max);
-    harness::finish(
-        args,
-        Finish {
-            claim: "claim_symmetry",
-            statement: "Net drifts are never observed in the FC and SD cases, whereas for all asymmetric \
-                        configurations they are; <Vx_cm> vanishes for Gamma ~ 3",
-            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
-                        the vanishing Gamma is reported, not decided",
-            checks,
-            metrics: serde_json::json!({
-                "points": pts,
-                "plate": plate,
-                "vanishing_gamma": ordered::vanishing_gamma(pts),
-                "vanishing_gamma_note": format!(
-                    "smallest grid Gamma from which on no asymmetric layout has |<Vx_cm>| > 3 se \
-                     (null if one still drifts at the largest grid Gamma, {gmax}); paper: about 3"),
-            }),
-            assumptions: ordered::assumptions(),
-            results: &sweep.results,
-            plan: &sweep.plan,
-            scenes: &sweep.scenes,
-            started,
-            ran: sweep.ran,
-            reused: sweep.reused,
-            figures,
-            tables: format!("## Points\n\n{}", harness::points_table(pts)),
-        },
-    )
-    .unwrap_or_else(|e| fail(e));
+    cli::run_claim("claim_symmetry", &cli.sweep, ordered::claim_symmetry)
 }

@@ -565,9 +565,9 @@ fn verify_accepts_stored_results_and_names_a_tampered_one() {
     let members = ordered_members();
     let d = tmp("verify");
     let (mut res, _) = sweep(&members, &d, 2);
-    assert_eq!(harness::verify(&members, &res, 3), Ok(3));
+    assert_eq!(harness::verify(&members, &res, 3).expect("verify"), 3);
     res[2].vx_blocks[0] = f64::from_bits(res[2].vx_blocks[0].to_bits() ^ 1);
-    let e = harness::verify(&members, &res, 6).unwrap_err();
+    let e = harness::verify(&members, &res, 6).unwrap_err().to_string();
     assert!(e.contains(members[2].key()) && e.contains("1 of 6"), "{e}");
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -51,9 +51,12 @@ fn members(n: u64, fail_from: u64) -> Vec<Sq> {
 
 #[test]
 fn shard_parsing() {
-    assert_eq!(Shard::parse("1/4"), Ok(Shard { index: 1, count: 4 }));
+    assert_eq!(
+        Shard::parse("1/4").expect("1/4"),
+        Shard { index: 1, count: 4 }
+    );
     for bad in ["4/4", "1", "a/b", "0/0", "-1/3"] {
-        let e = Shard::parse(bad).expect_err(bad);
+        let e = Shard::parse(bad).expect_err(bad).to_string();
         assert!(e.contains(bad) && e.contains("0 <= k < n"), "{e}");
     }
 }
@@ -63,7 +66,7 @@ fn shards_partition_resume_and_merge() {
     let d = dir("shards");
     let ms = members(23, u64::MAX);
     // merge before anything ran names the missing members
-    let e = merge(&ms, &d).expect_err("nothing ran yet");
+    let e = merge(&ms, &d).expect_err("nothing ran yet").to_string();
     assert!(e.contains("23 of 23") && e.contains("m000"), "{e}");
     let mut seen = Vec::new();
     for k in 0..3 {
@@ -110,7 +113,9 @@ fn interrupted_sweep_resumes_without_redoing_finished_members() {
         progress: false,
     };
     // members 10.. fail: the sweep stops with an error naming the member
-    let e = run_members(&members(16, 10), &opts).expect_err("must fail");
+    let e = run_members(&members(16, 10), &opts)
+        .expect_err("must fail")
+        .to_string();
     assert!(e.contains("m010") && e.contains("interrupted"), "{e}");
     let before = RUNS.load(Ordering::SeqCst);
     let (out, stats) = run_members(&members(16, u64::MAX), &opts).expect("resume");
@@ -170,8 +175,12 @@ fn duplicate_or_unsafe_keys_are_refused() {
         threads: 1,
         progress: false,
     };
-    let e = run_members(&[K("a"), K("a")], &opts).expect_err("duplicate");
+    let e = run_members(&[K("a"), K("a")], &opts)
+        .expect_err("duplicate")
+        .to_string();
     assert!(e.contains("share the key `a`"), "{e}");
-    let e = run_members(&[K("../x")], &opts).expect_err("unsafe");
+    let e = run_members(&[K("../x")], &opts)
+        .expect_err("unsafe")
+        .to_string();
     assert!(e.contains("`../x`"), "{e}");
 }

@@ -8,12 +8,14 @@
 //! - [`observe`]: drift velocity, SNR of `dx_u/dt`, standard errors.
 //! - [`sweep`]: deterministic parallel sweeps.
 //! - [`claims`]: the verdict logic of `claim_ratchet`.
+//! - [`report`]: `claim_ratchet` end to end: parameters, sweep, outputs, summary and README.
 
 pub mod claims;
 pub mod integrate;
 pub mod model;
 pub mod observe;
 pub mod params;
+pub mod report;
 pub mod sweep;
 
 pub use integrate::{run_euler, run_euler_events, run_exact, RunOutput};

@@ -61,7 +61,7 @@ impl Default for ModelParams {
 }
 
 /// Which integrator to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum IntegratorKind {
     /// Fixed-step Euler–Maruyama; stick/slip switched at the end of each step.

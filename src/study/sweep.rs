@@ -9,6 +9,8 @@
 //! each member is deterministic on its own, and results are returned in member order, so the
 //! output does not depend on the thread count.
 
+use super::error::StudyError;
+use crate::util::progress::{Display, Progress};
 use rayon::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -19,14 +21,15 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub type Done<T> = (usize, String, T);
 
 /// What [`run_members`] returns: this shard's finished members in order, and the counts.
-pub type SweepResult<T> = Result<(Vec<Done<T>>, SweepStats), String>;
+pub type SweepResult<T> = Result<(Vec<Done<T>>, SweepStats), StudyError>;
 
 /// One run of a sweep.
 pub trait Member: Sync {
+    /// The member's result, stored as `<key>.json`.
     type Output: Serialize + DeserializeOwned + Send;
     /// Stable, file-name-safe key (letters, digits, `-`, `_`, `.`).
     fn key(&self) -> String;
-    /// Run the member.
+    /// Run the member; the error is reported as [`StudyError::Member`] with the key.
     fn run(&self) -> Result<Self::Output, String>;
 }
 
@@ -44,8 +47,10 @@ impl Shard {
     pub const ALL: Shard = Shard { index: 0, count: 1 };
 
     /// Parse `k/n` with `0 <= k < n`.
-    pub fn parse(s: &str) -> Result<Shard, String> {
-        let bad = || format!("--shard `{s}`: expected k/n with integers 0 <= k < n, e.g. 0/4");
+    pub fn parse(s: &str) -> Result<Shard, StudyError> {
+        let bad = || StudyError::Shard {
+            value: s.to_string(),
+        };
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = k.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;
@@ -66,9 +71,11 @@ impl Shard {
 pub struct SweepOptions {
     /// Directory of the per-member result files.
     pub dir: PathBuf,
+    /// The slice of the members this process runs.
     pub shard: Shard,
     /// Worker threads (members run in parallel; 0 or 1 means one at a time).
     pub threads: usize,
+    /// Show progress on stderr: a bar on a terminal, otherwise a plain line every 10 s.
     pub progress: bool,
 }
 
@@ -83,13 +90,15 @@ pub struct SweepStats {
     pub reused: usize,
 }
 
-fn member_path(dir: &Path, key: &str) -> Result<PathBuf, String> {
+fn member_path(dir: &Path, key: &str) -> Result<PathBuf, StudyError> {
     if key.is_empty()
         || !key
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
     {
-        return Err(format!("sweep member key `{key}` must be non-empty and use only letters, digits, `-`, `_`, `.`"));
+        return Err(StudyError::MemberKey {
+            key: key.to_string(),
+        });
     }
     Ok(dir.join(format!("{key}.json")))
 }
@@ -99,37 +108,31 @@ fn load<T: DeserializeOwned>(p: &Path) -> Option<T> {
     serde_json::from_str(&text).ok()
 }
 
-fn write_atomic(p: &Path, bytes: &[u8]) -> Result<(), String> {
-    crate::util::fs::write_atomic(p, bytes).map_err(|e| e.to_string())
-}
-
 /// Run this shard's members (reusing finished ones) and return `(index, key, output)` in
 /// member order.
 pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult<M::Output> {
-    std::fs::create_dir_all(&opts.dir)
-        .map_err(|e| format!("{}: cannot create: {e}", opts.dir.display()))?;
+    std::fs::create_dir_all(&opts.dir).map_err(|e| StudyError::io("create", &opts.dir, e))?;
     let mine: Vec<usize> = (0..members.len()).filter(|&i| opts.shard.owns(i)).collect();
     let mut keys = std::collections::BTreeSet::new();
     for m in members {
         if !keys.insert(m.key()) {
-            return Err(format!("two sweep members share the key `{}`", m.key()));
+            return Err(StudyError::DuplicateKey { key: m.key() });
         }
     }
-    let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(mine.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs (eta {eta}) {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = Progress::new(
+        "sweep",
+        mine.len() as u64,
+        "runs",
+        "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs (eta {eta}) {msg}",
+        if opts.progress {
+            Display::Auto
+        } else {
+            Display::Hidden
+        },
+    );
     let reused = AtomicUsize::new(0);
     let ran = AtomicUsize::new(0);
-    let work = |&i: &usize| -> Result<Done<M::Output>, String> {
+    let work = |&i: &usize| -> Result<Done<M::Output>, StudyError> {
         let m = &members[i];
         let key = m.key();
         let p = member_path(&opts.dir, &key)?;
@@ -138,24 +141,28 @@ pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult
             bar.inc(1);
             return Ok((i, key, out));
         }
-        let out = m.run().map_err(|e| format!("sweep member `{key}`: {e}"))?;
-        let json =
-            serde_json::to_string_pretty(&out).map_err(|e| format!("sweep member `{key}`: {e}"))?;
-        write_atomic(&p, json.as_bytes())?;
+        let out = m.run().map_err(|message| StudyError::Member {
+            key: key.clone(),
+            message,
+        })?;
+        let json = serde_json::to_string_pretty(&out).map_err(|source| StudyError::MemberJson {
+            key: key.clone(),
+            source,
+        })?;
+        crate::util::fs::write_atomic(&p, json.as_bytes())?;
         ran.fetch_add(1, Ordering::Relaxed);
         bar.inc(1);
         Ok((i, key, out))
     };
-    let results: Vec<Result<Done<M::Output>, String>> = if opts.threads > 1 {
+    let results: Vec<Result<Done<M::Output>, StudyError>> = if opts.threads > 1 {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(opts.threads)
-            .build()
-            .map_err(|e| format!("thread pool: {e}"))?;
+            .build()?;
         pool.install(|| mine.par_iter().map(work).collect())
     } else {
         mine.iter().map(work).collect()
     };
-    bar.finish_and_clear();
+    bar.finish();
     let mut out = Vec::with_capacity(results.len());
     for r in results {
         out.push(r?);
@@ -171,10 +178,7 @@ pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult
 }
 
 /// Collect every member's result from `dir` (after all shards ran), in member order.
-pub fn merge<M: Member>(
-    members: &[M],
-    dir: &Path,
-) -> Result<Vec<(usize, String, M::Output)>, String> {
+pub fn merge<M: Member>(members: &[M], dir: &Path) -> Result<Vec<Done<M::Output>>, StudyError> {
     let mut out = Vec::with_capacity(members.len());
     let mut missing = Vec::new();
     for (i, m) in members.iter().enumerate() {
@@ -186,15 +190,11 @@ pub fn merge<M: Member>(
         }
     }
     if !missing.is_empty() {
-        let shown: Vec<_> = missing.iter().take(10).cloned().collect();
-        return Err(format!(
-            "{}: {} of {} sweep members have no result yet (run the missing shards first): {}{}",
-            dir.display(),
-            missing.len(),
-            members.len(),
-            shown.join(", "),
-            if missing.len() > 10 { ", ..." } else { "" }
-        ));
+        return Err(StudyError::Missing {
+            dir: dir.to_path_buf(),
+            missing,
+            total: members.len(),
+        });
     }
     Ok(out)
 }

@@ -4,4 +4,5 @@
 pub mod error;
 pub mod fs;
 pub mod plot;
+pub mod progress;
 pub mod stats;

@@ -1,5 +1,8 @@
 //! Statistics shared by every experiment: mean, standard deviation, standard error, block
-//! averaging with an explicit block length, and an ordinary least-squares line fit.
+//! averaging with an explicit block length, an ordinary least-squares line fit, the median, and
+//! Student's t for the significance of a mean over few realizations. This is the crate's one
+//! statistics module: the median and Student's t come from `statrs` (outside the hot path),
+//! the sums are written out here so that their order, and hence their bits, is fixed.
 //!
 //! Conventions (all functions):
 //! - `std` is the *sample* standard deviation (divisor `n - 1`); it is `NaN` for `n < 2`.
@@ -163,19 +166,41 @@ pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
     })
 }
 
-/// Median of a slice (average of the two middle values for even length); `NaN` if empty or if
-/// any value is `NaN`.
+/// Median of a slice (average of the two middle values for even length, `statrs`'s
+/// definition); `NaN` if empty or if any value is `NaN`.
 pub fn median(x: &[f64]) -> f64 {
+    use statrs::statistics::{Data, Median};
     if x.is_empty() || x.iter().any(|v| v.is_nan()) {
         return f64::NAN;
     }
-    let mut v = x.to_vec();
-    v.sort_by(|a, b| a.partial_cmp(b).expect("no NaN"));
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+    Data::new(x.to_vec()).median()
+}
+
+/// Two-sided critical value of Student's t with `dof` degrees of freedom: the `t` with
+/// `P(|T| <= t) = confidence`. With `n` realizations, a mean is significant at that confidence
+/// when `|mean| / se > student_t_critical(confidence, n - 1)` (e.g. 2.776 for 95 % and five
+/// realizations, against 1.960 for many). `NaN` unless `0 < confidence < 1` and `dof > 0`.
+pub fn student_t_critical(confidence: f64, dof: f64) -> f64 {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    if !(confidence > 0.0 && confidence < 1.0) {
+        return f64::NAN;
+    }
+    match StudentsT::new(0.0, 1.0, dof) {
+        Ok(t) => t.inverse_cdf(0.5 + 0.5 * confidence),
+        Err(_) => f64::NAN,
+    }
+}
+
+/// Two-sided p-value of `|T| >= |t|` for Student's t with `dof` degrees of freedom, e.g. of
+/// `t = mean / se` against a zero mean; `NaN` if `t` is `NaN` or `dof <= 0`.
+pub fn student_t_p_value(t: f64, dof: f64) -> f64 {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    if t.is_nan() {
+        return f64::NAN;
+    }
+    match StudentsT::new(0.0, 1.0, dof) {
+        Ok(d) => 2.0 * d.sf(t.abs()),
+        Err(_) => f64::NAN,
     }
 }
 
@@ -254,7 +279,30 @@ mod tests {
     fn median_and_distances() {
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(median(&[7.0]), 7.0);
+        assert!(median(&[]).is_nan());
+        assert!(median(&[1.0, f64::NAN, 2.0]).is_nan());
+        // the middle pair is averaged as 0.5 (a + b), bit for bit
+        let (a, b) = (0.1f64, 0.7f64);
+        assert_eq!(
+            median(&[b, 9.0, a, -3.0]).to_bits(),
+            (0.5 * (a + b)).to_bits()
+        );
         assert_eq!(relative_l2_distance(&[1.0, 1.0], &[1.0, 1.0]), 0.0);
         assert!((pearson(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn student_t_against_tables() {
+        // two-sided 95 %: 12.706 (1 dof), 2.776 (4 dof), 1.960 in the normal limit
+        assert!((student_t_critical(0.95, 1.0) - 12.7062).abs() < 1e-3);
+        assert!((student_t_critical(0.95, 4.0) - 2.7764).abs() < 1e-3);
+        assert!((student_t_critical(0.95, 1e6) - 1.95997).abs() < 1e-3);
+        assert!(student_t_critical(1.0, 4.0).is_nan());
+        assert!(student_t_critical(0.95, 0.0).is_nan());
+        let p = student_t_p_value(2.7764, 4.0);
+        assert!((p - 0.05).abs() < 1e-4, "{p}");
+        assert!((student_t_p_value(-2.7764, 4.0) - p).abs() < 1e-15);
+        assert!(student_t_p_value(f64::NAN, 4.0).is_nan());
     }
 }

@@ -1,5 +1,6 @@
 //! Decision rules of `claim_fluidization` (paper Fig. 2a-b, section "Drifting disordered
-//! packings"): random polydisperse quasi-2D packings, one pour seed per realization.
+//! packings"): random polydisperse quasi-2D packings, one pour seed per realization; its
+//! figures ([`write_outputs`]) and the claim itself ([`claim_fluidization`]).
 //!
 //! Every threshold is a named constant here, fixed before any run.
 
@@ -175,4 +176,243 @@ pub fn drifting_fraction(runs: &[RunResult]) -> f64 {
     let sel: Vec<&RunResult> = runs.iter().filter(|r| r.gamma <= DRIFT_GAMMA_MAX).collect();
     let sig = sel.iter().filter(|r| r.drifts()).count();
     sig as f64 / sel.len() as f64
+}
+
+/// Fig. 2a: per packing, every grain's displacement (thin, grey) and the centre of mass's
+/// (thick, red) at the run's `Gamma`.
+pub fn trajectories_figure(r: &RunResult) -> crate::util::plot::Figure {
+    use crate::util::plot::{Figure, Series};
+    let mut fig = Figure::new(
+        format!("Gamma {} pour seed {}", r.gamma, r.seed),
+        "t (s)",
+        "x - x(t0) (mm)",
+    );
+    if let Some(tr) = &r.trace {
+        for (k, x) in tr.x.iter().enumerate() {
+            let pts =
+                tr.t.iter()
+                    .zip(x)
+                    .map(|(t, x)| (*t, *x as f64 * 1e3))
+                    .collect();
+            let label = if k == 0 { "grains" } else { "" };
+            fig = fig.with(
+                Series::line(label, pts)
+                    .with_color(plotters::style::RGBColor(170, 170, 170))
+                    .with_size(1),
+            );
+        }
+        let pts =
+            tr.t.iter()
+                .zip(&tr.x_cm)
+                .map(|(t, x)| (*t, x * 1e3))
+                .collect();
+        fig = fig.with(
+            Series::line("centre of mass", pts)
+                .with_color(plotters::style::RGBColor(200, 30, 30))
+                .with_size(3),
+        );
+    }
+    fig.legend = plotters::prelude::SeriesLabelPosition::UpperLeft;
+    fig
+}
+
+/// Write `points.csv`, `runs.csv`, `grains.csv` (per run and grain: time mean and variance of
+/// the unwrapped displacement, with block errors), `fig2a.png`, `fig2b.png` and the plate
+/// figures into `dir`; returns the plate metrics and the plate figures with captions.
+pub fn write_outputs(
+    dir: &std::path::Path,
+    plan: &super::harness::Plan,
+    results: &[RunResult],
+    pts: &[Point],
+) -> Result<(serde_json::Value, Vec<(String, String)>), crate::study::error::StudyError> {
+    use super::harness;
+    use crate::util::plot::{save_panels_png, Figure, Series};
+    harness::write_points_csv(&dir.join("points.csv"), pts)?;
+    harness::write_runs_csv(&dir.join("runs.csv"), results)?;
+    let mut rows = Vec::new();
+    for r in results {
+        if let Some(g) = &r.grain_stats {
+            for k in 0..g.mean_u.len() {
+                rows.push(vec![
+                    r.gamma.to_string(),
+                    r.seed.to_string(),
+                    (k + 1).to_string(),
+                    g.mean_u[k].to_string(),
+                    g.mean_u_se[k].to_string(),
+                    g.var_u[k].to_string(),
+                    g.rms_dev[k].to_string(),
+                ]);
+            }
+        }
+    }
+    crate::util::fs::write_csv_atomic(
+        &dir.join("grains.csv"),
+        &[
+            "gamma",
+            "pour_seed",
+            "grain_id",
+            "mean_u_m",
+            "mean_u_se_m",
+            "var_u_m2",
+            "rms_dev_from_cm_m",
+        ],
+        &rows,
+    )?;
+    // Fig. 2a: the packings at the grid Gamma nearest 0.7, and at the largest Gamma.
+    let nearest = |target: f64| {
+        plan.gammas
+            .iter()
+            .cloned()
+            .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()))
+            .unwrap_or(target)
+    };
+    let g_hi = plan
+        .gammas
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let g_lo = nearest(0.7);
+    let mut panels = Vec::new();
+    for g in [g_lo, g_hi] {
+        for r in results.iter().filter(|r| r.gamma == g).take(4) {
+            panels.push(trajectories_figure(r));
+        }
+    }
+    let cols = results
+        .iter()
+        .filter(|r| r.gamma == g_lo)
+        .count()
+        .clamp(1, 4);
+    let rows_n = panels.len().div_ceil(cols).max(1) as u32;
+    save_panels_png(
+        &panels,
+        cols,
+        &dir.join("fig2a.png"),
+        450 * cols as u32,
+        350 * rows_n,
+    )?;
+    // Fig. 2b: <Vx_cm> and sigma^2(Vx_cm) against Gamma, error bars = spread over packings.
+    let mut sorted: Vec<_> = pts.iter().collect();
+    sorted.sort_by(|a, b| a.gamma.total_cmp(&b.gamma));
+    let mut mean = Figure::new(
+        "<Vx_cm> over packings (bars: std)",
+        "Gamma",
+        "<Vx_cm> (mm/s)",
+    )
+    .log_axes(true, false)
+    .with(
+        Series::line_scatter(
+            "mean over packings",
+            sorted.iter().map(|p| (p.gamma, p.mean * 1e3)).collect(),
+        )
+        .with_y_err(sorted.iter().map(|p| p.spread * 1e3).collect()),
+    )
+    .with(Series::scatter(
+        "single packings",
+        results.iter().map(|r| (r.gamma, r.vx_mean * 1e3)).collect(),
+    ));
+    mean.h_lines.push(0.0);
+    let var = Figure::new(
+        "sigma^2(Vx_cm) over packings (bars: std)",
+        "Gamma",
+        "sigma^2(Vx_cm) (mm^2/s^2)",
+    )
+    .log_axes(true, true)
+    .with(
+        Series::line_scatter(
+            "mean over packings",
+            sorted.iter().map(|p| (p.gamma, p.var_mean * 1e6)).collect(),
+        )
+        .with_y_err(sorted.iter().map(|p| p.var_spread * 1e6).collect()),
+    );
+    save_panels_png(&[mean, var], 2, &dir.join("fig2b.png"), 1400, 550)?;
+    harness::plate_outputs(results, dir, "fig3")
+}
+
+/// `claim_fluidization` (paper Fig. 2a-b): run (or resume, or merge) the sweep of the random
+/// packings, decide [`coherent_motion`], [`variance_set_by_driving`] and
+/// [`drift_vanishes_when_fluidized`], write the report. `None` after a shard slice.
+pub fn claim_fluidization(
+    cfg: &super::harness::SweepConfig,
+    started: std::time::Instant,
+) -> Result<Option<Verdict>, crate::study::error::StudyError> {
+    use super::harness::{self, Finish, Outcome};
+    const CLAIM: &str = "claim_fluidization";
+    let plan = cfg.plan(&sizes())?;
+    let scenes = vec![(LABEL.to_string(), cfg.scene(SCENE)?)];
+    let probes = |g: f64| super::Probes {
+        grains: true,
+        trace_every: Some(TRACE_SECONDS),
+        plate: g == super::ordered::PLATE_GAMMA,
+    };
+    let members = harness::members(&scenes, &plan, probes)?;
+    eprintln!(
+        "{CLAIM}: {} runs ({} Gamma x {} packings, {} s transient + {} s measured each)",
+        members.len(),
+        plan.gammas.len(),
+        plan.seeds.len(),
+        plan.timing.transient,
+        plan.timing.measure
+    );
+    let (results, ran, reused) = match harness::run(&members, cfg, "random")? {
+        Outcome::Shard {
+            ran,
+            reused,
+            members,
+        } => {
+            println!("{CLAIM}: shard done: {members} runs ({ran} run now, {reused} already done); run with --merge once every shard has finished");
+            return Ok(None);
+        }
+        Outcome::Complete {
+            results,
+            ran,
+            reused,
+        } => (results, ran, reused),
+    };
+    let pts = super::points(&results);
+    let checks = vec![
+        coherent_motion(&results),
+        variance_set_by_driving(&pts),
+        drift_vanishes_when_fluidized(&results),
+    ];
+    let (plate, plate_figs) = write_outputs(&cfg.report_dir(CLAIM), &plan, &results, &pts)?;
+    harness::finish(
+        cfg,
+        Finish {
+            claim: CLAIM,
+            statement: "At low Gamma all the system moves coherently with the center of mass; sigma^2(Vx_cm) \
+                        is determined by the driving while <Vx_cm> depends on the packing; once the system \
+                        fluidizes (Gamma > 10) <Vx_cm> vanishes",
+            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
+            checks,
+            metrics: json!({
+                "points": pts,
+                "plate": plate,
+                "drifting_fraction_low_gamma": drifting_fraction(&results),
+                "drifting_fraction_note": format!(
+                    "fraction of runs with Gamma <= {} whose own |<Vx_cm>| > 3 block se",
+                    DRIFT_GAMMA_MAX),
+            }),
+            assumptions: vec![
+                "One pour seed per packing; the pour settles 1 s under gravity with static walls (scene).".into(),
+                "Coherence measure: RMS over grains and samples of the deviation of a grain's unwrapped \
+                 displacement from the centre of mass's, over R_min (1.5 mm)."
+                    .into(),
+                "Spreads over packings: sample standard deviations over the pour seeds.".into(),
+                "Gamma set through the amplitude at f = 100 Hz on both plates, as in the paper.".into(),
+            ],
+            results: &results,
+            plan: &plan,
+            scenes: &scenes,
+            started,
+            ran,
+            reused,
+            figures: [vec![
+                ("fig2a.png".into(), "Fig. 2a: x_i(t) - x_i(t0) of every grain (grey) and of the centre of mass (red) for each packing, at the grid Gamma nearest 0.7 (top) and the largest Gamma (bottom)".into()),
+                ("fig2b.png".into(), "Fig. 2b: <Vx_cm> and sigma^2(Vx_cm) against Gamma, mean over packings, error bars the standard deviation over packings (as the paper's)".into()),
+            ], plate_figs].concat(),
+            tables: format!("## Points (over packings)\n\n{}", harness::points_table(&pts)),
+        },
+    )
+    .map(Some)
 }

@@ -1,94 +1,125 @@
-//! Command line and sweep driver shared by `claim_symmetry`, `claim_mirror` and
+//! The sweep driver and outputs shared by `claim_symmetry`, `claim_mirror` and
 //! `claim_fluidization`.
 //!
 //! Each run's result is kept in `<runs-dir>/<family>/<key>.json` (see [`crate::study::sweep`]): a
 //! sweep that is interrupted (Ctrl-C, crash, time limit) and restarted runs only the members
 //! that have no result yet, and two claims that need the same run (same scene, `Gamma`, seed,
-//! windows) share it. `--shard k/n` runs one slice for a cluster job array and writes no
-//! summary; `--merge` collects all slices and writes it.
+//! windows) share it. A [`SweepConfig::shard`] runs one slice for a cluster job array and writes
+//! no summary; [`SweepConfig::merge`] collects all slices and writes it. The command line that
+//! fills a [`SweepConfig`] lives with the binaries (`experiments/cli/mod.rs`).
+//!
+//! The quick default writes its report under [`QUICK_REPORT_ROOT`]`/<claim>/`, so that running it
+//! never overwrites the committed full-size results of [`REPORT_ROOT`]`/<claim>/`, which only
+//! `--full` (the paper's size) writes.
 
 use super::{DemRun, Point, Probes, RunResult, Timing};
 use crate::scene::Scene;
-use crate::study::experiment::{self, Check, Summary, Verdict};
+use crate::study::error::StudyError;
+use crate::study::experiment::{Check, ClaimReport, Verdict};
 use crate::study::sweep::{self, Shard, SweepOptions};
 use crate::util::plot::{save_png, Figure, Series};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
-/// Options shared by the DEM claim binaries.
-#[derive(clap::Args, Debug, Clone)]
-pub struct SweepArgs {
-    /// Run the paper's size instead of the quick default (see the binary's description).
-    #[arg(long)]
+/// Report root of the `--full` runs: the committed results, `report/<claim>/`.
+pub const REPORT_ROOT: &str = "report";
+/// Report root of the quick default, `report/quick/<claim>/` (ignored by git).
+pub const QUICK_REPORT_ROOT: &str = "report/quick";
+/// Default directory of the per-run results.
+pub const RUNS_DIR: &str = "target/claim-runs";
+/// Default directory of the scene files.
+pub const SCENES_DIR: &str = "experiments/scenes";
+
+/// How a DEM claim runs its sweep and where it writes: the command line's choices as plain
+/// data (the binaries' `--full`, `--gammas`, ... options fill it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepConfig {
+    /// The paper's size instead of the quick default.
     pub full: bool,
-    /// Override the Gamma grid, comma-separated (e.g. 0.7,0.9,1.0).
-    #[arg(long, value_delimiter = ',')]
+    /// Override of the `Gamma` grid.
     pub gammas: Option<Vec<f64>>,
-    /// Override the number of realizations (seeds first-seed, first-seed + 1, ...).
-    #[arg(long)]
+    /// Override of the number of realizations (seeds `first_seed`, `first_seed + 1`, ...).
     pub seeds: Option<usize>,
     /// First seed of the realizations.
-    #[arg(long, default_value_t = 1)]
     pub first_seed: u64,
-    /// Override the measured time per run, simulated seconds (after the transient).
-    #[arg(long)]
+    /// Override of the measured time per run, simulated seconds.
     pub time: Option<f64>,
-    /// Override the discarded transient per run, simulated seconds.
-    #[arg(long)]
+    /// Override of the discarded transient per run, simulated seconds.
     pub transient: Option<f64>,
-    /// Override the block length of the block averages, s.
-    #[arg(long)]
+    /// Override of the block length of the block averages, s.
     pub block: Option<f64>,
     /// Runs in parallel (0: one per core). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Run only slice k of n (0-based, e.g. 3/8) and write no summary; then --merge.
-    #[arg(long)]
-    pub shard: Option<String>,
+    /// Run only this slice and write no summary.
+    pub shard: Option<Shard>,
     /// Collect the results of all slices (run nothing) and write the summary.
-    #[arg(long, conflicts_with = "shard")]
     pub merge: bool,
-    /// Directory of the per-run results (resume and sharing between claims).
-    #[arg(long, default_value = "target/claim-runs")]
+    /// Directory of the per-run results.
     pub runs_dir: PathBuf,
-    /// Report root; the claim writes report/<claim>/.
-    #[arg(long, default_value = "report")]
-    pub report: PathBuf,
+    /// Report root (the claim writes `<report>/<claim>/`); `None`: [`REPORT_ROOT`] with `full`,
+    /// [`QUICK_REPORT_ROOT`] without.
+    pub report: Option<PathBuf>,
     /// Directory of the scene files.
-    #[arg(long, default_value = "experiments/scenes")]
     pub scenes: PathBuf,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Re-run N of the finished runs (evenly spread over the sweep) and check that they give
-    /// the stored results bit for bit (wall time aside), e.g. after an engine change; exits
-    /// with an error naming any run that differs.
-    #[arg(long, default_value_t = 0)]
+    /// Progress on stderr (a bar on a terminal, plain lines otherwise).
+    pub progress: bool,
+    /// Re-run this many finished runs and check them bit for bit against the stored results.
     pub verify: usize,
+}
+
+impl Default for SweepConfig {
+    fn default() -> Self {
+        SweepConfig {
+            full: false,
+            gammas: None,
+            seeds: None,
+            first_seed: 1,
+            time: None,
+            transient: None,
+            block: None,
+            threads: 0,
+            shard: None,
+            merge: false,
+            runs_dir: PathBuf::from(RUNS_DIR),
+            report: None,
+            scenes: PathBuf::from(SCENES_DIR),
+            progress: true,
+            verify: 0,
+        }
+    }
 }
 
 /// What a sweep covers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// The `Gamma` grid.
     pub gammas: Vec<f64>,
+    /// The realizations' seeds.
     pub seeds: Vec<u64>,
+    /// Windows of every run.
     pub timing: Timing,
 }
 
 /// A claim's default and `--full` plans, before the command line's overrides.
 #[derive(Debug, Clone)]
 pub struct Sizes {
+    /// Quick default: `Gamma` grid.
     pub gammas: Vec<f64>,
+    /// Quick default: realizations.
     pub seeds: usize,
+    /// Quick default: windows.
     pub timing: Timing,
+    /// `--full`: `Gamma` grid.
     pub full_gammas: Vec<f64>,
+    /// `--full`: realizations.
     pub full_seeds: usize,
+    /// `--full`: windows.
     pub full_timing: Timing,
 }
 
-impl SweepArgs {
-    /// The plan after `--full` and the overrides, validated.
-    pub fn plan(&self, s: &Sizes) -> Result<Plan, String> {
+impl SweepConfig {
+    /// The plan after `full` and the overrides, validated.
+    pub fn plan(&self, s: &Sizes) -> Result<Plan, StudyError> {
         let (g, n, mut t) = if self.full {
             (s.full_gammas.clone(), s.full_seeds, s.full_timing)
         } else {
@@ -96,16 +127,22 @@ impl SweepArgs {
         };
         let gammas = self.gammas.clone().unwrap_or(g);
         if gammas.is_empty() {
-            return Err("--gammas: give at least one value".into());
+            return Err(StudyError::invalid("--gammas", "give at least one value"));
         }
         for &x in &gammas {
             if !(0.0..=100.0).contains(&x) {
-                return Err(format!("--gammas: {x} is outside [0, 100]"));
+                return Err(StudyError::invalid(
+                    "--gammas",
+                    format!("{x} is outside [0, 100]"),
+                ));
             }
         }
         let n = self.seeds.unwrap_or(n);
         if n == 0 {
-            return Err("--seeds 0: need at least one realization".into());
+            return Err(StudyError::invalid(
+                "--seeds 0",
+                "need at least one realization",
+            ));
         }
         if let Some(v) = self.time {
             t.measure = v;
@@ -117,9 +154,12 @@ impl SweepArgs {
             t.block = v;
         }
         if !(t.block > 0.0 && t.measure >= 2.0 * t.block && t.transient >= 0.0) {
-            return Err(format!(
-                "--time {} / --block {} / --transient {}: need block > 0, time >= 2 blocks, transient >= 0",
-                t.measure, t.block, t.transient
+            return Err(StudyError::invalid(
+                format!(
+                    "--time {} / --block {} / --transient {}",
+                    t.measure, t.block, t.transient
+                ),
+                "need block > 0, time >= 2 blocks, transient >= 0",
             ));
         }
         Ok(Plan {
@@ -130,15 +170,36 @@ impl SweepArgs {
     }
 
     /// Load `<scenes>/<name>.toml`, validated.
-    pub fn scene(&self, name: &str) -> Result<Scene, String> {
+    pub fn scene(&self, name: &str) -> Result<Scene, StudyError> {
         let p = self.scenes.join(format!("{name}.toml"));
         if !p.exists() {
-            return Err(format!(
-                "{}: scene file not found (run from the repository root or pass --scenes DIR)",
-                p.display()
-            ));
+            return Err(StudyError::SceneNotFound { path: p });
         }
-        crate::scene::load_scene(&p).map_err(|e| e.to_string())
+        Ok(crate::scene::load_scene(&p)?)
+    }
+
+    /// The report root: `report` if given, else [`REPORT_ROOT`] for `full` and
+    /// [`QUICK_REPORT_ROOT`] for the quick default.
+    pub fn report_root(&self) -> PathBuf {
+        match &self.report {
+            Some(r) => r.clone(),
+            None if self.full => PathBuf::from(REPORT_ROOT),
+            None => PathBuf::from(QUICK_REPORT_ROOT),
+        }
+    }
+
+    /// The directory claim `claim` writes: `<report root>/<claim>`.
+    pub fn report_dir(&self, claim: &str) -> PathBuf {
+        self.report_root().join(claim)
+    }
+
+    /// Worker threads: `threads`, or one per core when it is 0.
+    pub fn worker_threads(&self) -> usize {
+        if self.threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            self.threads
+        }
     }
 }
 
@@ -148,12 +209,15 @@ pub fn members(
     families: &[(String, Scene)],
     plan: &Plan,
     probes: impl Fn(f64) -> Probes,
-) -> Result<Vec<DemRun>, String> {
+) -> Result<Vec<DemRun>, StudyError> {
     let mut out = Vec::new();
     for (label, scene) in families {
         for &g in &plan.gammas {
             for &s in &plan.seeds {
-                out.push(DemRun::new(label, scene, g, s, plan.timing, probes(g))?);
+                out.push(
+                    DemRun::new(label, scene, g, s, plan.timing, probes(g))
+                        .map_err(StudyError::Claim)?,
+                );
             }
         }
     }
@@ -164,67 +228,73 @@ pub fn members(
 pub enum Outcome {
     /// A `--shard` slice finished; nothing to decide yet.
     Shard {
+        /// Members run now.
         ran: usize,
+        /// Members whose result was already stored.
         reused: usize,
+        /// Members of the slice.
         members: usize,
     },
     /// All results are available, in member order.
     Complete {
+        /// One result per member, in member order.
         results: Vec<RunResult>,
+        /// Members run now.
         ran: usize,
+        /// Members whose result was already stored.
         reused: usize,
     },
 }
 
 /// Re-run `n` members spread evenly over `members` and compare with `results` (same order).
-pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usize, String> {
+pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usize, StudyError> {
     let n = n.min(members.len());
     let picks: Vec<usize> = (0..n).map(|k| k * members.len() / n.max(1)).collect();
-    let checked: Vec<Result<(), String>> = {
+    let checked: Vec<Result<bool, StudyError>> = {
         use rayon::prelude::*;
         picks
             .par_iter()
             .map(|&i| {
-                let again = members[i].execute()?;
+                let again = members[i].execute().map_err(StudyError::Claim)?;
                 let stored = &results[i];
-                let same = RunResult {
+                Ok(RunResult {
                     wall_seconds: stored.wall_seconds,
                     ..again
-                } == *stored;
-                if same {
-                    Ok(())
-                } else {
-                    Err(members[i].key().to_string())
-                }
+                } == *stored)
             })
             .collect()
     };
-    let bad: Vec<String> = checked.into_iter().filter_map(|r| r.err()).collect();
-    if bad.is_empty() {
+    let mut differ = Vec::new();
+    for (r, &i) in checked.into_iter().zip(&picks) {
+        if !r? {
+            differ.push(members[i].key().to_string());
+        }
+    }
+    if differ.is_empty() {
         Ok(n)
     } else {
-        Err(format!(
-            "--verify: {} of {n} re-run members differ from their stored results: {}",
-            bad.len(),
-            bad.join(", ")
-        ))
+        Err(StudyError::Verify { differ, checked: n })
     }
 }
 
-/// Run (or merge) the sweep in `<runs-dir>/<family_dir>`; with `--verify N`, re-run `N` of the
-/// finished members and compare.
-pub fn run(members: &[DemRun], args: &SweepArgs, family_dir: &str) -> Result<Outcome, String> {
-    let out = run_sweep(members, args, family_dir)?;
-    if let (Outcome::Complete { results, .. }, true) = (&out, args.verify > 0) {
-        let n = verify(members, results, args.verify)?;
+/// Run (or merge) the sweep in `<runs-dir>/<family_dir>`; with `verify > 0`, re-run that many
+/// of the finished members and compare.
+pub fn run(members: &[DemRun], cfg: &SweepConfig, family_dir: &str) -> Result<Outcome, StudyError> {
+    let out = run_sweep(members, cfg, family_dir)?;
+    if let (Outcome::Complete { results, .. }, true) = (&out, cfg.verify > 0) {
+        let n = verify(members, results, cfg.verify)?;
         eprintln!("--verify: {n} re-run members match their stored results bit for bit");
     }
     Ok(out)
 }
 
-fn run_sweep(members: &[DemRun], args: &SweepArgs, family_dir: &str) -> Result<Outcome, String> {
-    let dir = args.runs_dir.join(family_dir);
-    if args.merge {
+fn run_sweep(
+    members: &[DemRun],
+    cfg: &SweepConfig,
+    family_dir: &str,
+) -> Result<Outcome, StudyError> {
+    let dir = cfg.runs_dir.join(family_dir);
+    if cfg.merge {
         let all = sweep::merge(members, &dir)?;
         return Ok(Outcome::Complete {
             results: all.into_iter().map(|d| d.2).collect(),
@@ -232,20 +302,12 @@ fn run_sweep(members: &[DemRun], args: &SweepArgs, family_dir: &str) -> Result<O
             reused: members.len(),
         });
     }
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s)?,
-        None => Shard::ALL,
-    };
-    let threads = if args.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        args.threads
-    };
+    let shard = cfg.shard.unwrap_or(Shard::ALL);
     let opts = SweepOptions {
         dir,
         shard,
-        threads,
-        progress: !args.quiet,
+        threads: cfg.worker_threads(),
+        progress: cfg.progress,
     };
     let (done, stats) = sweep::run_members(members, &opts)?;
     if shard != Shard::ALL {
@@ -263,7 +325,7 @@ fn run_sweep(members: &[DemRun], args: &SweepArgs, family_dir: &str) -> Result<O
 }
 
 /// `report/<claim>/points.csv`: one row per family and `Gamma`.
-pub fn write_points_csv(path: &Path, points: &[Point]) -> Result<(), String> {
+pub fn write_points_csv(path: &Path, points: &[Point]) -> Result<(), StudyError> {
     let rows: Vec<Vec<String>> = points
         .iter()
         .map(|p| {
@@ -302,12 +364,12 @@ pub fn write_points_csv(path: &Path, points: &[Point]) -> Result<(), String> {
             "runs_significant_positive",
         ],
         &rows,
-    )
-    .map_err(|e| e.to_string())
+    )?;
+    Ok(())
 }
 
 /// `report/<claim>/runs.csv`: one row per run.
-pub fn write_runs_csv(path: &Path, runs: &[RunResult]) -> Result<(), String> {
+pub fn write_runs_csv(path: &Path, runs: &[RunResult]) -> Result<(), StudyError> {
     let rows: Vec<Vec<String>> = runs
         .iter()
         .map(|r| {
@@ -344,8 +406,8 @@ pub fn write_runs_csv(path: &Path, runs: &[RunResult]) -> Result<(), String> {
             "wall_seconds",
         ],
         &rows,
-    )
-    .map_err(|e| e.to_string())
+    )?;
+    Ok(())
 }
 
 /// `<V_x^CM>` (mm/s) against `Gamma` with standard-error bars, one series per family, only
@@ -374,25 +436,37 @@ pub fn drift_figure(title: &str, points: &[Point], families: &[&str], lo: f64, h
 }
 
 /// Save a figure as `dir/name` (900 x 600).
-pub fn save(fig: &Figure, dir: &Path, name: &str) -> Result<PathBuf, String> {
+pub fn save(fig: &Figure, dir: &Path, name: &str) -> Result<PathBuf, StudyError> {
     let p = dir.join(name);
-    save_png(fig, &p, 900, 600).map_err(|e| e.to_string())?;
+    save_png(fig, &p, 900, 600)?;
     Ok(p)
 }
 
 /// Everything a claim's summary needs besides its checks.
 pub struct Finish<'a> {
+    /// Claim identifier (binary and report directory).
     pub claim: &'a str,
+    /// The paper's statement.
     pub statement: &'a str,
+    /// How the checks combine.
     pub criterion: &'a str,
+    /// One check per statement.
     pub checks: Vec<Check>,
+    /// The claim's own metrics (merged into the common ones).
     pub metrics: serde_json::Value,
+    /// Assumptions of the claim, listed in the README and the summary.
     pub assumptions: Vec<String>,
+    /// Every run's result, in member order.
     pub results: &'a [RunResult],
+    /// The plan the runs followed.
     pub plan: &'a Plan,
+    /// The families' scenes (label and scene).
     pub scenes: &'a [(String, Scene)],
+    /// When the program started.
     pub started: std::time::Instant,
+    /// Runs run by this invocation.
     pub ran: usize,
+    /// Runs reused from `runs_dir`.
     pub reused: usize,
     /// Figures of `report/<claim>/`: file name and caption.
     pub figures: Vec<(String, String)>,
@@ -423,49 +497,28 @@ pub fn points_table(points: &[Point]) -> String {
     s
 }
 
-/// `report/<claim>/README.md`: verdicts, criteria, figures, tables, assumptions, and the
-/// hand-written `discussion.md` of the same directory if there is one (regenerating the README
-/// keeps it).
-fn write_readme(dir: &Path, f: &Finish, verdict: Verdict, summary: &Summary) -> Result<(), String> {
+/// The DEM part of a claim's README, after the verdict table: the runs, the figures, the
+/// tables and the assumptions.
+fn readme_body(f: &Finish, runs: usize, wall_seconds: f64, metrics: &serde_json::Value) -> String {
     let mut md = format!(
-        "# {}\n\nGenerated by `cargo run --release --bin {}{}`; do not edit (the discussion below is \
-         `discussion.md`).\n\n**Statement** (paper): {}\n\n**Overall verdict: {}** ({})\n\n\
-         | check | verdict | value | criterion |\n|---|---|---|---|\n",
-        f.claim,
-        f.claim,
-        if summary.metrics["full"].as_bool() == Some(true) { " -- --full" } else { "" },
-        f.statement,
-        verdict,
-        f.criterion
-    );
-    for c in &f.checks {
-        md.push_str(&format!(
-            "| `{}` | **{}** | {:.4} | {} |\n",
-            c.name,
-            c.verdict,
-            c.value,
-            c.criterion.replace('|', "\\|")
-        ));
-    }
-    md.push_str(&format!(
-        "\n{} runs; Gamma grid {:?}; seeds {:?}; per run {} s transient, {:.3} s measured in blocks of \
+        "{} runs; Gamma grid {:?}; seeds {:?}; per run {} s transient, {:.3} s measured in blocks of \
          {:.5} s; wall time of this invocation {:.0} s ({} runs run now, {} reused), {:.0} s of run \
          time in all{}.\n\n",
-        summary.runs,
+        runs,
         f.plan.gammas,
         f.plan.seeds,
         f.plan.timing.transient,
         f.results.first().map_or(f64::NAN, |r| r.measured),
         f.results.first().map_or(f64::NAN, |r| r.block),
-        summary.wall_seconds,
+        wall_seconds,
         f.ran,
         f.reused,
-        summary.metrics["run_seconds_total"].as_f64().unwrap_or(f64::NAN),
-        match summary.metrics["sweep_timing"]["wall_seconds"].as_f64() {
+        metrics["run_seconds_total"].as_f64().unwrap_or(f64::NAN),
+        match metrics["sweep_timing"]["wall_seconds"].as_f64() {
             Some(w) => format!("; the whole sweep, run in one invocation, took {w:.0} s wall"),
             None => String::new(),
         }
-    ));
+    );
     for (file, caption) in &f.figures {
         md.push_str(&format!("![{caption}]({file})\n\n*{caption}*\n\n"));
     }
@@ -474,11 +527,7 @@ fn write_readme(dir: &Path, f: &Finish, verdict: Verdict, summary: &Summary) -> 
     for a in &f.assumptions {
         md.push_str(&format!("- {a}\n"));
     }
-    if let Ok(d) = std::fs::read_to_string(dir.join("discussion.md")) {
-        md.push('\n');
-        md.push_str(&d);
-    }
-    crate::util::fs::write_atomic(&dir.join("README.md"), md.as_bytes()).map_err(|e| e.to_string())
+    md
 }
 
 /// Process CPU time (user + system) so far, s, from `/proc/self/stat` (Linux; `None`
@@ -497,19 +546,14 @@ fn process_cpu_seconds() -> Option<f64> {
 /// How long the whole sweep took when it was computed in one invocation: recorded when this
 /// invocation ran every member, otherwise carried over from the claim's previous summary if
 /// that one covered the same plan (so reusing finished runs does not lose the figure).
-fn sweep_timing(args: &SweepArgs, f: &Finish) -> serde_json::Value {
+fn sweep_timing(cfg: &SweepConfig, f: &Finish) -> serde_json::Value {
     let plan = json!({"gammas": f.plan.gammas, "seeds": f.plan.seeds, "timing": f.plan.timing});
     if f.ran == f.results.len() && f.ran > 0 {
-        let threads = if args.threads == 0 {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        } else {
-            args.threads
-        };
         return json!({"plan": plan, "wall_seconds": f.started.elapsed().as_secs_f64(),
-            "cpu_seconds": process_cpu_seconds(), "runs": f.ran, "threads": threads,
+            "cpu_seconds": process_cpu_seconds(), "runs": f.ran, "threads": cfg.worker_threads(),
             "load_average": std::fs::read_to_string("/proc/loadavg").ok().map(|s| s.trim().to_string())});
     }
-    let old = std::fs::read_to_string(args.report.join(f.claim).join("summary.json"))
+    let old = std::fs::read_to_string(cfg.report_dir(f.claim).join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
     let Some(old) = old else {
@@ -522,12 +566,12 @@ fn sweep_timing(args: &SweepArgs, f: &Finish) -> serde_json::Value {
     serde_json::Value::Null
 }
 
-/// Combine the checks, write `summary.json`, print the verdict table; returns the verdict.
-pub fn finish(args: &SweepArgs, f: Finish) -> Result<Verdict, String> {
-    let verdict = Verdict::combine(f.checks.iter().map(|c| c.verdict));
+/// Combine the checks, write `summary.json` and the README into
+/// [`SweepConfig::report_dir`] (through [`ClaimReport::write`]), print the verdict table;
+/// returns the verdict.
+pub fn finish(cfg: &SweepConfig, f: Finish) -> Result<Verdict, StudyError> {
     let run_seconds: f64 = f.results.iter().map(|r| r.wall_seconds).sum();
     let mut metrics = json!({
-        "checks": f.checks,
         "assumptions": f.assumptions,
         "gammas": f.plan.gammas,
         "timing": f.plan.timing,
@@ -540,19 +584,27 @@ pub fn finish(args: &SweepArgs, f: Finish) -> Result<Verdict, String> {
         "blocking_ratio_note": "per Gamma, median over runs of se(blocks 4x longer) / se(blocks as run): \
             about 1 when the blocks outlast the correlation time of Vx_cm, above 1 when the block \
             errors understate the uncertainty",
-        "full": args.full,
+        "full": cfg.full,
     });
     if let (Some(m), serde_json::Value::Object(extra)) =
         (metrics.as_object_mut(), f.metrics.clone())
     {
         m.extend(extra);
     }
-    metrics["sweep_timing"] = sweep_timing(args, &f);
-    let summary = Summary {
+    metrics["sweep_timing"] = sweep_timing(cfg, &f);
+    let dir = cfg.report_dir(f.claim);
+    let wall_seconds = f.started.elapsed().as_secs_f64();
+    let mut report = ClaimReport {
         claim: f.claim.to_string(),
+        title: None,
+        command: format!(
+            "cargo run --release --bin {}{}",
+            f.claim,
+            if cfg.full { " -- --full" } else { "" }
+        ),
         statement: f.statement.to_string(),
         criterion: f.criterion.to_string(),
-        verdict,
+        checks: f.checks.clone(),
         metrics,
         runs: f.results.len(),
         seeds: f.plan.seeds.clone(),
@@ -561,12 +613,11 @@ pub fn finish(args: &SweepArgs, f: Finish) -> Result<Verdict, String> {
             .iter()
             .map(|(l, s)| format!("{l}:{}", s.hash()))
             .collect(),
-        version: experiment::crate_version(),
-        wall_seconds: f.started.elapsed().as_secs_f64(),
+        wall_seconds,
+        body: String::new(),
     };
-    let path = summary.write(&args.report).map_err(|e| e.to_string())?;
-    write_readme(&args.report.join(f.claim), &f, verdict, &summary)?;
-    experiment::print_verdict_table(f.claim, &f.checks, verdict);
+    report.body = readme_body(&f, report.runs, wall_seconds, &report.metrics);
+    let summary = report.write(&dir)?;
     println!(
         "{} runs ({} run now, {} reused; {:.0} s of run time), wall {:.1} s; wrote {}",
         f.results.len(),
@@ -574,9 +625,9 @@ pub fn finish(args: &SweepArgs, f: Finish) -> Result<Verdict, String> {
         f.reused,
         run_seconds,
         summary.wall_seconds,
-        path.display()
+        dir.join("summary.json").display()
     );
-    Ok(verdict)
+    Ok(summary.verdict)
 }
 
 /// Binned mean of `F^T_x` against `V_b` (paper Fig. 3f-h: "scatter plots with bins"):
@@ -620,7 +671,7 @@ pub fn plate_outputs(
     results: &[RunResult],
     dir: &Path,
     prefix: &str,
-) -> Result<(serde_json::Value, Vec<(String, String)>), String> {
+) -> Result<(serde_json::Value, Vec<(String, String)>), StudyError> {
     let with: Vec<&RunResult> = results.iter().filter(|r| r.plate.is_some()).collect();
     if with.is_empty() {
         return Ok((serde_json::Value::Null, Vec::new()));
@@ -701,8 +752,7 @@ pub fn plate_outputs(
             "contact_fraction",
         ],
         &csv,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let a = format!("{prefix}_force_velocity.png");
     let b = format!("{prefix}_bottom_profile.png");
     save(&fv, dir, &a)?;
@@ -727,4 +777,96 @@ pub fn plate_outputs(
             (b, format!("Fig. 3e after the paper: time-averaged normal force of the plate on each bottom grain against the grain's x, Gamma {gamma}")),
         ],
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quick_default_never_writes_the_committed_report() {
+        let quick = SweepConfig::default();
+        assert_eq!(
+            quick.report_dir("claim_mirror"),
+            Path::new("report/quick/claim_mirror")
+        );
+        let full = SweepConfig {
+            full: true,
+            ..SweepConfig::default()
+        };
+        assert_eq!(
+            full.report_dir("claim_mirror"),
+            Path::new("report/claim_mirror")
+        );
+        for full in [false, true] {
+            let given = SweepConfig {
+                full,
+                report: Some("elsewhere".into()),
+                ..SweepConfig::default()
+            };
+            assert_eq!(
+                given.report_dir("claim_mirror"),
+                Path::new("elsewhere/claim_mirror")
+            );
+        }
+    }
+
+    #[test]
+    fn plan_applies_overrides_and_names_bad_values() {
+        let t = Timing {
+            transient: 1.0,
+            measure: 10.0,
+            block: 1.0,
+            sample: 1e-3,
+        };
+        let sizes = Sizes {
+            gammas: vec![0.7],
+            seeds: 2,
+            timing: t,
+            full_gammas: vec![0.6, 0.7],
+            full_seeds: 5,
+            full_timing: Timing { measure: 20.0, ..t },
+        };
+        let p = SweepConfig {
+            full: true,
+            first_seed: 3,
+            ..SweepConfig::default()
+        }
+        .plan(&sizes)
+        .expect("plan");
+        assert_eq!(p.gammas, vec![0.6, 0.7]);
+        assert_eq!(p.seeds, vec![3, 4, 5, 6, 7]);
+        assert_eq!(p.timing.measure, 20.0);
+        let err = |c: SweepConfig| c.plan(&sizes).expect_err("bad").to_string();
+        assert_eq!(
+            err(SweepConfig {
+                seeds: Some(0),
+                ..SweepConfig::default()
+            }),
+            "--seeds 0: need at least one realization"
+        );
+        assert_eq!(
+            err(SweepConfig {
+                gammas: Some(vec![0.7, 200.0]),
+                ..SweepConfig::default()
+            }),
+            "--gammas: 200 is outside [0, 100]"
+        );
+        assert!(err(SweepConfig {
+            time: Some(1.5),
+            ..SweepConfig::default()
+        })
+        .starts_with("--time 1.5 / --block 1 / --transient 1: need block > 0"));
+        let missing = SweepConfig {
+            scenes: "no/such/dir".into(),
+            ..SweepConfig::default()
+        }
+        .scene("x")
+        .expect_err("missing scene")
+        .to_string();
+        assert!(
+            missing.contains("no/such/dir/x.toml: scene file not found"),
+            "{missing}"
+        );
+    }
 }

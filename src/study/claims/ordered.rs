@@ -1,10 +1,13 @@
 //! Decision rules of `claim_symmetry` and `claim_mirror` (paper Fig. 2c-d, section "Effect of
-//! symmetries"), as functions of the combined [`Point`]s of the ordered packings.
+//! symmetries"), as functions of the combined [`Point`]s of the ordered packings; the sweep the
+//! two claims share ([`run_sweep`]), its figures, and the claims themselves
+//! ([`claim_symmetry`], [`claim_mirror`]).
 //!
 //! Every threshold is a named constant here, fixed before any run. Layout labels are the
 //! [`crate::model::lattice::Layout`] keys: `fc`, `sd`, `bl`, `br`, `tl`, `tr`.
 
 use super::{find, Point, NULL_FAIL_K, SIGNIFICANCE_K};
+use crate::study::error::StudyError;
 use crate::study::experiment::{Check, Verdict};
 use serde_json::json;
 
@@ -325,23 +328,32 @@ pub const LAYOUTS: [&str; 6] = ["fc", "sd", "bl", "br", "tl", "tr"];
 
 /// A finished ordered-packing sweep.
 pub struct Sweep {
+    /// The plan the runs followed.
     pub plan: super::harness::Plan,
+    /// The layouts' scenes (label and scene).
     pub scenes: Vec<(String, crate::scene::Scene)>,
+    /// Every run's result, in member order.
     pub results: Vec<super::RunResult>,
+    /// The runs combined per layout and `Gamma`.
     pub points: Vec<Point>,
+    /// Runs run now.
     pub ran: usize,
+    /// Runs reused.
     pub reused: usize,
 }
 
 /// Run (or resume, or merge) the sweep of the six layouts shared by `claim_symmetry` and
 /// `claim_mirror`; `None` after a `--shard` slice. Progress and the size go to stderr.
-pub fn run_sweep(claim: &str, args: &super::harness::SweepArgs) -> Result<Option<Sweep>, String> {
+pub fn run_sweep(
+    claim: &str,
+    cfg: &super::harness::SweepConfig,
+) -> Result<Option<Sweep>, StudyError> {
     use super::harness::{self, Outcome};
-    let plan = args.plan(&sizes())?;
+    let plan = cfg.plan(&sizes())?;
     let scenes = LAYOUTS
         .iter()
-        .map(|l| Ok((l.to_string(), args.scene(&scene_name(l))?)))
-        .collect::<Result<Vec<_>, String>>()?;
+        .map(|l| Ok((l.to_string(), cfg.scene(&scene_name(l))?)))
+        .collect::<Result<Vec<_>, StudyError>>()?;
     let members = harness::members(&scenes, &plan, |g| super::Probes {
         plate: g == PLATE_GAMMA,
         ..Default::default()
@@ -355,7 +367,7 @@ pub fn run_sweep(claim: &str, args: &super::harness::SweepArgs) -> Result<Option
         plan.timing.transient,
         plan.timing.measure
     );
-    match harness::run(&members, args, "ordered")? {
+    match harness::run(&members, cfg, "ordered")? {
         Outcome::Shard {
             ran,
             reused,
@@ -388,7 +400,7 @@ pub fn run_sweep(claim: &str, args: &super::harness::SweepArgs) -> Result<Option
 pub fn write_outputs(
     dir: &std::path::Path,
     sweep: &Sweep,
-) -> Result<(serde_json::Value, Vec<(String, String)>), String> {
+) -> Result<(serde_json::Value, Vec<(String, String)>), StudyError> {
     use super::harness;
     harness::write_points_csv(&dir.join("points.csv"), &sweep.points)?;
     harness::write_runs_csv(&dir.join("runs.csv"), &sweep.results)?;
@@ -448,4 +460,105 @@ fn figures() -> Vec<(String, String)> {
             "Fig. 2d: the same, zoomed on 0.8 <= Gamma <= 1.05 where the paper sees the sign change".into(),
         ),
     ]
+}
+
+/// `claim_symmetry` (paper Fig. 2c): run the shared sweep, decide
+/// [`symmetric_no_drift`] and [`asymmetric_drift`], report the vanishing `Gamma`, write
+/// [`harness::SweepConfig::report_dir`]`("claim_symmetry")`. `None` after a shard slice.
+///
+/// [`harness::SweepConfig::report_dir`]: super::harness::SweepConfig::report_dir
+pub fn claim_symmetry(
+    cfg: &super::harness::SweepConfig,
+    started: std::time::Instant,
+) -> Result<Option<Verdict>, StudyError> {
+    use super::harness::{self, Finish};
+    const CLAIM: &str = "claim_symmetry";
+    let Some(sweep) = run_sweep(CLAIM, cfg)? else {
+        return Ok(None);
+    };
+    let pts = &sweep.points;
+    let checks = vec![symmetric_no_drift(pts), asymmetric_drift(pts)];
+    let (plate, figures) = write_outputs(&cfg.report_dir(CLAIM), &sweep)?;
+    let gmax = sweep.plan.gammas.iter().cloned().fold(f64::NAN, f64::max);
+    harness::finish(
+        cfg,
+        Finish {
+            claim: CLAIM,
+            statement: "Net drifts are never observed in the FC and SD cases, whereas for all asymmetric \
+                        configurations they are; <Vx_cm> vanishes for Gamma ~ 3",
+            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
+                        the vanishing Gamma is reported, not decided",
+            checks,
+            metrics: json!({
+                "points": pts,
+                "plate": plate,
+                "vanishing_gamma": vanishing_gamma(pts),
+                "vanishing_gamma_note": format!(
+                    "smallest grid Gamma from which on no asymmetric layout has |<Vx_cm>| > 3 se \
+                     (null if one still drifts at the largest grid Gamma, {gmax}); paper: about 3"),
+            }),
+            assumptions: assumptions(),
+            results: &sweep.results,
+            plan: &sweep.plan,
+            scenes: &sweep.scenes,
+            started,
+            ran: sweep.ran,
+            reused: sweep.reused,
+            figures,
+            tables: format!("## Points\n\n{}", harness::points_table(pts)),
+        },
+    )
+    .map(Some)
+}
+
+/// `claim_mirror` (paper Fig. 2c-d): run the shared sweep, decide [`z_mirror_reverses`],
+/// [`x_reflection`] and [`sign_inversions`], write the report of `claim_mirror`. `None` after a
+/// shard slice.
+pub fn claim_mirror(
+    cfg: &super::harness::SweepConfig,
+    started: std::time::Instant,
+) -> Result<Option<Verdict>, StudyError> {
+    use super::harness::{self, Finish};
+    const CLAIM: &str = "claim_mirror";
+    let Some(sweep) = run_sweep(CLAIM, cfg)? else {
+        return Ok(None);
+    };
+    let pts = &sweep.points;
+    let checks = vec![
+        z_mirror_reverses(pts),
+        x_reflection(pts),
+        sign_inversions(pts),
+    ];
+    let (plate, figures) = write_outputs(&cfg.report_dir(CLAIM), &sweep)?;
+    let sign_counts: Vec<_> = ASYMMETRIC
+        .iter()
+        .map(|l| (l.to_string(), sign_changes(pts, l, ZOOM)))
+        .collect();
+    harness::finish(
+        cfg,
+        Finish {
+            claim: CLAIM,
+            statement: "when the defect configuration is mirrored with respect to the z-axis, e.g. BL -> BR \
+                        or TR -> TL, at a given Gamma <Vx_cm> changes its sign remaining with comparable \
+                        magnitude; a reflection with respect to x changes the magnitude, the sign only for \
+                        a few Gamma; at fixed layout the sign changes several times in 0.8 <= Gamma <= 1.05",
+            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
+            checks,
+            metrics: json!({
+                "points": pts,
+                "plate": plate,
+                "sign_changes_in_zoom": sign_counts,
+            }),
+            assumptions: assumptions(),
+            results: &sweep.results,
+            plan: &sweep.plan,
+            scenes: &sweep.scenes,
+            started,
+            ran: sweep.ran,
+            reused: sweep.reused,
+            figures,
+            tables: format!("## Points\n\n{}", harness::points_table(pts)),
+        },
+    )
+    .map(Some)
 }

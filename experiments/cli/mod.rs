@@ -1,0 +1,103 @@
+//! Command-line options shared by the DEM claim binaries (`claim_symmetry`, `claim_mirror`,
+//! `claim_fluidization`), included by each with `#[path = "cli/mod.rs"] mod cli;`. The library
+//! sees only the plain [`SweepConfig`] these options fill.
+
+use granular_drift::study::claims::harness::{SweepConfig, RUNS_DIR, SCENES_DIR};
+use granular_drift::study::error::StudyError;
+use granular_drift::study::experiment::Verdict;
+use granular_drift::study::sweep::Shard;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Options shared by the DEM claim binaries.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// Run the paper's size instead of the quick default (see the binary's description).
+    #[arg(long)]
+    pub full: bool,
+    /// Override the Gamma grid, comma-separated (e.g. 0.7,0.9,1.0).
+    #[arg(long, value_delimiter = ',')]
+    pub gammas: Option<Vec<f64>>,
+    /// Override the number of realizations (seeds first-seed, first-seed + 1, ...).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// First seed of the realizations.
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// Override the measured time per run, simulated seconds (after the transient).
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// Override the discarded transient per run, simulated seconds.
+    #[arg(long)]
+    pub transient: Option<f64>,
+    /// Override the block length of the block averages, s.
+    #[arg(long)]
+    pub block: Option<f64>,
+    /// Runs in parallel (0: one per core). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Run only slice k of n (0-based, e.g. 3/8) and write no summary; then --merge.
+    #[arg(long, value_parser = Shard::parse)]
+    pub shard: Option<Shard>,
+    /// Collect the results of all slices (run nothing) and write the summary.
+    #[arg(long, conflicts_with = "shard")]
+    pub merge: bool,
+    /// Directory of the per-run results (resume and sharing between claims).
+    #[arg(long, default_value = RUNS_DIR)]
+    pub runs_dir: PathBuf,
+    /// Report root; the claim writes DIR/<claim>/ [default: report/quick, or report with --full].
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// Directory of the scene files.
+    #[arg(long, default_value = SCENES_DIR)]
+    pub scenes: PathBuf,
+    /// No progress display (otherwise a bar on a terminal, a line every 10 s in a log).
+    #[arg(long)]
+    pub quiet: bool,
+    /// Re-run N of the finished runs (evenly spread over the sweep) and check that they give
+    /// the stored results bit for bit (wall time aside), e.g. after an engine change; exits
+    /// with an error naming any run that differs.
+    #[arg(long, default_value_t = 0)]
+    pub verify: usize,
+}
+
+impl SweepArgs {
+    /// The library's configuration.
+    pub fn config(&self) -> SweepConfig {
+        SweepConfig {
+            full: self.full,
+            gammas: self.gammas.clone(),
+            seeds: self.seeds,
+            first_seed: self.first_seed,
+            time: self.time,
+            transient: self.transient,
+            block: self.block,
+            threads: self.threads,
+            shard: self.shard,
+            merge: self.merge,
+            runs_dir: self.runs_dir.clone(),
+            report: self.report.clone(),
+            scenes: self.scenes.clone(),
+            progress: !self.quiet,
+            verify: self.verify,
+        }
+    }
+}
+
+/// Run a DEM claim and turn its outcome into the exit code: 0 when it finished (whatever the
+/// verdict) or a shard slice is done, 2 with the error on stderr otherwise.
+pub fn run_claim(
+    claim: &str,
+    args: &SweepArgs,
+    f: fn(&SweepConfig, Instant) -> Result<Option<Verdict>, StudyError>,
+) -> ExitCode {
+    let started = Instant::now();
+    match f(&args.config(), started) {
+        Ok(_) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{claim}: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
