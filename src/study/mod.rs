@@ -3,4 +3,6 @@
 pub mod claims;
 pub mod error;
 pub mod experiment;
+pub mod packings;
+pub mod report;
 pub mod sweep;
