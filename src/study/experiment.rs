@@ -194,17 +194,18 @@ pub fn print_verdict_table(claim: &str, checks: &[Check], overall: Verdict) {
 /// The Markdown verdict table of a claim's README: one row per check with its name, verdict,
 /// value (4 decimals) and criterion (`|` escaped so that it stays one cell).
 pub fn verdict_markdown(checks: &[Check]) -> String {
-    let mut md = String::from("| check | verdict | value | criterion |\n|---|---|---|---|\n");
-    for c in checks {
-        md.push_str(&format!(
-            "| `{}` | **{}** | {:.4} | {} |\n",
-            c.name,
-            c.verdict,
-            c.value,
-            c.criterion.replace('|', "\\|")
-        ));
-    }
-    md
+    use crate::util::markdown::{escape_cell, table};
+    table(
+        &["check", "verdict", "value", "criterion"],
+        checks.iter().map(|c| {
+            vec![
+                format!("`{}`", c.name),
+                format!("**{}**", c.verdict),
+                format!("{:.4}", c.value),
+                escape_cell(&c.criterion),
+            ]
+        }),
+    )
 }
 
 /// The hand-written discussion kept beside a claim's generated README.

@@ -1,8 +1,21 @@
 //! Verdicts, sweeps and the claims: everything that turns runs into the paper's answers.
+//!
+//! - [`experiment`]: verdicts, checks, `summary.json` and the claims' shared README writer.
+//! - [`sweep`]: parallel, resumable, shardable sweeps of independent runs.
+//! - [`claims`]: the DEM claims (harness, decision rules, figures).
+//! - [`impact`]: measured binary impacts (restitution, contact time).
+//! - [`accuracy`]: `accuracy_cost`, the cost of the paper's time step and softened moduli.
+//! - [`bench`]: the engine benchmarks (`bench_engine`, `bench_vs_lammps`).
+//! - [`packings`]: drawings of the ordered packings.
+//! - [`report`]: the generated `report/README.md`.
+//! - [`error`]: the layer's error type.
 
+pub mod accuracy;
+pub mod bench;
 pub mod claims;
 pub mod error;
 pub mod experiment;
+pub mod impact;
 pub mod packings;
 pub mod report;
 pub mod sweep;

@@ -3,6 +3,7 @@
 
 pub mod error;
 pub mod fs;
+pub mod markdown;
 pub mod plot;
 pub mod progress;
 pub mod stats;

@@ -100,74 +100,23 @@ pub fn floor(c: Coeffs) -> Wall {
     }
 }
 
-/// Outcome of one binary impact, measured step by step.
-#[derive(Debug, Clone, Copy)]
-pub struct Impact {
-    /// Largest sampled overlap, m.
-    pub peak_overlap: f64,
-    /// Time between the two zero crossings of the overlap, each located by linear
-    /// interpolation between the steps that bracket it, s.
-    pub contact_time: f64,
-    /// Normal restitution: outgoing over incoming normal relative speed.
-    pub restitution: f64,
-    /// Steps spent in contact.
-    pub steps_in_contact: u64,
-    /// Kinetic + rotational energy before and after the contact, J.
-    pub energy_before: f64,
-    pub energy_after: f64,
-}
+/// Outcome of one binary impact, measured step by step (the library's measurement, which
+/// `accuracy_cost` uses too).
+pub use granular_drift::study::impact::Impact;
 
 /// Run `sim` one step at a time, with `overlap(sim)` the signed overlap of the one contact
 /// (negative while apart) and `vn(sim)` the normal relative velocity (positive = separating),
-/// until the contact has opened again. Panics if the contact never closes or never opens within
-/// `max_steps`.
+/// until the contact has opened again ([`granular_drift::study::impact::follow_impact`]).
+/// Panics if the grains do not start apart and approaching, or if the contact never closes or
+/// never opens within `max_steps`.
 pub fn follow_impact(
     sim: &mut Simulation,
     overlap: impl Fn(&Simulation) -> f64,
     vn: impl Fn(&Simulation) -> f64,
     max_steps: u64,
 ) -> Impact {
-    let energy = |s: &Simulation| {
-        granular_drift::observe::kinetic_energy(s) + granular_drift::observe::rotational_energy(s)
-    };
-    let v_in = -vn(sim);
-    assert!(v_in > 0.0, "the grains must approach at the start");
-    let energy_before = energy(sim);
-    let dt = sim.dt;
-    let mut prev = overlap(sim);
-    assert!(prev < 0.0, "the grains must start apart");
-    let mut t_in = None;
-    let mut t_out = None;
-    let mut peak = 0.0f64;
-    let mut steps_in_contact = 0;
-    for _ in 0..max_steps {
-        sim.run(1).expect("impact run");
-        let d = overlap(sim);
-        let t = sim.time();
-        if d > 0.0 {
-            steps_in_contact += 1;
-            peak = peak.max(d);
-            if t_in.is_none() {
-                // linear interpolation of the zero crossing between t - dt and t
-                t_in = Some(t - dt * d / (d - prev));
-            }
-        } else if t_in.is_some() {
-            t_out = Some(t - dt * d / (d - prev));
-            break;
-        }
-        prev = d;
-    }
-    let (Some(t_in), Some(t_out)) = (t_in, t_out) else {
-        panic!("the contact did not close and open within {max_steps} steps");
-    };
-    Impact {
-        peak_overlap: peak,
-        contact_time: t_out - t_in,
-        restitution: vn(sim) / v_in,
-        steps_in_contact,
-        energy_before,
-        energy_after: energy(sim),
-    }
+    granular_drift::study::impact::follow_impact(sim, overlap, vn, max_steps)
+        .unwrap_or_else(|e| panic!("impact: {e}"))
 }
 
 /// Head-on impact of two grains of radius `r` along x at relative speed `v` (each moves at

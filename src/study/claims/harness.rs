@@ -476,25 +476,35 @@ pub struct Finish<'a> {
 
 /// A Markdown table of points: family, `Gamma`, `<V_x^CM>` +- se (mm/s), `z`, runs.
 pub fn points_table(points: &[Point]) -> String {
-    let mut s = String::from(
-        "| family | Gamma | <Vx_cm> (mm/s) | se (mm/s) | z = abs(mean)/se | sigma^2(Vx_cm) (mm^2/s^2) | runs | runs drifting on their own (+x / -x) |\n|---|---|---|---|---|---|---|---|\n",
-    );
-    for p in points {
-        s.push_str(&format!(
-            "| {} | {} | {:.4} | {:.4} | {:.1} | {:.3} | {} | {} ({} / {}) |\n",
-            p.label.to_uppercase(),
-            p.gamma,
-            p.mean * 1e3,
-            p.se * 1e3,
-            p.z(),
-            p.var_mean * 1e6,
-            p.n,
-            p.runs_significant,
-            p.runs_significant_positive,
-            p.runs_significant - p.runs_significant_positive
-        ));
-    }
-    s
+    crate::util::markdown::table(
+        &[
+            "family",
+            "Gamma",
+            "<Vx_cm> (mm/s)",
+            "se (mm/s)",
+            "z = abs(mean)/se",
+            "sigma^2(Vx_cm) (mm^2/s^2)",
+            "runs",
+            "runs drifting on their own (+x / -x)",
+        ],
+        points.iter().map(|p| {
+            vec![
+                p.label.to_uppercase(),
+                p.gamma.to_string(),
+                format!("{:.4}", p.mean * 1e3),
+                format!("{:.4}", p.se * 1e3),
+                format!("{:.1}", p.z()),
+                format!("{:.3}", p.var_mean * 1e6),
+                p.n.to_string(),
+                format!(
+                    "{} ({} / {})",
+                    p.runs_significant,
+                    p.runs_significant_positive,
+                    p.runs_significant - p.runs_significant_positive
+                ),
+            ]
+        }),
+    )
 }
 
 /// The DEM part of a claim's README, after the verdict table: the runs, the figures, the
