@@ -10,6 +10,8 @@
 //! - [`claims`]: the verdict logic of `claim_ratchet`.
 //! - [`report`]: `claim_ratchet` end to end: parameters, sweep, outputs, summary and README.
 
+pub mod accuracy;
+pub mod bench;
 pub mod claims;
 pub mod integrate;
 pub mod model;
