@@ -2,5 +2,6 @@
 //! LAMMPS from the same state as our engine.
 
 pub mod crosscheck;
+pub mod crosscheck_report;
 pub mod lammps;
 pub mod liggghts;

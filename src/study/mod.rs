@@ -8,6 +8,7 @@
 //! - [`bench`]: the engine benchmarks (`bench_engine`, `bench_vs_lammps`).
 //! - [`packings`]: drawings of the ordered packings.
 //! - [`report`]: the generated `report/README.md`.
+//! - [`tool`]: the commands of the general `drift` tool (check, run, resume, decks).
 //! - [`error`]: the layer's error type.
 
 pub mod accuracy;
@@ -19,3 +20,4 @@ pub mod impact;
 pub mod packings;
 pub mod report;
 pub mod sweep;
+pub mod tool;

@@ -1,0 +1,213 @@
+//! The commands of the general `drift` tool, as library calls: the scene check's report, a run
+//! with the command line's overrides, resume, and the LAMMPS and LIGGGHTS decks (the
+//! cross-check is [`crate::interop::crosscheck_report`]). Each returns what the tool prints;
+//! progress goes to stderr. Installing the Ctrl-C handler ([`crate::run::install_ctrlc`]) is
+//! left to the program.
+
+use crate::build::{scene_info, BuildOptions};
+use crate::run::{RunOptions, RunSummary, Runner};
+use crate::scene::load_scene;
+use crate::util::error::{RunError, SceneError};
+use std::path::{Path, PathBuf};
+
+/// What `drift check` found.
+#[derive(Debug)]
+pub struct CheckReport {
+    /// The report, one line each: grains, steps, dt against t_ray and the stability
+    /// estimate, the active effects, the expected memory.
+    pub lines: Vec<String>,
+    /// Set when `drift run` would refuse the scene (dt above the stability estimate).
+    pub refused: Option<SceneError>,
+}
+
+/// Validate the scene file `scene` and describe what will run.
+pub fn check(scene: &Path) -> Result<CheckReport, RunError> {
+    let s = load_scene(scene)?;
+    let i = scene_info(&s);
+    let mut lines = vec![format!("scene: {}", scene.display())];
+    lines.push(match i.grains {
+        Some(n) => format!("grains: {n}"),
+        None => "grains: (read from CSV at build time)".into(),
+    });
+    lines.push(format!(
+        "steps: {} (dt = {:.4e} s, {:.4e} s simulated)",
+        i.steps,
+        i.dt,
+        i.steps as f64 * i.dt
+    ));
+    lines.push(match i.t_ray {
+        Some(t) => format!(
+            "dt / t_ray: {:.4} (t_ray = {:.4e} s for the smallest grain)",
+            i.dt / t,
+            t
+        ),
+        None => "dt / t_ray: n/a (give grains.young and grains.poisson)".into(),
+    });
+    let verdict = if i.dt <= i.dt_stability {
+        "ok"
+    } else {
+        "ABOVE: refused unless --force"
+    };
+    lines.push(format!(
+        "dt / stability estimate: {:.4} ({verdict}; estimate {:.4e} s)",
+        i.dt / i.dt_stability,
+        i.dt_stability
+    ));
+    lines.push("active effects:".into());
+    for e in &i.effects {
+        lines.push(format!("  - {e}"));
+    }
+    if let Some(b) = i.expected_bytes {
+        lines.push(format!(
+            "expected memory: {:.1} kB ({} B per grain)",
+            b as f64 / 1024.0,
+            b / i.grains.unwrap_or(1).max(1)
+        ));
+    }
+    let refused = (s.run.dt > i.dt_stability).then(|| {
+        SceneError::invalid(
+            &scene.display().to_string(),
+            "run.dt",
+            s.run.dt,
+            format!(
+                "must be <= the stability estimate {:.4e} s (pass --force to `drift run` to run anyway)",
+                i.dt_stability
+            ),
+        )
+    });
+    Ok(CheckReport { lines, refused })
+}
+
+/// `drift run`: a scene with the command line's overrides.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunCommand {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Override of `run.seed`.
+    pub seed: Option<u64>,
+    /// Override of the duration, simulated seconds.
+    pub time: Option<f64>,
+    /// Override of the duration, steps.
+    pub steps: Option<u64>,
+    /// Threads inside the simulation (results are identical for any value).
+    pub threads: usize,
+    /// Run even if dt exceeds the stability estimate.
+    pub force: bool,
+    /// Progress bar.
+    pub progress: bool,
+}
+
+/// Run `cmd.scene` with its overrides into `cmd.out`.
+pub fn run(cmd: &RunCommand) -> Result<RunSummary, RunError> {
+    let file = cmd.scene.display().to_string();
+    let mut s = load_scene(&cmd.scene)?;
+    if let Some(seed) = cmd.seed {
+        s.run.seed = seed;
+    }
+    if let Some(t) = cmd.time {
+        if !(t >= 0.0 && t.is_finite()) {
+            return Err(SceneError::invalid(&file, "--time", t, "must be >= 0 s").into());
+        }
+        s.run.duration = crate::scene::Duration {
+            steps: None,
+            seconds: Some(t),
+        };
+    }
+    if let Some(n) = cmd.steps {
+        s.run.duration = crate::scene::Duration {
+            steps: Some(n),
+            seconds: None,
+        };
+    }
+    let opts = RunOptions {
+        out_dir: cmd.out.clone(),
+        build: BuildOptions {
+            threads: cmd.threads,
+            force: cmd.force,
+            base_dir: cmd.scene.parent().map(|p| p.to_path_buf()),
+        },
+        progress: cmd.progress,
+    };
+    eprintln!("building {} ...", cmd.scene.display());
+    let mut r = Runner::new(s, &file, opts)?;
+    eprintln!(
+        "running {} grains for {} steps into {}",
+        r.sim.state.len(),
+        r.end_step,
+        cmd.out.display()
+    );
+    r.run()
+}
+
+/// `drift resume`: continue from `checkpoint`, `steps` more steps or up to the planned end.
+pub fn resume(
+    checkpoint: &Path,
+    steps: Option<u64>,
+    progress: bool,
+) -> Result<RunSummary, RunError> {
+    let mut r = Runner::resume(checkpoint, steps, progress)?;
+    eprintln!("resuming at step {} up to step {}", r.sim.step, r.end_step);
+    r.run()
+}
+
+/// The two closing lines of a run: its size and speed, then the final-state digest (last, so
+/// that scripts can read it with `tail -1`).
+pub fn summary_lines(s: &RunSummary) -> [String; 2] {
+    [
+        format!(
+            "grains: {}  steps: {}  simulated: {:.6} s  wall: {:.2} s  ({:.3e} particle-steps/s)",
+            s.grains,
+            s.steps,
+            s.simulated_seconds,
+            s.wall_seconds,
+            s.grains as f64 * s.steps as f64 / s.wall_seconds.max(1e-12)
+        ),
+        format!("final-state-digest: {}", s.final_state_digest),
+    ]
+}
+
+/// `drift lammps`: write `in.lammps` and `data.lmp` of the scene's initial state into `out`;
+/// returns the line to print.
+pub fn write_lammps_deck(
+    scene: &Path,
+    out: &Path,
+    steps: Option<u64>,
+    every: u64,
+    force: bool,
+) -> Result<String, RunError> {
+    let file = scene.display().to_string();
+    let (d, grains) = crate::interop::lammps::scene_deck(scene, &file, steps, every, force)?;
+    std::fs::create_dir_all(out).map_err(|e| RunError::io(out, e))?;
+    crate::run::write_atomic(&out.join("in.lammps"), d.input.as_bytes())?;
+    crate::run::write_atomic(&out.join("data.lmp"), d.data.as_bytes())?;
+    Ok(format!(
+        "wrote {}/in.lammps and data.lmp ({grains} grains)",
+        out.display()
+    ))
+}
+
+/// `drift liggghts`: write the LIGGGHTS deck (input, data and one STL mesh per vibrating
+/// plate) of the scene's initial state into `out`; returns the line to print.
+pub fn write_liggghts_deck(
+    scene: &Path,
+    out: &Path,
+    steps: Option<u64>,
+    every: u64,
+    force: bool,
+) -> Result<String, RunError> {
+    use crate::interop::liggghts;
+    let file = scene.display().to_string();
+    let (d, grains) = liggghts::scene_deck(scene, &file, steps, every, force)?;
+    liggghts::write_deck(&d, out)?;
+    let meshes: Vec<&str> = d.meshes.iter().map(|m| m.0.as_str()).collect();
+    Ok(format!(
+        "wrote {}/{} and {}{}{} ({grains} grains)",
+        out.display(),
+        liggghts::INPUT_FILE,
+        liggghts::DATA_FILE,
+        if meshes.is_empty() { "" } else { ", " },
+        meshes.join(", ")
+    ))
+}
