@@ -2,6 +2,9 @@
 //! rule returns each of its verdicts on synthetic inputs, a tiny real sweep of each claim is
 //! snapshotted, and the sweep's results do not depend on the thread count and resume.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::scene::{ParticlesSpec, Scene};
 use granular_drift::study::claims::{
     fluid, harness, ordered, points, DemRun, GrainStats, Point, Probes, RunResult, Timing,
@@ -303,10 +306,8 @@ fn quick_scene(name: &str, settle: f64) -> Scene {
     s
 }
 
-fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gd-claims-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn tmp(tag: &str) -> TempDir {
+    TempDir::new(&format!("claims-{tag}"))
 }
 
 const TINY: Timing = Timing {
@@ -394,8 +395,6 @@ fn tiny_ordered_sweep_snapshot_threads_and_resume() {
         ordered::sign_inversions(&pts),
     ];
     insta::assert_json_snapshot!("tiny_mirror_sweep", digest(&mirror, &pts));
-    let _ = std::fs::remove_dir_all(&d1);
-    let _ = std::fs::remove_dir_all(&d2);
 }
 
 #[test]
@@ -440,7 +439,6 @@ fn tiny_random_sweep_snapshot() {
         fluid::drift_vanishes_when_fluidized(&res),
     ];
     insta::assert_json_snapshot!("tiny_random_sweep", digest(&checks, &pts));
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
@@ -569,5 +567,4 @@ fn verify_accepts_stored_results_and_names_a_tampered_one() {
     res[2].vx_blocks[0] = f64::from_bits(res[2].vx_blocks[0].to_bits() ^ 1);
     let e = harness::verify(&members, &res, 6).unwrap_err().to_string();
     assert!(e.contains(members[2].key()) && e.contains("1 of 6"), "{e}");
-    let _ = std::fs::remove_dir_all(&d);
 }

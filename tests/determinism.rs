@@ -3,6 +3,9 @@
 //! bit-identically; a blown-up run stops with an error that names the grain, the step and the
 //! time, and keeps the last good checkpoint.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::build::BuildOptions;
 use granular_drift::run::{RunOptions, Runner};
 use granular_drift::scene::load_scene;
@@ -16,11 +19,8 @@ fn scene_path(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("granular-drift-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+fn tmp(name: &str) -> TempDir {
+    TempDir::new(&format!("test-{name}"))
 }
 
 /// quasi2d_random with a short pour, to keep the tests quick.
@@ -188,20 +188,17 @@ fn ctrl_c_writes_a_checkpoint_that_resumes_bit_identically() {
 }
 
 /// Two grains approaching head-on at 10 m/s overlap beyond 10% of a radius.
-const HEAD_ON: &str = r#"
+const HEAD_ON: &str = concat!(
+    r#"
 [run]
 dt = 1.35e-5
 duration = { steps = 400 }
 seed = 1
 [grains]
 density = 8000.0
-[contacts.grain_grain]
-kn = 153e6
-kt = 190e6
-gamma_n = 3.1e4
-gamma_t = 9.3e3
-mu = 0.5
-[domain]
+"#,
+    grain_grain_toml!(),
+    r#"[domain]
 lo = [0.0, 0.0, 0.0]
 hi = [0.05, 0.05, 0.05]
 periodic = [false, false, false]
@@ -215,7 +212,8 @@ grains = [
 observables = ["x_cm", "max_overlap"]
 sample_interval = 1.35e-4
 checkpoint_interval = 1.35e-4
-"#;
+"#,
+);
 
 #[test]
 fn blow_up_names_grain_step_time_and_keeps_checkpoint() {

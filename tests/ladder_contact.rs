@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use granular_drift::engine::Simulation;
-use granular_drift::model::contact::{hertz_contact_time, hertz_peak_overlap};
+use granular_drift::model::contact::{hertz_contact_time, hertz_peak_overlap, Coeffs};
 use granular_drift::model::state::State;
 use statrs::function::gamma::gamma;
 use std::fmt::Write as _;
@@ -275,4 +275,13 @@ fn sliding_sphere_ends_rolling_at_five_sevenths() {
     // the grain stays on the plate, at its equilibrium overlap
     let dz = sim.state.pos[0][2] - (r - d_eq);
     assert!(dz.abs() < 1e-3 * d_eq, "height drifted by {dz:.3e} m");
+}
+
+#[test]
+fn paper_law_tables_are_the_coefficients() {
+    // the scene-text fixtures of the tests state the same law as the typed constants
+    let t: std::collections::BTreeMap<String, std::collections::BTreeMap<String, Coeffs>> =
+        toml::from_str(concat!(grain_grain_toml!(), grain_plate_toml!())).expect("toml");
+    assert_eq!(t["contacts"]["grain_grain"], GRAIN_GRAIN);
+    assert_eq!(t["contacts"]["plate"], GRAIN_PLATE);
 }

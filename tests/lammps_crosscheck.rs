@@ -7,6 +7,9 @@
 //! energy must agree within 10% or within their combined statistical error.
 //! Without `lmp` the tests say so and pass, unless REQUIRE_LAMMPS=1.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::build::{build, initial_state, BuildOptions};
 use granular_drift::interop::crosscheck::{
     chaos_check, compare_stats, lammps_available, lammps_samples, our_samples, self_divergence,
@@ -14,7 +17,7 @@ use granular_drift::interop::crosscheck::{
 };
 use granular_drift::scene::load_scene;
 use granular_drift::scene::{MotionSpec, Scene};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Agreement required over the horizon, m (issue: non-chaotic cases agree within 1e-10 m).
 const POSITION_BOUND: f64 = 1e-10;
@@ -32,13 +35,12 @@ fn have_lammps() -> bool {
     false
 }
 
-fn work(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("granular-drift-xc-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn work(name: &str) -> TempDir {
+    TempDir::new(&format!("xc-{name}"))
 }
 
-const BASE: &str = r#"
+const BASE: &str = concat!(
+    r#"
 [run]
 dt = 1.35e-5
 duration = { steps = 2000 }
@@ -46,23 +48,15 @@ seed = 1
 gravity = [0.0, 0.0, -9.81]
 [grains]
 density = 8000.0
-[contacts.grain_grain]
-kn = 153e6
-kt = 190e6
-gamma_n = 3.1e4
-gamma_t = 9.3e3
-mu = 0.5
-[contacts.plate]
-kn = 61.7e6
-kt = 72.5e6
-gamma_n = 1.2e7
-gamma_t = 1.0e5
-mu = 0.5
-[domain]
+"#,
+    grain_grain_toml!(),
+    grain_plate_toml!(),
+    r#"[domain]
 lo = [0.0, 0.0, 0.0]
 hi = [0.02, 0.02, 0.02]
 periodic = [true, true, false]
-"#;
+"#,
+);
 
 fn check(scene: &Scene, steps: u64, name: &str) -> f64 {
     let st = initial_state(scene, name, &BuildOptions::default()).expect("state");

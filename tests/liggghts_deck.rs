@@ -7,6 +7,9 @@
 //!   `viblin` translation), and quasi2d_random runs 300 steps with every grain kept inside the
 //!   box. Without `liggghts` these say so and pass, unless `REQUIRE_LIGGGHTS=1`.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::build::{build, BuildOptions};
 use granular_drift::interop::lammps::read_dump;
 use granular_drift::interop::liggghts::{
@@ -39,10 +42,8 @@ fn have_liggghts(test: &str) -> bool {
     false
 }
 
-fn work_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gd_liggghts_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn work_dir(name: &str) -> TempDir {
+    TempDir::new(&format!("liggghts-{name}"))
 }
 
 /// Lines of a data file's `Atoms` and `Velocities` sections (the numbers, not the headers).
@@ -117,7 +118,8 @@ fn wall_on_periodic_axis_is_refused() {
 
 /// One R = 2 mm grain resting on the bottom plate vibrating at Gamma = 0.5, 100 Hz (it stays
 /// in contact: the plate's acceleration never exceeds g/2).
-const RESTING_GRAIN: &str = r#"
+const RESTING_GRAIN: &str = concat!(
+    r#"
 name = "resting_grain"
 description = "one grain on a plate vibrating at Gamma = 0.5"
 [run]
@@ -127,19 +129,10 @@ seed = 1
 gravity = [0.0, 0.0, -9.81]
 [grains]
 density = 8000.0
-[contacts.grain_grain]
-kn = 153e6
-kt = 190e6
-gamma_n = 3.1e4
-gamma_t = 9.3e3
-mu = 0.5
-[contacts.plate]
-kn = 61.7e6
-kt = 72.5e6
-gamma_n = 1.2e7
-gamma_t = 1.0e5
-mu = 0.5
-[domain]
+"#,
+    grain_grain_toml!(),
+    grain_plate_toml!(),
+    r#"[domain]
 lo = [0.0, 0.0, 0.0]
 hi = [0.016, 0.016, 0.02]
 periodic = [true, true, false]
@@ -152,7 +145,8 @@ motion = { kind = "vibrating", gamma = 0.5, frequency = 100.0 }
 [particles]
 builder = "list"
 grains = [{ radius = 2.0e-3, pos = [0.008, 0.008, 2.0e-3], vel = [0.0, 0.0, 0.0], omega = [0.0, 0.0, 0.0] }]
-"#;
+"#,
+);
 
 #[test]
 fn grain_on_vibrating_plate_follows_our_wall_motion() {
@@ -213,7 +207,6 @@ fn grain_on_vibrating_plate_follows_our_wall_motion() {
         worst < 0.1 * a,
         "grain departs from the plate motion by {worst:.3e} m (A = {a:.3e} m)"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -257,5 +250,4 @@ fn quasi2d_random_runs_in_liggghts() {
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .count();
     assert_eq!(rows as u64, steps / 100 + 1, "com rows: {com}");
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -2,6 +2,8 @@
 //! list for the coordination number) must not change the dynamics, and must measure what they
 //! say: on average the bottom plate carries the packing's weight.
 
+mod common;
+
 use granular_drift::run::{RunOptions, Runner};
 use granular_drift::scene::load_scene;
 use granular_drift::scene::Duration;
@@ -20,15 +22,12 @@ fn run(columns: &[&str], dir: &str) -> (String, Vec<Vec<f64>>, Vec<String>, f64)
     };
     s.output.observables = columns.iter().map(|c| c.to_string()).collect();
     s.output.checkpoint_interval = None;
-    let out = std::env::temp_dir().join(format!(
-        "granular-drift-probes-{}-{dir}",
-        std::process::id()
-    ));
+    let out = common::TempDir::new(&format!("probes-{dir}"));
     let mut r = Runner::new(
         s,
         "quasi2d_random",
         RunOptions {
-            out_dir: out.clone(),
+            out_dir: out.to_path_buf(),
             build: Default::default(),
             progress: false,
         },

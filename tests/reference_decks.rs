@@ -6,6 +6,8 @@
 //! To refresh after a scene or the deck writer changed, from the repository root:
 //! `cargo run --release --bin drift -- lammps experiments/scenes/<scene>.toml --out reference/<scene>`.
 
+mod common;
+
 use granular_drift::interop::lammps::scene_deck;
 use std::path::{Path, PathBuf};
 
@@ -77,8 +79,7 @@ fn every_dem_scene_has_a_committed_deck_and_nothing_else_does() {
 
 #[test]
 fn committed_decks_match_the_regenerated_ones_byte_for_byte() {
-    let tmp = std::env::temp_dir().join(format!("granular-drift-ref-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = common::TempDir::new("ref");
     let mut failures = Vec::new();
     for name in dem_scenes() {
         // the name `drift lammps` records when run from the repository root
@@ -109,6 +110,5 @@ fn committed_decks_match_the_regenerated_ones_byte_for_byte() {
             }
         }
     }
-    let _ = std::fs::remove_dir_all(&tmp);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

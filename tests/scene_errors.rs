@@ -2,6 +2,8 @@
 //! an `.expected` file with a substring its message must contain (the field path and the value).
 //! All messages are snapshotted together in `tests/snapshots/scene_errors__bad_fixture_messages.snap`.
 
+mod common;
+
 use granular_drift::build::{build, scene_info, BuildOptions};
 use granular_drift::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -201,8 +203,8 @@ fn drift_check_reports_bad_scenes_on_stderr() {
 
 #[test]
 fn drift_run_refuses_a_bad_scene_and_writes_nothing() {
-    let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scene_errors_run_refused");
-    let _ = std::fs::remove_dir_all(&out_dir);
+    let tmp = common::TempDir::new("scene-errors-run-refused");
+    let out_dir = tmp.join("out");
     let out = drift(&[
         "run",
         &fixture_rel("grain_behind_wall"),

@@ -2,6 +2,9 @@
 //! members, merge collects every shard in member order and names what is missing, and results
 //! do not depend on the thread count.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::study::sweep::{merge, run_members, Member, Shard, SweepOptions};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -31,13 +34,8 @@ impl Member for Sq {
     }
 }
 
-fn dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "granular-drift-sweep-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn dir(name: &str) -> TempDir {
+    TempDir::new(&format!("sweep-{name}"))
 }
 
 fn members(n: u64, fail_from: u64) -> Vec<Sq> {
@@ -71,7 +69,7 @@ fn shards_partition_resume_and_merge() {
     let mut seen = Vec::new();
     for k in 0..3 {
         let opts = SweepOptions {
-            dir: d.clone(),
+            dir: d.to_path_buf(),
             shard: Shard { index: k, count: 3 },
             threads: 2,
             progress: false,
@@ -94,7 +92,7 @@ fn shards_partition_resume_and_merge() {
         .all(|(i, o)| o.0 == i && o.2 .0 == (i * i) as u64));
     // running again reuses everything
     let opts = SweepOptions {
-        dir: d.clone(),
+        dir: d.to_path_buf(),
         shard: Shard::ALL,
         threads: 1,
         progress: false,
@@ -107,7 +105,7 @@ fn shards_partition_resume_and_merge() {
 fn interrupted_sweep_resumes_without_redoing_finished_members() {
     let d = dir("resume");
     let opts = SweepOptions {
-        dir: d.clone(),
+        dir: d.to_path_buf(),
         shard: Shard::ALL,
         threads: 1,
         progress: false,
@@ -127,10 +125,11 @@ fn interrupted_sweep_resumes_without_redoing_finished_members() {
 
 #[test]
 fn results_do_not_depend_on_threads() {
+    let (t1, t2) = (dir("t1"), dir("t2"));
     let a = run_members(
         &members(12, u64::MAX),
         &SweepOptions {
-            dir: dir("t1"),
+            dir: t1.to_path_buf(),
             shard: Shard::ALL,
             threads: 1,
             progress: false,
@@ -141,7 +140,7 @@ fn results_do_not_depend_on_threads() {
     let b = run_members(
         &members(12, u64::MAX),
         &SweepOptions {
-            dir: dir("t2"),
+            dir: t2.to_path_buf(),
             shard: Shard::ALL,
             threads: 2,
             progress: false,
@@ -169,8 +168,9 @@ fn duplicate_or_unsafe_keys_are_refused() {
             Ok(0)
         }
     }
+    let keys = dir("keys");
     let opts = SweepOptions {
-        dir: dir("keys"),
+        dir: keys.to_path_buf(),
         shard: Shard::ALL,
         threads: 1,
         progress: false,

@@ -1,4 +1,6 @@
-//! Shared construction helpers for the validation ladder (`tests/ladder_*.rs`).
+//! Shared fixtures of the tests: the paper's contact laws (as [`Coeffs`] and as scene TOML),
+//! temporary directories ([`TempDir`]), construction helpers of the validation ladder
+//! (`tests/ladder_*.rs`), impacts and gases.
 //!
 //! Every test file includes this module with `mod common;`, so helpers a given file does not
 //! use would warn: hence the `dead_code` allowance.
@@ -13,6 +15,7 @@ use granular_drift::model::neighbor::BoxGeom;
 use granular_drift::model::state::State;
 use granular_drift::model::walls::{Motion, Wall};
 use granular_drift::scene::Scene;
+use std::path::{Path, PathBuf};
 
 /// Grain density, kg/m^3 (DESIGN.md section 8: reproduces t_ray = 6.75e-5 s for R = 2 mm).
 pub const RHO: f64 = 8000.0;
@@ -38,6 +41,76 @@ pub const GRAIN_PLATE: Coeffs = Coeffs {
     gamma_t: 1.0e5,
     mu: 0.5,
 };
+
+/// The steel-steel law of the supplement's table as a scene's `[contacts.grain_grain]` table
+/// (the values of [`GRAIN_GRAIN`]; `paper_law_tables_are_the_coefficients` checks it), for
+/// `concat!` into scene text.
+#[macro_export]
+macro_rules! grain_grain_toml {
+    () => {
+        "[contacts.grain_grain]\nkn = 153e6\nkt = 190e6\ngamma_n = 3.1e4\ngamma_t = 9.3e3\nmu = 0.5\n"
+    };
+}
+
+/// The steel-PMMA law of the supplement's table as a scene's `[contacts.plate]` table (the
+/// values of [`GRAIN_PLATE`]).
+#[macro_export]
+macro_rules! grain_plate_toml {
+    () => {
+        "[contacts.plate]\nkn = 61.7e6\nkt = 72.5e6\ngamma_n = 1.2e7\ngamma_t = 1.0e5\nmu = 0.5\n"
+    };
+}
+
+/// Counter that makes every [`TempDir`] of a process distinct.
+static TEMP_SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// A fresh, empty directory for one test, `<system temp>/granular-drift-<tag>-<pid>-<n>`:
+/// unique per process and call, created now and removed when dropped, unless the test is
+/// failing: then it is kept for inspection and its path printed.
+pub struct TempDir {
+    path: PathBuf,
+}
+
+impl TempDir {
+    /// Create the directory.
+    pub fn new(tag: &str) -> TempDir {
+        let n = TEMP_SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path =
+            std::env::temp_dir().join(format!("granular-drift-{tag}-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display()));
+        TempDir { path }
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept {} for inspection", self.path.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.path);
+        }
+    }
+}
 
 /// Only the normal elastic part of a law: no damping, no friction.
 pub fn elastic_only(c: Coeffs) -> Coeffs {
