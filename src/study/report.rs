@@ -255,3 +255,30 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
     crate::util::fs::write_atomic(&out, md.as_bytes())?;
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_report_lists_claims_and_leaves_out_the_quick_results() {
+        let dir = std::env::temp_dir().join(format!("gd-report-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let summary = serde_json::json!({"claim": "claim_x", "statement": "a | b", "verdict": "reproduced",
+            "runs": 3, "wall_seconds": 2.0,
+            "metrics": {"checks": [{"name": "c", "verdict": "reproduced", "value": 0.5, "criterion": "k"}]}});
+        for d in ["claim_x", "quick/claim_x"] {
+            crate::util::fs::write_json_atomic(&dir.join(d).join("summary.json"), &summary)
+                .expect("summary");
+        }
+        std::fs::create_dir_all(dir.join("packings")).expect("dir");
+        let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
+        assert!(md.contains(
+            "| [claim_x](claim_x/) | a / b | **reproduced** | 1/1 reproduced | 3 | 2.0 |"
+        ));
+        assert!(md.contains("- `c`: **reproduced** (value 0.5000): k"));
+        assert!(md.contains("- `packings`: [packings/](packings/)"));
+        assert!(!md.contains("quick"), "{md}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
