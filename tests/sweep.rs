@@ -2,6 +2,9 @@
 //! members, merge collects every shard in member order and names what is missing, and results
 //! do not depend on the thread count.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::study::sweep::{merge, run_members, Member, Shard, SweepOptions};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -31,13 +34,8 @@ impl Member for Sq {
     }
 }
 
-fn dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "granular-drift-sweep-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn dir(name: &str) -> TempDir {
+    TempDir::new(&format!("sweep-{name}"))
 }
 
 fn members(n: u64, fail_from: u64) -> Vec<Sq> {
@@ -51,9 +49,12 @@ fn members(n: u64, fail_from: u64) -> Vec<Sq> {
 
 #[test]
 fn shard_parsing() {
-    assert_eq!(Shard::parse("1/4"), Ok(Shard { index: 1, count: 4 }));
+    assert_eq!(
+        Shard::parse("1/4").expect("1/4"),
+        Shard { index: 1, count: 4 }
+    );
     for bad in ["4/4", "1", "a/b", "0/0", "-1/3"] {
-        let e = Shard::parse(bad).expect_err(bad);
+        let e = Shard::parse(bad).expect_err(bad).to_string();
         assert!(e.contains(bad) && e.contains("0 <= k < n"), "{e}");
     }
 }
@@ -63,12 +64,12 @@ fn shards_partition_resume_and_merge() {
     let d = dir("shards");
     let ms = members(23, u64::MAX);
     // merge before anything ran names the missing members
-    let e = merge(&ms, &d).expect_err("nothing ran yet");
+    let e = merge(&ms, &d).expect_err("nothing ran yet").to_string();
     assert!(e.contains("23 of 23") && e.contains("m000"), "{e}");
     let mut seen = Vec::new();
     for k in 0..3 {
         let opts = SweepOptions {
-            dir: d.clone(),
+            dir: d.to_path_buf(),
             shard: Shard { index: k, count: 3 },
             threads: 2,
             progress: false,
@@ -91,7 +92,7 @@ fn shards_partition_resume_and_merge() {
         .all(|(i, o)| o.0 == i && o.2 .0 == (i * i) as u64));
     // running again reuses everything
     let opts = SweepOptions {
-        dir: d.clone(),
+        dir: d.to_path_buf(),
         shard: Shard::ALL,
         threads: 1,
         progress: false,
@@ -104,13 +105,15 @@ fn shards_partition_resume_and_merge() {
 fn interrupted_sweep_resumes_without_redoing_finished_members() {
     let d = dir("resume");
     let opts = SweepOptions {
-        dir: d.clone(),
+        dir: d.to_path_buf(),
         shard: Shard::ALL,
         threads: 1,
         progress: false,
     };
     // members 10.. fail: the sweep stops with an error naming the member
-    let e = run_members(&members(16, 10), &opts).expect_err("must fail");
+    let e = run_members(&members(16, 10), &opts)
+        .expect_err("must fail")
+        .to_string();
     assert!(e.contains("m010") && e.contains("interrupted"), "{e}");
     let before = RUNS.load(Ordering::SeqCst);
     let (out, stats) = run_members(&members(16, u64::MAX), &opts).expect("resume");
@@ -122,10 +125,11 @@ fn interrupted_sweep_resumes_without_redoing_finished_members() {
 
 #[test]
 fn results_do_not_depend_on_threads() {
+    let (t1, t2) = (dir("t1"), dir("t2"));
     let a = run_members(
         &members(12, u64::MAX),
         &SweepOptions {
-            dir: dir("t1"),
+            dir: t1.to_path_buf(),
             shard: Shard::ALL,
             threads: 1,
             progress: false,
@@ -136,7 +140,7 @@ fn results_do_not_depend_on_threads() {
     let b = run_members(
         &members(12, u64::MAX),
         &SweepOptions {
-            dir: dir("t2"),
+            dir: t2.to_path_buf(),
             shard: Shard::ALL,
             threads: 2,
             progress: false,
@@ -164,14 +168,19 @@ fn duplicate_or_unsafe_keys_are_refused() {
             Ok(0)
         }
     }
+    let keys = dir("keys");
     let opts = SweepOptions {
-        dir: dir("keys"),
+        dir: keys.to_path_buf(),
         shard: Shard::ALL,
         threads: 1,
         progress: false,
     };
-    let e = run_members(&[K("a"), K("a")], &opts).expect_err("duplicate");
+    let e = run_members(&[K("a"), K("a")], &opts)
+        .expect_err("duplicate")
+        .to_string();
     assert!(e.contains("share the key `a`"), "{e}");
-    let e = run_members(&[K("../x")], &opts).expect_err("unsafe");
+    let e = run_members(&[K("../x")], &opts)
+        .expect_err("unsafe")
+        .to_string();
     assert!(e.contains("`../x`"), "{e}");
 }

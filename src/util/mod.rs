@@ -3,6 +3,8 @@
 
 pub mod error;
 pub mod fs;
+pub mod markdown;
 pub mod plot;
+pub mod progress;
 pub mod spectra;
 pub mod stats;

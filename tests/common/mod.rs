@@ -1,4 +1,6 @@
-//! Shared construction helpers for the validation ladder (`tests/ladder_*.rs`).
+//! Shared fixtures of the tests: the paper's contact laws (as [`Coeffs`] and as scene TOML),
+//! temporary directories ([`TempDir`]), construction helpers of the validation ladder
+//! (`tests/ladder_*.rs`), impacts and gases.
 //!
 //! Every test file includes this module with `mod common;`, so helpers a given file does not
 //! use would warn: hence the `dead_code` allowance.
@@ -13,6 +15,7 @@ use granular_drift::model::neighbor::BoxGeom;
 use granular_drift::model::state::State;
 use granular_drift::model::walls::{Motion, Wall};
 use granular_drift::scene::Scene;
+use std::path::{Path, PathBuf};
 
 /// Grain density, kg/m^3 (DESIGN.md section 8: reproduces t_ray = 6.75e-5 s for R = 2 mm).
 pub const RHO: f64 = 8000.0;
@@ -38,6 +41,76 @@ pub const GRAIN_PLATE: Coeffs = Coeffs {
     gamma_t: 1.0e5,
     mu: 0.5,
 };
+
+/// The steel-steel law of the supplement's table as a scene's `[contacts.grain_grain]` table
+/// (the values of [`GRAIN_GRAIN`]; `paper_law_tables_are_the_coefficients` checks it), for
+/// `concat!` into scene text.
+#[macro_export]
+macro_rules! grain_grain_toml {
+    () => {
+        "[contacts.grain_grain]\nkn = 153e6\nkt = 190e6\ngamma_n = 3.1e4\ngamma_t = 9.3e3\nmu = 0.5\n"
+    };
+}
+
+/// The steel-PMMA law of the supplement's table as a scene's `[contacts.plate]` table (the
+/// values of [`GRAIN_PLATE`]).
+#[macro_export]
+macro_rules! grain_plate_toml {
+    () => {
+        "[contacts.plate]\nkn = 61.7e6\nkt = 72.5e6\ngamma_n = 1.2e7\ngamma_t = 1.0e5\nmu = 0.5\n"
+    };
+}
+
+/// Counter that makes every [`TempDir`] of a process distinct.
+static TEMP_SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// A fresh, empty directory for one test, `<system temp>/granular-drift-<tag>-<pid>-<n>`:
+/// unique per process and call, created now and removed when dropped, unless the test is
+/// failing: then it is kept for inspection and its path printed.
+pub struct TempDir {
+    path: PathBuf,
+}
+
+impl TempDir {
+    /// Create the directory.
+    pub fn new(tag: &str) -> TempDir {
+        let n = TEMP_SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path =
+            std::env::temp_dir().join(format!("granular-drift-{tag}-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display()));
+        TempDir { path }
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept {} for inspection", self.path.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.path);
+        }
+    }
+}
 
 /// Only the normal elastic part of a law: no damping, no friction.
 pub fn elastic_only(c: Coeffs) -> Coeffs {
@@ -100,74 +173,23 @@ pub fn floor(c: Coeffs) -> Wall {
     }
 }
 
-/// Outcome of one binary impact, measured step by step.
-#[derive(Debug, Clone, Copy)]
-pub struct Impact {
-    /// Largest sampled overlap, m.
-    pub peak_overlap: f64,
-    /// Time between the two zero crossings of the overlap, each located by linear
-    /// interpolation between the steps that bracket it, s.
-    pub contact_time: f64,
-    /// Normal restitution: outgoing over incoming normal relative speed.
-    pub restitution: f64,
-    /// Steps spent in contact.
-    pub steps_in_contact: u64,
-    /// Kinetic + rotational energy before and after the contact, J.
-    pub energy_before: f64,
-    pub energy_after: f64,
-}
+/// Outcome of one binary impact, measured step by step (the library's measurement, which
+/// `accuracy_cost` uses too).
+pub use granular_drift::study::impact::Impact;
 
 /// Run `sim` one step at a time, with `overlap(sim)` the signed overlap of the one contact
 /// (negative while apart) and `vn(sim)` the normal relative velocity (positive = separating),
-/// until the contact has opened again. Panics if the contact never closes or never opens within
-/// `max_steps`.
+/// until the contact has opened again ([`granular_drift::study::impact::follow_impact`]).
+/// Panics if the grains do not start apart and approaching, or if the contact never closes or
+/// never opens within `max_steps`.
 pub fn follow_impact(
     sim: &mut Simulation,
     overlap: impl Fn(&Simulation) -> f64,
     vn: impl Fn(&Simulation) -> f64,
     max_steps: u64,
 ) -> Impact {
-    let energy = |s: &Simulation| {
-        granular_drift::observe::kinetic_energy(s) + granular_drift::observe::rotational_energy(s)
-    };
-    let v_in = -vn(sim);
-    assert!(v_in > 0.0, "the grains must approach at the start");
-    let energy_before = energy(sim);
-    let dt = sim.dt;
-    let mut prev = overlap(sim);
-    assert!(prev < 0.0, "the grains must start apart");
-    let mut t_in = None;
-    let mut t_out = None;
-    let mut peak = 0.0f64;
-    let mut steps_in_contact = 0;
-    for _ in 0..max_steps {
-        sim.run(1).expect("impact run");
-        let d = overlap(sim);
-        let t = sim.time();
-        if d > 0.0 {
-            steps_in_contact += 1;
-            peak = peak.max(d);
-            if t_in.is_none() {
-                // linear interpolation of the zero crossing between t - dt and t
-                t_in = Some(t - dt * d / (d - prev));
-            }
-        } else if t_in.is_some() {
-            t_out = Some(t - dt * d / (d - prev));
-            break;
-        }
-        prev = d;
-    }
-    let (Some(t_in), Some(t_out)) = (t_in, t_out) else {
-        panic!("the contact did not close and open within {max_steps} steps");
-    };
-    Impact {
-        peak_overlap: peak,
-        contact_time: t_out - t_in,
-        restitution: vn(sim) / v_in,
-        steps_in_contact,
-        energy_before,
-        energy_after: energy(sim),
-    }
+    granular_drift::study::impact::follow_impact(sim, overlap, vn, max_steps)
+        .unwrap_or_else(|e| panic!("impact: {e}"))
 }
 
 /// Head-on impact of two grains of radius `r` along x at relative speed `v` (each moves at

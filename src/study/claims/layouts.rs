@@ -23,6 +23,7 @@
 use super::{Point, RunResult};
 use crate::model::lattice::{Layout, Reading};
 use crate::scene::{ParticlesSpec, Scene};
+use crate::study::error::StudyError;
 use crate::util::stats;
 use serde::{Deserialize, Serialize};
 
@@ -449,14 +450,14 @@ pub struct Exploration {
 }
 
 /// Run (or resume, or merge) the exploration; `None` after a `--shard` slice.
-pub fn run(args: &super::harness::SweepArgs) -> Result<Option<Exploration>, String> {
+pub fn run(cfg: &super::harness::SweepConfig) -> Result<Option<Exploration>, StudyError> {
     use super::harness::{self, Outcome};
-    let plan = args.plan(&sizes())?;
-    let base = args.scene(BASE_SCENE)?;
+    let plan = cfg.plan(&sizes())?;
+    let base = cfg.scene(BASE_SCENE)?;
     let candidates = Candidate::all();
-    let fams = families(&base, &candidates)?;
+    let fams = families(&base, &candidates).map_err(StudyError::Claim)?;
     for (f, s) in &fams {
-        s.validate(f).map_err(|e| e.to_string())?;
+        s.validate(f)?;
     }
     let members = harness::members(&fams, &plan, |_| super::Probes {
         structure: true,
@@ -472,7 +473,7 @@ pub fn run(args: &super::harness::SweepArgs) -> Result<Option<Exploration>, Stri
         plan.timing.transient,
         plan.timing.measure
     );
-    match harness::run(&members, args, "layouts")? {
+    match harness::run(&members, cfg, "layouts")? {
         Outcome::Shard {
             ran,
             reused,
@@ -512,7 +513,7 @@ pub fn write_outputs(
     e: &Exploration,
     full: bool,
     wall_seconds: f64,
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     use crate::util::fs::{write_atomic, write_csv_atomic, write_json_atomic};
     use crate::util::plot::{save_png, Figure, Series};
     let summary = serde_json::json!({
@@ -534,7 +535,7 @@ pub fn write_outputs(
         "version": crate::study::experiment::crate_version(),
         "scene_hashes": e.families.iter().map(|(f, s)| format!("{f}:{}", s.hash().unwrap_or_default())).collect::<Vec<_>>(),
     });
-    write_json_atomic(&dir.join("summary.json"), &summary).map_err(|e| e.to_string())?;
+    write_json_atomic(&dir.join("summary.json"), &summary)?;
     let rows: Vec<Vec<String>> = e
         .survival
         .iter()
@@ -564,8 +565,7 @@ pub fn write_outputs(
             "seeds_never_broke",
         ],
         &rows,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let rows: Vec<Vec<String>> = e
         .drifts
         .iter()
@@ -601,8 +601,7 @@ pub fn write_outputs(
             "runs_intact",
         ],
         &rows,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     // survival figure: median intact fraction of each candidate's BL and TL against Gamma
     let mut fig = Figure::new(
         "Survival of the asymmetric layouts (median over seeds of the intact fraction)",
@@ -624,12 +623,12 @@ pub fn write_outputs(
             }
         }
     }
-    save_png(&fig, &dir.join("survival.png"), 1000, 650).map_err(|e| e.to_string())?;
+    save_png(&fig, &dir.join("survival.png"), 1000, 650)?;
     write_atomic(
         &dir.join("README.md"),
         readme(e, full, wall_seconds).as_bytes(),
-    )
-    .map_err(|e| e.to_string())
+    )?;
+    Ok(())
 }
 
 /// The rule, as written in the report.

@@ -1,10 +1,13 @@
 //! Decision rules of `claim_symmetry` and `claim_mirror` (paper Fig. 2c-d, section "Effect of
-//! symmetries"), as functions of the combined [`Point`]s of the ordered packings.
+//! symmetries"), as functions of the combined [`Point`]s of the ordered packings; the sweep the
+//! two claims share ([`run_sweep`]), its figures, and the claims themselves
+//! ([`claim_symmetry`], [`claim_mirror`]).
 //!
 //! Every threshold is a named constant here, fixed before any run. Layout labels are the
 //! [`crate::model::lattice::Layout`] keys: `fc`, `sd`, `bl`, `br`, `tl`, `tr`.
 
 use super::{find, Point, NULL_FAIL_K, SIGNIFICANCE_K};
+use crate::study::error::StudyError;
 use crate::study::experiment::{Check, Verdict};
 use serde_json::json;
 
@@ -391,7 +394,7 @@ pub fn members(
     scenes: &[(String, crate::scene::Scene)],
     plan: &super::harness::Plan,
     zoom_seeds: Option<usize>,
-) -> Result<Vec<super::DemRun>, String> {
+) -> Result<Vec<super::DemRun>, StudyError> {
     let mut out = Vec::new();
     let first = plan.seeds.first().copied().unwrap_or(1);
     for (label, scene) in scenes {
@@ -408,7 +411,10 @@ pub fn members(
                 ..Default::default()
             };
             for s in seeds {
-                out.push(super::DemRun::new(label, scene, g, s, plan.timing, probes)?);
+                out.push(
+                    super::DemRun::new(label, scene, g, s, plan.timing, probes)
+                        .map_err(StudyError::Claim)?,
+                );
             }
         }
     }
@@ -420,24 +426,30 @@ pub fn members(
 /// to stderr.
 pub fn run_sweep(
     claim: &str,
-    args: &super::harness::SweepArgs,
+    cfg: &super::harness::SweepConfig,
     reading: super::layouts::Candidate,
-) -> Result<Option<Sweep>, String> {
+) -> Result<Option<Sweep>, StudyError> {
     use super::harness::{self, Outcome};
-    let plan = args.plan(&sizes())?;
-    let base = args.scene(super::layouts::BASE_SCENE)?;
+    let plan = cfg.plan(&sizes())?;
+    let base = cfg.scene(super::layouts::BASE_SCENE)?;
     let scenes = LAYOUTS
         .iter()
         .map(|l| {
-            let layout = crate::model::lattice::Layout::from_name(l)
-                .ok_or_else(|| format!("unknown layout {l}"))?;
-            Ok((
-                l.to_string(),
-                super::layouts::candidate_scene(&base, reading, layout)?,
-            ))
+            let layout =
+                crate::model::lattice::Layout::from_name(l).ok_or_else(|| StudyError::Invalid {
+                    what: format!("layout {l}"),
+                    message: "unknown layout".into(),
+                })?;
+            let scene = super::layouts::candidate_scene(&base, reading, layout).map_err(|m| {
+                StudyError::Invalid {
+                    what: format!("reading {}", reading.name()),
+                    message: m,
+                }
+            })?;
+            Ok((l.to_string(), scene))
         })
-        .collect::<Result<Vec<_>, String>>()?;
-    let zoom = (args.full && args.gammas.is_none()).then_some(FULL_ZOOM_SEEDS);
+        .collect::<Result<Vec<_>, StudyError>>()?;
+    let zoom = (cfg.full && cfg.gammas.is_none()).then_some(FULL_ZOOM_SEEDS);
     let members = members(&scenes, &plan, zoom)?;
     eprintln!(
         "{claim}: {} runs (reading {}: {} layouts x {} Gamma x {} seeds{}, {} s transient + {} s measured each)",
@@ -454,7 +466,7 @@ pub fn run_sweep(
         plan.timing.transient,
         plan.timing.measure
     );
-    match harness::run(&members, args, "ordered")? {
+    match harness::run(&members, cfg, "ordered")? {
         Outcome::Shard {
             ran,
             reused,
@@ -489,7 +501,7 @@ pub fn run_sweep(
 pub fn write_outputs(
     dir: &std::path::Path,
     sweep: &Sweep,
-) -> Result<(serde_json::Value, Vec<(String, String)>), String> {
+) -> Result<(serde_json::Value, Vec<(String, String)>), StudyError> {
     use super::harness;
     harness::write_points_csv(&dir.join("points.csv"), &sweep.points)?;
     harness::write_runs_csv(&dir.join("runs.csv"), &sweep.results)?;
@@ -788,4 +800,131 @@ pub fn tables(sw: &Sweep, claim: &str) -> String {
         md.push_str(&format!("| `{n}` | {v} | {x:.4} |\n"));
     }
     md
+}
+
+/// The reading named in the configuration (`cfg.reading`, default [`DEFAULT_READING`]), and
+/// the configuration with the report directory of that reading: another reading than the
+/// default writes under `<report root>/readings/<reading>/`.
+fn reading_config(
+    cfg: &super::harness::SweepConfig,
+) -> Result<(super::layouts::Candidate, super::harness::SweepConfig), StudyError> {
+    let reading = reading(cfg.reading.as_deref()).map_err(|m| StudyError::Invalid {
+        what: "--reading".into(),
+        message: m,
+    })?;
+    let mut c = cfg.clone();
+    if reading.name() != DEFAULT_READING {
+        c.report = Some(cfg.report_root().join("readings").join(reading.name()));
+    }
+    Ok((reading, c))
+}
+
+/// `claim_symmetry` (paper Fig. 2c): run the shared sweep of the configured reading, decide
+/// [`symmetry_checks`] on the intact parts of the windows (the whole-window checks are shown
+/// beside), report the vanishing `Gamma`, write
+/// [`harness::SweepConfig::report_dir`]`("claim_symmetry")`. `None` after a shard slice.
+///
+/// [`harness::SweepConfig::report_dir`]: super::harness::SweepConfig::report_dir
+pub fn claim_symmetry(
+    cfg: &super::harness::SweepConfig,
+    started: std::time::Instant,
+) -> Result<Option<Verdict>, StudyError> {
+    use super::harness::{self, Finish};
+    const CLAIM: &str = "claim_symmetry";
+    let (reading, cfg) = reading_config(cfg)?;
+    let cfg = &cfg;
+    let Some(sweep) = run_sweep(CLAIM, cfg, reading)? else {
+        return Ok(None);
+    };
+    let pts = &sweep.points;
+    let checks = symmetry_checks(&sweep);
+    let (plate, figures) = write_outputs(&cfg.report_dir(CLAIM), &sweep)?;
+    let gmax = sweep.plan.gammas.iter().cloned().fold(f64::NAN, f64::max);
+    harness::finish(
+        cfg,
+        Finish {
+            claim: CLAIM,
+            statement: "Net drifts are never observed in the FC and SD cases, whereas for all asymmetric \
+                        configurations they are; <Vx_cm> vanishes for Gamma ~ 3",
+            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
+                        decided on the intact parts of the windows; the vanishing Gamma is reported, not decided",
+            checks,
+            metrics: json!({
+                "reading": reading.name(),
+                "points": pts,
+                "intact_points": sweep.intact,
+                "whole_window_checks": whole_window_checks(pts, CLAIM),
+                "plate": plate,
+                "vanishing_gamma": vanishing_gamma(&sweep.intact),
+                "vanishing_gamma_whole_window": vanishing_gamma(pts),
+                "vanishing_gamma_note": format!(
+                    "smallest grid Gamma from which on no asymmetric layout has |<Vx_cm>| > 3 se \
+                     (null if one still drifts at the largest grid Gamma, {gmax}); paper: about 3"),
+            }),
+            assumptions: assumptions(reading),
+            results: &sweep.results,
+            plan: &sweep.plan,
+            scenes: &sweep.scenes,
+            started,
+            ran: sweep.ran,
+            reused: sweep.reused,
+            figures,
+            tables: tables(&sweep, CLAIM),
+        },
+    )
+    .map(Some)
+}
+
+/// `claim_mirror` (paper Fig. 2c-d): run the shared sweep of the configured reading, decide
+/// [`mirror_checks`] on the intact parts of the windows (whole-window checks beside), write the
+/// report of `claim_mirror`. `None` after a shard slice.
+pub fn claim_mirror(
+    cfg: &super::harness::SweepConfig,
+    started: std::time::Instant,
+) -> Result<Option<Verdict>, StudyError> {
+    use super::harness::{self, Finish};
+    const CLAIM: &str = "claim_mirror";
+    let (reading, cfg) = reading_config(cfg)?;
+    let cfg = &cfg;
+    let Some(sweep) = run_sweep(CLAIM, cfg, reading)? else {
+        return Ok(None);
+    };
+    let pts = &sweep.points;
+    let checks = mirror_checks(&sweep);
+    let (plate, figures) = write_outputs(&cfg.report_dir(CLAIM), &sweep)?;
+    let sign_counts: Vec<_> = ASYMMETRIC
+        .iter()
+        .map(|l| (l.to_string(), sign_changes(&sweep.intact, l, ZOOM)))
+        .collect();
+    harness::finish(
+        cfg,
+        Finish {
+            claim: CLAIM,
+            statement: "when the defect configuration is mirrored with respect to the z-axis, e.g. BL -> BR \
+                        or TR -> TL, at a given Gamma <Vx_cm> changes its sign remaining with comparable \
+                        magnitude; a reflection with respect to x changes the magnitude, the sign only for \
+                        a few Gamma; at fixed layout the sign changes several times in 0.8 <= Gamma <= 1.05",
+            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
+                        decided on the intact parts of the windows",
+            checks,
+            metrics: json!({
+                "reading": reading.name(),
+                "points": pts,
+                "intact_points": sweep.intact,
+                "whole_window_checks": whole_window_checks(pts, CLAIM),
+                "plate": plate,
+                "sign_changes_in_zoom": sign_counts,
+            }),
+            assumptions: assumptions(reading),
+            results: &sweep.results,
+            plan: &sweep.plan,
+            scenes: &sweep.scenes,
+            started,
+            ran: sweep.ran,
+            reused: sweep.reused,
+            figures,
+            tables: tables(&sweep, CLAIM),
+        },
+    )
+    .map(Some)
 }
