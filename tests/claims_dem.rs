@@ -571,3 +571,55 @@ fn verify_accepts_stored_results_and_names_a_tampered_one() {
     let e = harness::verify(&members, &res, 6).unwrap_err().to_string();
     assert!(e.contains(members[2].key()) && e.contains("1 of 6"), "{e}");
 }
+
+// ---- structure probe in the runs ----
+
+#[test]
+fn a_broken_layout_run_stores_and_reloads_with_its_nan_intact_drift() {
+    // TL at Gamma 1.25 breaks within ~0.1 s: the intact part of a window after a 0.5 s
+    // transient is empty, its drift NaN. The sweep must read the stored result back (NaN is
+    // written as null) instead of taking it for a missing one and running it again.
+    let scene = quick_scene("quasi2d_ordered_tl", 0.05);
+    let timing = Timing {
+        transient: 0.5,
+        measure: 0.3,
+        block: 0.1,
+        sample: ordered::SAMPLE_SECONDS,
+    };
+    let probes = Probes {
+        structure: true,
+        ..Default::default()
+    };
+    let m = DemRun::new("tl", &scene, 1.25, 1, timing, probes).expect("member");
+    let d = tmp("structure-nan");
+    let opts = SweepOptions {
+        dir: d.path().to_path_buf(),
+        shard: Shard::ALL,
+        threads: 1,
+        progress: false,
+    };
+    let (first, s1) = run_members(std::slice::from_ref(&m), &opts).expect("sweep");
+    assert_eq!(s1.ran, 1);
+    let r = &first[0].2;
+    let st = r.structure.as_ref().expect("structure record");
+    assert!(!st.record.track.never_broke, "TL broke at Gamma 1.25");
+    assert!(st.intact.vx_mean.is_nan() && st.intact.intact_time == 0.0);
+    assert!(granular_drift::study::claims::intact_estimate(r).is_none());
+    let (again, s2) = run_members(std::slice::from_ref(&m), &opts).expect("sweep");
+    assert_eq!(
+        (s2.ran, s2.reused),
+        (0, 1),
+        "the stored result is read back"
+    );
+    assert_eq!(
+        serde_json::to_string(&again[0].2).unwrap(),
+        serde_json::to_string(r).unwrap()
+    );
+    // and BL at Gamma 0.7 keeps its layout: the intact drift is the window's
+    let scene = quick_scene("quasi2d_ordered_bl", 0.05);
+    let m = DemRun::new("bl", &scene, 0.7, 1, timing, probes).expect("member");
+    let r = m.execute().expect("run");
+    let st = r.structure.as_ref().expect("structure");
+    assert!(st.record.track.never_broke);
+    assert!(st.intact.intact_fraction > 0.8, "{:?}", st.intact);
+}

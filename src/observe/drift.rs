@@ -338,9 +338,12 @@ pub struct PlateStats {
     /// Per sample `[F^T_x, V_b, F^N]`: total x tangential force of the plate on the grains
     /// (N), total `v_x` of the grains touching it (m/s), total normal force (N, along +z).
     pub samples: Vec<[f32; 3]>,
-    /// `gamma+ = |<F^T_x | V_b > 0>| / <V_b | V_b > 0>`, N s/m (paper Fig. 3 caption).
+    /// `gamma+ = |<F^T_x | V_b > 0>| / <V_b | V_b > 0>`, N s/m (paper Fig. 3 caption; NaN
+    /// without a sample of that sign).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub gamma_plus: f64,
     /// `gamma- = |<F^T_x | V_b < 0>| / |<V_b | V_b < 0>|`, N s/m.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub gamma_minus: f64,
     /// Per grain that touched the plate: `[id, x at t0 (wrapped, m), time-averaged |F^N| (N),
     /// time-averaged F^T_x (N), time-averaged overlap (m), fraction of samples in contact]`;

@@ -848,11 +848,14 @@ pub struct IntactDrift {
     /// Time covered by intact segments inside the window, s.
     pub intact_time: f64,
     /// `intact_time` over the window's length.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub intact_fraction: f64,
     /// `<V_x^CM>` over the intact segments: their summed displacement over their summed
     /// duration, m/s (`NaN` without intact time).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx_mean: f64,
     /// Standard error from the block velocities (`NaN` with fewer than two blocks), m/s.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx_se: f64,
     /// Block velocities: each intact segment cut into whole blocks, m/s.
     pub blocks: Vec<f64>,

@@ -6,5 +6,6 @@ pub mod fs;
 pub mod markdown;
 pub mod plot;
 pub mod progress;
+pub mod serde_nan;
 pub mod spectra;
 pub mod stats;

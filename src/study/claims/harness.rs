@@ -261,10 +261,12 @@ pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usi
             .map(|&i| {
                 let again = members[i].execute().map_err(StudyError::Claim)?;
                 let stored = &results[i];
-                Ok(RunResult {
+                let again = RunResult {
                     wall_seconds: stored.wall_seconds,
                     ..again
-                } == *stored)
+                };
+                // compared as the JSON they are stored as, so that NaN (null) equals NaN
+                Ok(serde_json::to_string(&again).ok() == serde_json::to_string(stored).ok())
             })
             .collect()
     };
