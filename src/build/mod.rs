@@ -329,6 +329,21 @@ fn check_settled(
 /// Build the initial state of a valid scene: the listed grains, the CSV file's (checked here),
 /// the pour or the lattice, settled (and checked) when the scene asks for it.
 pub fn initial_state(scene: &ValidScene, opts: &BuildOptions) -> Result<State, RunError> {
+    let st = built_state(scene, opts)?;
+    if scene.mirror_x() {
+        // the exact mirror image of the built state about the periodic x cell
+        let g = scene.geom();
+        return Ok(crate::model::lattice::mirrored_x(
+            &st,
+            g.lo[0],
+            g.hi[0] - g.lo[0],
+        ));
+    }
+    Ok(st)
+}
+
+/// The initial state as the particle builder makes it (before `run.mirror_x`).
+fn built_state(scene: &ValidScene, opts: &BuildOptions) -> Result<State, RunError> {
     Ok(match scene.particles() {
         // checked by validation
         Particles::List(st) => st.clone(),

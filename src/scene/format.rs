@@ -49,6 +49,17 @@ pub struct RunSpec {
     /// A run stops with an error when an overlap exceeds this fraction of the smaller radius.
     #[serde(default = "default_overlap_fraction")]
     pub max_overlap_fraction: f64,
+    /// Start from the exact mirror image of the built (and settled) initial state under
+    /// `x -> lo + hi - x` along the periodic x axis: `x` mirrored (image counts kept so that the
+    /// unwrapped position is mirrored too), `v_x`, `w_y`, `w_z` negated
+    /// ([`crate::model::lattice::mirrored_x`]). Any builder; x must be periodic. Absent from the
+    /// TOML when false, so scenes without it keep their text and hash.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub mirror_x: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// The `[grains]` table: the grain material.

@@ -28,6 +28,7 @@ pub struct ValidScene {
     pub(super) gravity: [f64; 3],
     pub(super) skin: Option<f64>,
     pub(super) max_overlap_fraction: f64,
+    pub(super) mirror_x: bool,
     pub(super) density: f64,
     pub(super) geom: BoxGeom,
     pub(super) grain_grain: Coeffs,
@@ -203,6 +204,11 @@ impl ValidScene {
     /// The skin given in the scene, m (None: the default of the build layer).
     pub fn skin(&self) -> Option<f64> {
         self.skin
+    }
+
+    /// Whether the run starts from the mirror image of the built state (`run.mirror_x`).
+    pub fn mirror_x(&self) -> bool {
+        self.mirror_x
     }
 
     /// Overlap (fraction of the smaller radius) at which a run stops.

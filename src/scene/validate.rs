@@ -833,6 +833,15 @@ impl Scene {
         let geom = check.domain()?;
         let walls = check.walls(&geom, dt)?;
         let particles = check.particles(&geom, &walls, density, dt)?;
+        if self.run.mirror_x && !geom.periodic[0] {
+            return Err(SceneError::invalid(
+                file,
+                "run.mirror_x",
+                "true",
+                "needs a periodic x axis (domain.periodic[0] = true): the mirror image is taken \
+                 about the periodic cell",
+            ));
+        }
         if let Some(rmax) = self.max_radius() {
             super::start::grain_size(file, &geom, &walls, rmax)?;
         }
@@ -861,6 +870,7 @@ impl Scene {
             gravity: self.run.gravity,
             skin: self.run.skin,
             max_overlap_fraction: self.run.max_overlap_fraction,
+            mirror_x: self.run.mirror_x,
             density,
             geom,
             grain_grain,

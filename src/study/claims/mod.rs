@@ -19,6 +19,7 @@
 pub mod fluid;
 pub mod harness;
 pub mod layouts;
+pub mod mirror_pairs;
 pub mod ordered;
 
 use crate::build::{build_valid, BuildOptions};

@@ -890,8 +890,20 @@ pub fn claim_mirror(
         return Ok(None);
     };
     let pts = &sweep.points;
-    let checks = mirror_checks(&sweep);
-    let (plate, figures) = write_outputs(&cfg.report_dir(CLAIM), &sweep)?;
+    let mut checks = mirror_checks(&sweep);
+    let pairs = mirror_pair_sweep(cfg, &sweep)?;
+    if let Some(p) = &pairs {
+        checks.push(super::mirror_pairs::pairs_reverse(
+            &p.originals,
+            &p.mirrored,
+            &p.divergence,
+            sweep.plan.timing.transient,
+        ));
+    }
+    let (plate, mut figures) = write_outputs(&cfg.report_dir(CLAIM), &sweep)?;
+    if let Some(p) = &pairs {
+        figures.push(mirror_figure(&cfg.report_dir(CLAIM), p)?);
+    }
     let sign_counts: Vec<_> = ASYMMETRIC
         .iter()
         .map(|l| (l.to_string(), sign_changes(&sweep.intact, l, ZOOM)))
@@ -914,6 +926,7 @@ pub fn claim_mirror(
                 "whole_window_checks": whole_window_checks(pts, CLAIM),
                 "plate": plate,
                 "sign_changes_in_zoom": sign_counts,
+                "mirror_divergence": pairs.as_ref().map(|p| &p.divergence),
             }),
             assumptions: assumptions(reading),
             results: &sweep.results,
@@ -927,4 +940,119 @@ pub fn claim_mirror(
         },
     )
     .map(Some)
+}
+
+/// Realizations of the exact mirror pairs: the plan's seeds, or [`FULL_ZOOM_SEEDS`] in a full
+/// sweep.
+pub fn mirror_pair_seeds(
+    cfg: &super::harness::SweepConfig,
+    plan: &super::harness::Plan,
+) -> Vec<u64> {
+    let first = plan.seeds.first().copied().unwrap_or(1);
+    let n = if cfg.full {
+        plan.seeds.len().max(FULL_ZOOM_SEEDS)
+    } else {
+        plan.seeds.len()
+    };
+    (0..n as u64).map(|i| first + i).collect()
+}
+
+/// The layout whose exact mirror pairs are run: BL (its layout holds at [`PLATE_GAMMA`]).
+pub const MIRROR_PAIR_LAYOUT: &str = "bl";
+
+/// What the exact-mirror sweep found.
+pub struct MirrorPairs {
+    /// The runs of [`MIRROR_PAIR_LAYOUT`] at [`PLATE_GAMMA`], in seed order.
+    pub originals: Vec<super::RunResult>,
+    /// The runs of the exact mirrors of their initial states, in seed order.
+    pub mirrored: Vec<super::RunResult>,
+    /// The divergence of the first seed's pair over the transient.
+    pub divergence: super::mirror_pairs::Divergence,
+}
+
+/// The exact mirror pairs of `claim_mirror` (issue 9): [`MIRROR_PAIR_LAYOUT`] at
+/// [`PLATE_GAMMA`] with [`mirror_pair_seeds`], each run and the run of its mirrored initial
+/// state (`run.mirror_x`), with the plate and structure probes of the ordered sweep (so the
+/// originals of the plan's seeds are the sweep's own runs); and the divergence of the first
+/// pair over the transient, compared every 100 steps. `None` when the grid has no
+/// [`PLATE_GAMMA`] or after a shard slice.
+pub fn mirror_pair_sweep(
+    cfg: &super::harness::SweepConfig,
+    sweep: &Sweep,
+) -> Result<Option<MirrorPairs>, StudyError> {
+    use super::harness::{self, Outcome};
+    if !sweep.plan.gammas.contains(&PLATE_GAMMA) {
+        return Ok(None);
+    }
+    let Some((_, scene)) = sweep.scenes.iter().find(|(l, _)| l == MIRROR_PAIR_LAYOUT) else {
+        return Ok(None);
+    };
+    let mut twin = scene.clone();
+    twin.run.mirror_x = true;
+    let probes = super::Probes {
+        plate: true,
+        structure: true,
+        ..Default::default()
+    };
+    let seeds = mirror_pair_seeds(cfg, &sweep.plan);
+    let mut members = Vec::new();
+    for (label, sc) in [
+        (MIRROR_PAIR_LAYOUT.to_string(), scene),
+        (format!("{MIRROR_PAIR_LAYOUT}_mirror"), &twin),
+    ] {
+        for &s in &seeds {
+            members.push(
+                super::DemRun::new(&label, sc, PLATE_GAMMA, s, sweep.plan.timing, probes)
+                    .map_err(StudyError::Claim)?,
+            );
+        }
+    }
+    eprintln!(
+        "claim_mirror: {} exact mirror pair runs ({} seeds of {} at Gamma {PLATE_GAMMA})",
+        members.len(),
+        seeds.len(),
+        MIRROR_PAIR_LAYOUT.to_uppercase()
+    );
+    let Outcome::Complete { results, .. } = harness::run(&members, cfg, "ordered")? else {
+        return Ok(None);
+    };
+    let n = seeds.len();
+    let mut first = members[0].scene.clone();
+    first.run.duration.seconds = Some(sweep.plan.timing.transient);
+    let steps = (sweep.plan.timing.transient / first.run.dt).round() as u64;
+    let divergence = super::mirror_pairs::divergence(&first, MIRROR_PAIR_LAYOUT, steps, 100)?;
+    Ok(Some(MirrorPairs {
+        originals: results[..n].to_vec(),
+        mirrored: results[n..].to_vec(),
+        divergence,
+    }))
+}
+
+/// `mirror_divergence.png`: the mirror residual of the first pair against time.
+fn mirror_figure(dir: &std::path::Path, p: &MirrorPairs) -> Result<(String, String), StudyError> {
+    use crate::util::plot::{Figure, Series};
+    let d = &p.divergence;
+    let pts: Vec<(f64, f64)> = d
+        .steps
+        .iter()
+        .zip(&d.residual)
+        .filter(|(_, r)| **r > 0.0)
+        .map(|(s, r)| (*s as f64 * d.dt, *r))
+        .collect();
+    let mut fig = Figure::new(
+        "A run and its exact mirror image: largest mirror residual of the grains",
+        "t (s)",
+        "max |x_b - (lo + hi - x_a)|, |z_b - z_a| (m)",
+    )
+    .log_axes(false, true);
+    fig.h_lines.push(super::mirror_pairs::MIRROR_HORIZON_M);
+    fig = fig.with(Series::line("BL seed 1 against its mirror", pts));
+    super::harness::save(&fig, dir, "mirror_divergence.png")?;
+    Ok((
+        "mirror_divergence.png".into(),
+        format!(
+            "Exact mirror run: the mirror residual of BL (seed 1, Gamma {PLATE_GAMMA}) and the run of the mirror image of its initial state, every 100 steps over the transient (zero until step {:?}; above 1e-10 m from step {:?})",
+            d.first_inexact_step, d.horizon_step
+        ),
+    ))
 }
