@@ -15,11 +15,14 @@
 //! * [`drift`]: the claims' per-run measurements (centre-of-mass drift with block errors,
 //!   per-grain tracks, traces, the bottom plate's forces);
 //! * [`structure`]: the ordered packings' lattice sites, vacancies and whether the layout is
-//!   intact.
+//!   intact;
+//! * [`sliding`]: the bottom plate's Coulomb state at high rate inside chosen windows, and the
+//!   sliding analysis (Fig. 3f-h, 4a-c).
 
 pub mod drift;
 pub mod quantities;
 pub mod series;
+pub mod sliding;
 pub mod structure;
 
 pub use crate::engine::Needs;
@@ -35,7 +38,8 @@ pub trait Observer {
     fn every(&self) -> u64;
 
     /// The step the schedule counts from: the observer samples at `origin + j * every`,
-    /// `j >= 1`. Default 0.
+    /// `j >= 1`. Default 0. [`drive`] reads `every` and `origin` anew after every sample, so an
+    /// observer may move its schedule (a windowed recorder jumps to its next window).
     fn origin(&self) -> u64 {
         0
     }

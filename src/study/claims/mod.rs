@@ -19,6 +19,7 @@
 pub mod fluid;
 pub mod harness;
 pub mod ordered;
+pub mod sliding;
 
 use crate::build::{build, BuildOptions};
 pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
