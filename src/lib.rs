@@ -28,6 +28,7 @@
 //! | FC/SD never drift, asymmetric layouts do (Fig. 2c) | `claim_symmetry` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_symmetry/fig2c.png`, `fig2d.png` |
 //! | z-mirror reverses the drift; x-reflection; sign changes with Gamma (Fig. 2c-d) | `claim_mirror` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_mirror/fig2c.png`, `fig2d.png`, `fig3_*.png` |
 //! | random packings: coherent drift, variance set by the driving, no drift once fluidized (Fig. 2a-b) | `claim_fluidization` | [`study::claims::fluid`] | `tests/claims_dem.rs` | `report/claim_fluidization/fig2a.png`, `fig2b.png` |
+//! | the drift happens while the bottom layer slides; stick-slip between layers; drift towards lower plate friction (Fig. 3f-h, 4a-c) | `claim_sliding` | [`study::claims::sliding`] | `tests/sliding.rs` | `report/claim_sliding/fig4a_fc.png`, `fig4b_displacements.png`, `fig4c_stick_slip.png`, `fig4c_aligned.png`, `fig3fh_force_velocity.png` |
 //! | the stick-slip ratchet model (SM Fig. 4) | `claim_ratchet` | [`ratchet::claims`] | `tests/ratchet_claims.rs` | `report/claim_ratchet/*.png` |
 
 // Index loops over the three axes read like the formulas they implement.

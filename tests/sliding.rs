@@ -672,3 +672,55 @@ fn tiny_sliding_sweep_snapshot_and_resume() {
     let _ = std::fs::remove_dir_all(&out);
     let _: Verdict = checks[0].verdict;
 }
+
+#[test]
+fn results_with_nan_fields_read_back() {
+    // no contact at all and no motion: the gammas, fractions and sliding fractions are NaN,
+    // which serde_json writes as null
+    let mut rec = synth(2, 20, 0.0, 0.0, &|_| 0.0);
+    for s in &mut rec.samples {
+        s.contacts = 0;
+        s.vx_bottom = 0.0;
+        s.vx_touching = 0.0;
+    }
+    let a = analyse(&rec, P);
+    assert!(a.gammas_bottom.plus.is_nan() && a.sliding_fraction.fraction_fc.is_nan());
+    assert!(a.fractions.sliding.value.is_nan());
+    let r = SlidingResult::synthetic("random", Family::Random, 0.7, 1, 0.0, 1.0, a);
+    let text = serde_json::to_string(&r).unwrap();
+    let back: SlidingResult = serde_json::from_str(&text).expect("NaN reads back");
+    assert_eq!(serde_json::to_string(&back).unwrap(), text);
+}
+
+/// The identity of the module docs: with a vanishing time mean of the force, `gamma+ /
+/// gamma- = |S_v-| / S_v+` whatever the force law, so the side of lower `gamma` is the sign of
+/// the mean velocity.
+#[test]
+fn gamma_asymmetry_follows_from_momentum_balance() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    for case in 0..50 {
+        let n = 2000;
+        let drift: f64 = rng.gen_range(-0.5..0.5);
+        let v: Vec<f64> = (0..n).map(|_| drift + rng.gen_range(-1.0..1.0)).collect();
+        // any force law, even one that is symmetric or pushes along v, then its mean removed
+        let a: f64 = rng.gen_range(-2.0..2.0);
+        let mut f: Vec<f64> = v
+            .iter()
+            .map(|&x| -a * x - 0.3 * x * x * x + rng.gen_range(-0.2..0.2))
+            .collect();
+        let m = f.iter().sum::<f64>() / n as f64;
+        f.iter_mut().for_each(|x| *x -= m);
+        let g = gammas(&f, &v, n);
+        let sp: f64 = v.iter().filter(|&&x| x > 0.0).sum();
+        let sm: f64 = v.iter().filter(|&&x| x < 0.0).map(|x| -x).sum();
+        let ratio = g.plus / g.minus;
+        assert!(
+            (ratio - sm / sp).abs() < 1e-9 * ratio,
+            "case {case}: {ratio} vs {}",
+            sm / sp
+        );
+        let mean_v = v.iter().sum::<f64>() / n as f64;
+        assert_eq!(g.plus < g.minus, mean_v > 0.0, "case {case}");
+    }
+}

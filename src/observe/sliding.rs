@@ -81,6 +81,14 @@
 //! `gamma+- = |<F^T_x | v_x >< 0>| / |<v_x | v_x >< 0>|` over the samples, with `v_x` the summed
 //! x velocity of the bottom layer (the paper: "`v_x = sum_j v_xj` where the index `j` refers to
 //! the bottom particles"), and beside it of the grains touching the plate ([`Gammas`]).
+//!
+//! An identity constrains these numbers: with `S_F+-` and `S_v+-` the sums of `F^T_x` and of
+//! `v_x` over the samples with `v_x >< 0`, `gamma+ / gamma- = (|S_F+| / S_v+) / (|S_F-| /
+//! |S_v-|)`, and whenever the time mean of `F^T_x` vanishes (`S_F+ = -S_F-`: a steady state in
+//! which the plate is the only horizontal force on the packing), `gamma+ / gamma- = |S_v-| /
+//! S_v+` whatever the force law. Then `gamma+ < gamma-` exactly when the mean of `v_x` is
+//! positive: "the drift occurs towards lower friction" restates the sign of the bottom layer's
+//! mean velocity (tested in `tests/sliding.rs`).
 
 use super::{Frame, Needs, Observer};
 use crate::engine::Simulation;
@@ -365,7 +373,7 @@ impl SlidingRecorder {
         })?;
         let mut prev_end = 0u64;
         for (i, &(a, b)) in windows.iter().enumerate() {
-            if !(a < b) || (i > 0 && a < prev_end) {
+            if a >= b || (i > 0 && a < prev_end) {
                 return Err(SlidingError::Window {
                     index: i,
                     start: a,

@@ -611,7 +611,7 @@ pub fn decide_binomial(k: usize, n: usize) -> (Verdict, f64, (f64, f64)) {
     (v, p, ci)
 }
 
-fn group<'a>(results: &'a [SlidingResult], family: Family, gamma: f64) -> Vec<&'a SlidingResult> {
+fn group(results: &[SlidingResult], family: Family, gamma: f64) -> Vec<&SlidingResult> {
     results
         .iter()
         .filter(|r| r.family == family && r.gamma.to_bits() == gamma.to_bits())
@@ -807,7 +807,9 @@ pub fn stick_slip_between_layers(results: &[SlidingResult], family: Family, gamm
 /// The drift points to the side of lower friction (Fig. 3f-h with Fig. 2d): over every run
 /// (ordered and random) whose drift is significant and whose `gamma+ - gamma-` (against the
 /// bottom layer's `v_x`) is significant, the fraction with `sign(<V_x^CM>) = -sign(gamma+ -
-/// gamma-)`, decided by [`decide_binomial`].
+/// gamma-)`, decided by [`decide_binomial`]. In a steady state this is an identity of momentum
+/// balance (module docs of [`crate::observe::sliding`]): the check confirms the paper's
+/// statement but adds no evidence beyond the sign of the drift.
 pub fn drift_towards_lower_friction(results: &[SlidingResult]) -> Check {
     let mut rows = Vec::new();
     let (mut n, mut k, mut drifting) = (0usize, 0usize, 0usize);
@@ -851,7 +853,11 @@ pub fn drift_towards_lower_friction(results: &[SlidingResult]) -> Check {
         verdict,
         value: p,
         details: json!({"qualifying_runs": n, "agreeing": k, "drifting_runs": drifting,
-            "wilson_interval": [ci.0, ci.1], "runs": rows}),
+            "wilson_interval": [ci.0, ci.1], "runs": rows,
+            "note": "identity (crate::observe::sliding docs): when the time mean of F^T_x over the window \
+                vanishes (steady state, the plate the only horizontal force), gamma+ / gamma- = \
+                sum(|v_x|; v_x < 0) / sum(v_x; v_x > 0) whatever the force law, so gamma+ < gamma- exactly \
+                when the bottom layer's mean v_x is positive: the check restates the sign of the drift"}),
     }
 }
 
@@ -1170,6 +1176,7 @@ pub fn write_outputs(
         let ss: Vec<&crate::observe::sliding::StickSlip> = group(results, f, g)
             .iter()
             .filter_map(|r| r.analysis.stick_slip.as_ref())
+            .filter(|s| s.events >= MIN_EVENTS)
             .collect();
         if let Some(first) = ss.first() {
             let h = first.half_window;
@@ -1186,7 +1193,7 @@ pub fn write_outputs(
             };
             let mut d = Figure::new(
                 format!(
-                    "Fig. 4c aligned: {} Gamma {g}, {} runs, ends of sliding intervals",
+                    "Fig. 4c aligned: {} Gamma {g}, {} runs with >= {MIN_EVENTS} ends of sliding intervals",
                     f.as_str(),
                     same.len()
                 ),
