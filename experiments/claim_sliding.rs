@@ -1,18 +1,20 @@
 //! `claim_sliding`: the sliding-dominated motion and the plate's frictional asymmetry (paper
 //! Fig. 3f-h, Fig. 4a-c).
 //!
-//! Runs the ordered mirror pair BL/BR at Gamma = 0.7 (where today's layouts keep their
-//! structure and drift) and at the paper's 1.25, and random packings at Gamma = 0.7 and 1.5
-//! with several pour seeds; records the bottom plate every 10 steps over every measured window
-//! and decides: the sliding instants carry the net displacement; stick-slip between the two
-//! lowest layers; the drift points to the side of lower friction; the mirror pair swaps
-//! gamma+ and gamma-. Writes `report/claim_sliding/`.
+//! Runs the ordered mirror pair BL/BR of the configured reading (`--reading`, default the
+//! ordered claims' one) at Gamma = 0.7 (where today's layouts keep their structure and drift)
+//! and at the paper's 1.25, and random packings at Gamma = 0.7 and 1.5 with several pour seeds;
+//! records the bottom plate every 10 steps over every measured window and decides: the sliding
+//! instants carry the net displacement; stick-slip between the two lowest layers; the drift
+//! points to the side of lower friction; the mirror pair swaps gamma+ and gamma-
+//! ([`granular_drift::study::claims::sliding::claim_sliding`]). The quick default writes
+//! `report/quick/claim_sliding/`, `--full` writes `report/claim_sliding/`.
+
+#[path = "cli/mod.rs"]
+mod cli;
 
 use clap::Parser;
-use granular_drift::study::claims::harness::SweepArgs;
 use granular_drift::study::claims::sliding::{self, SceneChoice};
-use std::process::exit;
-use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -26,19 +28,19 @@ z-mirror.\n\n\
 Default (a few minutes on 2 cores): BL and BR at Gamma = 0.7 and 1.25, random packings at 0.7 and \
 1.5, 3 seeds, 1 s transient and 5 s measured per run. --full: 10 seeds, 20 s measured. The plate \
 is recorded every 10 steps (74 samples per period) over every measured window; ordered runs carry \
-the structure probe's intact fraction, and a verdict on a broken structure says so. Choose other \
-ordered scenes (e.g. another layout reading) with --ordered-scenes. Interrupted sweeps resume from \
---runs-dir/sliding; --shard k/n and --merge split a sweep over a job array.\n\n\
-Writes report/claim_sliding/{summary.json, README.md, runs.csv, fig4a_fc.png, fig4a_per_grain.png, \
-fig4b_displacements.png, fig4c_stick_slip.png, fig4c_aligned.png, fig3fh_force_velocity.png}."
+the structure probe's intact fraction, and a verdict on a broken structure says so. BL and BR \
+follow --reading (made from the FC scene of --scenes, as in claim_symmetry and claim_mirror); \
+another reading than the default writes under <report>/readings/<reading>/. Interrupted sweeps \
+resume from --runs-dir/sliding; --shard k/n and --merge split a sweep over a job array.\n\n\
+Writes summary.json, runs.csv, fig4a_fc.png, fig4a_per_grain.png, fig4b_displacements.png, \
+fig4c_stick_slip.png, fig4c_aligned.png, fig3fh_force_velocity.png and README.md into \
+report/quick/claim_sliding/ (the quick default, not tracked by git, so it never overwrites the \
+committed full-size results) or report/claim_sliding/ (--full); --report DIR writes \
+DIR/claim_sliding/."
 )]
 struct Cli {
     #[command(flatten)]
-    sweep: SweepArgs,
-    /// The ordered mirror pair: two scene file stems in --scenes, B-left first (labels bl, br).
-    #[arg(long, value_delimiter = ',', num_args = 2,
-        default_values_t = sliding::DEFAULT_ORDERED_SCENES.map(String::from))]
-    ordered_scenes: Vec<String>,
+    sweep: cli::SweepArgs,
     /// The random packings' scene file stem in --scenes (one pour seed per realization).
     #[arg(long, default_value = sliding::DEFAULT_RANDOM_SCENE)]
     random_scene: String,
@@ -53,33 +55,15 @@ struct Cli {
     no_random: bool,
 }
 
-fn fail(msg: impl std::fmt::Display) -> ! {
-    eprintln!("claim_sliding: {msg}");
-    exit(2)
-}
-
-fn main() {
-    let started = Instant::now();
+fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let [a, b] = <[String; 2]>::try_from(cli.ordered_scenes.clone()).unwrap_or_else(|_| {
-        fail("--ordered-scenes: give exactly two scene stems (B-left, B-right)")
-    });
     let choice = SceneChoice {
-        ordered: [a, b],
         random: cli.random_scene.clone(),
         random_gammas: cli.random_gammas.clone(),
         skip_ordered: cli.no_ordered,
         skip_random: cli.no_random,
     };
-    let args = &cli.sweep;
-    let Some(sweep) =
-        sliding::run_sweep("claim_sliding", args, &choice).unwrap_or_else(|e| fail(e))
-    else {
-        return;
-    };
-    if args.verify > 0 {
-        let n = sliding::verify(&sweep, args.verify).unwrap_or_else(|e| fail(e));
-        eprintln!("--verify: {n} re-run members match their stored results bit for bit");
-    }
-    sliding::finish("claim_sliding", args, &sweep, started).unwrap_or_else(|e| fail(e));
+    cli::run_claim("claim_sliding", &cli.sweep, |cfg, started| {
+        sliding::claim_sliding(cfg, &choice, started)
+    })
 }

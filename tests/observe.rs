@@ -6,15 +6,15 @@ use granular_drift::build::{build, BuildOptions};
 use granular_drift::engine::{Needs, Simulation};
 use granular_drift::observe::drift::{CmDrift, PlateRecorder};
 use granular_drift::observe::{self, Frame, Observer};
-use granular_drift::scene::{load_scene, ParticlesSpec, Scene};
+use granular_drift::scene::{ListSpec, ParticlesSpec, PouredSpec, Scene};
 use std::path::Path;
 
 fn scene(name: &str) -> Scene {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("experiments/scenes")
         .join(format!("{name}.toml"));
-    let mut s = load_scene(&p).expect("scene");
-    if let ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
+    let mut s = Scene::from_file(&p).expect("scene");
+    if let ParticlesSpec::Poured(PouredSpec { settle_time, .. }) = &mut s.particles {
         *settle_time = 0.3;
     }
     s
@@ -119,14 +119,14 @@ fn the_plate_recorder_sees_the_coulomb_state_of_a_sliding_grain() {
     // a single grain pushed along a static frictional floor slides first (the cap is active),
     // then rolls without sliding once friction has matched the contact point's velocity
     let mut s = scene("quasi2d_random");
-    s.particles = ParticlesSpec::List {
+    s.particles = ParticlesSpec::List(ListSpec {
         grains: vec![granular_drift::scene::GrainSpec {
             radius: 2e-3,
             pos: [0.01, 0.002, 1.99e-3],
             vel: [0.2, 0.0, 0.0],
             omega: [0.0; 3],
         }],
-    };
+    });
     for w in &mut s.walls {
         w.motion = granular_drift::scene::MotionSpec::Static;
     }

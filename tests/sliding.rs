@@ -3,6 +3,9 @@
 //! windows and its zero cost, the layer rules, the sliding analysis and every decision rule on
 //! synthetic series (each verdict reached), and a snapshot of a tiny sweep.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::build::{build, BuildOptions};
 use granular_drift::engine::Simulation;
 use granular_drift::observe::sliding::{
@@ -10,24 +13,28 @@ use granular_drift::observe::sliding::{
     stick_slip, Definition, Layers, PlateSample, SlideClass, SlidingRecord, SlidingRecorder,
 };
 use granular_drift::observe::{self, structure};
-use granular_drift::scene::{load_scene, GrainSpec, MotionSpec, ParticlesSpec, Scene};
+use granular_drift::scene::{
+    load_scene, GrainSpec, HexagonalSpec, ListSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene,
+};
+use granular_drift::study::claims::harness::SweepConfig;
+use granular_drift::study::claims::sliding::SceneChoice;
 use granular_drift::study::claims::sliding::{
     self as claim, decide_binomial, decide_fraction, decide_stick_slip, Family, SlidingResult,
     SlidingRun,
 };
-use granular_drift::study::claims::{structure_spec, Timing};
+use granular_drift::study::claims::{ordered, structure_spec, Timing};
 use granular_drift::study::experiment::Verdict::{self, Inconclusive, NotReproduced, Reproduced};
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn scene(name: &str, settle: f64) -> Scene {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("experiments/scenes")
         .join(format!("{name}.toml"));
-    let mut s = load_scene(&p).expect("scene");
+    let mut s = load_scene(&p).expect("scene").into_scene();
     match &mut s.particles {
-        ParticlesSpec::Hexagonal { settle_time, .. }
-        | ParticlesSpec::Poured { settle_time, .. } => *settle_time = settle,
+        ParticlesSpec::Hexagonal(HexagonalSpec { settle_time, .. })
+        | ParticlesSpec::Poured(PouredSpec { settle_time, .. }) => *settle_time = settle,
         _ => {}
     }
     s
@@ -48,7 +55,7 @@ fn a_single_grain_has_f_c_zero_while_it_slides_and_positive_when_it_rolls() {
     let v0 = 0.2;
     let mut s = scene("quasi2d_random", 0.3);
     let r = 2e-3;
-    s.particles = ParticlesSpec::List {
+    s.particles = ParticlesSpec::List(ListSpec {
         grains: vec![GrainSpec {
             radius: r,
             // at the static overlap under its weight (about 1 um), so that it does not bounce
@@ -56,7 +63,7 @@ fn a_single_grain_has_f_c_zero_while_it_slides_and_positive_when_it_rolls() {
             vel: [v0, 0.0, 0.0],
             omega: [0.0; 3],
         }],
-    };
+    });
     for w in &mut s.walls {
         w.motion = MotionSpec::Static;
     }
@@ -226,7 +233,7 @@ fn the_recorder_samples_inside_its_windows_only_and_changes_nothing() {
 fn layers_come_from_the_lattice_rows_or_from_heights() {
     let s = scene("quasi2d_ordered_bl", 0.05);
     let sim_o = sim(&s);
-    let spec = structure_spec(&s).unwrap();
+    let spec = structure_spec(&s.validate("quasi2d_ordered_bl").unwrap()).unwrap();
     let snap = structure::match_state(&spec, &sim_o.state, sim_o.geom.periods()[0]).unwrap();
     assert!(snap.intact);
     let l = Layers::from_snapshot(&snap).unwrap();
@@ -569,12 +576,6 @@ fn r6(x: f64) -> f64 {
     (x * e).round() / e
 }
 
-fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gd-sliding-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 #[test]
 fn tiny_sliding_sweep_snapshot_and_resume() {
     let timing = Timing {
@@ -604,9 +605,9 @@ fn tiny_sliding_sweep_snapshot_and_resume() {
         ),
     ];
     let members: Vec<SlidingRun> = claim::members(&fams, &[1], timing).unwrap();
-    let d = tmp("sweep");
+    let d = TempDir::new("sliding-sweep");
     let opts = |threads| SweepOptions {
-        dir: d.clone(),
+        dir: d.path().to_path_buf(),
         shard: Shard::ALL,
         threads,
         progress: false,
@@ -662,14 +663,12 @@ fn tiny_sliding_sweep_snapshot_and_resume() {
     });
     insta::assert_json_snapshot!("tiny_sliding_sweep", snap);
     // the outputs are written
-    let out = tmp("report");
+    let out = TempDir::new("sliding-report");
     let figs = claim::write_outputs(&out, &res).unwrap();
     for (f, _) in &figs {
         assert!(out.join(f).exists(), "{f}");
     }
     assert!(out.join("runs.csv").exists());
-    let _ = std::fs::remove_dir_all(&d);
-    let _ = std::fs::remove_dir_all(&out);
     let _: Verdict = checks[0].verdict;
 }
 
@@ -723,4 +722,149 @@ fn gamma_asymmetry_follows_from_momentum_balance() {
         let mean_v = v.iter().sum::<f64>() / n as f64;
         assert_eq!(g.plus < g.minus, mean_v > 0.0, "case {case}");
     }
+}
+
+// ---- the ordered pair's reading and the report directories ----
+
+fn scenes_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
+}
+
+#[test]
+fn the_mirror_pair_is_bl_and_br_of_the_reading() {
+    let cfg = SweepConfig {
+        scenes: scenes_dir(),
+        ..SweepConfig::default()
+    };
+    let default = ordered::reading(None).unwrap();
+    assert_eq!(default.name(), ordered::DEFAULT_READING);
+    let pair = claim::mirror_pair(&cfg, default).unwrap();
+    assert_eq!(
+        pair.iter().map(|f| f.label.as_str()).collect::<Vec<_>>(),
+        claim::MIRROR_LABELS
+    );
+    let digests: Vec<String> = pair
+        .iter()
+        .map(|f| {
+            assert_eq!(f.family, Family::Ordered);
+            let v = f.scene.validate(&f.label).expect("valid");
+            assert!(structure_spec(&v).is_some(), "{} is hexagonal", f.label);
+            build(&f.scene, &f.label, &BuildOptions::default())
+                .expect("build")
+                .state
+                .digest()
+        })
+        .collect();
+    // today's reading (the default until the exploration selects) is the committed BL/BR
+    let today = ordered::reading(Some(ordered::TODAY_READING)).unwrap();
+    if default == today {
+        for (k, stem) in ["quasi2d_ordered_bl", "quasi2d_ordered_br"]
+            .iter()
+            .enumerate()
+        {
+            let s = load_scene(&scenes_dir().join(format!("{stem}.toml")))
+                .unwrap()
+                .into_scene();
+            let d = build(&s, stem, &BuildOptions::default())
+                .unwrap()
+                .state
+                .digest();
+            assert_eq!(digests[k], d, "{stem}");
+        }
+    }
+    // another reading gives other packings
+    let other = ordered::reading(Some("eight_columns-nosettle")).unwrap();
+    let [bl8, _] = claim::mirror_pair(&cfg, other).unwrap();
+    assert_ne!(
+        build(&bl8.scene, "bl8", &BuildOptions::default())
+            .unwrap()
+            .state
+            .digest(),
+        digests[0]
+    );
+    assert!(
+        bl8.source.contains("eight_columns-nosettle"),
+        "{}",
+        bl8.source
+    );
+}
+
+#[test]
+fn claim_sliding_writes_the_quick_full_and_reading_directories() {
+    let t = TempDir::new("sliding-claim");
+    let tiny = SweepConfig {
+        gammas: Some(vec![0.7]),
+        seeds: Some(1),
+        time: Some(0.1),
+        block: Some(0.05),
+        transient: Some(0.0),
+        threads: 2,
+        runs_dir: t.join("runs"),
+        scenes: scenes_dir(),
+        progress: false,
+        ..SweepConfig::default()
+    };
+    let ordered_only = SceneChoice {
+        skip_random: true,
+        ..SceneChoice::default()
+    };
+    let started = std::time::Instant::now();
+    // a reading other than the default writes under <report root>/readings/<reading>/
+    let reading = "eight_columns-nosettle";
+    assert_ne!(reading, ordered::DEFAULT_READING);
+    let cfg = SweepConfig {
+        report: Some(t.join("report")),
+        reading: Some(reading.into()),
+        ..tiny.clone()
+    };
+    let v = claim::claim_sliding(&cfg, &ordered_only, started).expect("claim");
+    assert!(v.is_some());
+    let dir = t
+        .join("report/readings")
+        .join(reading)
+        .join("claim_sliding");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["metrics"]["reading"], reading);
+    assert_eq!(summary["runs"], 2);
+    assert!(summary["metrics"]["timings"]["default"]["wall_seconds"].is_number());
+    assert!(!t.join("report/claim_sliding").exists());
+    // the quick default and --full roots, as every DEM claim
+    assert_eq!(
+        ordered::reading_config(&tiny)
+            .unwrap()
+            .1
+            .report_dir("claim_sliding"),
+        Path::new("report/quick/claim_sliding")
+    );
+    let full = SweepConfig {
+        full: true,
+        reading: Some(reading.into()),
+        ..tiny.clone()
+    };
+    assert_eq!(
+        ordered::reading_config(&full)
+            .unwrap()
+            .1
+            .report_dir("claim_sliding"),
+        Path::new("report/readings/eight_columns-nosettle/claim_sliding")
+    );
+    // errors name the option
+    let bad = SweepConfig {
+        reading: Some("no_such".into()),
+        ..cfg.clone()
+    };
+    let e = claim::claim_sliding(&bad, &ordered_only, started)
+        .expect_err("unknown reading")
+        .to_string();
+    assert!(e.starts_with("--reading"), "{e}");
+    let none = SceneChoice {
+        skip_ordered: true,
+        skip_random: true,
+        ..SceneChoice::default()
+    };
+    let e = claim::claim_sliding(&cfg, &none, started)
+        .expect_err("nothing to run")
+        .to_string();
+    assert!(e.contains("nothing to run"), "{e}");
 }

@@ -9,7 +9,6 @@ use granular_drift::observe::structure::{
     match_positions, match_state, Snapshot, StructureError, StructureSpec, StructureTrack,
     BREAK_PERSISTENCE, DEFAULT_TOLERANCE_FRACTION,
 };
-use granular_drift::scene::lattice::LatticeSpec;
 use granular_drift::scene::Scene;
 use rand_distr::{Distribution, Normal};
 use std::path::Path;
@@ -465,14 +464,15 @@ fn built(key: &str, gamma: f64) -> (StructureSpec, granular_drift::engine::Simul
     let mut scene =
         Scene::from_file(&Path::new(MANIFEST).join(&rel)).unwrap_or_else(|e| panic!("{e}"));
     granular_drift::study::claims::set_gamma(&mut scene, gamma);
-    let ls = LatticeSpec::from_scene(&scene).expect("a hexagonal scene");
+    let valid = scene.validate(key).unwrap_or_else(|e| panic!("{e}"));
+    let ls = valid.lattice().expect("a hexagonal scene");
     let sp = StructureSpec::with_default_tolerance(ls.lattice, &ls.vacancies)
         .unwrap_or_else(|e| panic!("{e}"));
     let opts = BuildOptions {
         threads: 1,
         ..Default::default()
     };
-    let sim = granular_drift::build::build(&scene, key, &opts).unwrap_or_else(|e| panic!("{e}"));
+    let sim = granular_drift::build::build_valid(&valid, &opts).unwrap_or_else(|e| panic!("{e}"));
     let dt = scene.run.dt;
     (sp, sim, dt)
 }

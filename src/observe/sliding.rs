@@ -94,7 +94,7 @@ use super::{Frame, Needs, Observer};
 use crate::engine::Simulation;
 use crate::observe::structure::Snapshot;
 use crate::util::stats;
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
 /// `F_c <= SLIDING_EPS * mu |F^N|` is sliding. 5 %: a contact at the cap has `F_c = 0` up to
 /// rounding, and one whose tangential force leans `18 deg` out of the x-z plane (frictionless
@@ -127,12 +127,6 @@ pub const SURROGATE_SHIFTS: usize = 8;
 /// Random packings: a layer is the grains whose lowest point lies within this fraction of the
 /// smallest radius of the layer's lowest grain (1.5 mm for the random scene).
 pub const LAYER_GAP_FRACTION: f64 = 1.0;
-
-/// Deserialize an `f64` written by `serde_json`, which writes `NaN` as `null`: `null` reads
-/// back as `NaN` (a plain `f64` field would refuse it and the stored result would be lost).
-pub fn f64_or_nan<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-}
 
 /// What the recorder and the layer rules refuse.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -316,7 +310,7 @@ pub struct SlidingRecord {
     /// Friction coefficient of the plate's law.
     pub mu: f64,
     /// The driving period of the plate, s (`NaN` for a static plate).
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub period: f64,
     /// The windows, `(start, end]` in steps.
     pub windows: Vec<(u64, u64)>,
@@ -654,10 +648,10 @@ pub fn decompose(
 /// A ratio with its standard error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Ratio {
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub value: f64,
     /// Delta-method standard error from the blocks (`NaN` with fewer than two).
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub se: f64,
     pub blocks: usize,
 }
@@ -743,14 +737,14 @@ pub struct StickSlip {
     pub drop_surrogate: f64,
     pub scale: f64,
     /// `(rise - rise_surrogate) / scale` and its standard error over events.
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub rel_rise: f64,
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub rel_rise_se: f64,
     /// `(drop - drop_surrogate) / scale` and its standard error over events.
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub rel_drop: f64,
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub rel_drop_se: f64,
     /// `<D_e(tau)>` for `tau = -H .. H` samples, and its surrogate.
     pub aligned: Vec<f64>,
@@ -848,14 +842,14 @@ pub fn stick_slip(
 /// `gamma+-` of one velocity (module docs), N s/m, with block errors.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Gammas {
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub plus: f64,
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub minus: f64,
     /// `gamma+ - gamma-` and its standard error over blocks.
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub diff: f64,
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub diff_se: f64,
     /// Samples with `v_x > 0` and `v_x < 0`.
     pub n_plus: usize,
@@ -926,15 +920,15 @@ pub struct SlidingFraction {
     pub sliding_fc: usize,
     pub sliding_cap: usize,
     /// `sliding_fc / contact_samples` (`NaN` without contact).
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub fraction_fc: f64,
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub fraction_cap: f64,
     /// Fractions of the touching contacts that are capped, over all samples' contacts.
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub grain_capped_fraction: f64,
     /// Fraction of the contacts with a per-grain `F_c,j <= SLIDING_EPS mu |F^N_j|`.
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub grain_fc_small_fraction: f64,
 }
 
@@ -990,7 +984,7 @@ pub struct SlidingAnalysis {
     pub every: u64,
     /// Time between samples, s.
     pub dt_sample: f64,
-    #[serde(deserialize_with = "f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub period_samples: f64,
     pub layer_rule: Option<LayerRule>,
     pub bottom_grains: usize,

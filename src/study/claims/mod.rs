@@ -8,7 +8,10 @@
 //! * [`Point`] combines the runs of one layout/packing family at one `Gamma`.
 //! * [`ordered`] decides `claim_symmetry` and `claim_mirror`, [`fluid`] `claim_fluidization`;
 //!   their decision rules are plain functions of points, tested on synthetic inputs.
-//! * [`harness`] is the command line and the sweep driver shared by the three binaries.
+//!   [`sliding`] decides `claim_sliding` on its own runs (the plate recorded densely), with
+//!   rules on per-run results; [`layouts`] is the layout exploration (`explore_layouts`).
+//! * [`harness`] is the configuration, the sweep driver and the summary writer shared by the
+//!   DEM claim binaries.
 //!
 //! Drift estimator: `<V_x^CM> = (X_cm(t_end) - X_cm(t_0)) / (t_end - t_0)` over the measured
 //! window, with `X_cm` unwrapped across the periodic boundary (exactly the time average of
@@ -18,17 +21,18 @@
 
 pub mod fluid;
 pub mod harness;
+pub mod layouts;
 pub mod ordered;
 pub mod sliding;
 
-use crate::build::{build, BuildOptions};
+use crate::build::{build_valid, BuildOptions};
 pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
 use crate::observe::{
     self,
     drift::{CmDrift, GrainTracks, PlateRecorder, TraceRecorder},
     structure, Observer,
 };
-use crate::scene::{MotionSpec, ParticlesSpec, Scene};
+use crate::scene::{HexagonalSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene, VibratingSpec};
 use crate::util::stats;
 use serde::{Deserialize, Serialize};
 
@@ -172,11 +176,11 @@ impl RunResult {
 /// Set the vibration of every vibrating wall to `gamma` (amplitude from `Gamma`).
 pub fn set_gamma(scene: &mut Scene, gamma: f64) {
     for w in &mut scene.walls {
-        if let MotionSpec::Vibrating {
+        if let MotionSpec::Vibrating(VibratingSpec {
             amplitude: a,
             gamma: g,
             ..
-        } = &mut w.motion
+        }) = &mut w.motion
         {
             *a = None;
             *g = Some(gamma);
@@ -188,8 +192,10 @@ pub fn set_gamma(scene: &mut Scene, gamma: f64) {
 pub fn set_seed(scene: &mut Scene, seed: u64) {
     scene.run.seed = seed;
     match &mut scene.particles {
-        ParticlesSpec::Poured { pour_seed, .. } => *pour_seed = Some(seed),
-        ParticlesSpec::Hexagonal { velocity_seed, .. } => *velocity_seed = Some(seed),
+        ParticlesSpec::Poured(PouredSpec { pour_seed, .. }) => *pour_seed = Some(seed),
+        ParticlesSpec::Hexagonal(HexagonalSpec { velocity_seed, .. }) => {
+            *velocity_seed = Some(seed)
+        }
         _ => {}
     }
 }
@@ -197,8 +203,8 @@ pub fn set_seed(scene: &mut Scene, seed: u64) {
 /// The structure probe's reference for a hexagonal scene: its lattice and its vacancies (those
 /// of the built state: mirrored when the scene mirrors the packing); `None` for another
 /// builder.
-pub fn structure_spec(scene: &Scene) -> Option<structure::StructureSpec> {
-    let l = crate::scene::lattice::LatticeSpec::from_scene(scene)?;
+pub fn structure_spec(scene: &crate::scene::ValidScene) -> Option<structure::StructureSpec> {
+    let l = scene.lattice()?;
     let reference = if l.mirror_x {
         l.lattice.mirror_sites_x(&l.vacancies)
     } else {
@@ -252,7 +258,7 @@ impl DemRun {
         scene.run.duration.steps = None;
         scene.run.duration.seconds = Some(timing.transient + timing.measure);
         let mut h = blake3::Hasher::new();
-        h.update(scene.to_toml().as_bytes());
+        h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
         h.update(
             format!(
                 "{RESULT_FORMAT}|{timing:?}|{}|{}{}",
@@ -289,8 +295,8 @@ impl DemRun {
     pub fn execute(&self) -> Result<RunResult, String> {
         let started = std::time::Instant::now();
         let file = format!("{} (Gamma {}, seed {})", self.label, self.gamma, self.seed);
-        let mut sim =
-            build(&self.scene, &file, &BuildOptions::default()).map_err(|e| e.to_string())?;
+        let valid = self.scene.validate(&file).map_err(|e| e.to_string())?;
+        let mut sim = build_valid(&valid, &BuildOptions::default()).map_err(|e| e.to_string())?;
         let dt = sim.dt;
         let t = self.timing;
         let sample_steps = steps(t.sample, dt);
@@ -301,7 +307,7 @@ impl DemRun {
         let n = sim.state.len();
         let err = |e: crate::util::error::RunError| format!("{file}: {e}");
         let mut structure = if self.probes.structure {
-            let spec = structure_spec(&self.scene).ok_or_else(|| {
+            let spec = structure_spec(&valid).ok_or_else(|| {
                 format!("{file}: the structure probe needs an ordered (hexagonal) packing")
             })?;
             let every = steps(structure::SNAPSHOT_SECONDS, dt);
@@ -437,7 +443,25 @@ impl Point {
         let means: Vec<f64> = runs.iter().map(|r| r.vx_mean).collect();
         let ses: Vec<f64> = runs.iter().map(|r| r.vx_se).collect();
         let vars: Vec<f64> = runs.iter().map(|r| r.vx_var).collect();
-        let n = runs.len();
+        Point::from_estimates(
+            &runs.first().map(|r| r.label.clone()).unwrap_or_default(),
+            runs.first().map(|r| r.gamma).unwrap_or(f64::NAN),
+            means,
+            ses,
+            vars,
+        )
+    }
+
+    /// Combine per-run estimates `means +- ses` (and the runs' `sigma^2(V_x^CM)`, `vars`) of one
+    /// family at one `Gamma` (see the type's documentation for `se`).
+    pub fn from_estimates(
+        label: &str,
+        gamma: f64,
+        means: Vec<f64>,
+        ses: Vec<f64>,
+        vars: Vec<f64>,
+    ) -> Point {
+        let n = means.len();
         let se_spread = if n > 1 {
             stats::std_error(&means)
         } else {
@@ -449,9 +473,10 @@ impl Point {
         } else {
             se_spread.max(se_blocks)
         };
+        let drifts = |m: f64, e: f64| m.abs() / e > SIGNIFICANCE_K;
         Point {
-            label: runs.first().map(|r| r.label.clone()).unwrap_or_default(),
-            gamma: runs.first().map(|r| r.gamma).unwrap_or(f64::NAN),
+            label: label.to_string(),
+            gamma,
             n,
             mean: stats::mean(&means),
             se,
@@ -468,10 +493,15 @@ impl Point {
             } else {
                 f64::NAN
             },
-            runs_significant: runs.iter().filter(|r| r.drifts()).count(),
-            runs_significant_positive: runs
+            runs_significant: means
                 .iter()
-                .filter(|r| r.drifts() && r.vx_mean > 0.0)
+                .zip(&ses)
+                .filter(|(m, e)| drifts(**m, **e))
+                .count(),
+            runs_significant_positive: means
+                .iter()
+                .zip(&ses)
+                .filter(|(m, e)| drifts(**m, **e) && **m > 0.0)
                 .count(),
             run_means: means,
             run_se: ses,
@@ -526,6 +556,60 @@ pub fn points(results: &[RunResult]) -> Vec<Point> {
         groups.entry(k).or_default().push(r);
     }
     order.iter().map(|k| Point::from_runs(&groups[k])).collect()
+}
+
+/// A run's drift over the intact part of its window counts when the structure held for at
+/// least this long inside the window, s (two of the 1 s blocks, the fewest that give a block
+/// error).
+pub const MIN_INTACT_SECONDS: f64 = 2.0;
+
+/// A point over intact parts needs at least this many runs whose structure held for
+/// [`MIN_INTACT_SECONDS`] (with five seeds: more than half).
+pub const MIN_INTACT_RUNS: usize = 3;
+
+/// The run's drift over the intact part of its window, `(mean, se)`, when it counts (the
+/// structure probe ran, the structure held for [`MIN_INTACT_SECONDS`] and gave a block error).
+pub fn intact_estimate(r: &RunResult) -> Option<(f64, f64)> {
+    let s = r.structure.as_ref()?;
+    let d = &s.intact;
+    (d.intact_time >= MIN_INTACT_SECONDS - 1e-9 && d.vx_se.is_finite() && d.vx_mean.is_finite())
+        .then_some((d.vx_mean, d.vx_se))
+}
+
+/// The point of one family at one `Gamma` over the intact parts of its runs' windows: the runs
+/// with an [`intact_estimate`] combined like [`Point::from_runs`]; `None` with fewer than
+/// [`MIN_INTACT_RUNS`] such runs (the structure the family names does not hold there, so the
+/// point cannot test a claim about it).
+pub fn intact_point(runs: &[&RunResult]) -> Option<Point> {
+    let est: Vec<(f64, f64, f64)> = runs
+        .iter()
+        .filter_map(|r| intact_estimate(r).map(|(m, e)| (m, e, r.vx_var)))
+        .collect();
+    if est.len() < MIN_INTACT_RUNS {
+        return None;
+    }
+    let first = runs.first()?;
+    Some(Point::from_estimates(
+        &first.label,
+        first.gamma,
+        est.iter().map(|e| e.0).collect(),
+        est.iter().map(|e| e.1).collect(),
+        est.iter().map(|e| e.2).collect(),
+    ))
+}
+
+/// [`intact_point`] of every family and `Gamma` that has one, in order of first appearance.
+pub fn intact_points(results: &[RunResult]) -> Vec<Point> {
+    points(results)
+        .iter()
+        .filter_map(|p| {
+            let runs: Vec<&RunResult> = results
+                .iter()
+                .filter(|r| r.label == p.label && r.gamma.to_bits() == p.gamma.to_bits())
+                .collect();
+            intact_point(&runs)
+        })
+        .collect()
 }
 
 /// The point of `label` at `gamma`, if any.

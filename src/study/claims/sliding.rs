@@ -3,7 +3,13 @@
 //!
 //! The runs ([`SlidingRun`]) are the ordered mirror pair BL/BR at the paper's `Gamma = 1.25`
 //! (Fig. 4a-c) and at [`DRIFT_GAMMA`], where today's layouts keep their structure and drift,
-//! and random packings at [`RANDOM_GAMMAS`] with several pour seeds. Every run records the
+//! and random packings at [`RANDOM_GAMMAS`] with several pour seeds. BL and BR follow a
+//! reading of the paper's layouts ([`SweepConfig::reading`], default
+//! [`super::ordered::DEFAULT_READING`], as the ordered claims): [`mirror_pair`] makes them from
+//! the FC scene with [`super::layouts::candidate_scene`]. The claim ([`claim_sliding`]) writes
+//! [`SweepConfig::report_dir`]`("claim_sliding")` (quick default `report/quick/`, `--full`
+//! `report/`), another reading than the default under `<report root>/readings/<reading>/`.
+//! Every run records the
 //! bottom plate densely ([`crate::observe::sliding`]: definitions of the sliding instants,
 //! layers, stick-slip measure and `gamma+-` are there, fixed before any run) over its whole
 //! measured window, measures the centre-of-mass drift like every DEM claim, and for ordered
@@ -15,21 +21,24 @@
 //! results with every threshold a named constant here; their cores ([`decide_fraction`],
 //! [`decide_stick_slip`], [`decide_binomial`]) are plain functions of numbers.
 
-use super::harness::{self, Plan};
+use super::harness::{self, Plan, SweepConfig};
+use super::layouts::Candidate;
 use super::{set_gamma, set_seed, structure_spec, RunResult, Timing, SIGNIFICANCE_K};
-use crate::build::{build, BuildOptions};
+use crate::build::{build_valid, BuildOptions};
+use crate::model::lattice::Layout;
 use crate::observe::sliding::{
     self, analyse, classes, cumulative, Cumulative, Definition, GrainContactSample, Layers,
     SlideClass, SlidingAnalysis, SlidingRecorder, DENSE_EVERY_STEPS,
 };
 use crate::observe::{self, drift::CmDrift, structure, Observer};
 use crate::scene::Scene;
+use crate::study::error::StudyError;
 use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{save_panels_png, Figure, Series};
 use crate::util::stats;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Version of [`SlidingResult`]'s meaning (and of the analysis constants of
 /// [`crate::observe::sliding`]); part of every member key.
@@ -37,7 +46,8 @@ pub const SLIDING_FORMAT: u32 = 1;
 
 /// The paper's `Gamma` of Fig. 4a-c (BL).
 pub const PAPER_GAMMA: f64 = 1.25;
-/// The `Gamma` where today's BL/BR keep their layout and drift (`report/claim_mirror`: BL
+/// The `Gamma` where today's BL/BR (reading `plate_mirror-settle`, the committed scenes') keep
+/// their layout and drift (`report/claim_mirror`: BL
 /// -0.037, BR +0.038 mm/s at 0.7; the structure probe finds them broken within about 0.1 s at
 /// `Gamma >= 1.0`).
 pub const DRIFT_GAMMA: f64 = 0.7;
@@ -46,8 +56,6 @@ pub const ORDERED_GAMMAS: [f64; 2] = [DRIFT_GAMMA, PAPER_GAMMA];
 /// The random packings' `Gamma` (the issue's 0.7 and 1.5).
 pub const RANDOM_GAMMAS: [f64; 2] = [0.7, 1.5];
 
-/// The ordered scenes' default files (stems in `--scenes`): the mirror pair, B-left first.
-pub const DEFAULT_ORDERED_SCENES: [&str; 2] = ["quasi2d_ordered_bl", "quasi2d_ordered_br"];
 /// The labels of the mirror pair.
 pub const MIRROR_LABELS: [&str; 2] = ["bl", "br"];
 /// The random scene's default file.
@@ -99,7 +107,7 @@ pub struct StructureState {
     /// Fraction of the analysed window covered by intact segments.
     pub intact_fraction: f64,
     /// Survival time from the start of the vibration, s (censored when `never_broke`).
-    #[serde(deserialize_with = "sliding::f64_or_nan")]
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub survival_time: f64,
     pub never_broke: bool,
     /// Whether the layout was intact at the start of the analysed window (the layers were
@@ -256,10 +264,13 @@ impl SlidingRun {
                 timing.measure, timing.block
             ));
         }
-        if family == Family::Ordered && structure_spec(base).is_none() {
-            return Err(format!(
-                "{label}: an ordered family needs a hexagonal scene (the layers come from its lattice)"
-            ));
+        if family == Family::Ordered {
+            let valid = base.validate(label).map_err(|e| e.to_string())?;
+            if structure_spec(&valid).is_none() {
+                return Err(format!(
+                    "{label}: an ordered family needs a hexagonal scene (the layers come from its lattice)"
+                ));
+            }
         }
         let mut scene = base.clone();
         set_gamma(&mut scene, gamma);
@@ -268,7 +279,7 @@ impl SlidingRun {
         scene.run.duration.steps = None;
         scene.run.duration.seconds = Some(timing.transient + timing.measure);
         let mut h = blake3::Hasher::new();
-        h.update(scene.to_toml().as_bytes());
+        h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
         h.update(
             format!(
                 "sliding{SLIDING_FORMAT}|{family:?}|{timing:?}|{DENSE_EVERY_STEPS}|{}|{}|{}",
@@ -303,8 +314,9 @@ impl SlidingRun {
         let started = std::time::Instant::now();
         let file = format!("{} (Gamma {}, seed {})", self.label, self.gamma, self.seed);
         let err = |e: String| format!("{file}: {e}");
+        let valid = self.scene.validate(&file).map_err(|e| e.to_string())?;
         let mut sim =
-            build(&self.scene, &file, &BuildOptions::default()).map_err(|e| err(e.to_string()))?;
+            build_valid(&valid, &BuildOptions::default()).map_err(|e| err(e.to_string()))?;
         let dt = sim.dt;
         let t = self.timing;
         let sample_steps = steps(t.sample, dt);
@@ -320,7 +332,7 @@ impl SlidingRun {
         })?;
         let spec = match self.family {
             Family::Ordered => Some(
-                structure_spec(&self.scene)
+                structure_spec(&valid)
                     .ok_or_else(|| err("an ordered family needs a hexagonal scene".into()))?,
             ),
             Family::Random => None,
@@ -987,8 +999,8 @@ fn marks(t: &[f64], y: &[f64], c: &[SlideClass], want: SlideClass, scale: f64) -
 pub fn write_outputs(
     dir: &Path,
     results: &[SlidingResult],
-) -> Result<Vec<(String, String)>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> Result<Vec<(String, String)>, StudyError> {
+    std::fs::create_dir_all(dir).map_err(|e| StudyError::io("create", dir, e))?;
     let rows: Vec<Vec<String>> = results
         .iter()
         .map(|r| {
@@ -1067,10 +1079,9 @@ pub fn write_outputs(
             "wall_seconds",
         ],
         &rows,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let gs = groups(results);
-    let save = |figs: &[Figure], name: &str| -> Result<(), String> {
+    let save = |figs: &[Figure], name: &str| -> Result<(), StudyError> {
         let cols = figs.len().clamp(1, 2);
         let rows = figs.len().div_ceil(cols).max(1);
         save_panels_png(
@@ -1079,8 +1090,8 @@ pub fn write_outputs(
             &dir.join(name),
             900 * cols as u32,
             520 * rows as u32,
-        )
-        .map_err(|e| e.to_string())
+        )?;
+        Ok(())
     };
     let title = |r: &SlidingResult| {
         let st = r.structure.as_ref().map_or(String::new(), |s| {
@@ -1328,21 +1339,30 @@ pub fn tables(results: &[SlidingResult]) -> String {
 }
 
 /// The assumptions the claim states.
-pub fn assumptions() -> Vec<String> {
+pub fn assumptions(reading: Option<Candidate>) -> Vec<String> {
+    let ordered = match reading {
+        Some(c) => format!(
+            "Ordered layouts: BL and BR of reading {} ({}), made from the FC scene {}; the paper's Fig. 1 images are not in the LaTeX source, the readings and the rule that selects one are in report/packings/README.md and report/explore_layouts/",
+            c.name(),
+            c.reading.description(),
+            super::layouts::BASE_SCENE
+        ),
+        None => "Ordered layouts: not run".to_string(),
+    };
     vec![
         format!("Sliding instants (fixed before any run): F_c = mu|sum F^N| - |sum F^T_x| on the plate's summed forces <= {} mu|F^N| with at least one grain on the plate (verdicts); every touching grain at the law's Coulomb cap (shown beside); instants without contact are flight, kept apart (the literal F_c ~ 0 reading, sliding or flight, shown beside).", sliding::SLIDING_EPS),
         format!("Dense plate recording every {DENSE_EVERY_STEPS} steps (74 samples per 100 Hz period at dt = 1.35e-5 s) over the whole measured window; each increment of the bottom layer's mean x is split in halves between the classes of its two end samples."),
         format!("Layers fixed at the start of the measured window: lattice rows 0 and 1 of the structure probe's assignment (ordered), by the height of the grains' lowest points within {} R_min (random).", sliding::LAYER_GAP_FRACTION),
-        format!("Ordered layouts: our reading of Fig. 1 (report/packings); the structure probe's intact fraction labels every analysed window; a window counts as intact from {:.0} % on.", 100.0 * INTACT_WINDOW_FRACTION),
+        format!("{ordered}; the structure probe's intact fraction labels every analysed window; a window counts as intact from {:.0} % on.", 100.0 * INTACT_WINDOW_FRACTION),
         "gamma+- against the summed v_x of the bottom layer (the paper's 'bottom particles'); against the grains touching the plate shown beside.".into(),
     ]
 }
 
-/// The other mode's timing kept in the summary: `timings.default` and `timings.full`, the
-/// current one measured now (`None` if no run ran in this invocation), the other carried over
-/// from an earlier summary in `report/claim_sliding/` or `report/quick/claim_sliding/`.
+/// The timings kept in the summary: `timings.default` and `timings.full`, the current mode's
+/// measured now (`now`; `None` if this invocation did not run every run), the other carried
+/// over from the earlier summaries `summaries` (read in order, the first entry found wins).
 pub fn timings(
-    report_root: &Path,
+    summaries: &[PathBuf],
     full: bool,
     now: Option<serde_json::Value>,
 ) -> serde_json::Value {
@@ -1352,14 +1372,8 @@ pub fn timings(
         ("default", "full")
     };
     let mut out = serde_json::Map::new();
-    for p in [
-        report_root.join("claim_sliding").join("summary.json"),
-        report_root
-            .join("quick")
-            .join("claim_sliding")
-            .join("summary.json"),
-    ] {
-        let Some(old) = std::fs::read_to_string(&p)
+    for p in summaries {
+        let Some(old) = std::fs::read_to_string(p)
             .ok()
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         else {
@@ -1387,23 +1401,25 @@ pub fn plan(gammas: Vec<f64>, seeds: Vec<u64>, timing: Timing) -> Plan {
     }
 }
 
-/// Which scenes the sweep runs (stems of files in `--scenes`), and the random packings' grid.
+/// The random packings and which families run. The ordered mirror pair comes from the
+/// configuration's reading ([`SweepConfig::reading`], default
+/// [`super::ordered::DEFAULT_READING`]): BL and BR of that reading, made from the FC scene by
+/// [`super::layouts::candidate_scene`].
 #[derive(Debug, Clone)]
 pub struct SceneChoice {
-    /// The ordered mirror pair, B-left first (labels [`MIRROR_LABELS`]).
-    pub ordered: [String; 2],
+    /// The random packings' scene file stem in the configuration's scene directory.
     pub random: String,
     /// The random packings' `Gamma` (default [`RANDOM_GAMMAS`]).
     pub random_gammas: Vec<f64>,
-    /// Skip the ordered or the random families.
+    /// Skip the ordered family.
     pub skip_ordered: bool,
+    /// Skip the random family.
     pub skip_random: bool,
 }
 
 impl Default for SceneChoice {
     fn default() -> Self {
         SceneChoice {
-            ordered: DEFAULT_ORDERED_SCENES.map(String::from),
             random: DEFAULT_RANDOM_SCENE.to_string(),
             random_gammas: RANDOM_GAMMAS.to_vec(),
             skip_ordered: false,
@@ -1414,6 +1430,8 @@ impl Default for SceneChoice {
 
 /// A finished sliding sweep.
 pub struct Sweep {
+    /// The reading of the ordered layouts (also when the ordered family is skipped).
+    pub reading: Candidate,
     pub plan: Plan,
     pub families: Vec<(FamilySpec, Vec<f64>)>,
     pub members: Vec<SlidingRun>,
@@ -1422,33 +1440,67 @@ pub struct Sweep {
     pub reused: usize,
 }
 
+/// The ordered mirror pair of `reading`, labelled [`MIRROR_LABELS`]: BL and BR made from the
+/// FC scene [`super::layouts::BASE_SCENE`] of `cfg`'s scene directory.
+pub fn mirror_pair(cfg: &SweepConfig, reading: Candidate) -> Result<[FamilySpec; 2], StudyError> {
+    let base = cfg.scene(super::layouts::BASE_SCENE)?;
+    let one = |label: &str, layout: Layout| -> Result<FamilySpec, StudyError> {
+        let scene = super::layouts::candidate_scene(&base, reading, layout)
+            .map_err(|m| StudyError::invalid(format!("reading {}", reading.name()), m))?;
+        Ok(FamilySpec {
+            label: label.to_string(),
+            family: Family::Ordered,
+            scene,
+            source: format!(
+                "{} ({} of reading {}, from {})",
+                reading.family(layout),
+                layout.name(),
+                reading.name(),
+                super::layouts::BASE_SCENE
+            ),
+        })
+    };
+    Ok([
+        one(MIRROR_LABELS[0], Layout::Bl)?,
+        one(MIRROR_LABELS[1], Layout::Br)?,
+    ])
+}
+
 /// Run (resume, or merge) the sweep in `<runs-dir>/sliding`; `None` after a `--shard` slice.
-/// The ordered families run at the plan's `Gamma` (`--gammas` overrides them), the random one
-/// at `choice.random_gammas`.
+/// The ordered families (BL and BR of `reading`) run at the plan's `Gamma` (`--gammas`
+/// overrides them), the random one at `choice.random_gammas`.
 pub fn run_sweep(
     claim: &str,
-    args: &harness::SweepArgs,
+    cfg: &SweepConfig,
+    reading: Candidate,
     choice: &SceneChoice,
-) -> Result<Option<Sweep>, String> {
+) -> Result<Option<Sweep>, StudyError> {
     use crate::study::sweep::{self, Shard, SweepOptions};
-    let p = args.plan(&sizes())?;
+    let p = cfg.plan(&sizes())?;
+    if choice.skip_ordered && choice.skip_random {
+        return Err(StudyError::invalid(
+            "--no-ordered with --no-random",
+            "nothing to run: skip at most one of the two families",
+        ));
+    }
+    if choice.random_gammas.is_empty() && !choice.skip_random {
+        return Err(StudyError::invalid(
+            "--random-gammas",
+            "give at least one value",
+        ));
+    }
     for &g in &choice.random_gammas {
         if !(0.0..=100.0).contains(&g) {
-            return Err(format!("--random-gammas: {g} is outside [0, 100]"));
+            return Err(StudyError::invalid(
+                "--random-gammas",
+                format!("{g} is outside [0, 100]"),
+            ));
         }
     }
     let mut families = Vec::new();
     if !choice.skip_ordered {
-        for (label, stem) in MIRROR_LABELS.iter().zip(&choice.ordered) {
-            families.push((
-                FamilySpec {
-                    label: label.to_string(),
-                    family: Family::Ordered,
-                    scene: args.scene(stem)?,
-                    source: stem.clone(),
-                },
-                p.gammas.clone(),
-            ));
+        for f in mirror_pair(cfg, reading)? {
+            families.push((f, p.gammas.clone()));
         }
     }
     if !choice.skip_random {
@@ -1456,33 +1508,36 @@ pub fn run_sweep(
             FamilySpec {
                 label: "random".into(),
                 family: Family::Random,
-                scene: args.scene(&choice.random)?,
+                scene: cfg.scene(&choice.random)?,
                 source: choice.random.clone(),
             },
             choice.random_gammas.clone(),
         ));
     }
-    if families.is_empty() {
-        return Err("nothing to run: both the ordered and the random families are skipped".into());
-    }
-    let members = members(&families, &p.seeds, p.timing)?;
+    let members = members(&families, &p.seeds, p.timing).map_err(StudyError::Claim)?;
     let mut all_g: Vec<f64> = families.iter().flat_map(|f| f.1.clone()).collect();
     all_g.sort_by(f64::total_cmp);
     all_g.dedup();
     let plan = Plan { gammas: all_g, ..p };
     eprintln!(
-        "{claim}: {} runs ({} seeds, {} s transient + {} s measured each, plate recorded every {} steps)",
+        "{claim}: {} runs ({}{} seeds, {} s transient + {} s measured each, plate recorded every {} steps)",
         members.len(),
+        if choice.skip_ordered {
+            String::new()
+        } else {
+            format!("BL/BR of reading {}, ", reading.name())
+        },
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure,
         DENSE_EVERY_STEPS
     );
-    let dir = args.runs_dir.join("sliding");
-    if args.merge {
+    let dir = cfg.runs_dir.join("sliding");
+    if cfg.merge {
         let all = sweep::merge(&members, &dir)?;
         let n = all.len();
         return Ok(Some(Sweep {
+            reading,
             plan,
             families,
             members,
@@ -1491,20 +1546,12 @@ pub fn run_sweep(
             reused: n,
         }));
     }
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s)?,
-        None => Shard::ALL,
-    };
-    let threads = if args.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        args.threads
-    };
+    let shard = cfg.shard.unwrap_or(Shard::ALL);
     let opts = SweepOptions {
         dir,
         shard,
-        threads,
-        progress: !args.quiet,
+        threads: cfg.worker_threads(),
+        progress: cfg.progress,
     };
     let (done, st) = sweep::run_members(&members, &opts)?;
     if shard != Shard::ALL {
@@ -1515,6 +1562,7 @@ pub fn run_sweep(
         return Ok(None);
     }
     Ok(Some(Sweep {
+        reading,
         plan,
         families,
         members,
@@ -1525,8 +1573,9 @@ pub fn run_sweep(
 }
 
 /// Re-run `n` members spread evenly over the sweep and compare them with the stored results
-/// (as JSON, wall times aside); an error names every member that differs.
-pub fn verify(sweep: &Sweep, n: usize) -> Result<usize, String> {
+/// as the JSON they are stored as (so that NaN, stored as null, equals NaN), wall times aside;
+/// the error names every member that differs.
+pub fn verify(sweep: &Sweep, n: usize) -> Result<usize, StudyError> {
     use rayon::prelude::*;
     let m = &sweep.members;
     let n = n.min(m.len());
@@ -1535,38 +1584,39 @@ pub fn verify(sweep: &Sweep, n: usize) -> Result<usize, String> {
         let mut r = r.clone();
         r.wall_seconds = 0.0;
         r.drift.wall_seconds = 0.0;
-        serde_json::to_string(&r).unwrap_or_default()
+        serde_json::to_string(&r).ok()
     };
-    let bad: Vec<String> = picks
+    let checked: Vec<Result<bool, StudyError>> = picks
         .par_iter()
-        .map(|&i| match m[i].execute() {
-            Ok(again) if strip(&again) == strip(&sweep.results[i]) => None,
-            Ok(_) => Some(m[i].key().to_string()),
-            Err(e) => Some(format!("{} ({e})", m[i].key())),
+        .map(|&i| {
+            let again = m[i].execute().map_err(StudyError::Claim)?;
+            Ok(strip(&again) == strip(&sweep.results[i]))
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .flatten()
         .collect();
-    if bad.is_empty() {
+    let mut differ = Vec::new();
+    for (r, &i) in checked.into_iter().zip(&picks) {
+        if !r? {
+            differ.push(m[i].key().to_string());
+        }
+    }
+    if differ.is_empty() {
         Ok(n)
     } else {
-        Err(format!(
-            "--verify: {} of {n} re-run members differ from their stored results: {}",
-            bad.len(),
-            bad.join(", ")
-        ))
+        Err(StudyError::Verify { differ, checked: n })
     }
 }
 
-/// Decide, write the figures, `runs.csv`, `summary.json` and the README; returns the verdict.
+/// Decide, write the figures, `runs.csv`, `summary.json` and the README into
+/// [`SweepConfig::report_dir`]`(claim)`; returns the verdict. `other_summary` is the other
+/// mode's summary (quick default or `--full`), whose timing is carried over.
 pub fn finish(
     claim: &str,
-    args: &harness::SweepArgs,
+    cfg: &SweepConfig,
     sweep: &Sweep,
+    other_summary: Option<PathBuf>,
     started: std::time::Instant,
-) -> Result<Verdict, String> {
-    let dir = args.report.join(claim);
+) -> Result<Verdict, StudyError> {
+    let dir = cfg.report_dir(claim);
     let checks = checks(&sweep.results);
     let figures = write_outputs(&dir, &sweep.results)?;
     let drift: Vec<RunResult> = sweep.results.iter().map(|r| r.drift.clone()).collect();
@@ -1575,23 +1625,25 @@ pub fn finish(
         .iter()
         .map(|(f, _)| (f.label.clone(), f.scene.clone()))
         .collect();
-    let threads = if args.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        args.threads
-    };
     let run_seconds: f64 = sweep.results.iter().map(|r| r.wall_seconds).sum();
     let now = (sweep.ran == sweep.results.len() && sweep.ran > 0).then(|| {
         json!({"wall_seconds": started.elapsed().as_secs_f64(), "runs": sweep.ran,
-            "threads": threads, "run_seconds_total": run_seconds,
+            "threads": cfg.worker_threads(), "run_seconds_total": run_seconds,
             "plan": {"seeds": sweep.plan.seeds.len(), "timing": sweep.plan.timing,
                 "gammas": sweep.plan.gammas},
             "load_average": std::fs::read_to_string("/proc/loadavg").ok().map(|s| s.trim().to_string())})
     });
-    let timings = timings(&args.report, args.full, now);
+    let mut summaries = vec![dir.join("summary.json")];
+    summaries.extend(other_summary);
+    let timings = timings(&summaries, cfg.full, now);
+    let ordered_run = sweep
+        .families
+        .iter()
+        .any(|(f, _)| f.family == Family::Ordered);
     let metrics = json!({
         "timings": timings,
         "timings_note": "default and --full sweeps, each measured when one invocation ran all its runs; the other mode's entry is carried over from its last summary",
+        "reading": ordered_run.then(|| sweep.reading.name()),
         "scenes": sweep.families.iter().map(|(f, g)| json!({"label": f.label, "family": f.family,
             "scene": f.source, "gammas": g})).collect::<Vec<_>>(),
         "definitions": {
@@ -1609,7 +1661,7 @@ pub fn finish(
             "fraction_cap": r.analysis.sliding_fraction.fraction_cap})).collect::<Vec<_>>(),
     });
     harness::finish(
-        args,
+        cfg,
         harness::Finish {
             claim,
             statement: "the main contribution to the irreversible motion occurs when F_c = mu|F^N| - |F^T_x| ~ 0 \
@@ -1621,7 +1673,7 @@ pub fn finish(
                 every check of an ordered group names the state of its structure",
             checks,
             metrics,
-            assumptions: assumptions(),
+            assumptions: assumptions(ordered_run.then_some(sweep.reading)),
             results: &drift,
             plan: &sweep.plan,
             scenes: &scenes,
@@ -1632,4 +1684,37 @@ pub fn finish(
             tables: tables(&sweep.results),
         },
     )
+}
+
+/// `claim_sliding` (paper Fig. 3f-h, 4a-c): run the sweep (BL and BR of the configured reading,
+/// [`SweepConfig::reading`], and the random packings of `choice`), re-run `cfg.verify` of its
+/// members against their stored results, decide and write
+/// [`SweepConfig::report_dir`]`("claim_sliding")`; a reading other than
+/// [`super::ordered::DEFAULT_READING`] writes under `<report root>/readings/<reading>/`, as the
+/// ordered claims do. `None` after a shard slice.
+pub fn claim_sliding(
+    cfg: &SweepConfig,
+    choice: &SceneChoice,
+    started: std::time::Instant,
+) -> Result<Option<Verdict>, StudyError> {
+    const CLAIM: &str = "claim_sliding";
+    let (reading, rcfg) = super::ordered::reading_config(cfg)?;
+    let Some(sweep) = run_sweep(CLAIM, &rcfg, reading, choice)? else {
+        return Ok(None);
+    };
+    if rcfg.verify > 0 {
+        let n = verify(&sweep, rcfg.verify)?;
+        eprintln!("--verify: {n} re-run members match their stored results bit for bit");
+    }
+    // the other mode's report directory, for its timing (only where the default roots apply)
+    let other = cfg.report.is_none().then(|| {
+        let flipped = SweepConfig {
+            full: !cfg.full,
+            ..cfg.clone()
+        };
+        super::ordered::reading_config(&flipped)
+            .map(|(_, c)| c.report_dir(CLAIM).join("summary.json"))
+    });
+    let other = other.transpose()?;
+    finish(CLAIM, &rcfg, &sweep, other, started).map(Some)
 }
