@@ -1,6 +1,7 @@
 //! Command-line options shared by the DEM claim binaries (`claim_symmetry`, `claim_mirror`,
-//! `claim_fluidization`), included by each with `#[path = "cli/mod.rs"] mod cli;`. The library
-//! sees only the plain [`SweepConfig`] these options fill.
+//! `claim_fluidization`, `claim_sliding`, `explore_layouts`), included by each with
+//! `#[path = "cli/mod.rs"] mod cli;`. The library sees only the plain [`SweepConfig`] these
+//! options fill.
 
 use granular_drift::study::claims::harness::{SweepConfig, RUNS_DIR, SCENES_DIR};
 use granular_drift::study::error::StudyError;
@@ -60,10 +61,11 @@ pub struct SweepArgs {
     /// with an error naming any run that differs.
     #[arg(long, default_value_t = 0)]
     pub verify: usize,
-    /// The reading of the paper's ordered layouts (claim_symmetry, claim_mirror): one of
-    /// plate_mirror-settle, plate_mirror-nosettle, cluster_flip-settle, cluster_flip-nosettle,
-    /// eight_columns-settle, eight_columns-nosettle (report/packings/README.md). Default: the
-    /// reading explore_layouts selected; another one writes under <report>/readings/<reading>/.
+    /// The reading of the paper's ordered layouts (claim_symmetry, claim_mirror, claim_sliding):
+    /// one of plate_mirror-settle, plate_mirror-nosettle, cluster_flip-settle,
+    /// cluster_flip-nosettle, eight_columns-settle, eight_columns-nosettle
+    /// (report/packings/README.md). Default: the reading explore_layouts selected; another one
+    /// writes under <report>/readings/<reading>/.
     #[arg(long)]
     pub reading: Option<String>,
 }
@@ -97,7 +99,7 @@ impl SweepArgs {
 pub fn run_claim(
     claim: &str,
     args: &SweepArgs,
-    f: fn(&SweepConfig, Instant) -> Result<Option<Verdict>, StudyError>,
+    f: impl FnOnce(&SweepConfig, Instant) -> Result<Option<Verdict>, StudyError>,
 ) -> ExitCode {
     let started = Instant::now();
     match f(&args.config(), started) {

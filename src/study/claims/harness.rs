@@ -1,5 +1,6 @@
 //! The sweep driver and outputs shared by `claim_symmetry`, `claim_mirror` and
-//! `claim_fluidization`.
+//! `claim_fluidization` (`claim_sliding` and `explore_layouts` use its configuration and
+//! summary writer).
 //!
 //! Each run's result is kept in `<runs-dir>/<family>/<key>.json` (see [`crate::study::sweep`]): a
 //! sweep that is interrupted (Ctrl-C, crash, time limit) and restarted runs only the members

@@ -8,7 +8,10 @@
 //! * [`Point`] combines the runs of one layout/packing family at one `Gamma`.
 //! * [`ordered`] decides `claim_symmetry` and `claim_mirror`, [`fluid`] `claim_fluidization`;
 //!   their decision rules are plain functions of points, tested on synthetic inputs.
-//! * [`harness`] is the command line and the sweep driver shared by the three binaries.
+//!   [`sliding`] decides `claim_sliding` on its own runs (the plate recorded densely), with
+//!   rules on per-run results; [`layouts`] is the layout exploration (`explore_layouts`).
+//! * [`harness`] is the configuration, the sweep driver and the summary writer shared by the
+//!   DEM claim binaries.
 //!
 //! Drift estimator: `<V_x^CM> = (X_cm(t_end) - X_cm(t_0)) / (t_end - t_0)` over the measured
 //! window, with `X_cm` unwrapped across the periodic boundary (exactly the time average of
@@ -21,6 +24,7 @@ pub mod harness;
 pub mod layouts;
 pub mod mirror_pairs;
 pub mod ordered;
+pub mod sliding;
 
 use crate::build::{build_valid, BuildOptions};
 pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
