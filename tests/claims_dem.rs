@@ -203,6 +203,7 @@ fn run(gamma: f64, seed: u64, mean: f64, se: f64, var: f64, coherence: f64) -> R
         trace: None,
         plate: None,
         structure: None,
+        spectrum: None,
         wall_seconds: 0.0,
     }
 }
@@ -412,6 +413,7 @@ fn tiny_random_sweep_snapshot() {
         trace_every: Some(0.05),
         plate: g == 0.7,
         structure: false,
+        spectrum: None,
     };
     let members = harness::members(&fams, &plan, probes).expect("members");
     let d = tmp("random");

@@ -4,6 +4,7 @@
 
 pub mod contact;
 pub mod lattice;
+pub mod modules;
 pub mod neighbor;
 pub mod state;
 pub mod walls;

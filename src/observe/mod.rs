@@ -15,11 +15,13 @@
 //! * [`drift`]: the claims' per-run measurements (centre-of-mass drift with block errors,
 //!   per-grain tracks, traces, the bottom plate's forces);
 //! * [`structure`]: the ordered packings' lattice sites, vacancies and whether the layout is
-//!   intact.
+//!   intact;
+//! * [`spectrum`]: the centre-of-mass velocity kept as a series for its power spectrum.
 
 pub mod drift;
 pub mod quantities;
 pub mod series;
+pub mod spectrum;
 pub mod structure;
 
 pub use crate::engine::Needs;

@@ -19,6 +19,7 @@
 pub mod fluid;
 pub mod harness;
 pub mod ordered;
+pub mod scaling;
 
 use crate::build::{build, BuildOptions};
 pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
@@ -78,6 +79,10 @@ pub struct Probes {
     /// the measured window. Ordered (hexagonal) scenes only.
     #[serde(default)]
     pub structure: bool,
+    /// Keep the mean of `V_x^CM` over every sample interval and store its Welch spectrum
+    /// with these options ([`crate::observe::spectrum`]); `RunResult::spectrum`.
+    #[serde(default)]
+    pub spectrum: Option<crate::util::spectra::PsdOptions>,
 }
 
 impl Probes {
@@ -94,6 +99,9 @@ impl Probes {
                 "|structure{STRUCTURE_FORMAT}@{}",
                 crate::observe::structure::SNAPSHOT_SECONDS
             ));
+        }
+        if let Some(o) = &self.spectrum {
+            t.push_str(&format!("|spectrum{o:?}"));
         }
         t
     }
@@ -152,6 +160,10 @@ pub struct RunResult {
     /// The structure probe's record and the drift over the intact part of the window.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub structure: Option<StructureSummary>,
+    /// Welch spectrum of the interval means of `V_x^CM` over the measured window
+    /// ([`Probes::spectrum`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spectrum: Option<crate::util::spectra::Spectrum>,
     /// Wall-clock seconds this run took (build and settling included).
     pub wall_seconds: f64,
 }
@@ -336,8 +348,15 @@ impl DemRun {
             TraceRecorder::start(&sim, sample_steps, every, self.probes.grains)
         });
         let mut plate = bottom.map(|b| PlateRecorder::start(&sim, b, sample_steps));
+        let mut series = self
+            .probes
+            .spectrum
+            .map(|_| observe::spectrum::CmVelocitySeries::start(&sim, sample_steps));
         {
             let mut obs: Vec<&mut dyn Observer> = vec![&mut cm];
+            if let Some(o) = series.as_mut() {
+                obs.push(o);
+            }
             if let Some(o) = plate.as_mut() {
                 obs.push(o);
             }
@@ -353,6 +372,13 @@ impl DemRun {
             observe::drive(&mut sim, n_blocks * block_steps, &mut obs).map_err(err)?;
         }
         let d = cm.finish();
+        let spectrum = match (&series, &self.probes.spectrum) {
+            (Some(s), Some(o)) => Some(
+                s.spectrum(d.samples as usize, o)
+                    .map_err(|e| format!("{file}: spectrum of Vx_cm: {e}"))?,
+            ),
+            _ => None,
+        };
         let structure = match structure {
             Some(p) => {
                 let record = p.finish().map_err(|e| format!("{file}: {e}"))?;
@@ -380,6 +406,7 @@ impl DemRun {
             trace: trace.map(TraceRecorder::finish),
             plate: plate.map(|p| p.finish(&sim, d.samples)),
             structure,
+            spectrum,
             wall_seconds: started.elapsed().as_secs_f64(),
         })
     }

@@ -1,0 +1,1026 @@
+//! `claim_scaling`: size effects of random and ordered packings (paper, "System's size effects",
+//! Fig. 4d-e; supplement, "Size effects", Fig. "SystemSize").
+//!
+//! # The runs
+//!
+//! Random packings of `N` modules ([`random_modules`]): the base scene `quasi2d_random` (60
+//! grains, radii 1.5/2/2.5 mm in equal numbers, x period 32 mm) with every species count and the
+//! x period multiplied by `N` and the same poured builder (insertion, 1 s settle), one pour seed
+//! per realization. The committed scenes `quasi2d_random_n<N>.toml` are this function's output
+//! ([`module_scene_text`]; `tests/scaling.rs` checks that they match). Each run measures
+//! `<V_x^CM>` with block errors and `sigma^2(V_x^CM)` ([`crate::observe::drift::CmDrift`]) and
+//! the Welch spectrum of the interval means of `V_x^CM` ([`crate::observe::spectrum`]).
+//!
+//! # Spectrum and `D` (fixed before any run)
+//!
+//! * Sampling `Delta` = [`super::ordered::SAMPLE_SECONDS`] = 1.35 ms (100 steps, Nyquist
+//!   370 Hz): the mean of `V_x^CM` over each interval, for the reasons in
+//!   [`crate::observe::spectrum`] (exact `D` at `f -> 0`, no aliasing of the driving
+//!   harmonics).
+//! * Welch: Hann window, 50 % overlap, the series' mean removed, segment length
+//!   [`PSD_SEGMENT_LEN`] = 16384 samples (22.1 s, resolution 0.045 Hz, so the paper's 0.1 Hz
+//!   lies above the first bins the fit may use) or, for runs too short to hold
+//!   [`MIN_WELCH_SEGMENTS`] segments of it, the largest power of two that does
+//!   ([`psd_options`]); raw bins merged into [`LOG_BINS_PER_DECADE`] logarithmic bins.
+//! * Fit: one Lorentzian `L(f) = (D/2pi)/(1 + (2 pi f tau)^2)`
+//!   ([`crate::util::spectra::fit_lorentzian`]) over `FIT_F_MIN = 0.1 Hz` (the paper's) to
+//!   [`FIT_F_MAX`] = 40 Hz, the highest frequency at which the interval mean's `sinc^2` loss stays
+//!   below [`BOXCAR_TOLERANCE`] = 1 % (40.8 Hz at 1.35 ms), i.e. 0.11 of Nyquist, where the
+//!   aliasing of a sampled Lorentzian is negligible too, so the continuous model
+//!   ([`LorentzModel::Continuous`]) is used and no correction is applied; the driving
+//!   harmonics are masked (the default 100 Hz +- 5 Hz bands, outside this band anyway).
+//!   `D = 2 pi L(0)` is the paper's diffusivity of the fast component (`lim <dx^2>/t`).
+//!
+//! # Points and estimators
+//!
+//! A [`SizePoint`] combines the realizations of one `N` and `Gamma`:
+//!
+//! * **Drift magnitude.** The sign of a random packing's drift is set by the realization, and
+//!   the x-reflected packing is as probable as the packing, so the ensemble mean of the signed
+//!   `<V_x^CM>` is zero whatever `N` and says nothing about the size effect. The paper's picture
+//!   ("many disordered granular patches each pushing the whole system in a different direction")
+//!   makes `<V_x^CM>` a mean of `~N` independent pushes, whose spread over realizations scales
+//!   as `N^-1/2`. The estimator is therefore the spread itself, the noise-corrected root mean
+//!   square over realizations `A = sqrt(mean_i V_i^2 - mean_i se_i^2)` (`se_i` the run's block
+//!   error: `E V_i^2 = s^2 + se_i^2`, so `A^2` is unbiased for the ensemble variance `s^2`).
+//!   `<|V|>` has the same exponent when the distribution keeps its shape (Gaussian by the
+//!   central limit: `<|V|> = sqrt(2/pi) s`), but it is biased upward by the measurement noise
+//!   (its floor is `sqrt(2/pi) se`), which flattens the exponent exactly where the drift is
+//!   smallest; it is reported beside `A` (with its own exponent) and not used by the checks.
+//!   Error of `ln A`: for Gaussian `V_i ~ N(0, s^2 + se_i^2)`,
+//!   `Var(mean V_i^2) = (2/n^2) sum_i (s^2 + se_i^2)^2`, so
+//!   `sigma(ln A) = sqrt(2 sum_i (A^2 + se_i^2)^2) / (2 n A^2)` (`1/sqrt(2n)` without noise).
+//!   A point with `A^2 <= 0` (no drift resolved) is left out of the fits and listed.
+//! * **`D`.** Mean over realizations of the runs' fitted `D` (the paper's "average values of the
+//!   plateau"); standard error `max(std/sqrt(n), sqrt(sum d_err_i^2)/n)` as for the drift
+//!   ([`super::Point`]). The fit of the realization-averaged spectrum is reported beside it.
+//! * **`D/<V>^2 = D / A^2`**, s: the time after which the drift shows, `sigma(ln) =
+//!   sqrt(sigma(ln D)^2 + 4 sigma(ln A)^2)`.
+//!
+//! Exponents: weighted least squares of `ln y` on `ln N` with weights `1/sigma(ln y)^2`
+//! ([`fit_power_law`]); if `chi^2/dof > 1` the slope's variance is multiplied by it and the
+//! interval uses Student's t with `dof = points - 2`, otherwise the normal quantile (the
+//! per-point errors are then taken as known); [`CONFIDENCE`] = 95 %.
+//!
+//! # Ordered packings
+//!
+//! [`crate::model::modules`] builds rows of `N` modules with `c = 1/N, 0.5, 1` and stacks with a
+//! defect-free top module from any module reading; [`ordered_scene`] turns one into a scene from
+//! a hexagonal base scene. The checks [`ordered_decreasing`] and [`ordered_levels_off`] take
+//! the drifts against `N`. The runs wait for the layout reading of issue 9 (see the binary).
+
+use super::{RunResult, Timing};
+use crate::model::lattice::Site;
+use crate::model::modules::ModulePacking;
+use crate::scene::{ParticlesSpec, Scene};
+use crate::study::experiment::{Check, Verdict};
+use crate::util::spectra::{
+    fit_lorentzian, FitOptions, LorentzFit, LorentzModel, MeanRemoval, PsdOptions, Spectrum,
+    Window, DEFAULT_DRIVE_FREQ, DEFAULT_MASK_HALF_WIDTH, DEFAULT_MAX_ITER,
+};
+use crate::util::stats;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+
+// ---------------------------------------------------------------- the sweep
+
+/// The base scene of the random packings (one module).
+pub const BASE_SCENE: &str = "quasi2d_random";
+/// Grains of one random module (the base scene's).
+pub const MODULE_GRAINS: usize = 60;
+/// The paper's `Gamma` values for the size effects.
+pub const GAMMAS: [f64; 3] = [0.7, 1.5, 3.0];
+/// Module counts of the full sweep: up to the paper's 24 (supplement, Fig. "SystemSize" b).
+pub const FULL_MODULES: [usize; 6] = [1, 2, 4, 8, 16, 24];
+/// Module counts of the quick default.
+pub const DEFAULT_MODULES: [usize; 3] = [1, 2, 4];
+/// Realizations (pour seeds) per point at full size: the paper's ten.
+pub const FULL_SEEDS: usize = 10;
+/// Realizations per point of the quick default.
+pub const DEFAULT_SEEDS: usize = 3;
+/// Measured time per run at full size, s (the issue's "at least 100 s").
+pub const FULL_MEASURE: f64 = 100.0;
+/// Measured time per run of the quick default, s.
+pub const DEFAULT_MEASURE: f64 = 20.0;
+/// Vibrated time discarded before measuring, s (as `claim_fluidization`).
+pub const TRANSIENT: f64 = 1.0;
+/// Block length of the drift's block errors, s.
+pub const BLOCK: f64 = 2.0;
+
+/// Welch segment length at full size, samples (22.1 s at 1.35 ms).
+pub const PSD_SEGMENT_LEN: usize = 16384;
+/// Fewest Welch segments (50 % overlap) a run's spectrum averages; shorter runs use a shorter
+/// power-of-two segment ([`psd_options`]).
+pub const MIN_WELCH_SEGMENTS: usize = 4;
+/// Logarithmic bins per decade of the stored spectra.
+pub const LOG_BINS_PER_DECADE: f64 = 40.0;
+/// Lower edge of the fit band, Hz (the paper's "f >~ 0.1 Hz").
+pub const FIT_F_MIN: f64 = 0.1;
+/// Largest loss `1 - sinc^2(pi f Delta)` of the interval means accepted in the fit band.
+pub const BOXCAR_TOLERANCE: f64 = 0.01;
+/// Upper edge of the fit band, Hz: below the [`BOXCAR_TOLERANCE`] limit (40.8 Hz at 1.35 ms).
+pub const FIT_F_MAX: f64 = 40.0;
+
+/// Confidence level of the exponents' intervals.
+pub const CONFIDENCE: f64 = 0.95;
+/// The paper's exponent of the drift against `N` (random packings).
+pub const DRIFT_EXPONENT: f64 = -0.5;
+/// The paper's exponent of `D` against `N` at `Gamma > D_GAMMA_MIN`.
+pub const D_EXPONENT: f64 = -1.0;
+/// `D ~ 1/N` and `D/<V>^2` flat are claimed for `Gamma > D_GAMMA_MIN`.
+pub const D_GAMMA_MIN: f64 = 1.0;
+/// "Flat": the interval of the exponent of `D/<V>^2` must contain 0 and be at most this wide
+/// on each side, so that it excludes the exponents `-1` (`D ~ 1/N`, drift constant) and `+1`
+/// (`D` constant, drift `~ N^-1/2`) of the alternatives.
+pub const FLAT_MAX_HALF_WIDTH: f64 = 0.5;
+/// Fewest points (values of `N`) an exponent is fitted on.
+pub const MIN_FIT_POINTS: usize = 3;
+/// Fewest runs with a converged fit for a point's `D`.
+pub const MIN_D_RUNS: usize = 2;
+
+/// Family label of the random packings of `n` modules: `random_n<n>`.
+pub fn label(n: usize) -> String {
+    format!("random_n{n}")
+}
+
+/// `N` of a family label made by [`label`].
+pub fn modules_of(label: &str) -> Option<usize> {
+    label.strip_prefix("random_n")?.parse().ok()
+}
+
+/// Scene name of `n` modules: the base scene for `n = 1`, else `quasi2d_random_n<n>`.
+pub fn scene_name(n: usize) -> String {
+    if n == 1 {
+        BASE_SCENE.to_string()
+    } else {
+        format!("{BASE_SCENE}_n{n}")
+    }
+}
+
+/// The sizes of the sweep (the module grid is separate: [`DEFAULT_MODULES`],
+/// [`FULL_MODULES`]). Default: the three `Gamma`, [`DEFAULT_SEEDS`] pour seeds,
+/// [`DEFAULT_MEASURE`] s; full: [`FULL_SEEDS`] seeds, [`FULL_MEASURE`] s.
+pub fn sizes() -> super::harness::Sizes {
+    let timing = Timing {
+        transient: TRANSIENT,
+        measure: DEFAULT_MEASURE,
+        block: BLOCK,
+        sample: super::ordered::SAMPLE_SECONDS,
+    };
+    super::harness::Sizes {
+        gammas: GAMMAS.to_vec(),
+        seeds: DEFAULT_SEEDS,
+        timing,
+        full_gammas: GAMMAS.to_vec(),
+        full_seeds: FULL_SEEDS,
+        full_timing: Timing {
+            measure: FULL_MEASURE,
+            ..timing
+        },
+    }
+}
+
+/// The Welch options of a run measuring `measure` s sampled every `sample` s: segment
+/// [`PSD_SEGMENT_LEN`], or the largest power of two (at least 64) such that
+/// [`MIN_WELCH_SEGMENTS`] half-overlapping segments fit, whichever is smaller; Hann, 50 %
+/// overlap, global mean removed, [`LOG_BINS_PER_DECADE`] log bins.
+pub fn psd_options(measure: f64, sample: f64) -> PsdOptions {
+    let n = (measure / sample).floor().max(0.0) as usize;
+    let fit = 2 * n / (MIN_WELCH_SEGMENTS + 1);
+    let mut len = 64;
+    while len * 2 <= fit && len * 2 <= PSD_SEGMENT_LEN {
+        len *= 2;
+    }
+    PsdOptions {
+        segment_len: len.min(PSD_SEGMENT_LEN),
+        overlap: 0.5,
+        window: Window::Hann,
+        mean_removal: MeanRemoval::Global,
+        log_bins_per_decade: Some(LOG_BINS_PER_DECADE),
+    }
+}
+
+/// The fit options of every run's spectrum (module doc).
+pub fn fit_options() -> FitOptions {
+    FitOptions {
+        f_min: FIT_F_MIN,
+        f_max: Some(FIT_F_MAX),
+        drive_freq: Some(DEFAULT_DRIVE_FREQ),
+        mask_half_width: DEFAULT_MASK_HALF_WIDTH,
+        model: LorentzModel::Continuous,
+        max_iter: DEFAULT_MAX_ITER,
+        allow_unconverged: false,
+    }
+}
+
+// ---------------------------------------------------------------- scenes
+
+/// The random packing of `n` modules from the one-module `base` (poured, x periodic, no wall
+/// across x): every species count times `n`, the x extent of the domain times `n` (from
+/// `domain.lo`), name `<base>_n<n>` and a description saying so; everything else unchanged.
+/// `n = 1` returns `base` unchanged. The poured builder then inserts and settles `60 n`
+/// grains in the `n x 32 mm` period.
+pub fn random_modules(base: &Scene, n: usize) -> Result<Scene, String> {
+    if n == 0 {
+        return Err("random_modules: N = 0, need at least one module".into());
+    }
+    if n == 1 {
+        return Ok(base.clone());
+    }
+    let mut s = base.clone();
+    let ParticlesSpec::Poured { species, .. } = &mut s.particles else {
+        return Err("random_modules: the base scene must use the poured builder".into());
+    };
+    for sp in species.iter_mut() {
+        sp.count *= n;
+    }
+    if !s.domain.periodic[0] {
+        return Err("random_modules: the base scene must be periodic along x".into());
+    }
+    if let Some(w) = s
+        .walls
+        .iter()
+        .find(|w| crate::scene::parse_normal(&w.normal).is_some_and(|(a, _)| a == 0))
+    {
+        return Err(format!(
+            "random_modules: wall `{}` faces along x; the base scene must have none",
+            w.name
+        ));
+    }
+    let l = s.domain.hi[0] - s.domain.lo[0];
+    s.domain.hi[0] = s.domain.lo[0] + n as f64 * l;
+    let base_name = base.name.clone().unwrap_or_else(|| BASE_SCENE.to_string());
+    s.name = Some(format!("{base_name}_n{n}"));
+    let grains = base.grain_count().unwrap_or(0) * n;
+    s.description = Some(format!(
+        "{n} modules of {base_name} side by side: {grains} grains (every species count x {n}), x period {} mm (x {n}); otherwise {base_name} unchanged. Generated by study::claims::scaling::random_modules.",
+        crate::scene::num(n as f64 * l * 1e3)
+    ));
+    Ok(s)
+}
+
+/// The committed text of the scene of `n` modules: a comment header and the scene's canonical
+/// TOML ([`Scene::to_toml`]), which parses back to [`random_modules`]`(base, n)`.
+pub fn module_scene_text(base: &Scene, n: usize) -> Result<String, String> {
+    let s = random_modules(base, n)?;
+    Ok(format!(
+        "# {} -- generated by `claim_scaling --write-scenes` from {BASE_SCENE}.toml\n\
+         # (study::claims::scaling::random_modules); do not edit: regenerate.\n\
+         # {}\n\n{}",
+        s.name.clone().unwrap_or_default(),
+        s.description.clone().unwrap_or_default(),
+        s.to_toml()
+    ))
+}
+
+/// The scene of an ordered [`ModulePacking`] from a hexagonal `base` scene of one module: the
+/// packing's rows, columns and vacancies (explicit, no named layout, no `reflect_z`), the x
+/// extent `2 R columns`, and for a stack the top plate and the domain's top raised by the
+/// stack's extra height (the headroom above the packing is the base's). Errors when the base
+/// is not hexagonal or its lattice is not the module's.
+pub fn ordered_scene(
+    base: &Scene,
+    packing: &ModulePacking,
+    module_rows: usize,
+    module_columns: usize,
+    name: &str,
+) -> Result<Scene, String> {
+    let mut s = base.clone();
+    let ParticlesSpec::Hexagonal {
+        radius,
+        rows,
+        columns,
+        layout,
+        vacancies,
+        reflect_z,
+        ..
+    } = &mut s.particles
+    else {
+        return Err("ordered_scene: the base scene must use the hexagonal builder".into());
+    };
+    if *rows != module_rows || *columns != module_columns {
+        return Err(format!(
+            "ordered_scene: the base lattice is {} x {}, the module {module_rows} x {module_columns}",
+            rows, columns
+        ));
+    }
+    let r = *radius;
+    let extra = (packing.rows - module_rows) as f64 * 3f64.sqrt() * r;
+    *rows = packing.rows;
+    *columns = packing.columns;
+    *layout = None;
+    *reflect_z = false;
+    *vacancies = Some(
+        packing
+            .vacancies
+            .iter()
+            .map(|s: &Site| [s.row, s.col])
+            .collect(),
+    );
+    s.domain.hi[0] = s.domain.lo[0] + 2.0 * r * packing.columns as f64;
+    if extra > 0.0 {
+        s.domain.hi[2] += extra;
+        for w in &mut s.walls {
+            if w.normal == "-z" {
+                w.position += extra;
+            }
+        }
+    }
+    s.name = Some(name.to_string());
+    s.description = Some(format!(
+        "{} modules ({}), {} grains, c = {:.3}; generated by study::claims::scaling::ordered_scene",
+        packing.modules(),
+        if packing.stacked {
+            "stacked along z, top module defect-free"
+        } else {
+            "side by side along x"
+        },
+        packing.grains(),
+        packing.concentration()
+    ));
+    Ok(s)
+}
+
+// ---------------------------------------------------------------- per run
+
+/// The fit of one run's spectrum, or why there is none.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunFit {
+    pub label: String,
+    pub modules: usize,
+    pub gamma: f64,
+    pub seed: u64,
+    /// The fit (`None` when it failed, see `error`).
+    pub fit: Option<LorentzFit>,
+    /// Why the fit failed.
+    pub error: Option<String>,
+}
+
+/// Fit every run's stored spectrum with [`fit_options`] (runs without a spectrum or with an
+/// unknown label are skipped).
+pub fn run_fits(results: &[RunResult]) -> Vec<RunFit> {
+    let opts = fit_options();
+    results
+        .iter()
+        .filter_map(|r| {
+            let spec = r.spectrum.as_ref()?;
+            let modules = modules_of(&r.label)?;
+            let (fit, error) = match fit_lorentzian(spec, &opts) {
+                Ok(f) => (Some(f), None),
+                Err(e) => (None, Some(e.to_string())),
+            };
+            Some(RunFit {
+                label: r.label.clone(),
+                modules,
+                gamma: r.gamma,
+                seed: r.seed,
+                fit,
+                error,
+            })
+        })
+        .collect()
+}
+
+/// The mean of spectra of equal binning (bin by bin; relative variances divided by their
+/// number, as for independent estimates of one spectrum). `None` when empty or when the
+/// binnings differ.
+pub fn mean_spectrum(specs: &[&Spectrum]) -> Option<Spectrum> {
+    let first = *specs.first()?;
+    if specs
+        .iter()
+        .any(|s| s.k_first != first.k_first || s.count != first.count || s.dt != first.dt)
+    {
+        return None;
+    }
+    let n = specs.len() as f64;
+    let mut m = first.clone();
+    for (i, p) in m.psd.iter_mut().enumerate() {
+        *p = specs.iter().map(|s| s.psd[i]).sum::<f64>() / n;
+    }
+    m.rel_var.iter_mut().for_each(|v| *v /= n);
+    m.lag_cov.iter_mut().for_each(|v| *v /= n);
+    m.n_segments = specs.iter().map(|s| s.n_segments).sum();
+    Some(m)
+}
+
+// ---------------------------------------------------------------- points
+
+/// The realizations of one `N` and `Gamma` combined (module doc).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SizePoint {
+    /// Modules `N`.
+    pub modules: usize,
+    pub gamma: f64,
+    /// Realizations.
+    pub runs: usize,
+    /// Grains per packing.
+    pub grains: usize,
+    /// Mean over realizations of the signed `<V_x^CM>`, m/s, and its standard error.
+    pub drift_mean: f64,
+    pub drift_mean_se: f64,
+    /// `<|V|>`: mean over realizations of `|<V_x^CM>|`, m/s, and its standard deviation.
+    pub drift_abs_mean: f64,
+    pub drift_abs_sd: f64,
+    /// `mean_i V_i^2`, m^2/s^2.
+    pub drift_ms: f64,
+    /// `mean_i se_i^2`, the runs' block-error contribution to `drift_ms`, m^2/s^2.
+    pub noise_ms: f64,
+    /// `A = sqrt(drift_ms - noise_ms)`, m/s (`NaN` when not positive).
+    pub drift_rms: f64,
+    /// `sigma(ln A)` (module doc).
+    pub drift_rms_ln_se: f64,
+    /// Mean and standard deviation over realizations of `sigma^2(V_x^CM)`, m^2/s^2.
+    pub var_mean: f64,
+    pub var_sd: f64,
+    /// Runs with a converged Lorentzian fit.
+    pub d_runs: usize,
+    /// Mean over those runs of `D`, m^2/s, its standard deviation and standard error.
+    pub d_mean: f64,
+    pub d_sd: f64,
+    pub d_se: f64,
+    /// Mean of the runs' `tau`, s.
+    pub tau_mean: f64,
+    /// `D` of the fit of the realization-averaged spectrum, m^2/s, and its error (cross-check).
+    pub d_of_mean_spectrum: f64,
+    pub d_of_mean_spectrum_err: f64,
+    /// `D / A^2`, s, and `sigma(ln)` of it.
+    pub ratio: f64,
+    pub ratio_ln_se: f64,
+    /// Per run, in seed order: seed, `<V_x^CM>`, block error, `D` (`NaN` without a fit).
+    pub run_seeds: Vec<u64>,
+    pub run_drift: Vec<f64>,
+    pub run_drift_se: Vec<f64>,
+    pub run_d: Vec<f64>,
+}
+
+impl SizePoint {
+    /// `sigma(ln D)` of the point's `D`.
+    pub fn d_ln_se(&self) -> f64 {
+        self.d_se / self.d_mean
+    }
+
+    /// A synthetic point (tests and what-if analyses): drift spread `drift_rms` with
+    /// `sigma(ln A) = drift_ln_se`, `D = d` with `sigma(ln D) = d_ln_se`, ten runs; the ratio
+    /// and its error follow from them as in [`size_point`], the other fields are `NaN` or empty.
+    pub fn synthetic(
+        modules: usize,
+        gamma: f64,
+        drift_rms: f64,
+        drift_ln_se: f64,
+        d: f64,
+        d_ln_se: f64,
+    ) -> SizePoint {
+        let nan = f64::NAN;
+        SizePoint {
+            modules,
+            gamma,
+            runs: 10,
+            grains: modules * MODULE_GRAINS,
+            drift_mean: nan,
+            drift_mean_se: nan,
+            drift_abs_mean: nan,
+            drift_abs_sd: nan,
+            drift_ms: drift_rms * drift_rms,
+            noise_ms: 0.0,
+            drift_rms,
+            drift_rms_ln_se: drift_ln_se,
+            var_mean: nan,
+            var_sd: nan,
+            d_runs: 10,
+            d_mean: d,
+            d_sd: nan,
+            d_se: d * d_ln_se,
+            tau_mean: nan,
+            d_of_mean_spectrum: nan,
+            d_of_mean_spectrum_err: nan,
+            ratio: d / (drift_rms * drift_rms),
+            ratio_ln_se: (d_ln_se * d_ln_se + 4.0 * drift_ln_se * drift_ln_se).sqrt(),
+            run_seeds: Vec::new(),
+            run_drift: Vec::new(),
+            run_drift_se: Vec::new(),
+            run_d: Vec::new(),
+        }
+    }
+}
+
+/// `A^2`, `sigma(ln A)` of drifts `v` with block errors `se` (module doc); `(NaN, NaN)` when
+/// empty or when `A^2 <= 0`.
+pub fn drift_spread(v: &[f64], se: &[f64]) -> (f64, f64) {
+    let n = v.len();
+    if n == 0 || se.len() != n {
+        return (f64::NAN, f64::NAN);
+    }
+    let ms = v.iter().map(|x| x * x).sum::<f64>() / n as f64;
+    let noise = se.iter().map(|x| x * x).sum::<f64>() / n as f64;
+    let a2 = ms - noise;
+    if !(a2 > 0.0) {
+        return (f64::NAN, f64::NAN);
+    }
+    let s: f64 = se.iter().map(|e| (a2 + e * e).powi(2)).sum();
+    (a2, (2.0 * s).sqrt() / (2.0 * n as f64 * a2))
+}
+
+/// Combine the runs of one family (`random_n<N>`) and `Gamma` with their fits.
+pub fn size_point(runs: &[&RunResult], fits: &[&RunFit]) -> SizePoint {
+    let mut runs = runs.to_vec();
+    runs.sort_by_key(|r| r.seed);
+    let n = runs.len();
+    let v: Vec<f64> = runs.iter().map(|r| r.vx_mean).collect();
+    let se: Vec<f64> = runs.iter().map(|r| r.vx_se).collect();
+    let abs: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+    let vars: Vec<f64> = runs.iter().map(|r| r.vx_var).collect();
+    let (a2, a_ln_se) = drift_spread(&v, &se);
+    let fit_of = |seed: u64| {
+        fits.iter()
+            .find(|f| f.seed == seed)
+            .and_then(|f| f.fit.as_ref())
+    };
+    let run_d: Vec<f64> = runs
+        .iter()
+        .map(|r| fit_of(r.seed).map_or(f64::NAN, |f| f.d))
+        .collect();
+    let ok: Vec<&LorentzFit> = runs.iter().filter_map(|r| fit_of(r.seed)).collect();
+    let ds: Vec<f64> = ok.iter().map(|f| f.d).collect();
+    let d_runs = ds.len();
+    let (d_mean, d_sd, d_se) = if d_runs >= MIN_D_RUNS {
+        let spread = stats::std_error(&ds);
+        let pooled = ok.iter().map(|f| f.d_err * f.d_err).sum::<f64>().sqrt() / d_runs as f64;
+        (stats::mean(&ds), stats::std_dev(&ds), spread.max(pooled))
+    } else {
+        (f64::NAN, f64::NAN, f64::NAN)
+    };
+    let specs: Vec<&Spectrum> = runs.iter().filter_map(|r| r.spectrum.as_ref()).collect();
+    let mean_fit = mean_spectrum(&specs).and_then(|m| fit_lorentzian(&m, &fit_options()).ok());
+    let ratio = d_mean / a2;
+    let ratio_ln_se = ((d_se / d_mean).powi(2) + 4.0 * a_ln_se * a_ln_se).sqrt();
+    SizePoint {
+        modules: runs.first().and_then(|r| modules_of(&r.label)).unwrap_or(0),
+        gamma: runs.first().map_or(f64::NAN, |r| r.gamma),
+        runs: n,
+        grains: runs.first().map_or(0, |r| r.grains),
+        drift_mean: stats::mean(&v),
+        drift_mean_se: if n > 1 {
+            stats::std_error(&v)
+        } else {
+            f64::NAN
+        },
+        drift_abs_mean: stats::mean(&abs),
+        drift_abs_sd: if n > 1 {
+            stats::std_dev(&abs)
+        } else {
+            f64::NAN
+        },
+        drift_ms: v.iter().map(|x| x * x).sum::<f64>() / n.max(1) as f64,
+        noise_ms: se.iter().map(|x| x * x).sum::<f64>() / n.max(1) as f64,
+        drift_rms: a2.sqrt(),
+        drift_rms_ln_se: a_ln_se,
+        var_mean: stats::mean(&vars),
+        var_sd: if n > 1 {
+            stats::std_dev(&vars)
+        } else {
+            f64::NAN
+        },
+        d_runs,
+        d_mean,
+        d_sd,
+        d_se,
+        tau_mean: if ok.is_empty() {
+            f64::NAN
+        } else {
+            stats::mean(&ok.iter().map(|f| f.tau).collect::<Vec<_>>())
+        },
+        d_of_mean_spectrum: mean_fit.as_ref().map_or(f64::NAN, |f| f.d),
+        d_of_mean_spectrum_err: mean_fit.as_ref().map_or(f64::NAN, |f| f.d_err),
+        ratio,
+        ratio_ln_se,
+        run_seeds: runs.iter().map(|r| r.seed).collect(),
+        run_drift: v,
+        run_drift_se: se,
+        run_d,
+    }
+}
+
+/// Group the runs of the random families by `(N, Gamma)` and combine them, sorted by
+/// `Gamma` then `N`.
+pub fn size_points(results: &[RunResult], fits: &[RunFit]) -> Vec<SizePoint> {
+    let mut keys: Vec<(usize, f64)> = results
+        .iter()
+        .filter_map(|r| modules_of(&r.label).map(|n| (n, r.gamma)))
+        .collect();
+    keys.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    keys.dedup();
+    keys.iter()
+        .map(|&(n, g)| {
+            let runs: Vec<&RunResult> = results
+                .iter()
+                .filter(|r| modules_of(&r.label) == Some(n) && r.gamma == g)
+                .collect();
+            let f: Vec<&RunFit> = fits
+                .iter()
+                .filter(|f| f.modules == n && f.gamma == g)
+                .collect();
+            size_point(&runs, &f)
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------- power laws
+
+/// A fitted power law `y = a N^b` (module doc for the method).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PowerLaw {
+    /// Exponent `b`.
+    pub exponent: f64,
+    /// Its standard error (after the `chi^2` scaling when applied).
+    pub exponent_se: f64,
+    /// The [`CONFIDENCE`] interval of `b`.
+    pub ci_lo: f64,
+    pub ci_hi: f64,
+    /// Prefactor `a` (`y` at `N = 1`).
+    pub prefactor: f64,
+    /// `chi^2` of the weighted fit and its degrees of freedom (`points - 2`).
+    pub chi2: f64,
+    pub dof: usize,
+    /// Whether the variance was scaled by `chi^2/dof` (and Student's t used).
+    pub scaled: bool,
+    /// The quantile used for the interval.
+    pub quantile: f64,
+    /// Points fitted.
+    pub points: usize,
+}
+
+impl PowerLaw {
+    /// Whether `b0` lies in the interval.
+    pub fn contains(&self, b0: f64) -> bool {
+        self.ci_lo <= b0 && b0 <= self.ci_hi
+    }
+
+    /// Half-width of the interval.
+    pub fn half_width(&self) -> f64 {
+        0.5 * (self.ci_hi - self.ci_lo)
+    }
+}
+
+/// Weighted least squares of `ln y` on `ln n` with `sigma(ln y) = ln_se`, points with a
+/// non-finite or non-positive `y` or `ln_se` left out; `None` with fewer than
+/// [`MIN_FIT_POINTS`] points or a single `n`. Interval at `confidence` (module doc).
+pub fn fit_power_law(n: &[f64], y: &[f64], ln_se: &[f64], confidence: f64) -> Option<PowerLaw> {
+    let pts: Vec<(f64, f64, f64)> = n
+        .iter()
+        .zip(y)
+        .zip(ln_se)
+        .filter(|((&n, &y), &s)| n > 0.0 && y > 0.0 && y.is_finite() && s > 0.0 && s.is_finite())
+        .map(|((&n, &y), &s)| (n.ln(), y.ln(), 1.0 / (s * s)))
+        .collect();
+    if pts.len() < MIN_FIT_POINTS {
+        return None;
+    }
+    let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, yv, w) in &pts {
+        sw += w;
+        sx += w * x;
+        sy += w * yv;
+        sxx += w * x * x;
+        sxy += w * x * yv;
+    }
+    let det = sw * sxx - sx * sx;
+    if !(det > 1e-12 * sw * sxx) {
+        return None;
+    }
+    let b = (sw * sxy - sx * sy) / det;
+    let a = (sxx * sy - sx * sxy) / det;
+    let chi2: f64 = pts
+        .iter()
+        .map(|&(x, yv, w)| w * (yv - a - b * x).powi(2))
+        .sum();
+    let dof = pts.len() - 2;
+    let mut var_b = sw / det;
+    let scaled = chi2 / dof as f64 > 1.0;
+    let p = 0.5 * (1.0 + confidence);
+    let quantile = if scaled {
+        var_b *= chi2 / dof as f64;
+        StudentsT::new(0.0, 1.0, dof as f64).ok()?.inverse_cdf(p)
+    } else {
+        Normal::new(0.0, 1.0).ok()?.inverse_cdf(p)
+    };
+    let se = var_b.sqrt();
+    Some(PowerLaw {
+        exponent: b,
+        exponent_se: se,
+        ci_lo: b - quantile * se,
+        ci_hi: b + quantile * se,
+        prefactor: a.exp(),
+        chi2,
+        dof,
+        scaled,
+        quantile,
+        points: pts.len(),
+    })
+}
+
+/// Which quantity of a [`SizePoint`] an exponent is fitted to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// The noise-corrected drift spread `A` (the checks' drift).
+    DriftRms,
+    /// `<|V|>` (reported only).
+    DriftAbs,
+    /// `D`.
+    D,
+    /// `D / A^2`.
+    Ratio,
+}
+
+/// `(y, sigma(ln y))` of a point for `q`.
+pub fn value(p: &SizePoint, q: Quantity) -> (f64, f64) {
+    match q {
+        Quantity::DriftRms => (p.drift_rms, p.drift_rms_ln_se),
+        Quantity::DriftAbs => (
+            p.drift_abs_mean,
+            p.drift_abs_sd / (p.runs as f64).sqrt() / p.drift_abs_mean,
+        ),
+        Quantity::D => (p.d_mean, p.d_ln_se()),
+        Quantity::Ratio => (p.ratio, p.ratio_ln_se),
+    }
+}
+
+/// The exponent of `q` against `N` over the points at `gamma`.
+pub fn exponent(points: &[SizePoint], gamma: f64, q: Quantity) -> Option<PowerLaw> {
+    let sel: Vec<&SizePoint> = points.iter().filter(|p| p.gamma == gamma).collect();
+    let n: Vec<f64> = sel.iter().map(|p| p.modules as f64).collect();
+    let (y, s): (Vec<f64>, Vec<f64>) = sel.iter().map(|p| value(p, q)).unzip();
+    fit_power_law(&n, &y, &s, CONFIDENCE)
+}
+
+// ---------------------------------------------------------------- checks
+
+/// Verdict of an exponent that should equal `target` and differ from 0: reproduced if the
+/// interval contains `target` and excludes 0 (lies on `target`'s side), not reproduced if it
+/// excludes `target`, inconclusive if it contains both or there is no fit.
+pub fn exponent_verdict(fit: Option<&PowerLaw>, target: f64) -> Verdict {
+    match fit {
+        None => Verdict::Inconclusive,
+        Some(f) if !f.contains(target) => Verdict::NotReproduced,
+        Some(f) if !f.contains(0.0) => Verdict::Reproduced,
+        Some(_) => Verdict::Inconclusive,
+    }
+}
+
+/// Verdict of an exponent that should be 0 ("flat"): not reproduced if the interval excludes
+/// 0, reproduced if it contains 0 with a half-width at most [`FLAT_MAX_HALF_WIDTH`],
+/// inconclusive otherwise or without a fit.
+pub fn flat_verdict(fit: Option<&PowerLaw>) -> Verdict {
+    match fit {
+        None => Verdict::Inconclusive,
+        Some(f) if !f.contains(0.0) => Verdict::NotReproduced,
+        Some(f) if f.half_width() <= FLAT_MAX_HALF_WIDTH => Verdict::Reproduced,
+        Some(_) => Verdict::Inconclusive,
+    }
+}
+
+fn fit_details(
+    points: &[SizePoint],
+    gamma: f64,
+    q: Quantity,
+    fit: Option<&PowerLaw>,
+) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = points
+        .iter()
+        .filter(|p| p.gamma == gamma)
+        .map(|p| {
+            let (y, s) = value(p, q);
+            json!({"modules": p.modules, "value": y, "ln_se": s, "runs": p.runs,
+                "used": y > 0.0 && y.is_finite() && s > 0.0 && s.is_finite()})
+        })
+        .collect();
+    json!({"gamma": gamma, "fit": fit, "points": rows})
+}
+
+fn gamma_tag(g: f64) -> String {
+    format!("{g}").replace('.', "_")
+}
+
+/// Random packings: the exponent of the drift spread `A` against `N` at `gamma` is consistent
+/// with `-1/2` and excludes 0 ([`exponent_verdict`]). Value: the exponent (`NaN` without a fit).
+pub fn drift_exponent_check(points: &[SizePoint], gamma: f64) -> Check {
+    let fit = exponent(points, gamma, Quantity::DriftRms);
+    Check {
+        name: format!("drift_exponent_gamma_{}", gamma_tag(gamma)),
+        statement: "we observe a reduction of the drift as 1/sqrt(N) when the system size is scaled horizontally (random packings)".into(),
+        criterion: format!(
+            "Gamma = {gamma}: weighted fit of ln A against ln N, A = sqrt(mean V_i^2 - mean se_i^2) over the \
+             realizations of each N (the spread of the signed drift; points with A^2 <= 0 left out, at least \
+             {MIN_FIT_POINTS} points); {}% interval of the exponent: reproduced if it contains {DRIFT_EXPONENT} \
+             and excludes 0, not_reproduced if it excludes {DRIFT_EXPONENT}, else inconclusive; value = exponent",
+            CONFIDENCE * 100.0
+        ),
+        verdict: exponent_verdict(fit.as_ref(), DRIFT_EXPONENT),
+        value: fit.map_or(f64::NAN, |f| f.exponent),
+        details: fit_details(points, gamma, Quantity::DriftRms, fit.as_ref()),
+    }
+}
+
+/// Random packings at `gamma > D_GAMMA_MIN`: the exponent of `D` against `N` is consistent with
+/// `-1` and excludes 0. Value: the exponent.
+pub fn d_exponent_check(points: &[SizePoint], gamma: f64) -> Check {
+    let fit = exponent(points, gamma, Quantity::D);
+    Check {
+        name: format!("d_exponent_gamma_{}", gamma_tag(gamma)),
+        statement: "For Gamma > 1 [the diffusivity D of the fast component] follows a scaling D ~ 1/N".into(),
+        criterion: format!(
+            "Gamma = {gamma}: weighted fit of ln D against ln N, D the mean over realizations of the runs' \
+             single-Lorentzian D = 2 pi L(0) fitted on [{FIT_F_MIN}, {FIT_F_MAX}] Hz (at least \
+             {MIN_D_RUNS} converged fits per N, at least {MIN_FIT_POINTS} N); {}% interval: reproduced if it \
+             contains {D_EXPONENT} and excludes 0, not_reproduced if it excludes {D_EXPONENT}, else \
+             inconclusive; value = exponent",
+            CONFIDENCE * 100.0
+        ),
+        verdict: exponent_verdict(fit.as_ref(), D_EXPONENT),
+        value: fit.map_or(f64::NAN, |f| f.exponent),
+        details: fit_details(points, gamma, Quantity::D, fit.as_ref()),
+    }
+}
+
+/// Random packings at `gamma > D_GAMMA_MIN`: `D/<V>^2 = D/A^2` is flat in `N`
+/// ([`flat_verdict`]). Value: the exponent.
+pub fn ratio_flat_check(points: &[SizePoint], gamma: f64) -> Check {
+    let fit = exponent(points, gamma, Quantity::Ratio);
+    Check {
+        name: format!("ratio_flat_gamma_{}", gamma_tag(gamma)),
+        statement: "In the former case [Gamma > 1] the quantity D/<Vx_cm>^2 ... is independent from N".into(),
+        criterion: format!(
+            "Gamma = {gamma}: weighted fit of ln(D/A^2) against ln N (sigma^2 = sigma^2(ln D) + 4 sigma^2(ln A)); \
+             {}% interval of the exponent: not_reproduced if it excludes 0, reproduced if it contains 0 \
+             with half-width <= {FLAT_MAX_HALF_WIDTH} (excluding -1 and +1), else inconclusive; value = exponent",
+            CONFIDENCE * 100.0
+        ),
+        verdict: flat_verdict(fit.as_ref()),
+        value: fit.map_or(f64::NAN, |f| f.exponent),
+        details: fit_details(points, gamma, Quantity::Ratio, fit.as_ref()),
+    }
+}
+
+/// The random-packing checks for the `Gamma` grid: the drift exponent at every `Gamma`, the
+/// exponent of `D` and the flatness of `D/<V>^2` at every `Gamma > D_GAMMA_MIN`.
+pub fn random_checks(points: &[SizePoint], gammas: &[f64]) -> Vec<Check> {
+    let mut out: Vec<Check> = gammas
+        .iter()
+        .map(|&g| drift_exponent_check(points, g))
+        .collect();
+    for &g in gammas.iter().filter(|&&g| g > D_GAMMA_MIN) {
+        out.push(d_exponent_check(points, g));
+        out.push(ratio_flat_check(points, g));
+    }
+    out
+}
+
+// ---------------------------------------------------------------- ordered checks
+
+/// The drift of one ordered packing size: mean over realizations of the signed `<V_x^CM>`
+/// and its standard error, m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SizeDrift {
+    pub modules: usize,
+    pub mean: f64,
+    pub se: f64,
+}
+
+/// Two-sided normal quantile of the ordered checks' ratio intervals ([`CONFIDENCE`]).
+fn ratio_quantile() -> f64 {
+    Normal::new(0.0, 1.0)
+        .map(|n| n.inverse_cdf(0.5 * (1.0 + CONFIDENCE)))
+        .unwrap_or(1.96)
+}
+
+/// `r = V(largest N) / V(reference)` (signed: a drift that reverses counts as negative) and its
+/// [`CONFIDENCE`] interval from first-order error propagation; `None` unless the reference
+/// drift is significant (`|V| > SIGNIFICANCE_K se`).
+pub fn drift_ratio(reference: &SizeDrift, largest: &SizeDrift) -> Option<(f64, f64, f64)> {
+    if !(reference.mean.abs() > super::SIGNIFICANCE_K * reference.se) {
+        return None;
+    }
+    let r = largest.mean / reference.mean;
+    let rel = ((largest.se / reference.mean).powi(2) + (r * reference.se / reference.mean).powi(2))
+        .sqrt();
+    let q = ratio_quantile();
+    Some((r, r - q * rel, r + q * rel))
+}
+
+/// The drift has weakened at the largest `N` when the interval of `r` lies below this.
+pub const DECREASE_RATIO_MAX: f64 = 0.5;
+/// A finite concentration keeps a drift when the interval of `r` lies at or above this.
+pub const LEVEL_RATIO_MIN: f64 = 0.25;
+
+/// `c = 1/N` rows and vertical stacks: "the weakening of the drift" / "the drift is suppressed
+/// for large N". With `r` = drift at the largest `N` over the single module's
+/// ([`drift_ratio`]): reproduced if the whole interval is below [`DECREASE_RATIO_MAX`], not
+/// reproduced if it is at or above it, inconclusive otherwise or when the single module's drift
+/// is not significant. Value: `r`.
+pub fn ordered_decreasing(name: &str, statement: &str, drifts: &[SizeDrift]) -> Check {
+    let (reference, largest) = ends(drifts);
+    let ratio = reference.zip(largest).and_then(|(a, b)| drift_ratio(a, b));
+    let verdict = match ratio {
+        None => Verdict::Inconclusive,
+        Some((_, _, hi)) if hi < DECREASE_RATIO_MAX => Verdict::Reproduced,
+        Some((_, lo, _)) if lo >= DECREASE_RATIO_MAX => Verdict::NotReproduced,
+        Some(_) => Verdict::Inconclusive,
+    };
+    Check {
+        name: name.to_string(),
+        statement: statement.to_string(),
+        criterion: format!(
+            "r = <V>(largest N) / <V>(smallest N) (signed, means over realizations), {}% interval by error \
+             propagation; needs |<V>(smallest N)| > {} se; reproduced if the interval lies below \
+             {DECREASE_RATIO_MAX}, not_reproduced if it lies at or above {DECREASE_RATIO_MAX}, else \
+             inconclusive; value = r",
+            CONFIDENCE * 100.0,
+            super::SIGNIFICANCE_K
+        ),
+        verdict,
+        value: ratio.map_or(f64::NAN, |r| r.0),
+        details: json!({"drifts": drifts, "ratio": ratio}),
+    }
+}
+
+/// Finite `c` (0.5, 1): "a non zero-asymptotic <V> whose magnitude depends on c". With `r` as
+/// in [`ordered_decreasing`] against the single module's drift `reference`: reproduced if the
+/// whole interval is at or above [`LEVEL_RATIO_MIN`], not reproduced if it lies below it,
+/// inconclusive otherwise or when the reference drift is not significant. Value: `r`.
+pub fn ordered_levels_off(
+    name: &str,
+    statement: &str,
+    reference: &SizeDrift,
+    drifts: &[SizeDrift],
+) -> Check {
+    let (_, largest) = ends(drifts);
+    let ratio = largest.and_then(|b| drift_ratio(reference, b));
+    let verdict = match ratio {
+        None => Verdict::Inconclusive,
+        Some((_, lo, _)) if lo >= LEVEL_RATIO_MIN => Verdict::Reproduced,
+        Some((_, _, hi)) if hi < LEVEL_RATIO_MIN => Verdict::NotReproduced,
+        Some(_) => Verdict::Inconclusive,
+    };
+    Check {
+        name: name.to_string(),
+        statement: statement.to_string(),
+        criterion: format!(
+            "r = <V>(largest N) / <V>(single module) (signed), {}% interval by error propagation; needs \
+             |<V>(single module)| > {} se; reproduced if the interval lies at or above {LEVEL_RATIO_MIN}, \
+             not_reproduced if it lies below {LEVEL_RATIO_MIN}, else inconclusive; value = r",
+            CONFIDENCE * 100.0,
+            super::SIGNIFICANCE_K
+        ),
+        verdict,
+        value: ratio.map_or(f64::NAN, |r| r.0),
+        details: json!({"reference": reference, "drifts": drifts, "ratio": ratio}),
+    }
+}
+
+/// The smallest and the largest `N` of `drifts`.
+fn ends(drifts: &[SizeDrift]) -> (Option<&SizeDrift>, Option<&SizeDrift>) {
+    (
+        drifts.iter().min_by_key(|d| d.modules),
+        drifts.iter().max_by_key(|d| d.modules),
+    )
+}
+
+/// Stacks taller than this many modules never meet the sliding condition (paper: "for packings
+/// higher than N = 5, the sliding condition mu |F^N| ~ |F^T_x| is never satisfied").
+pub const SLIDING_MAX_MODULES: usize = 5;
+/// "Never": a sliding fraction (fraction of the sampled steps in which the plate-grain contacts
+/// slide) at or below this.
+pub const SLIDING_NEVER: f64 = 1e-3;
+/// A stack "slides" when its fraction exceeds this (ten times the "never" level).
+pub const SLIDING_SEEN: f64 = 1e-2;
+
+/// Stacks: the sliding condition is never met above [`SLIDING_MAX_MODULES`] modules, from the
+/// sliding fraction per `N` (the plate probe of issue 11 measures it). Reproduced if every
+/// stack with `N > SLIDING_MAX_MODULES` has a fraction `<= SLIDING_NEVER`, not reproduced if any
+/// exceeds [`SLIDING_SEEN`], inconclusive otherwise or without such a stack. Value: the largest
+/// fraction above `SLIDING_MAX_MODULES`.
+pub fn stack_sliding(fractions: &[(usize, f64)]) -> Check {
+    let above: Vec<f64> = fractions
+        .iter()
+        .filter(|(n, _)| *n > SLIDING_MAX_MODULES)
+        .map(|(_, f)| *f)
+        .collect();
+    let worst = above.iter().cloned().fold(f64::NAN, f64::max);
+    let verdict = if above.is_empty() {
+        Verdict::Inconclusive
+    } else {
+        Verdict::from_upper_bound(worst, SLIDING_NEVER, SLIDING_SEEN)
+    };
+    Check {
+        name: "stack_sliding_never_above_5".into(),
+        statement: "for packings higher than N = 5, the sliding condition mu |F^N| ~ |F^T_x| is never satisfied".into(),
+        criterion: format!(
+            "sliding fraction of the plate contacts per stack height: reproduced if every stack with N > \
+             {SLIDING_MAX_MODULES} has <= {SLIDING_NEVER}, not_reproduced if any has > {SLIDING_SEEN}, else \
+             inconclusive; value = largest fraction above N = {SLIDING_MAX_MODULES}"
+        ),
+        verdict,
+        value: worst,
+        details: json!({"fractions": fractions}),
+    }
+}
