@@ -1024,3 +1024,472 @@ pub fn stack_sliding(fractions: &[(usize, f64)]) -> Check {
         details: json!({"fractions": fractions}),
     }
 }
+
+// ---------------------------------------------------------------- cost
+
+/// Measured cost of the runs of one `N`: mean wall seconds per run (build, settle, transient
+/// and measured window; one thread per run) and the cost per grain and simulated second.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SizeCost {
+    pub modules: usize,
+    pub runs: usize,
+    pub grains: usize,
+    /// Simulated seconds per run: settle + transient + measured window.
+    pub simulated_seconds: f64,
+    pub mean_wall_seconds: f64,
+    /// `mean_wall_seconds / (grains * simulated_seconds)`, s.
+    pub seconds_per_grain_second: f64,
+}
+
+/// The settle time of a poured scene, s (0 for another builder).
+pub fn settle_seconds(scene: &Scene) -> f64 {
+    match &scene.particles {
+        ParticlesSpec::Poured { settle_time, .. }
+        | ParticlesSpec::Hexagonal { settle_time, .. } => *settle_time,
+        _ => 0.0,
+    }
+}
+
+/// Per `N`, the measured cost of the runs in `results` (`settle` s of settling each).
+pub fn costs(results: &[RunResult], timing: &Timing, settle: f64) -> Vec<SizeCost> {
+    let mut ns: Vec<usize> = results
+        .iter()
+        .filter_map(|r| modules_of(&r.label))
+        .collect();
+    ns.sort();
+    ns.dedup();
+    ns.into_iter()
+        .map(|n| {
+            let sel: Vec<&RunResult> = results
+                .iter()
+                .filter(|r| modules_of(&r.label) == Some(n))
+                .collect();
+            let wall = stats::mean(&sel.iter().map(|r| r.wall_seconds).collect::<Vec<_>>());
+            let grains = sel.first().map_or(0, |r| r.grains);
+            let sim =
+                settle + timing.transient + sel.first().map_or(timing.measure, |r| r.measured);
+            SizeCost {
+                modules: n,
+                runs: sel.len(),
+                grains,
+                simulated_seconds: sim,
+                mean_wall_seconds: wall,
+                seconds_per_grain_second: wall / (grains as f64 * sim),
+            }
+        })
+        .collect()
+}
+
+/// CPU seconds of a sweep of `modules x gammas x seeds` runs of `settle + transient + measure`
+/// simulated seconds, at the cost per grain and simulated second of the largest measured `N`
+/// (the dearest per grain: the neighbour search grows with the packing's length). `NaN`
+/// without a measurement.
+pub fn cost_estimate(
+    measured: &[SizeCost],
+    modules: &[usize],
+    gammas: usize,
+    seeds: usize,
+    simulated_seconds: f64,
+) -> f64 {
+    let Some(c) = measured.iter().max_by_key(|c| c.modules) else {
+        return f64::NAN;
+    };
+    let grain_seconds: f64 = modules
+        .iter()
+        .map(|&n| (n * MODULE_GRAINS) as f64 * simulated_seconds)
+        .sum();
+    grain_seconds * (gammas * seeds) as f64 * c.seconds_per_grain_second
+}
+
+// ---------------------------------------------------------------- report
+
+/// `points.csv`: one row per `N` and `Gamma`.
+pub fn write_points_csv(path: &std::path::Path, points: &[SizePoint]) -> Result<(), String> {
+    let rows: Vec<Vec<String>> = points
+        .iter()
+        .map(|p| {
+            [
+                p.modules as f64,
+                p.gamma,
+                p.runs as f64,
+                p.grains as f64,
+                p.drift_mean,
+                p.drift_mean_se,
+                p.drift_abs_mean,
+                p.drift_abs_sd,
+                p.drift_rms,
+                p.drift_rms_ln_se,
+                p.noise_ms,
+                p.var_mean,
+                p.var_sd,
+                p.d_runs as f64,
+                p.d_mean,
+                p.d_sd,
+                p.d_se,
+                p.tau_mean,
+                p.d_of_mean_spectrum,
+                p.d_of_mean_spectrum_err,
+                p.ratio,
+                p.ratio_ln_se,
+            ]
+            .iter()
+            .map(|x| x.to_string())
+            .collect()
+        })
+        .collect();
+    crate::util::fs::write_csv_atomic(
+        path,
+        &[
+            "modules",
+            "gamma",
+            "runs",
+            "grains",
+            "drift_mean_m_per_s",
+            "drift_mean_se",
+            "drift_abs_mean_m_per_s",
+            "drift_abs_sd",
+            "drift_rms_A_m_per_s",
+            "drift_rms_ln_se",
+            "noise_ms_m2_per_s2",
+            "vx_var_mean_m2_per_s2",
+            "vx_var_sd",
+            "d_runs",
+            "d_mean_m2_per_s",
+            "d_sd",
+            "d_se",
+            "tau_mean_s",
+            "d_of_mean_spectrum_m2_per_s",
+            "d_of_mean_spectrum_err",
+            "ratio_d_over_a2_s",
+            "ratio_ln_se",
+        ],
+        &rows,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// `run_fits.csv`: one row per run: the fit of its spectrum or why it failed.
+pub fn write_fits_csv(path: &std::path::Path, fits: &[RunFit]) -> Result<(), String> {
+    let rows: Vec<Vec<String>> = fits
+        .iter()
+        .map(|f| {
+            let g = |h: fn(&LorentzFit) -> f64| {
+                f.fit.as_ref().map_or(String::new(), |x| h(x).to_string())
+            };
+            vec![
+                f.modules.to_string(),
+                f.gamma.to_string(),
+                f.seed.to_string(),
+                g(|x| x.d),
+                g(|x| x.d_err),
+                g(|x| x.tau),
+                g(|x| x.tau_err),
+                g(|x| x.chi2_per_dof),
+                g(|x| x.n_bins as f64),
+                f.fit
+                    .as_ref()
+                    .map_or(String::new(), |x| x.tau_constrained.to_string()),
+                f.error.clone().unwrap_or_default(),
+            ]
+        })
+        .collect();
+    crate::util::fs::write_csv_atomic(
+        path,
+        &[
+            "modules",
+            "gamma",
+            "seed",
+            "d_m2_per_s",
+            "d_err",
+            "tau_s",
+            "tau_err",
+            "chi2_per_dof",
+            "bins",
+            "tau_constrained",
+            "error",
+        ],
+        &rows,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// Markdown tables: the points, the exponents of every quantity at every `Gamma`, and the cost.
+pub fn tables(points: &[SizePoint], gammas: &[f64], cost: &[SizeCost]) -> String {
+    let mut s = String::from(
+        "## Points (over realizations)\n\n| N | Gamma | runs | grains | mean <Vx_cm> (mm/s) | <\\|V\\|> (mm/s) | A (mm/s) | sigma(ln A) | sigma^2(Vx_cm) (mm^2/s^2) | D (mm^2/s) | se(D) | fits | tau (ms) | D of mean spectrum (mm^2/s) | D/A^2 (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for p in points {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {:.4} +- {:.4} | {:.4} | {:.4} | {:.2} | {:.4} | {:.4e} | {:.2e} | {} | {:.2} | {:.4e} | {:.3} |\n",
+            p.modules,
+            p.gamma,
+            p.runs,
+            p.grains,
+            p.drift_mean * 1e3,
+            p.drift_mean_se * 1e3,
+            p.drift_abs_mean * 1e3,
+            p.drift_rms * 1e3,
+            p.drift_rms_ln_se,
+            p.var_mean * 1e6,
+            p.d_mean * 1e6,
+            p.d_se * 1e6,
+            p.d_runs,
+            p.tau_mean * 1e3,
+            p.d_of_mean_spectrum * 1e6,
+            p.ratio
+        ));
+    }
+    s.push_str("\n## Exponents against N\n\n| Gamma | quantity | exponent | se | 95% interval | points | chi2/dof | scaled |\n|---|---|---|---|---|---|---|---|\n");
+    for &g in gammas {
+        for (q, name) in [
+            (Quantity::DriftRms, "A (drift spread, checks)"),
+            (Quantity::DriftAbs, "<|V|> (reported)"),
+            (Quantity::D, "D"),
+            (Quantity::Ratio, "D/A^2"),
+        ] {
+            match exponent(points, g, q) {
+                Some(f) => s.push_str(&format!(
+                    "| {g} | {} | {:.3} | {:.3} | [{:.3}, {:.3}] | {} | {:.2} | {} |\n",
+                    name.replace('|', "\\|"),
+                    f.exponent,
+                    f.exponent_se,
+                    f.ci_lo,
+                    f.ci_hi,
+                    f.points,
+                    f.chi2 / f.dof as f64,
+                    f.scaled
+                )),
+                None => s.push_str(&format!(
+                    "| {g} | {} | - | - | - | fewer than {MIN_FIT_POINTS} | - | - |\n",
+                    name.replace('|', "\\|")
+                )),
+            }
+        }
+    }
+    s.push_str("\n## Cost (measured)\n\n| N | grains | runs | simulated s per run | mean wall s per run | s per grain per simulated s |\n|---|---|---|---|---|---|\n");
+    for c in cost {
+        s.push_str(&format!(
+            "| {} | {} | {} | {:.1} | {:.1} | {:.3e} |\n",
+            c.modules,
+            c.grains,
+            c.runs,
+            c.simulated_seconds,
+            c.mean_wall_seconds,
+            c.seconds_per_grain_second
+        ));
+    }
+    s
+}
+
+/// The `Gamma` of `gammas` nearest `target`.
+pub fn nearest(gammas: &[f64], target: f64) -> f64 {
+    gammas
+        .iter()
+        .cloned()
+        .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()))
+        .unwrap_or(target)
+}
+
+/// Fig. 4e after the paper, three panels against `N` (log-log), one series per `Gamma`: the
+/// drift spread `A` (with `<|V|>` as dots) and the `N^-1/2` reference; `D` and the `N^-1`
+/// reference; `D/A^2`. Error bars: one standard error (`A sigma(ln A)` etc.).
+pub fn fig4e(points: &[SizePoint], gammas: &[f64]) -> Vec<crate::util::plot::Figure> {
+    use crate::util::plot::{palette, Figure, Series};
+    let mut fa = Figure::new(
+        "Drift spread A over realizations (dots: <|V|>)",
+        "N (modules of 60 grains)",
+        "A (mm/s)",
+    )
+    .log_axes(true, true);
+    let mut fd =
+        Figure::new("Fast-component diffusivity D", "N", "D (mm^2/s)").log_axes(true, true);
+    let mut fr = Figure::new("D / A^2", "N", "D/A^2 (s)").log_axes(true, true);
+    let err = |y: f64, s: f64| (y * s).min(0.9 * y);
+    for (i, &g) in gammas.iter().enumerate() {
+        let sel: Vec<&SizePoint> = points.iter().filter(|p| p.gamma == g).collect();
+        let c = palette(i);
+        let ok = |y: f64| y.is_finite() && y > 0.0;
+        let pick = |q: Quantity| -> (Vec<(f64, f64)>, Vec<f64>) {
+            sel.iter()
+                .map(|p| (p.modules as f64, value(p, q)))
+                .filter(|(_, (y, _))| ok(*y))
+                .map(|(n, (y, s))| ((n, y * 1.0), err(y, s)))
+                .unzip()
+        };
+        let (pa, ea) = pick(Quantity::DriftRms);
+        fa = fa.with(
+            Series::line_scatter(
+                format!("Gamma {g}"),
+                pa.iter().map(|&(n, y)| (n, y * 1e3)).collect(),
+            )
+            .with_y_err(ea.iter().map(|e| e * 1e3).collect())
+            .with_color(c),
+        );
+        let (pv, _) = pick(Quantity::DriftAbs);
+        fa = fa.with(
+            Series::scatter("", pv.iter().map(|&(n, y)| (n, y * 1e3)).collect())
+                .with_color(c)
+                .with_size(2),
+        );
+        let (pd, ed) = pick(Quantity::D);
+        fd = fd.with(
+            Series::line_scatter(
+                format!("Gamma {g}"),
+                pd.iter().map(|&(n, y)| (n, y * 1e6)).collect(),
+            )
+            .with_y_err(ed.iter().map(|e| e * 1e6).collect())
+            .with_color(c),
+        );
+        let (pr, er) = pick(Quantity::Ratio);
+        fr = fr.with(
+            Series::line_scatter(format!("Gamma {g}"), pr)
+                .with_y_err(er)
+                .with_color(c),
+        );
+        if i == 0 {
+            let n_max = sel.iter().map(|p| p.modules).max().unwrap_or(1) as f64;
+            if let Some(&(n0, a0)) = pa.first() {
+                fa = fa.with(
+                    Series::line(
+                        "N^-1/2",
+                        vec![(n0, a0 * 1e3), (n_max, a0 * 1e3 * (n_max / n0).powf(-0.5))],
+                    )
+                    .with_color(plotters::style::RGBColor(150, 150, 150))
+                    .with_size(1),
+                );
+            }
+            if let Some(&(n0, d0)) = pd.first() {
+                fd = fd.with(
+                    Series::line("N^-1", vec![(n0, d0 * 1e6), (n_max, d0 * 1e6 * n0 / n_max)])
+                        .with_color(plotters::style::RGBColor(150, 150, 150))
+                        .with_size(1),
+                );
+            }
+        }
+    }
+    vec![fa, fd, fr]
+}
+
+/// The supplement's PSD panels after Fig. "SystemSize" b-c at `gamma`: (b) every realization's
+/// spectrum at the largest `N` (grey) and their mean (red); (c) the realization-averaged
+/// spectrum of each `N` (points) with the fitted Lorentzian over the fit band (line) and its
+/// plateau `D/2pi` (grey). `psd` in mm^2/s.
+pub fn psd_panels(
+    results: &[RunResult],
+    points: &[SizePoint],
+    gamma: f64,
+) -> Vec<crate::util::plot::Figure> {
+    use crate::util::plot::{palette, Figure, Series};
+    use plotters::style::RGBColor;
+    let at: Vec<&RunResult> = results
+        .iter()
+        .filter(|r| r.gamma == gamma && r.spectrum.is_some() && modules_of(&r.label).is_some())
+        .collect();
+    let n_max = at
+        .iter()
+        .filter_map(|r| modules_of(&r.label))
+        .max()
+        .unwrap_or(0);
+    let curve = |s: &Spectrum| -> Vec<(f64, f64)> {
+        (1..s.len()).map(|i| (s.freq[i], s.psd[i] * 1e6)).collect()
+    };
+    let mut fb = Figure::new(
+        format!("PSD of Vx_cm, N = {n_max}, Gamma {gamma}: realizations and mean"),
+        "f (Hz)",
+        "S(f) (mm^2/s)",
+    )
+    .log_axes(true, true);
+    let biggest: Vec<&Spectrum> = at
+        .iter()
+        .filter(|r| modules_of(&r.label) == Some(n_max))
+        .filter_map(|r| r.spectrum.as_ref())
+        .collect();
+    for s in &biggest {
+        fb = fb.with(
+            Series::line("", curve(s))
+                .with_color(RGBColor(180, 180, 180))
+                .with_size(1),
+        );
+    }
+    if let Some(m) = mean_spectrum(&biggest) {
+        fb = fb.with(
+            Series::line(format!("mean of {}", biggest.len()), curve(&m))
+                .with_color(RGBColor(200, 30, 30))
+                .with_size(2),
+        );
+    }
+    let mut fc = Figure::new(
+        format!(
+            "Single-Lorentzian fit on [{FIT_F_MIN}, {FIT_F_MAX}] Hz, Gamma {gamma} (grey: D/2pi)"
+        ),
+        "f (Hz)",
+        "S(f) (mm^2/s)",
+    )
+    .log_axes(true, true);
+    let mut ns: Vec<usize> = at.iter().filter_map(|r| modules_of(&r.label)).collect();
+    ns.sort();
+    ns.dedup();
+    for (i, &n) in ns.iter().enumerate() {
+        let specs: Vec<&Spectrum> = at
+            .iter()
+            .filter(|r| modules_of(&r.label) == Some(n))
+            .filter_map(|r| r.spectrum.as_ref())
+            .collect();
+        let Some(m) = mean_spectrum(&specs) else {
+            continue;
+        };
+        let c = palette(i);
+        fc = fc.with(
+            Series::scatter(format!("N = {n}"), curve(&m))
+                .with_color(c)
+                .with_size(2),
+        );
+        if let Ok(f) = fit_lorentzian(&m, &fit_options()) {
+            let band: Vec<(f64, f64)> = f
+                .bins
+                .iter()
+                .map(|&b| (m.freq[b], f.model.eval(m.freq[b], f.d, f.tau, m.dt) * 1e6))
+                .collect();
+            fc = fc.with(Series::line("", band).with_color(c).with_size(2));
+        }
+        if let Some(p) = points.iter().find(|p| p.modules == n && p.gamma == gamma) {
+            let h = p.d_mean / (2.0 * std::f64::consts::PI) * 1e6;
+            if h.is_finite() {
+                fc = fc.with(
+                    Series::line("", vec![(FIT_F_MIN, h), (FIT_F_MAX, h)])
+                        .with_color(RGBColor(120, 120, 120))
+                        .with_size(1),
+                );
+            }
+        }
+    }
+    fc.legend = plotters::prelude::SeriesLabelPosition::LowerLeft;
+    fb.legend = plotters::prelude::SeriesLabelPosition::LowerLeft;
+    vec![fb, fc]
+}
+
+/// Fig. 4d after the paper for the ordered packings: `<V_x^CM>` (mm/s) against `N`, one series
+/// per family (`c = 1/N`, `0.5`, `1` along x, the vertical stack), error bars one standard error.
+pub fn fig4d(families: &[(String, Vec<SizeDrift>)]) -> crate::util::plot::Figure {
+    use crate::util::plot::{Figure, Series};
+    let mut f = Figure::new(
+        "Ordered packings: drift against size",
+        "N",
+        "<Vx_cm> (mm/s)",
+    );
+    f.h_lines.push(0.0);
+    for (name, ds) in families {
+        let mut ds = ds.clone();
+        ds.sort_by_key(|d| d.modules);
+        f = f.with(
+            Series::line_scatter(
+                name.clone(),
+                ds.iter()
+                    .map(|d| (d.modules as f64, d.mean * 1e3))
+                    .collect(),
+            )
+            .with_y_err(ds.iter().map(|d| d.se * 1e3).collect()),
+        );
+    }
+    f
+}

@@ -1,0 +1,687 @@
+//! `claim_scaling`: the spectrum probe on a synthetic Ornstein-Uhlenbeck velocity driven through
+//! a simulation, the claim's Lorentzian fit on spectra of known `D`, the builders of the
+//! N-module packings (random scenes and ordered rows and stacks), every verdict of every check
+//! on synthetic points, and an insta snapshot of a tiny sweep.
+
+mod common;
+
+use granular_drift::engine::Simulation;
+use granular_drift::model::lattice::{Layout, Site};
+use granular_drift::model::modules::{
+    row_of_modules, row_with_concentration, spread_defects, stack_of_modules, Concentration, Module,
+};
+use granular_drift::model::state::State;
+use granular_drift::observe::{self, spectrum::CmVelocitySeries};
+use granular_drift::scene::{load_scene, ParticlesSpec, Scene};
+use granular_drift::study::claims::scaling::{
+    self, drift_spread, fit_options, psd_options, SizeDrift, SizePoint,
+};
+use granular_drift::study::claims::{harness, ordered, Probes, RunResult, Timing};
+use granular_drift::study::experiment::Verdict::{Inconclusive, NotReproduced, Reproduced};
+use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
+use granular_drift::util::spectra::{fit_lorentzian, lorentzian, psd, Spectrum};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+use std::path::PathBuf;
+
+/// Standard deviations accepted for a statistic of known distribution (false alarm ~ 1e-6).
+const Z_BOUND: f64 = 5.0;
+
+fn scenes_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
+}
+
+fn scene(name: &str) -> Scene {
+    load_scene(&scenes_dir().join(format!("{name}.toml"))).expect("scene")
+}
+
+/// Exact OU recursion `V_{n+1} = phi V_n + sqrt(var (1 - phi^2)) xi`, stationary start.
+fn ou(n: usize, delta: f64, tau: f64, var: f64, rng: &mut Pcg64) -> Vec<f64> {
+    let phi = (-delta / tau).exp();
+    let kick = (var * (1.0 - phi * phi)).sqrt();
+    let x0: f64 = StandardNormal.sample(rng);
+    let mut v = var.sqrt() * x0;
+    (0..n)
+        .map(|_| {
+            let out = v;
+            let xi: f64 = StandardNormal.sample(rng);
+            v = phi * v + kick * xi;
+            out
+        })
+        .collect()
+}
+
+/// `2 pi S(0)` of the OU recursion sampled every `delta`: `delta var (1 + phi)/(1 - phi)`
+/// (the displacement's `lim <dx^2>/t` of the piecewise-constant velocity).
+fn d_of_sequence(delta: f64, tau: f64, var: f64) -> f64 {
+    let phi = (-delta / tau).exp();
+    delta * var * (1.0 + phi) / (1.0 - phi)
+}
+
+// ---- the spectrum probe through a simulation ----
+
+/// One free grain (no gravity, no wall, no contact) whose `v_x` is set to the OU value at the
+/// start of every sample interval: the centre of mass then moves by `v_n Delta` over interval
+/// `n`, and the observer, driven by `observe::drive`, must return `v_n` and a spectrum whose
+/// fit with the claim's options gives the sequence's `D`.
+#[test]
+fn spectrum_probe_on_a_synthetic_ou_velocity_recovers_d() {
+    let dt = 1e-4;
+    let every = 10u64;
+    let delta = every as f64 * dt;
+    let (tau, var) = (0.01, 1e-6); // s, (m/s)^2: <dx^2> stays ~ mm over the run
+    let duration = 200.0;
+    let n = (duration / delta) as usize;
+    let mut rng = Pcg64::seed_from_u64(12);
+    let v = ou(n, delta, tau, var, &mut rng);
+
+    let mut st = State::default();
+    st.push(1e-3, common::RHO, [0.0; 3], [0.0; 3], [0.0; 3]);
+    let cfg = common::open_config(dt, common::GRAIN_GRAIN, 0.05);
+    let mut sim = Simulation::new(st, cfg).expect("simulation");
+    let mut obs = CmVelocitySeries::start(&sim, every);
+    assert!((obs.sample_interval() - delta).abs() < 1e-18);
+    for &vn in &v {
+        sim.state.vel[0] = [vn, 0.0, 0.0];
+        observe::drive(&mut sim, every, &mut [&mut obs]).expect("drive");
+    }
+    assert_eq!(obs.series().len(), n);
+    let worst = obs
+        .series()
+        .iter()
+        .zip(&v)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9 * var.sqrt(), "interval means off by {worst:e}");
+
+    let opts = psd_options(duration, delta);
+    assert_eq!(opts.segment_len, scaling::PSD_SEGMENT_LEN);
+    let spec = obs.spectrum(n, &opts).expect("spectrum");
+    assert_eq!(spec.segment_len, scaling::PSD_SEGMENT_LEN);
+    let fit = fit_lorentzian(&spec, &fit_options()).expect("fit");
+    let d0 = d_of_sequence(delta, tau, var);
+    let pull = (fit.d - d0) / fit.d_err;
+    assert!(
+        pull.abs() < Z_BOUND,
+        "D {:e} +- {:e} vs {d0:e}",
+        fit.d,
+        fit.d_err
+    );
+    assert!(
+        fit.d_err / fit.d < 0.05,
+        "relative error {}",
+        fit.d_err / fit.d
+    );
+    assert!(
+        ((fit.tau - tau) / fit.tau_err).abs() < Z_BOUND,
+        "tau {}",
+        fit.tau
+    );
+    assert!(fit.tau_constrained);
+    // 2 pi S(0) = D = 2 <V^2> tau for the OU (to O((delta/tau)^2))
+    assert!((d0 / (2.0 * var * tau) - 1.0).abs() < 1e-3);
+}
+
+// ---- the fit at the claim's settings ----
+
+/// A noise-free spectrum (the Lorentzian averaged over each log bin's raw bins, on the binning
+/// of a real Welch estimate at the full-size settings) is fitted exactly, with the knee inside
+/// the band and with the band on the plateau only.
+#[test]
+fn claim_fit_recovers_d_of_an_exact_lorentzian() {
+    let delta = ordered::SAMPLE_SECONDS;
+    let opts = psd_options(scaling::FULL_MEASURE, delta);
+    let n = (scaling::FULL_MEASURE / delta) as usize;
+    let mut rng = Pcg64::seed_from_u64(3);
+    let white: Vec<f64> = (0..n).map(|_| StandardNormal.sample(&mut rng)).collect();
+    let template = psd(&white, delta, &opts).expect("psd");
+    for (d0, tau0, knee_in_band) in [(3e-8, 0.01, true), (1e-9, 0.05, true), (2e-8, 2e-4, false)] {
+        let mut spec: Spectrum = template.clone();
+        for i in 0..spec.len() {
+            let k0 = spec.k_first[i];
+            let m = spec.count[i];
+            // The fit reads ln S_i + v_i/2 + v_i^2/12 as an unbiased estimate of ln L_i (the
+            // log of a Gamma-distributed Welch bin, util::spectra::fit_lorentzian), so the
+            // noise-free input whose corrected log is ln L exactly is L exp(-v/2 - v^2/12).
+            let v = spec.rel_var[i];
+            spec.psd[i] = (k0..k0 + m)
+                .map(|k| lorentzian(k as f64 * spec.df, d0, tau0))
+                .sum::<f64>()
+                / m as f64
+                * (-v / 2.0 - v * v / 12.0).exp();
+        }
+        let fit = fit_lorentzian(&spec, &fit_options()).expect("fit");
+        assert!((fit.d / d0 - 1.0).abs() < 1e-6, "D {} vs {d0}", fit.d);
+        assert_eq!(fit.tau_constrained, knee_in_band);
+        if knee_in_band {
+            assert!(
+                (fit.tau / tau0 - 1.0).abs() < 1e-6,
+                "tau {} vs {tau0}",
+                fit.tau
+            );
+        }
+        assert!(fit
+            .bins
+            .iter()
+            .all(|&i| spec.freq[i] >= scaling::FIT_F_MIN && spec.freq[i] <= scaling::FIT_F_MAX));
+    }
+}
+
+/// Over many synthetic OU series of the full-size length and sampling, the claim's `D` is
+/// unbiased and its error is right: the pulls `(D - D0)/d_err` have mean ~ 0 and standard
+/// deviation ~ 1.
+#[test]
+fn claim_fit_errors_are_calibrated_at_full_size() {
+    let delta = ordered::SAMPLE_SECONDS;
+    let n = (scaling::FULL_MEASURE / delta) as usize;
+    let opts = psd_options(scaling::FULL_MEASURE, delta);
+    assert_eq!(opts.segment_len, 16384);
+    let (tau, var) = (0.008, 2e-7);
+    let d0 = d_of_sequence(delta, tau, var);
+    let reps = 60;
+    let mut pulls = Vec::new();
+    for rep in 0..reps {
+        let mut rng = Pcg64::seed_from_u64(1000 + rep);
+        let v = ou(n, delta, tau, var, &mut rng);
+        let spec = psd(&v, delta, &opts).expect("psd");
+        let fit = fit_lorentzian(&spec, &fit_options()).expect("fit");
+        pulls.push((fit.d - d0) / fit.d_err);
+    }
+    let m = pulls.iter().sum::<f64>() / reps as f64;
+    let sd = (pulls.iter().map(|p| (p - m).powi(2)).sum::<f64>() / (reps - 1) as f64).sqrt();
+    // mean of 60 unit pulls: sd 0.13; sample sd of 60: relative sd ~ 0.09
+    assert!(m.abs() < 4.0 / (reps as f64).sqrt(), "mean pull {m}");
+    assert!(sd > 0.7 && sd < 1.35, "pull sd {sd}");
+}
+
+#[test]
+fn psd_options_follow_the_run_length() {
+    let d = ordered::SAMPLE_SECONDS;
+    // full size: 74074 samples hold 8 segments of 16384
+    let full = psd_options(100.0, d);
+    assert_eq!(full.segment_len, 16384);
+    assert_eq!(full.log_bins_per_decade, Some(scaling::LOG_BINS_PER_DECADE));
+    // the default's 20 s: 14814 samples; 4 half-overlapping segments need 2.5 L
+    let def = psd_options(20.0, d);
+    assert_eq!(def.segment_len, 4096);
+    let n = (20.0 / d) as usize;
+    assert!(1 + (n - 4096) / 2048 >= scaling::MIN_WELCH_SEGMENTS);
+    assert_eq!(psd_options(0.6, d).segment_len, 128);
+    // the fit band stays within the boxcar tolerance of the interval means
+    assert!(
+        scaling::FIT_F_MAX <= observe::spectrum::boxcar_band_limit(d, scaling::BOXCAR_TOLERANCE)
+    );
+}
+
+// ---- drift estimator ----
+
+#[test]
+fn drift_spread_removes_the_block_noise() {
+    // |V| = 3, 4 with block errors 1: mean square 12.5, noise 1, A^2 = 11.5
+    let (a2, ln_se) = drift_spread(&[3.0, -4.0], &[1.0, 1.0]);
+    assert!((a2 - 11.5).abs() < 1e-12);
+    let expect = (2.0f64 * 2.0 * 12.5 * 12.5).sqrt() / (2.0 * 2.0 * 11.5);
+    assert!((ln_se - expect).abs() < 1e-12);
+    // no noise: 1/sqrt(2 n)
+    let (_, s) = drift_spread(&[1.0; 10], &[0.0; 10]);
+    assert!((s - 1.0 / 20f64.sqrt()).abs() < 1e-12);
+    // noise-dominated: unresolved
+    assert!(drift_spread(&[0.1, -0.1], &[1.0, 1.0]).0.is_nan());
+    // the estimator is unbiased: Gaussian drifts of spread 2 with noise 1 and 3
+    let mut rng = Pcg64::seed_from_u64(5);
+    let mut acc = 0.0;
+    let reps = 4000;
+    for _ in 0..reps {
+        let se = [1.0, 3.0];
+        let v: Vec<f64> = se
+            .iter()
+            .map(|e| {
+                let a: f64 = StandardNormal.sample(&mut rng);
+                let b: f64 = StandardNormal.sample(&mut rng);
+                2.0 * a + e * b
+            })
+            .collect();
+        let ms = v.iter().map(|x| x * x).sum::<f64>() / 2.0;
+        acc += ms - 5.0;
+    }
+    let mean = acc / reps as f64;
+    assert!((mean - 4.0).abs() < 0.4, "mean A^2 {mean}");
+}
+
+// ---- verdicts on synthetic points ----
+
+/// Points `A = a0 N^b`, `D = d0 N^e` on the full module grid with the given errors.
+fn synthetic(gamma: f64, b: f64, e: f64, ln_se: f64, jitter: f64) -> Vec<SizePoint> {
+    scaling::FULL_MODULES
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| {
+            let wiggle = if i % 2 == 0 { jitter } else { -jitter };
+            let nf = n as f64;
+            SizePoint::synthetic(
+                n,
+                gamma,
+                1e-4 * nf.powf(b) * wiggle.exp(),
+                ln_se,
+                3e-8 * nf.powf(e) * (-wiggle).exp(),
+                ln_se,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn drift_exponent_reaches_every_verdict() {
+    let c = |pts: &[SizePoint]| scaling::drift_exponent_check(pts, 1.5);
+    let ok = c(&synthetic(1.5, -0.5, -1.0, 0.1, 0.0));
+    assert_eq!(ok.verdict, Reproduced);
+    assert!((ok.value + 0.5).abs() < 1e-12);
+    assert_eq!(
+        c(&synthetic(1.5, 0.0, -1.0, 0.1, 0.0)).verdict,
+        NotReproduced
+    );
+    assert_eq!(
+        c(&synthetic(1.5, -1.0, -1.0, 0.1, 0.0)).verdict,
+        NotReproduced
+    );
+    // errors so large that the interval holds both -1/2 and 0
+    assert_eq!(
+        c(&synthetic(1.5, -0.3, -1.0, 1.5, 0.0)).verdict,
+        Inconclusive
+    );
+    // scatter beyond the errors widens the interval (chi2 scaling, Student t)
+    let scattered = c(&synthetic(1.5, -0.5, -1.0, 0.01, 0.3));
+    let f: scaling::PowerLaw =
+        serde_json::from_value(scattered.details["fit"].clone()).expect("fit");
+    assert!(f.scaled && f.half_width() > 0.1);
+    // another Gamma, or too few points: no fit
+    assert_eq!(
+        c(&synthetic(0.7, -0.5, -1.0, 0.1, 0.0)).verdict,
+        Inconclusive
+    );
+    let few: Vec<SizePoint> = synthetic(1.5, -0.5, -1.0, 0.1, 0.0)
+        .into_iter()
+        .take(2)
+        .collect();
+    assert_eq!(c(&few).verdict, Inconclusive);
+    // unresolved drifts are left out
+    let mut holes = synthetic(1.5, -0.5, -1.0, 0.1, 0.0);
+    for p in holes.iter_mut().skip(2) {
+        p.drift_rms = f64::NAN;
+    }
+    assert_eq!(c(&holes).verdict, Inconclusive);
+}
+
+#[test]
+fn d_exponent_reaches_every_verdict() {
+    let c = |pts: &[SizePoint]| scaling::d_exponent_check(pts, 3.0);
+    assert_eq!(c(&synthetic(3.0, -0.5, -1.0, 0.1, 0.0)).verdict, Reproduced);
+    assert_eq!(
+        c(&synthetic(3.0, -0.5, -0.5, 0.1, 0.0)).verdict,
+        NotReproduced
+    );
+    assert_eq!(
+        c(&synthetic(3.0, -0.5, -0.6, 2.0, 0.0)).verdict,
+        Inconclusive
+    );
+}
+
+#[test]
+fn ratio_flat_reaches_every_verdict() {
+    let c = |pts: &[SizePoint]| scaling::ratio_flat_check(pts, 1.5);
+    // D/A^2 ~ N^(e - 2b)
+    assert_eq!(c(&synthetic(1.5, -0.5, -1.0, 0.1, 0.0)).verdict, Reproduced);
+    assert_eq!(
+        c(&synthetic(1.5, 0.0, -1.0, 0.1, 0.0)).verdict,
+        NotReproduced
+    );
+    assert_eq!(
+        c(&synthetic(1.5, -0.5, -1.0, 0.5, 0.0)).verdict,
+        Inconclusive
+    );
+}
+
+#[test]
+fn random_checks_cover_the_grid() {
+    let mut pts = synthetic(0.7, -0.5, -0.2, 0.1, 0.0);
+    pts.extend(synthetic(1.5, -0.5, -1.0, 0.1, 0.0));
+    pts.extend(synthetic(3.0, -0.5, -1.0, 0.1, 0.0));
+    let checks = scaling::random_checks(&pts, &scaling::GAMMAS);
+    let names: Vec<&str> = checks.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "drift_exponent_gamma_0_7",
+            "drift_exponent_gamma_1_5",
+            "drift_exponent_gamma_3",
+            "d_exponent_gamma_1_5",
+            "ratio_flat_gamma_1_5",
+            "d_exponent_gamma_3",
+            "ratio_flat_gamma_3"
+        ]
+    );
+    assert!(checks.iter().all(|c| c.verdict == Reproduced));
+}
+
+#[test]
+fn power_law_fit_is_exact_on_a_power_law() {
+    let n = [1.0, 2.0, 4.0, 8.0];
+    let y: Vec<f64> = n.iter().map(|x: &f64| 5.0 * x.powf(-0.7)).collect();
+    let f = scaling::fit_power_law(&n, &y, &[0.1; 4], 0.95).expect("fit");
+    assert!((f.exponent + 0.7).abs() < 1e-12 && (f.prefactor - 5.0).abs() < 1e-10);
+    assert!(!f.scaled);
+    // unscaled: normal quantile and the slope error of weighted least squares
+    assert!((f.quantile - 1.959964).abs() < 1e-5);
+    let x: Vec<f64> = n.iter().map(|v| v.ln()).collect();
+    let mx = x.iter().sum::<f64>() / 4.0;
+    let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
+    assert!((f.exponent_se - 0.1 / sxx.sqrt()).abs() < 1e-12);
+    assert!(scaling::fit_power_law(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0], &[0.1; 3], 0.95).is_none());
+}
+
+#[test]
+fn ordered_checks_reach_every_verdict() {
+    let d = |modules: usize, mean: f64, se: f64| SizeDrift { modules, mean, se };
+    let dec = |ds: &[SizeDrift]| scaling::ordered_decreasing("c1n", "s", ds).verdict;
+    // a significant single-module drift that falls to 1/8
+    assert_eq!(dec(&[d(1, -1.0, 0.05), d(8, -0.125, 0.05)]), Reproduced);
+    assert_eq!(dec(&[d(1, -1.0, 0.05), d(8, -0.9, 0.05)]), NotReproduced);
+    assert_eq!(dec(&[d(1, -1.0, 0.05), d(8, -0.45, 0.2)]), Inconclusive);
+    // nothing to weaken
+    assert_eq!(dec(&[d(1, -0.1, 0.05), d(8, 0.0, 0.05)]), Inconclusive);
+    let lev =
+        |ds: &[SizeDrift]| scaling::ordered_levels_off("c1", "s", &d(1, 1.0, 0.05), ds).verdict;
+    assert_eq!(lev(&[d(2, 0.9, 0.05), d(12, 0.6, 0.05)]), Reproduced);
+    assert_eq!(lev(&[d(2, 0.5, 0.05), d(12, 0.05, 0.05)]), NotReproduced);
+    assert_eq!(lev(&[d(2, 0.5, 0.05), d(12, 0.3, 0.2)]), Inconclusive);
+    // a drift that reverses does not level off
+    assert_eq!(lev(&[d(12, -0.5, 0.05)]), NotReproduced);
+    let sl = |f: &[(usize, f64)]| scaling::stack_sliding(f).verdict;
+    assert_eq!(sl(&[(3, 0.2), (6, 0.0), (8, 5e-4)]), Reproduced);
+    assert_eq!(sl(&[(3, 0.2), (6, 0.05)]), NotReproduced);
+    assert_eq!(sl(&[(6, 5e-3)]), Inconclusive);
+    assert_eq!(sl(&[(3, 0.2)]), Inconclusive);
+}
+
+// ---- builders ----
+
+#[test]
+fn random_module_scenes_scale_counts_and_period_and_match_the_committed_files() {
+    let base = scene(scaling::BASE_SCENE);
+    assert_eq!(base.grain_count(), Some(scaling::MODULE_GRAINS));
+    assert_eq!(scaling::random_modules(&base, 1).unwrap(), base);
+    for &n in scaling::FULL_MODULES.iter().filter(|&&n| n > 1) {
+        let s = scaling::random_modules(&base, n).unwrap();
+        assert_eq!(s.grain_count(), Some(60 * n));
+        let l = s.domain.hi[0] - s.domain.lo[0];
+        assert!((l - 0.032 * n as f64).abs() < 1e-12, "period {l}");
+        let ParticlesSpec::Poured { species, .. } = &s.particles else {
+            panic!("poured")
+        };
+        assert!(species.iter().all(|sp| sp.count == 20 * n));
+        assert_eq!(s.walls, base.walls);
+        assert_eq!(s.contacts, base.contacts);
+        s.validate("generated").expect("valid");
+        let committed = scenes_dir().join(format!("{}.toml", scaling::scene_name(n)));
+        let text = std::fs::read_to_string(&committed).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (run claim_scaling --write-scenes)",
+                committed.display()
+            )
+        });
+        assert_eq!(
+            text,
+            scaling::module_scene_text(&base, n).unwrap(),
+            "{} is out of date: run claim_scaling --write-scenes",
+            committed.display()
+        );
+        assert_eq!(load_scene(&committed).unwrap(), s);
+    }
+    assert!(scaling::random_modules(&base, 0).is_err());
+    assert!(scaling::random_modules(&scene("quasi2d_ordered_bl"), 2).is_err());
+}
+
+#[test]
+fn a_two_module_pour_builds_120_grains_in_the_64_mm_period() {
+    let base = scene(scaling::BASE_SCENE);
+    let mut s = scaling::random_modules(&base, 2).unwrap();
+    if let ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
+        *settle_time = 0.3;
+    }
+    let sim = granular_drift::build::build(&s, "n2", &Default::default()).expect("build");
+    assert_eq!(sim.state.len(), 120);
+    assert!(sim.state.pos.iter().all(|p| p[0] >= 0.0 && p[0] < 0.064));
+    assert!((sim.geom.periods()[0] - 0.064).abs() < 1e-12);
+}
+
+fn bl_module() -> Module {
+    Module::new(7, 9, &Layout::Bl.vacancies()).expect("module")
+}
+
+#[test]
+fn rows_of_modules_have_the_stated_counts_periods_and_concentrations() {
+    let m = bl_module();
+    assert_eq!(m.defective_grains(), 60);
+    assert_eq!(m.free_grains(), 63);
+    for n in [1usize, 2, 4, 6, 8] {
+        for c in Concentration::ALL {
+            let Ok(p) = row_with_concentration(&m, n, c) else {
+                assert!(c == Concentration::Half && n % 2 == 1);
+                continue;
+            };
+            let k = p.defective.iter().filter(|&&d| d).count();
+            let expect_k = match c {
+                Concentration::OneModule => 1,
+                Concentration::Half => n / 2,
+                Concentration::All => n,
+            };
+            assert_eq!(k, expect_k, "{n} {c:?}");
+            assert!((p.concentration() - expect_k as f64 / n as f64).abs() < 1e-12);
+            assert_eq!(p.rows, 7);
+            assert_eq!(p.columns, 9 * n);
+            assert_eq!(p.grains(), 60 * k + 63 * (n - k));
+            assert!((p.lattice(2e-3).period_x() - 0.036 * n as f64).abs() < 1e-12);
+            for j in 0..n {
+                let v = p.module_vacancies(&m, j);
+                if p.defective[j] {
+                    assert_eq!(v, m.defect_vacancies);
+                } else {
+                    assert!(v.is_empty());
+                }
+            }
+        }
+    }
+    // arrangement: evenly spread
+    assert_eq!(spread_defects(4, 2), [true, false, true, false]);
+    assert_eq!(
+        spread_defects(6, 1),
+        [true, false, false, false, false, false]
+    );
+    assert_eq!(spread_defects(3, 3), [true, true, true]);
+    assert!(Concentration::Half.defective_modules(3).is_err());
+    assert!(row_of_modules(&m, &[]).is_err());
+    assert!(Module::new(7, 9, &[Site::new(7, 0)]).is_err());
+    assert!(Module::new(7, 9, &[Site::new(1, 1), Site::new(1, 1)]).is_err());
+}
+
+#[test]
+fn stacks_copy_the_module_exactly_and_keep_the_top_module_defect_free() {
+    let r = 2e-3;
+    for rows in [7usize, 8] {
+        let m = Module::new(rows, 9, &Layout::Bl.vacancies()).expect("module");
+        for n in 1..=6 {
+            let p = stack_of_modules(&m, n).expect("stack");
+            assert_eq!(p.rows, n * rows);
+            assert_eq!(p.columns, 9);
+            assert!(p.stacked);
+            let k = if n == 1 { 1 } else { n - 1 };
+            assert_eq!(
+                p.grains(),
+                k * m.defective_grains() + (n - k) * m.free_grains()
+            );
+            assert_eq!(
+                p.defective[n - 1],
+                n == 1,
+                "top module defect-free for N >= 2"
+            );
+            if n >= 2 {
+                assert!(p.module_vacancies(&m, n - 1).is_empty());
+            }
+            let big = p.lattice(r);
+            let small = m.lattice(r);
+            let period = big.period_x();
+            for j in 0..n {
+                if !p.defective[j] {
+                    continue;
+                }
+                assert_eq!(p.module_vacancies(&m, j), m.defect_vacancies);
+                // module j is module 0 translated by (-R (j rows mod 2), j rows sqrt(3) R)
+                let shift = -r * ((j * rows) % 2) as f64;
+                let lift = (j * rows) as f64 * 3f64.sqrt() * r;
+                let mut want: Vec<[i64; 2]> = m
+                    .defect_vacancies
+                    .iter()
+                    .map(|s| {
+                        let q = small.position(*s);
+                        let x = (q[0] + shift).rem_euclid(period);
+                        [
+                            (x * 1e7).round() as i64,
+                            ((q[2] + lift) * 1e7).round() as i64,
+                        ]
+                    })
+                    .collect();
+                let mut got: Vec<[i64; 2]> = p
+                    .vacancies
+                    .iter()
+                    .filter(|s| s.row / rows == j)
+                    .map(|s| {
+                        let q = big.position(*s);
+                        [
+                            (q[0].rem_euclid(period) * 1e7).round() as i64,
+                            (q[2] * 1e7).round() as i64,
+                        ]
+                    })
+                    .collect();
+                want.sort();
+                got.sort();
+                assert_eq!(got, want, "rows {rows}, N {n}, module {j}");
+            }
+        }
+    }
+    assert!(stack_of_modules(&bl_module(), 0).is_err());
+}
+
+#[test]
+fn ordered_scenes_build_the_packing() {
+    let base = scene(&ordered::scene_name("bl"));
+    let m = bl_module();
+    let row = row_with_concentration(&m, 4, Concentration::Half).unwrap();
+    let stack = stack_of_modules(&m, 3).unwrap();
+    for (p, name) in [(&row, "row4"), (&stack, "stack3")] {
+        let mut s = scaling::ordered_scene(&base, p, 7, 9, name).expect("scene");
+        if let ParticlesSpec::Hexagonal { settle_time, .. } = &mut s.particles {
+            *settle_time = 0.0;
+        }
+        s.validate(name).expect("valid");
+        let sim = granular_drift::build::build(&s, name, &Default::default()).expect("build");
+        assert_eq!(sim.state.len(), p.grains());
+        let top = |s: &Scene| {
+            s.walls
+                .iter()
+                .find(|w| w.normal == "-z")
+                .map(|w| w.position)
+                .unwrap()
+        };
+        let extra = (p.rows - 7) as f64 * 3f64.sqrt() * 2e-3;
+        assert!((top(&s) - top(&base) - extra).abs() < 1e-12);
+        let zmax = sim
+            .state
+            .pos
+            .iter()
+            .map(|q| q[2] + 2e-3)
+            .fold(0.0, f64::max);
+        assert!(zmax < top(&s));
+    }
+    assert!(scaling::ordered_scene(&scene(scaling::BASE_SCENE), &row, 7, 9, "x").is_err());
+}
+
+// ---- a tiny sweep ----
+
+fn r6(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
+    (x * e).round() / e
+}
+
+#[test]
+fn tiny_scaling_sweep_snapshot() {
+    let base = scene(scaling::BASE_SCENE);
+    let timing = Timing {
+        transient: 0.05,
+        measure: 1.5,
+        block: 0.3,
+        sample: ordered::SAMPLE_SECONDS,
+    };
+    let fams: Vec<(String, Scene)> = [1usize, 2]
+        .iter()
+        .map(|&n| {
+            let mut s = scaling::random_modules(&base, n).unwrap();
+            if let ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
+                *settle_time = 0.3;
+            }
+            (scaling::label(n), s)
+        })
+        .collect();
+    let plan = harness::Plan {
+        gammas: vec![1.5],
+        seeds: vec![1, 2],
+        timing,
+    };
+    let popts = psd_options(timing.measure, timing.sample);
+    let members = harness::members(&fams, &plan, |_| Probes {
+        spectrum: Some(popts),
+        ..Default::default()
+    })
+    .expect("members");
+    let dir = std::env::temp_dir().join(format!("gd-scaling-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = SweepOptions {
+        dir: dir.clone(),
+        shard: Shard::ALL,
+        threads: 2,
+        progress: false,
+    };
+    let (done, _) = run_members(&members, &opts).expect("sweep");
+    let res: Vec<RunResult> = done.into_iter().map(|d| d.2).collect();
+    for r in &res {
+        let s = r.spectrum.as_ref().expect("spectrum asked for");
+        assert_eq!(s.segment_len, 256);
+        assert_eq!(s.n_segments, 1 + (1110 - 256) / 128, "1.5 s = 1110 samples");
+        // 2 pi S at the lowest bin vs the sampled variance: a spectrum of the right size
+        assert!(s.psd.iter().all(|x| x.is_finite() && *x >= 0.0));
+    }
+    let fits = scaling::run_fits(&res);
+    assert_eq!(fits.len(), res.len());
+    let pts = scaling::size_points(&res, &fits);
+    assert_eq!(pts.len(), 2);
+    let checks = scaling::random_checks(&pts, &plan.gammas);
+    assert!(
+        checks.iter().all(|c| c.verdict == Inconclusive),
+        "two sizes fit nothing"
+    );
+    let digest = serde_json::json!({
+        "checks": checks.iter().map(|c| serde_json::json!({"name": c.name, "verdict": c.verdict})).collect::<Vec<_>>(),
+        "points": pts.iter().map(|p| serde_json::json!({
+            "modules": p.modules, "gamma": p.gamma, "runs": p.runs, "grains": p.grains,
+            "drift_mean": r6(p.drift_mean), "drift_rms": r6(p.drift_rms), "var_mean": r6(p.var_mean),
+            "d_runs": p.d_runs, "d_mean": r6(p.d_mean), "ratio": r6(p.ratio)})).collect::<Vec<_>>(),
+        "fits": fits.iter().map(|f| serde_json::json!({"label": f.label, "seed": f.seed,
+            "d": f.fit.as_ref().map(|x| r6(x.d)), "tau": f.fit.as_ref().map(|x| r6(x.tau)),
+            "bins": f.fit.as_ref().map(|x| x.n_bins), "error": f.error})).collect::<Vec<_>>(),
+    });
+    insta::assert_json_snapshot!("tiny_scaling_sweep", digest);
+    let _ = std::fs::remove_dir_all(&dir);
+}
