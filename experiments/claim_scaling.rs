@@ -118,7 +118,12 @@ fn main() {
     let pts = scaling::size_points(&results, &fits);
     let checks = scaling::random_checks(&pts, &plan.gammas);
     let settle = scaling::settle_seconds(&base);
-    let cost = scaling::costs(&results, &plan.timing, settle);
+    let run_wall: f64 = results.iter().map(|r| r.wall_seconds).sum();
+    let cpu_over_wall = (ran == results.len() && ran > 0)
+        .then(harness::process_cpu_seconds)
+        .flatten()
+        .map(|c| c / run_wall);
+    let cost = scaling::costs(&results, &plan.timing, settle, cpu_over_wall);
     let full_sim = settle + scaling::TRANSIENT + scaling::FULL_MEASURE;
     let full_cpu = scaling::cost_estimate(
         &cost,
@@ -152,7 +157,7 @@ fn main() {
         .map_err(e)
     };
     write().unwrap_or_else(|e| fail(e));
-    let failed: Vec<_> = fits.iter().filter(|f| f.fit.is_none()).collect();
+    let failed: Vec<_> = fits.iter().filter(|f| f.d.method.is_none()).collect();
     harness::finish(
         args,
         Finish {
@@ -166,8 +171,10 @@ fn main() {
                 "points": pts,
                 "psd_options": popts,
                 "fit_options": scaling::fit_options(),
-                "fits_failed": failed,
+                "runs_without_d": failed,
+                "d_by_plateau": fits.iter().filter(|f| f.d.method == Some(scaling::DMethod::Plateau)).count(),
                 "cost_by_modules": cost,
+                "cpu_over_run_wall": cpu_over_wall,
                 "full_sweep_cpu_seconds_estimate": full_cpu,
                 "full_sweep_estimate_note": format!(
                     "CPU seconds of the --full sweep (N = {:?}, {} Gamma, {} seeds, {full_sim} simulated s per run) at \

@@ -195,6 +195,55 @@ fn claim_fit_errors_are_calibrated_at_full_size() {
     assert!(sd > 0.7 && sd < 1.35, "pull sd {sd}");
 }
 
+/// The rule for a run's `D`: the Lorentzian when the band holds the knee; the plateau when the
+/// knee lies above the band (white noise: `D = sigma^2 Delta`); nothing when the band sees
+/// only the `1/f^2` side.
+#[test]
+fn estimate_d_takes_the_lorentzian_the_plateau_or_nothing() {
+    let delta = ordered::SAMPLE_SECONDS;
+    let n = (scaling::FULL_MEASURE / delta) as usize;
+    let opts = psd_options(scaling::FULL_MEASURE, delta);
+    let mut rng = Pcg64::seed_from_u64(77);
+    // knee at 16 Hz: Lorentzian
+    let v = ou(n, delta, 0.01, 1e-6, &mut rng);
+    let e = scaling::estimate_d(&psd(&v, delta, &opts).unwrap());
+    assert_eq!(e.method, Some(scaling::DMethod::Lorentzian));
+    let d0 = d_of_sequence(delta, 0.01, 1e-6);
+    assert!(((e.d - d0) / e.d_err).abs() < Z_BOUND);
+    // white noise: no knee, D = var * delta
+    let w: Vec<f64> = (0..n)
+        .map(|_| {
+            let x: f64 = StandardNormal.sample(&mut rng);
+            1e-3 * x
+        })
+        .collect();
+    let spec = psd(&w, delta, &opts).unwrap();
+    let e = scaling::estimate_d(&spec);
+    assert_eq!(e.method, Some(scaling::DMethod::Plateau), "{e:?}");
+    let d0 = 1e-6 * delta;
+    assert!(((e.d - d0) / e.d_err).abs() < Z_BOUND, "{} vs {d0}", e.d);
+    assert!(e.d_err / e.d < 0.02);
+    assert!(e.tau.is_nan());
+    // the plateau fit alone on the same bins
+    let bins = scaling::band_bins(&spec, &fit_options());
+    assert!(bins
+        .iter()
+        .all(|&i| spec.freq[i] >= 0.1 && spec.freq[i] <= 40.0));
+    let (d, _, chi) = scaling::plateau_fit(&spec, &bins).unwrap();
+    assert_eq!(d, e.d);
+    assert!(chi < 2.0);
+    // tau = 20 s: the band sees only the 1/f^2 side
+    let slow = ou(n, delta, 20.0, 1e-6, &mut rng);
+    let e = scaling::estimate_d(&psd(&slow, delta, &opts).unwrap());
+    assert!(
+        e.method.is_none() || e.method == Some(scaling::DMethod::Lorentzian),
+        "{e:?}"
+    );
+    if e.method.is_none() {
+        assert!(e.lorentz_error.is_some());
+    }
+}
+
 #[test]
 fn psd_options_follow_the_run_length() {
     let d = ordered::SAMPLE_SECONDS;
@@ -679,9 +728,55 @@ fn tiny_scaling_sweep_snapshot() {
             "drift_mean": r6(p.drift_mean), "drift_rms": r6(p.drift_rms), "var_mean": r6(p.var_mean),
             "d_runs": p.d_runs, "d_mean": r6(p.d_mean), "ratio": r6(p.ratio)})).collect::<Vec<_>>(),
         "fits": fits.iter().map(|f| serde_json::json!({"label": f.label, "seed": f.seed,
-            "d": f.fit.as_ref().map(|x| r6(x.d)), "tau": f.fit.as_ref().map(|x| r6(x.tau)),
-            "bins": f.fit.as_ref().map(|x| x.n_bins), "error": f.error})).collect::<Vec<_>>(),
+            "method": f.d.method, "d": r6(f.d.d), "tau": r6(f.d.tau), "bins": f.d.n_bins,
+            "error": f.d.lorentz_error})).collect::<Vec<_>>(),
     });
     insta::assert_json_snapshot!("tiny_scaling_sweep", digest);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn ordered_families_cover_the_grid_and_their_checks_decide() {
+    let base = scene(&ordered::scene_name("bl"));
+    let fams = scaling::ordered_families(
+        &base,
+        &bl_module(),
+        &scaling::ORDERED_X_MODULES,
+        &scaling::ORDERED_Z_MODULES,
+    )
+    .expect("families");
+    // c = 1/N and c = 1 at 5 sizes, c = 0.5 at the 4 even ones, 7 stacks
+    assert_eq!(fams.len(), 5 + 4 + 5 + 7);
+    let f = fams
+        .iter()
+        .find(|f| f.label == "ord_c05_n6")
+        .expect("c05 n6");
+    assert_eq!(f.packing.grains(), 3 * 60 + 3 * 63);
+    assert_eq!(f.scene.grain_count(), Some(f.packing.grains()));
+    let s = fams
+        .iter()
+        .find(|f| f.label == "ord_stack_n7")
+        .expect("stack");
+    assert_eq!(s.packing.rows, 49);
+    assert_eq!(s.scene.grain_count(), Some(6 * 60 + 63));
+    for f in &fams {
+        f.scene.validate(&f.label).expect("valid scene");
+    }
+    let d = |modules: usize, mean: f64| SizeDrift {
+        modules,
+        mean,
+        se: 0.02,
+    };
+    use granular_drift::model::modules::Concentration::*;
+    let rows = vec![
+        (OneModule, vec![d(1, -1.0), d(8, -0.1)]),
+        (Half, vec![d(2, -0.8), d(8, -0.6)]),
+        (All, vec![d(1, -1.0), d(8, -0.05)]),
+    ];
+    let checks = scaling::ordered_checks(&rows, &[d(1, -1.0), d(7, -0.9)]);
+    let v: Vec<_> = checks.iter().map(|c| c.verdict).collect();
+    assert_eq!(v, [Reproduced, Reproduced, NotReproduced, NotReproduced]);
+    assert!(scaling::ordered_checks(&[], &[])
+        .iter()
+        .all(|c| c.verdict == Inconclusive));
 }

@@ -483,7 +483,7 @@ fn write_readme(dir: &Path, f: &Finish, verdict: Verdict, summary: &Summary) -> 
 
 /// Process CPU time (user + system) so far, s, from `/proc/self/stat` (Linux; `None`
 /// elsewhere).
-fn process_cpu_seconds() -> Option<f64> {
+pub fn process_cpu_seconds() -> Option<f64> {
     let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
     // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
     let rest = stat.rsplit_once(')')?.1;

@@ -27,9 +27,11 @@
 //!   [`FIT_F_MAX`] = 40 Hz, the highest frequency at which the interval mean's `sinc^2` loss stays
 //!   below [`BOXCAR_TOLERANCE`] = 1 % (40.8 Hz at 1.35 ms), i.e. 0.11 of Nyquist, where the
 //!   aliasing of a sampled Lorentzian is negligible too, so the continuous model
-//!   ([`LorentzModel::Continuous`]) is used and no correction is applied; the driving
-//!   harmonics are masked (the default 100 Hz +- 5 Hz bands, outside this band anyway).
-//!   `D = 2 pi L(0)` is the paper's diffusivity of the fast component (`lim <dx^2>/t`).
+//!   ([`LorentzModel::Continuous`]) is used and no correction is applied; multiples of
+//!   [`MASK_FREQ`] = 50 Hz are masked (+- 5 Hz: the driving's harmonics and its period-doubling
+//!   subharmonics, all outside this band). `D = 2 pi L(0)` is the paper's diffusivity of the
+//!   fast component (`lim <dx^2>/t`). When the band holds no knee (the knee above 40 Hz), `D`
+//!   is 2 pi times the plateau level ([`estimate_d`]).
 //!
 //! # Points and estimators
 //!
@@ -75,8 +77,8 @@ use crate::model::modules::ModulePacking;
 use crate::scene::{ParticlesSpec, Scene};
 use crate::study::experiment::{Check, Verdict};
 use crate::util::spectra::{
-    fit_lorentzian, FitOptions, LorentzFit, LorentzModel, MeanRemoval, PsdOptions, Spectrum,
-    Window, DEFAULT_DRIVE_FREQ, DEFAULT_MASK_HALF_WIDTH, DEFAULT_MAX_ITER,
+    fit_lorentzian, lorentzian, FitOptions, LorentzFit, LorentzModel, MeanRemoval, PsdOptions,
+    Spectrum, Window, DEFAULT_MASK_HALF_WIDTH, DEFAULT_MAX_ITER,
 };
 use crate::util::stats;
 use serde::{Deserialize, Serialize};
@@ -121,6 +123,12 @@ pub const FIT_F_MIN: f64 = 0.1;
 pub const BOXCAR_TOLERANCE: f64 = 0.01;
 /// Upper edge of the fit band, Hz: below the [`BOXCAR_TOLERANCE`] limit (40.8 Hz at 1.35 ms).
 pub const FIT_F_MAX: f64 = 40.0;
+
+/// Fundamental of the masked frequencies, Hz: half the driving frequency, so that the mask
+/// covers the driving's harmonics (100, 200, ... Hz) and the period-doubling subharmonics
+/// (50, 150, ... Hz) that the quick default's spectra show at `Gamma = 1.5`; all lie above
+/// [`FIT_F_MAX`], so the mask guards only a wider band.
+pub const MASK_FREQ: f64 = 50.0;
 
 /// Confidence level of the exponents' intervals.
 pub const CONFIDENCE: f64 = 0.95;
@@ -206,7 +214,7 @@ pub fn fit_options() -> FitOptions {
     FitOptions {
         f_min: FIT_F_MIN,
         f_max: Some(FIT_F_MAX),
-        drive_freq: Some(DEFAULT_DRIVE_FREQ),
+        drive_freq: Some(MASK_FREQ),
         mask_half_width: DEFAULT_MASK_HALF_WIDTH,
         model: LorentzModel::Continuous,
         max_iter: DEFAULT_MAX_ITER,
@@ -344,39 +352,218 @@ pub fn ordered_scene(
 
 // ---------------------------------------------------------------- per run
 
-/// The fit of one run's spectrum, or why there is none.
+/// How a run's `D` was obtained ([`estimate_d`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DMethod {
+    /// The single Lorentzian, `tau` determined by the band.
+    Lorentzian,
+    /// The band is the plateau (knee above it): `D = 2 pi` times its level ([`plateau_fit`]).
+    Plateau,
+}
+
+/// The level `L` of a flat spectrum over bins `bins` of `spec`, fitted like
+/// [`crate::util::spectra::fit_lorentzian`] fits its two parameters: data
+/// `y_i = ln S_i + v_i/2 + v_i^2/12` (log-bias corrected), variance `var_i = v_i + v_i^2/2 +
+/// v_i^3/6`, weights `1/var_i`; `ln L` the weighted mean; its variance the sandwich
+/// `sum_ij w_i w_j C_ij / (sum w)^2` with the bins' correlations `C_ij`
+/// ([`Spectrum::rel_cov`]), multiplied by `chi^2/dof` when that exceeds 1. It is the `tau -> 0`
+/// limit of the Lorentzian. Returns `(D = 2 pi L, its error, chi^2/dof)`; `None` with fewer
+/// than [`crate::util::spectra::MIN_FIT_BINS`] bins or a non-positive bin.
+pub fn plateau_fit(spec: &Spectrum, bins: &[usize]) -> Option<(f64, f64, f64)> {
+    if bins.len() < crate::util::spectra::MIN_FIT_BINS
+        || bins
+            .iter()
+            .any(|&i| !(spec.psd[i] > 0.0 && spec.rel_var[i] > 0.0))
+    {
+        return None;
+    }
+    let y: Vec<f64> = bins
+        .iter()
+        .map(|&i| {
+            let v = spec.rel_var[i];
+            spec.psd[i].ln() + v / 2.0 + v * v / 12.0
+        })
+        .collect();
+    let w: Vec<f64> = bins
+        .iter()
+        .map(|&i| {
+            let v = spec.rel_var[i];
+            1.0 / (v + v * v / 2.0 + v * v * v / 6.0)
+        })
+        .collect();
+    let sw: f64 = w.iter().sum();
+    let mu = w.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>() / sw;
+    let mut var = 0.0;
+    for (a, &i) in bins.iter().enumerate() {
+        var += w[a]; // w_a^2 C_aa with C_aa = var_a = 1/w_a
+        for (c, &j) in bins.iter().enumerate().skip(a + 1) {
+            var += 2.0 * w[a] * w[c] * spec.rel_cov(i, j);
+        }
+    }
+    var /= sw * sw;
+    let chi2: f64 = w.iter().zip(&y).map(|(a, b)| a * (b - mu).powi(2)).sum();
+    let chi2_dof = chi2 / (bins.len() - 1) as f64;
+    if chi2_dof > 1.0 {
+        var *= chi2_dof;
+    }
+    let d = 2.0 * std::f64::consts::PI * mu.exp();
+    Some((d, d * var.sqrt(), chi2_dof))
+}
+
+/// The bins [`crate::util::spectra::fit_lorentzian`] fits with `opts`: frequency in
+/// `[f_min, f_max]`, raw bins above [`crate::util::spectra::LOWEST_FIT_RAW_BIN`], and no raw
+/// frequency within `mask_half_width` of a driving harmonic.
+pub fn band_bins(spec: &Spectrum, opts: &FitOptions) -> Vec<usize> {
+    let f_max = opts.f_max.unwrap_or(f64::INFINITY);
+    (0..spec.len())
+        .filter(|&i| {
+            let f = spec.freq[i];
+            if f < opts.f_min
+                || f > f_max
+                || spec.k_first[i] <= crate::util::spectra::LOWEST_FIT_RAW_BIN
+            {
+                return false;
+            }
+            match opts.drive_freq {
+                Some(fd) => {
+                    let (lo, hi) = spec.freq_range(i);
+                    let h_lo = ((lo - opts.mask_half_width) / fd).ceil().max(1.0);
+                    h_lo * fd - opts.mask_half_width > hi
+                }
+                None => true,
+            }
+        })
+        .collect()
+}
+
+/// `tau` below which the knee `1/(2 pi tau)` lies above the fit band: the band then sees the
+/// plateau only.
+pub fn plateau_tau() -> f64 {
+    1.0 / (2.0 * std::f64::consts::PI * FIT_F_MAX)
+}
+
+/// The rule for a run's `D` (fixed before the full runs; added after the quick default showed
+/// bands without a knee at `Gamma = 0.7`, where `tau ~ 2 ms` puts the knee near 80 Hz):
+///
+/// 1. the single-Lorentzian fit ([`fit_options`]) converged and determined `tau`
+///    (`tau_constrained`): `D = 2 pi L(0)` of the fit ([`DMethod::Lorentzian`]);
+/// 2. otherwise, if the fit's `tau` (its last iterate when it did not converge) is below
+///    [`plateau_tau`] -- the knee lies above the band, which is then the plateau, and `tau` has
+///    no gradient (the normal matrix is singular) -- `D = 2 pi` times the plateau level over the
+///    same bins ([`plateau_fit`], [`DMethod::Plateau`]);
+/// 3. otherwise (the band shows only the `1/f^2` side, or the fit failed for another reason) the
+///    run has no `D`.
+pub fn estimate_d(spec: &Spectrum) -> RunD {
+    let opts = fit_options();
+    let (lorentz, tau, error) = match fit_lorentzian(spec, &opts) {
+        Ok(f) => {
+            let t = f.tau;
+            (Some(f), t, None)
+        }
+        Err(e) => {
+            let t = match &e {
+                crate::util::spectra::SpectraError::NoConvergence { tau, .. } => *tau,
+                _ => f64::NAN,
+            };
+            (None, t, Some(e.to_string()))
+        }
+    };
+    if let Some(f) = lorentz.as_ref().filter(|f| f.tau_constrained) {
+        return RunD {
+            method: Some(DMethod::Lorentzian),
+            d: f.d,
+            d_err: f.d_err,
+            tau: f.tau,
+            chi2_per_dof: f.chi2_per_dof,
+            n_bins: f.n_bins,
+            lorentz_error: None,
+            lorentz,
+        };
+    }
+    let bins = band_bins(spec, &opts);
+    if tau < plateau_tau() {
+        if let Some((d, d_err, c)) = plateau_fit(spec, &bins) {
+            return RunD {
+                method: Some(DMethod::Plateau),
+                d,
+                d_err,
+                tau: f64::NAN,
+                chi2_per_dof: c,
+                n_bins: bins.len(),
+                lorentz_error: error,
+                lorentz,
+            };
+        }
+    }
+    RunD {
+        method: None,
+        d: f64::NAN,
+        d_err: f64::NAN,
+        tau,
+        chi2_per_dof: f64::NAN,
+        n_bins: bins.len(),
+        lorentz_error: error.or_else(|| {
+            Some(format!(
+                "tau = {tau:e} s not constrained by the band and above {:e} s (no plateau)",
+                plateau_tau()
+            ))
+        }),
+        lorentz,
+    }
+}
+
+/// A run's `D` by the rule of [`estimate_d`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunD {
+    /// How `D` was obtained; `None`: no `D` for this run.
+    pub method: Option<DMethod>,
+    /// `D`, m^2/s, and its error (`NaN` without a method).
+    pub d: f64,
+    pub d_err: f64,
+    /// `tau` of the Lorentzian, s (`NaN` for the plateau).
+    pub tau: f64,
+    /// `chi^2/dof` of the fit used.
+    pub chi2_per_dof: f64,
+    /// Bins of the band.
+    pub n_bins: usize,
+    /// The Lorentzian fit when it returned one.
+    pub lorentz: Option<LorentzFit>,
+    /// Why the Lorentzian fit failed or was not used.
+    pub lorentz_error: Option<String>,
+}
+
+/// The `D` of one run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunFit {
     pub label: String,
     pub modules: usize,
     pub gamma: f64,
     pub seed: u64,
-    /// The fit (`None` when it failed, see `error`).
-    pub fit: Option<LorentzFit>,
-    /// Why the fit failed.
-    pub error: Option<String>,
+    pub d: RunD,
 }
 
-/// Fit every run's stored spectrum with [`fit_options`] (runs without a spectrum or with an
-/// unknown label are skipped).
+impl RunFit {
+    /// `(D, d_err, tau)` when the run has a `D`.
+    pub fn value(&self) -> Option<(f64, f64, f64)> {
+        self.d.method.map(|_| (self.d.d, self.d.d_err, self.d.tau))
+    }
+}
+
+/// [`estimate_d`] of every run's stored spectrum (runs without a spectrum or with an unknown
+/// label are skipped).
 pub fn run_fits(results: &[RunResult]) -> Vec<RunFit> {
-    let opts = fit_options();
     results
         .iter()
         .filter_map(|r| {
             let spec = r.spectrum.as_ref()?;
             let modules = modules_of(&r.label)?;
-            let (fit, error) = match fit_lorentzian(spec, &opts) {
-                Ok(f) => (Some(f), None),
-                Err(e) => (None, Some(e.to_string())),
-            };
             Some(RunFit {
                 label: r.label.clone(),
                 modules,
                 gamma: r.gamma,
                 seed: r.seed,
-                fit,
-                error,
+                d: estimate_d(spec),
             })
         })
         .collect()
@@ -433,14 +620,16 @@ pub struct SizePoint {
     /// Mean and standard deviation over realizations of `sigma^2(V_x^CM)`, m^2/s^2.
     pub var_mean: f64,
     pub var_sd: f64,
-    /// Runs with a converged Lorentzian fit.
+    /// Runs with a `D` ([`estimate_d`]).
     pub d_runs: usize,
     /// Mean over those runs of `D`, m^2/s, its standard deviation and standard error.
     pub d_mean: f64,
     pub d_sd: f64,
     pub d_se: f64,
-    /// Mean of the runs' `tau`, s.
+    /// Mean of the runs' `tau`, s (over the Lorentzian ones).
     pub tau_mean: f64,
+    /// Runs whose `D` is the plateau's ([`DMethod::Plateau`]).
+    pub d_plateau_runs: usize,
     /// `D` of the fit of the realization-averaged spectrum, m^2/s, and its error (cross-check).
     pub d_of_mean_spectrum: f64,
     pub d_of_mean_spectrum_err: f64,
@@ -492,6 +681,7 @@ impl SizePoint {
             d_sd: nan,
             d_se: d * d_ln_se,
             tau_mean: nan,
+            d_plateau_runs: 0,
             d_of_mean_spectrum: nan,
             d_of_mean_spectrum_err: nan,
             ratio: d / (drift_rms * drift_rms),
@@ -531,27 +721,25 @@ pub fn size_point(runs: &[&RunResult], fits: &[&RunFit]) -> SizePoint {
     let abs: Vec<f64> = v.iter().map(|x| x.abs()).collect();
     let vars: Vec<f64> = runs.iter().map(|r| r.vx_var).collect();
     let (a2, a_ln_se) = drift_spread(&v, &se);
-    let fit_of = |seed: u64| {
-        fits.iter()
-            .find(|f| f.seed == seed)
-            .and_then(|f| f.fit.as_ref())
-    };
+    let fit_of = |seed: u64| fits.iter().find(|f| f.seed == seed).and_then(|f| f.value());
     let run_d: Vec<f64> = runs
         .iter()
-        .map(|r| fit_of(r.seed).map_or(f64::NAN, |f| f.d))
+        .map(|r| fit_of(r.seed).map_or(f64::NAN, |f| f.0))
         .collect();
-    let ok: Vec<&LorentzFit> = runs.iter().filter_map(|r| fit_of(r.seed)).collect();
-    let ds: Vec<f64> = ok.iter().map(|f| f.d).collect();
+    let ok: Vec<(f64, f64, f64)> = runs.iter().filter_map(|r| fit_of(r.seed)).collect();
+    let ds: Vec<f64> = ok.iter().map(|f| f.0).collect();
     let d_runs = ds.len();
     let (d_mean, d_sd, d_se) = if d_runs >= MIN_D_RUNS {
         let spread = stats::std_error(&ds);
-        let pooled = ok.iter().map(|f| f.d_err * f.d_err).sum::<f64>().sqrt() / d_runs as f64;
+        let pooled = ok.iter().map(|f| f.1 * f.1).sum::<f64>().sqrt() / d_runs as f64;
         (stats::mean(&ds), stats::std_dev(&ds), spread.max(pooled))
     } else {
         (f64::NAN, f64::NAN, f64::NAN)
     };
     let specs: Vec<&Spectrum> = runs.iter().filter_map(|r| r.spectrum.as_ref()).collect();
-    let mean_fit = mean_spectrum(&specs).and_then(|m| fit_lorentzian(&m, &fit_options()).ok());
+    let mean_fit = mean_spectrum(&specs)
+        .map(|m| estimate_d(&m))
+        .filter(|f| f.method.is_some());
     let ratio = d_mean / a2;
     let ratio_ln_se = ((d_se / d_mean).powi(2) + 4.0 * a_ln_se * a_ln_se).sqrt();
     SizePoint {
@@ -585,11 +773,18 @@ pub fn size_point(runs: &[&RunResult], fits: &[&RunFit]) -> SizePoint {
         d_mean,
         d_sd,
         d_se,
-        tau_mean: if ok.is_empty() {
-            f64::NAN
-        } else {
-            stats::mean(&ok.iter().map(|f| f.tau).collect::<Vec<_>>())
+        tau_mean: {
+            let t: Vec<f64> = ok.iter().map(|f| f.2).filter(|t| t.is_finite()).collect();
+            if t.is_empty() {
+                f64::NAN
+            } else {
+                stats::mean(&t)
+            }
         },
+        d_plateau_runs: fits
+            .iter()
+            .filter(|f| f.d.method == Some(DMethod::Plateau))
+            .count(),
         d_of_mean_spectrum: mean_fit.as_ref().map_or(f64::NAN, |f| f.d),
         d_of_mean_spectrum_err: mean_fit.as_ref().map_or(f64::NAN, |f| f.d_err),
         ratio,
@@ -1039,6 +1234,11 @@ pub struct SizeCost {
     pub mean_wall_seconds: f64,
     /// `mean_wall_seconds / (grains * simulated_seconds)`, s.
     pub seconds_per_grain_second: f64,
+    /// The same in CPU seconds: the wall cost times the invocation's CPU time over the sum of
+    /// its runs' wall times (`NaN` when the invocation did not run every member). On a machine
+    /// shared with other work the runs' wall times include waiting; their ratios do not, so this
+    /// apportions the measured CPU time to the runs.
+    pub cpu_seconds_per_grain_second: f64,
 }
 
 /// The settle time of a poured scene, s (0 for another builder).
@@ -1050,8 +1250,15 @@ pub fn settle_seconds(scene: &Scene) -> f64 {
     }
 }
 
-/// Per `N`, the measured cost of the runs in `results` (`settle` s of settling each).
-pub fn costs(results: &[RunResult], timing: &Timing, settle: f64) -> Vec<SizeCost> {
+/// Per `N`, the measured cost of the runs in `results` (`settle` s of settling each);
+/// `cpu_over_wall`: the invocation's CPU seconds over the sum of the runs' wall seconds, when
+/// it ran every member.
+pub fn costs(
+    results: &[RunResult],
+    timing: &Timing,
+    settle: f64,
+    cpu_over_wall: Option<f64>,
+) -> Vec<SizeCost> {
     let mut ns: Vec<usize> = results
         .iter()
         .filter_map(|r| modules_of(&r.label))
@@ -1075,6 +1282,8 @@ pub fn costs(results: &[RunResult], timing: &Timing, settle: f64) -> Vec<SizeCos
                 simulated_seconds: sim,
                 mean_wall_seconds: wall,
                 seconds_per_grain_second: wall / (grains as f64 * sim),
+                cpu_seconds_per_grain_second: cpu_over_wall
+                    .map_or(f64::NAN, |f| f * wall / (grains as f64 * sim)),
             }
         })
         .collect()
@@ -1082,8 +1291,7 @@ pub fn costs(results: &[RunResult], timing: &Timing, settle: f64) -> Vec<SizeCos
 
 /// CPU seconds of a sweep of `modules x gammas x seeds` runs of `settle + transient + measure`
 /// simulated seconds, at the cost per grain and simulated second of the largest measured `N`
-/// (the dearest per grain: the neighbour search grows with the packing's length). `NaN`
-/// without a measurement.
+/// (CPU-based when known, else wall-based). `NaN` without a measurement.
 pub fn cost_estimate(
     measured: &[SizeCost],
     modules: &[usize],
@@ -1098,7 +1306,12 @@ pub fn cost_estimate(
         .iter()
         .map(|&n| (n * MODULE_GRAINS) as f64 * simulated_seconds)
         .sum();
-    grain_seconds * (gammas * seeds) as f64 * c.seconds_per_grain_second
+    let per = if c.cpu_seconds_per_grain_second.is_finite() {
+        c.cpu_seconds_per_grain_second
+    } else {
+        c.seconds_per_grain_second
+    };
+    grain_seconds * (gammas * seeds) as f64 * per
 }
 
 // ---------------------------------------------------------------- report
@@ -1168,28 +1381,37 @@ pub fn write_points_csv(path: &std::path::Path, points: &[SizePoint]) -> Result<
     .map_err(|e| e.to_string())
 }
 
-/// `run_fits.csv`: one row per run: the fit of its spectrum or why it failed.
+/// `run_fits.csv`: one row per run: its `D`, how it was obtained, the Lorentzian's parameters.
 pub fn write_fits_csv(path: &std::path::Path, fits: &[RunFit]) -> Result<(), String> {
     let rows: Vec<Vec<String>> = fits
         .iter()
         .map(|f| {
-            let g = |h: fn(&LorentzFit) -> f64| {
-                f.fit.as_ref().map_or(String::new(), |x| h(x).to_string())
+            let l = |h: fn(&LorentzFit) -> f64| {
+                f.d.lorentz
+                    .as_ref()
+                    .map_or(String::new(), |x| h(x).to_string())
             };
             vec![
                 f.modules.to_string(),
                 f.gamma.to_string(),
                 f.seed.to_string(),
-                g(|x| x.d),
-                g(|x| x.d_err),
-                g(|x| x.tau),
-                g(|x| x.tau_err),
-                g(|x| x.chi2_per_dof),
-                g(|x| x.n_bins as f64),
-                f.fit
+                f.d.method.map_or("none".into(), |m| {
+                    serde_json::to_value(m)
+                        .ok()
+                        .and_then(|v| v.as_str().map(String::from))
+                        .unwrap_or_default()
+                }),
+                f.d.d.to_string(),
+                f.d.d_err.to_string(),
+                f.d.chi2_per_dof.to_string(),
+                f.d.n_bins.to_string(),
+                l(|x| x.d),
+                l(|x| x.tau),
+                l(|x| x.tau_err),
+                f.d.lorentz
                     .as_ref()
                     .map_or(String::new(), |x| x.tau_constrained.to_string()),
-                f.error.clone().unwrap_or_default(),
+                f.d.lorentz_error.clone().unwrap_or_default(),
             ]
         })
         .collect();
@@ -1199,14 +1421,16 @@ pub fn write_fits_csv(path: &std::path::Path, fits: &[RunFit]) -> Result<(), Str
             "modules",
             "gamma",
             "seed",
+            "d_method",
             "d_m2_per_s",
             "d_err",
-            "tau_s",
-            "tau_err",
             "chi2_per_dof",
             "bins",
-            "tau_constrained",
-            "error",
+            "lorentz_d",
+            "lorentz_tau_s",
+            "lorentz_tau_err",
+            "lorentz_tau_constrained",
+            "lorentz_error",
         ],
         &rows,
     )
@@ -1266,16 +1490,17 @@ pub fn tables(points: &[SizePoint], gammas: &[f64], cost: &[SizeCost]) -> String
             }
         }
     }
-    s.push_str("\n## Cost (measured)\n\n| N | grains | runs | simulated s per run | mean wall s per run | s per grain per simulated s |\n|---|---|---|---|---|---|\n");
+    s.push_str("\n## Cost (measured)\n\n| N | grains | runs | simulated s per run | mean wall s per run | wall s per grain per simulated s | CPU s per grain per simulated s |\n|---|---|---|---|---|---|---|\n");
     for c in cost {
         s.push_str(&format!(
-            "| {} | {} | {} | {:.1} | {:.1} | {:.3e} |\n",
+            "| {} | {} | {} | {:.1} | {:.1} | {:.3e} | {:.3e} |\n",
             c.modules,
             c.grains,
             c.runs,
             c.simulated_seconds,
             c.mean_wall_seconds,
-            c.seconds_per_grain_second
+            c.seconds_per_grain_second,
+            c.cpu_seconds_per_grain_second
         ));
     }
     s
@@ -1444,11 +1669,12 @@ pub fn psd_panels(
                 .with_color(c)
                 .with_size(2),
         );
-        if let Ok(f) = fit_lorentzian(&m, &fit_options()) {
-            let band: Vec<(f64, f64)> = f
-                .bins
+        let e = estimate_d(&m);
+        if e.method.is_some() {
+            let tau = if e.tau.is_finite() { e.tau } else { 0.0 };
+            let band: Vec<(f64, f64)> = band_bins(&m, &fit_options())
                 .iter()
-                .map(|&b| (m.freq[b], f.model.eval(m.freq[b], f.d, f.tau, m.dt) * 1e6))
+                .map(|&b| (m.freq[b], lorentzian(m.freq[b], e.d, tau) * 1e6))
                 .collect();
             fc = fc.with(Series::line("", band).with_color(c).with_size(2));
         }
@@ -1492,4 +1718,125 @@ pub fn fig4d(families: &[(String, Vec<SizeDrift>)]) -> crate::util::plot::Figure
         );
     }
     f
+}
+
+// ---------------------------------------------------------------- ordered families
+
+/// Module counts of the ordered rows along x (`c = 0.5` uses the even ones).
+pub const ORDERED_X_MODULES: [usize; 5] = [1, 2, 4, 6, 8];
+/// Module counts of the ordered stacks along z (the paper's sliding statement is about
+/// `N > 5`).
+pub const ORDERED_Z_MODULES: [usize; 7] = [1, 2, 3, 4, 5, 6, 7];
+
+/// How an ordered family is replicated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OrderedKind {
+    /// Side by side along x with a defect concentration.
+    Row(crate::model::modules::Concentration),
+    /// Stacked along z, top module defect-free.
+    Stack,
+}
+
+/// One ordered packing of the size study: its family, `N`, the packing and its scene.
+#[derive(Debug, Clone)]
+pub struct OrderedFamily {
+    /// `ord_<c1n|c05|c1>_n<N>` or `ord_stack_n<N>`.
+    pub label: String,
+    pub kind: OrderedKind,
+    pub modules: usize,
+    pub packing: ModulePacking,
+    pub scene: Scene,
+}
+
+/// Every ordered packing of the size study for one module reading: rows of `x_modules` modules
+/// at `c = 1/N, 0.5, 1` (`c = 0.5` only for even `N`) and stacks of `z_modules` modules, each
+/// as a scene from the hexagonal one-module `base` ([`ordered_scene`]).
+pub fn ordered_families(
+    base: &Scene,
+    module: &crate::model::modules::Module,
+    x_modules: &[usize],
+    z_modules: &[usize],
+) -> Result<Vec<OrderedFamily>, String> {
+    use crate::model::modules::{row_with_concentration, stack_of_modules, Concentration};
+    let mut out = Vec::new();
+    for c in Concentration::ALL {
+        for &n in x_modules {
+            if c == Concentration::Half && n % 2 == 1 {
+                continue;
+            }
+            let packing = row_with_concentration(module, n, c)?;
+            let label = format!("ord_{}_n{n}", c.key());
+            let scene = ordered_scene(base, &packing, module.rows, module.columns, &label)?;
+            out.push(OrderedFamily {
+                label,
+                kind: OrderedKind::Row(c),
+                modules: n,
+                packing,
+                scene,
+            });
+        }
+    }
+    for &n in z_modules {
+        let packing = stack_of_modules(module, n)?;
+        let label = format!("ord_stack_n{n}");
+        let scene = ordered_scene(base, &packing, module.rows, module.columns, &label)?;
+        out.push(OrderedFamily {
+            label,
+            kind: OrderedKind::Stack,
+            modules: n,
+            packing,
+            scene,
+        });
+    }
+    Ok(out)
+}
+
+/// The ordered checks from the drifts of each family against `N`: `c = 1/N` decreasing,
+/// `c = 0.5` and `c = 1` levelling off against the single defective module (the `N = 1` point
+/// of `c = 1`), the stack decreasing. A family without points gives an inconclusive check.
+pub fn ordered_checks(
+    rows: &[(crate::model::modules::Concentration, Vec<SizeDrift>)],
+    stack: &[SizeDrift],
+) -> Vec<Check> {
+    use crate::model::modules::Concentration;
+    let get = |c: Concentration| {
+        rows.iter()
+            .find(|r| r.0 == c)
+            .map(|r| r.1.clone())
+            .unwrap_or_default()
+    };
+    let single = get(Concentration::All)
+        .into_iter()
+        .chain(get(Concentration::OneModule))
+        .find(|d| d.modules == 1);
+    let unknown = SizeDrift {
+        modules: 1,
+        mean: f64::NAN,
+        se: f64::NAN,
+    };
+    let reference = single.unwrap_or(unknown);
+    vec![
+        ordered_decreasing(
+            "ordered_c1n_weakens",
+            "increasing the system size along x with a vanishing concentration of defects (c = 1/N) leads to the weakening of the drift",
+            &get(Concentration::OneModule),
+        ),
+        ordered_levels_off(
+            "ordered_c05_levels_off",
+            "For finite defect concentration instead, we observe a non zero-asymptotic <Vx_cm> whose magnitude depends on c (c = 0.5)",
+            &reference,
+            &get(Concentration::Half),
+        ),
+        ordered_levels_off(
+            "ordered_c1_levels_off",
+            "For finite defect concentration instead, we observe a non zero-asymptotic <Vx_cm> whose magnitude depends on c (c = 1)",
+            &reference,
+            &get(Concentration::All),
+        ),
+        ordered_decreasing(
+            "ordered_stack_suppressed",
+            "Regarding the vertical size-scaling, we note that the drift is suppressed for large N",
+            stack,
+        ),
+    ]
 }
