@@ -22,7 +22,7 @@
 //!    a factor 3.4e-3 and 5.4e-3 (in power).
 //!
 //! The price: below Nyquist the spectrum is multiplied by `sinc^2(pi f Delta) ~
-//! 1 - (pi f Delta)^2 / 3` ([`boxcar_gain`]): 0.6 % low at 30 Hz, 1.5 % at 50 Hz for
+//! 1 - (pi f Delta)^2 / 3` ([`boxcar_gain`]): 0.54 % low at 30 Hz, 1.5 % at 50 Hz for
 //! `Delta = 1.35e-3 s`. A fit band that stops where this is negligible needs no correction.
 //!
 //! The series is kept in memory (8 bytes per sample: 0.6 MB for 100 s at 1.35 ms) and turned
@@ -132,8 +132,8 @@ mod tests {
         assert_eq!(boxcar_gain(0.0, 1e-3), 1.0);
         let d = 1.35e-3;
         // the numbers quoted in the module doc
-        assert!((1.0 - boxcar_gain(30.0, d) - 0.0059).abs() < 2e-4);
-        assert!((1.0 - boxcar_gain(50.0, d) - 0.0164).abs() < 5e-4);
+        assert!((1.0 - boxcar_gain(30.0, d) - 0.0054).abs() < 1e-4);
+        assert!((1.0 - boxcar_gain(50.0, d) - 0.0149).abs() < 1e-4);
         assert!((boxcar_gain(700.0, d) - 3.35e-3).abs() < 1e-4);
         assert!((boxcar_gain(800.0, d) - 5.4e-3).abs() < 1e-4);
         // 1 % loss: x^2/3 = 0.01 to first order, i.e. f = sqrt(0.03)/(pi Delta) ~ 40.8 Hz

@@ -6,7 +6,7 @@
 //! Random packings of `N` modules ([`random_modules`]): the base scene `quasi2d_random` (60
 //! grains, radii 1.5/2/2.5 mm in equal numbers, x period 32 mm) with every species count and the
 //! x period multiplied by `N` and the same poured builder (insertion, 1 s settle), one pour seed
-//! per realization. The committed scenes `quasi2d_random_n<N>.toml` are this function's output
+//! per realization. The committed scenes `scaling/quasi2d_random_n<N>.toml` are this function's output
 //! ([`module_scene_text`]; `tests/scaling.rs` checks that they match). Each run measures
 //! `<V_x^CM>` with block errors and `sigma^2(V_x^CM)` ([`crate::observe::drift::CmDrift`]) and
 //! the Welch spectrum of the interval means of `V_x^CM` ([`crate::observe::spectrum`]).
@@ -157,12 +157,20 @@ pub fn modules_of(label: &str) -> Option<usize> {
     label.strip_prefix("random_n")?.parse().ok()
 }
 
-/// Scene name of `n` modules: the base scene for `n = 1`, else `quasi2d_random_n<n>`.
+/// Directory, inside the scenes directory, of the generated scenes of `N > 1` modules. They
+/// live apart from the hand-written scenes because they are derived data (checked against
+/// [`random_modules`] by `tests/scaling.rs`), and so that the one-deck-per-scene rule of
+/// `reference/` (`tests/reference_decks.rs`) does not ask for five LAMMPS decks of the same
+/// physics as `quasi2d_random`'s, up to 1440 grains each.
+pub const SCENE_SUBDIR: &str = "scaling";
+
+/// Scene of `n` modules, relative to the scenes directory and without `.toml`: the base scene
+/// for `n = 1`, else `scaling/quasi2d_random_n<n>`.
 pub fn scene_name(n: usize) -> String {
     if n == 1 {
         BASE_SCENE.to_string()
     } else {
-        format!("{BASE_SCENE}_n{n}")
+        format!("{SCENE_SUBDIR}/{BASE_SCENE}_n{n}")
     }
 }
 
@@ -1504,6 +1512,115 @@ pub fn tables(points: &[SizePoint], gammas: &[f64], cost: &[SizeCost]) -> String
         ));
     }
     s
+}
+
+/// The claim's statement (paper, "System's size effects").
+pub const STATEMENT: &str = "Random packings scaled horizontally: a reduction of the drift as 1/sqrt(N); for \
+    Gamma > 1 the diffusivity of the fast fluctuations follows D ~ 1/N and D/<Vx_cm>^2 is independent of N";
+
+/// `points.csv`, `runs.csv`, `run_fits.csv`, `fig4e.png` and `sm_psd.png` (at the grid `Gamma`
+/// nearest 1.5, the supplement's) in `dir`; returns the figures with their captions.
+pub fn write_report_files(
+    dir: &std::path::Path,
+    results: &[RunResult],
+    fits: &[RunFit],
+    points: &[SizePoint],
+    gammas: &[f64],
+) -> Result<Vec<(String, String)>, String> {
+    use crate::util::plot::save_panels_png;
+    write_points_csv(&dir.join("points.csv"), points)?;
+    super::harness::write_runs_csv(&dir.join("runs.csv"), results)?;
+    write_fits_csv(&dir.join("run_fits.csv"), fits)?;
+    let e = |x: crate::util::plot::PlotError| x.to_string();
+    save_panels_png(&fig4e(points, gammas), 3, &dir.join("fig4e.png"), 1800, 550).map_err(e)?;
+    let g = nearest(gammas, 1.5);
+    save_panels_png(
+        &psd_panels(results, points, g),
+        2,
+        &dir.join("sm_psd.png"),
+        1500,
+        600,
+    )
+    .map_err(e)?;
+    Ok(vec![
+        ("fig4e.png".into(), "Fig. 4e after the paper: drift spread A (dots <|V|>), D and D/A^2 against N for random packings, one series per Gamma, error bars one standard error, grey lines N^-1/2 and N^-1".into()),
+        ("sm_psd.png".into(), format!("SM Fig. SystemSize b-c after the paper at Gamma {g}: the PSD of Vx_cm of every realization at the largest N and their mean; the realization-averaged PSD of each N with its single-Lorentzian fit (line) and the plateau D/2pi of the runs' mean D (grey)")),
+    ])
+}
+
+/// The summary's metrics: the points, the options, the runs without `D`, the cost and the
+/// full sweep's estimate (its caller adds `cpu_over_run_wall`).
+pub fn metrics(
+    modules: &[usize],
+    points: &[SizePoint],
+    fits: &[RunFit],
+    popts: &PsdOptions,
+    cost: &[SizeCost],
+    settle: f64,
+) -> serde_json::Value {
+    let full_sim = settle + TRANSIENT + FULL_MEASURE;
+    let full_cpu = cost_estimate(cost, &FULL_MODULES, GAMMAS.len(), FULL_SEEDS, full_sim);
+    let failed: Vec<&RunFit> = fits.iter().filter(|f| f.d.method.is_none()).collect();
+    json!({
+        "modules": modules,
+        "points": points,
+        "psd_options": popts,
+        "fit_options": fit_options(),
+        "runs_without_d": failed,
+        "d_by_plateau": fits.iter().filter(|f| f.d.method == Some(DMethod::Plateau)).count(),
+        "cost_by_modules": cost,
+        "full_sweep_cpu_seconds_estimate": full_cpu,
+        "full_sweep_estimate_note": format!(
+            "CPU seconds of the --full sweep (N = {FULL_MODULES:?}, {} Gamma, {FULL_SEEDS} seeds, {full_sim} simulated s \
+             per run) at the measured cost per grain and simulated second of the largest N of this sweep",
+            GAMMAS.len()),
+    })
+}
+
+/// `cpu_over_run_wall` of the claim's previous summary under `report_root` when it covered the
+/// same sweep (modules and plan), so that a `--merge` or a re-analysis keeps the CPU-based cost
+/// measured by the invocation that ran the runs.
+pub fn previous_cpu_over_wall(
+    report_root: &std::path::Path,
+    plan: &super::harness::Plan,
+    modules: &[usize],
+) -> Option<f64> {
+    let text = std::fs::read_to_string(report_root.join("claim_scaling/summary.json")).ok()?;
+    let old: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let m = &old["metrics"];
+    let same = m["modules"] == json!(modules)
+        && m["sweep_timing"]["plan"]
+            == json!({"gammas": plan.gammas, "seeds": plan.seeds, "timing": plan.timing});
+    if same {
+        m["cpu_over_run_wall"].as_f64()
+    } else {
+        None
+    }
+}
+
+/// The assumptions listed in the claim's README.
+pub fn assumptions(popts: &PsdOptions) -> Vec<String> {
+    vec![
+        format!("N modules = the base scene {BASE_SCENE} with every species count and the x period times N \
+                 (poured and settled 1 s as the base); the paper does not say how its large random packings were made."),
+        "Drift magnitude: A = sqrt(mean V_i^2 - mean se_i^2) over the realizations (the spread of the signed drift, \
+         noise-corrected), because the sign of a random packing's drift is set by the realization and the signed \
+         mean is zero by symmetry; <|V|> is reported beside it (same exponent for a distribution of fixed shape, but \
+         biased up by the noise).".into(),
+        "Vx_cm for the spectrum: its mean over each 1.35 ms sample interval (from the unwrapped X_cm), not the \
+         instantaneous value: exact D at f -> 0 and no aliasing of the driving harmonics (700 Hz would fold to 40.7 Hz).".into(),
+        format!("Welch: Hann, 50 % overlap, mean removed, segments of {} samples, {LOG_BINS_PER_DECADE} log bins per \
+                 decade; one Lorentzian fitted on [{FIT_F_MIN}, {FIT_F_MAX}] Hz (the paper's 0.1 Hz; the upper edge where \
+                 the interval mean's sinc^2 loss stays below {} %), multiples of {MASK_FREQ} Hz masked; D = 2 pi L(0) = \
+                 lim <dx^2>/t; when the band shows no knee (tau < 1/(2 pi {FIT_F_MAX} Hz)) D = 2 pi x the plateau level.",
+                popts.segment_len, BOXCAR_TOLERANCE * 100.0),
+        "D of a point: the mean over realizations of the runs' D (the paper's average plateau); error max(spread/sqrt(n), \
+         pooled fit errors).".into(),
+        "Exponents: weighted least squares in log-log; 95 % intervals with Student's t and the chi^2/dof scaling when \
+         the scatter exceeds the errors, the normal quantile otherwise.".into(),
+        "Ordered packings (Fig. 4d) are not run yet: they wait for the layout reading of issue 9; the module builders, \
+         their scenes and their checks are ready (model::modules, scaling::ordered_families, scaling::ordered_checks).".into(),
+    ]
 }
 
 /// The `Gamma` of `gammas` nearest `target`.
