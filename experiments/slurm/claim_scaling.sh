@@ -9,10 +9,12 @@
 # report/claim_scaling/README.md for the measured cost per grain and simulated second and the
 # whole sweep's estimate.
 #
-# Usage, from the repository root on the cluster's login node:
+# Usage, from the repository root on the cluster's login node (RUNS_DIR on the filesystem the
+# compute nodes share; default target/claim-runs):
 #   cargo build --release --bin claim_scaling
-#   jobid=$(sbatch --parsable experiments/slurm/claim_scaling.sh)
-#   sbatch --dependency=afterok:$jobid --wrap \
+#   export RUNS_DIR=$PWD/target/claim-runs
+#   jobid=$(sbatch --parsable --export=ALL experiments/slurm/claim_scaling.sh)
+#   sbatch --dependency=afterok:$jobid --export=ALL --wrap \
 #       "./target/release/claim_scaling --full --merge --runs-dir $RUNS_DIR --quiet"
 # or, once every shard has finished, by hand:
 #   ./target/release/claim_scaling --full --merge --runs-dir "$RUNS_DIR"

@@ -1033,8 +1033,9 @@ pub fn d_exponent_check(points: &[SizePoint], gamma: f64) -> Check {
         statement: "For Gamma > 1 [the diffusivity D of the fast component] follows a scaling D ~ 1/N".into(),
         criterion: format!(
             "Gamma = {gamma}: weighted fit of ln D against ln N, D the mean over realizations of the runs' \
-             single-Lorentzian D = 2 pi L(0) fitted on [{FIT_F_MIN}, {FIT_F_MAX}] Hz (at least \
-             {MIN_D_RUNS} converged fits per N, at least {MIN_FIT_POINTS} N); {}% interval: reproduced if it \
+             D = 2 pi L(0) of a single Lorentzian fitted on [{FIT_F_MIN}, {FIT_F_MAX}] Hz (2 pi x the plateau \
+             level when the band shows no knee; at least {MIN_D_RUNS} runs with a D per N, at least \
+             {MIN_FIT_POINTS} N); {}% interval: reproduced if it \
              contains {D_EXPONENT} and excludes 0, not_reproduced if it excludes {D_EXPONENT}, else \
              inconclusive; value = exponent",
             CONFIDENCE * 100.0
