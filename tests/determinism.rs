@@ -3,9 +3,11 @@
 //! bit-identically; a blown-up run stops with an error that names the grain, the step and the
 //! time, and keeps the last good checkpoint.
 
+mod common;
+
+use common::TempDir;
 use granular_drift::build::BuildOptions;
 use granular_drift::run::{RunOptions, Runner};
-use granular_drift::scene::load_scene;
 use granular_drift::scene::{Duration, Scene};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,17 +18,18 @@ fn scene_path(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("granular-drift-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+fn tmp(name: &str) -> TempDir {
+    TempDir::new(&format!("test-{name}"))
 }
 
 /// quasi2d_random with a short pour, to keep the tests quick.
 fn quick_scene(steps: u64) -> Scene {
-    let mut s = load_scene(&scene_path("quasi2d_random.toml")).expect("scene");
-    if let granular_drift::scene::ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
+    let mut s = Scene::from_file(&scene_path("quasi2d_random.toml")).expect("scene");
+    if let granular_drift::scene::ParticlesSpec::Poured(granular_drift::scene::PouredSpec {
+        settle_time,
+        ..
+    }) = &mut s.particles
+    {
         *settle_time = 0.3;
     }
     s.run.duration = Duration {
@@ -39,18 +42,18 @@ fn quick_scene(steps: u64) -> Scene {
 
 /// A small 3D periodic box (x and y periodic), so that 2 threads split a real pair list.
 fn quick_3d(steps: u64) -> Scene {
-    let mut s = load_scene(&scene_path("cubic3d.toml")).expect("scene");
+    let mut s = Scene::from_file(&scene_path("cubic3d.toml")).expect("scene");
     s.domain.hi = [0.03, 0.03, 0.04];
     for w in &mut s.walls {
         if w.name == "top" {
             w.position = 0.04;
         }
     }
-    if let granular_drift::scene::ParticlesSpec::Poured {
+    if let granular_drift::scene::ParticlesSpec::Poured(granular_drift::scene::PouredSpec {
         species,
         settle_time,
         ..
-    } = &mut s.particles
+    }) = &mut s.particles
     {
         species[0].count = 300;
         *settle_time = 0.2;
@@ -68,8 +71,7 @@ fn run(scene: Scene, dir: &Path, threads: usize) -> String {
         out_dir: dir.to_path_buf(),
         build: BuildOptions {
             threads,
-            force: false,
-            base_dir: None,
+            ..BuildOptions::default()
         },
         progress: false,
     };
@@ -115,7 +117,7 @@ fn two_t_equals_t_plus_checkpoint_plus_resume_t() {
 
 fn write_scene(s: &Scene, dir: &Path) -> PathBuf {
     let p = dir.join("scene.toml");
-    std::fs::write(&p, s.to_toml()).expect("write scene");
+    std::fs::write(&p, s.to_toml().expect("scene as TOML")).expect("write scene");
     p
 }
 
@@ -188,20 +190,17 @@ fn ctrl_c_writes_a_checkpoint_that_resumes_bit_identically() {
 }
 
 /// Two grains approaching head-on at 10 m/s overlap beyond 10% of a radius.
-const HEAD_ON: &str = r#"
+const HEAD_ON: &str = concat!(
+    r#"
 [run]
 dt = 1.35e-5
 duration = { steps = 400 }
 seed = 1
 [grains]
 density = 8000.0
-[contacts.grain_grain]
-kn = 153e6
-kt = 190e6
-gamma_n = 3.1e4
-gamma_t = 9.3e3
-mu = 0.5
-[domain]
+"#,
+    grain_grain_toml!(),
+    r#"[domain]
 lo = [0.0, 0.0, 0.0]
 hi = [0.05, 0.05, 0.05]
 periodic = [false, false, false]
@@ -215,7 +214,8 @@ grains = [
 observables = ["x_cm", "max_overlap"]
 sample_interval = 1.35e-4
 checkpoint_interval = 1.35e-4
-"#;
+"#,
+);
 
 #[test]
 fn blow_up_names_grain_step_time_and_keeps_checkpoint() {

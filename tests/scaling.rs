@@ -33,7 +33,14 @@ fn scenes_dir() -> PathBuf {
 }
 
 fn scene(name: &str) -> Scene {
-    load_scene(&scenes_dir().join(format!("{name}.toml"))).expect("scene")
+    load_scene(&scenes_dir().join(format!("{name}.toml")))
+        .expect("scene")
+        .into_scene()
+}
+
+/// The grain count of a scene, through its validation.
+fn grains(s: &Scene) -> Option<usize> {
+    s.validate("scene").expect("valid scene").grain_count()
 }
 
 /// Exact OU recursion `V_{n+1} = phi V_n + sqrt(var (1 - phi^2)) xi`, stationary start.
@@ -458,17 +465,17 @@ fn ordered_checks_reach_every_verdict() {
 #[test]
 fn random_module_scenes_scale_counts_and_period_and_match_the_committed_files() {
     let base = scene(scaling::BASE_SCENE);
-    assert_eq!(base.grain_count(), Some(scaling::MODULE_GRAINS));
+    assert_eq!(grains(&base), Some(scaling::MODULE_GRAINS));
     assert_eq!(scaling::random_modules(&base, 1).unwrap(), base);
     for &n in scaling::FULL_MODULES.iter().filter(|&&n| n > 1) {
         let s = scaling::random_modules(&base, n).unwrap();
-        assert_eq!(s.grain_count(), Some(60 * n));
+        assert_eq!(grains(&s), Some(60 * n));
         let l = s.domain.hi[0] - s.domain.lo[0];
         assert!((l - 0.032 * n as f64).abs() < 1e-12, "period {l}");
-        let ParticlesSpec::Poured { species, .. } = &s.particles else {
+        let ParticlesSpec::Poured(pour) = &s.particles else {
             panic!("poured")
         };
-        assert!(species.iter().all(|sp| sp.count == 20 * n));
+        assert!(pour.species.iter().all(|sp| sp.count == 20 * n));
         assert_eq!(s.walls, base.walls);
         assert_eq!(s.contacts, base.contacts);
         s.validate("generated").expect("valid");
@@ -485,7 +492,7 @@ fn random_module_scenes_scale_counts_and_period_and_match_the_committed_files() 
             "{} is out of date: run claim_scaling --write-scenes",
             committed.display()
         );
-        assert_eq!(load_scene(&committed).unwrap(), s);
+        assert_eq!(load_scene(&committed).unwrap().into_scene(), s);
     }
     assert!(scaling::random_modules(&base, 0).is_err());
     assert!(scaling::random_modules(&scene("quasi2d_ordered_bl"), 2).is_err());
@@ -495,8 +502,8 @@ fn random_module_scenes_scale_counts_and_period_and_match_the_committed_files() 
 fn a_two_module_pour_builds_120_grains_in_the_64_mm_period() {
     let base = scene(scaling::BASE_SCENE);
     let mut s = scaling::random_modules(&base, 2).unwrap();
-    if let ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
-        *settle_time = 0.3;
+    if let ParticlesSpec::Poured(p) = &mut s.particles {
+        p.settle_time = 0.3;
     }
     let sim = granular_drift::build::build(&s, "n2", &Default::default()).expect("build");
     assert_eq!(sim.state.len(), 120);
@@ -629,8 +636,8 @@ fn ordered_scenes_build_the_packing() {
     let stack = stack_of_modules(&m, 3).unwrap();
     for (p, name) in [(&row, "row4"), (&stack, "stack3")] {
         let mut s = scaling::ordered_scene(&base, p, 7, 9, name).expect("scene");
-        if let ParticlesSpec::Hexagonal { settle_time, .. } = &mut s.particles {
-            *settle_time = 0.0;
+        if let ParticlesSpec::Hexagonal(h) = &mut s.particles {
+            h.settle_time = 0.0;
         }
         s.validate(name).expect("valid");
         let sim = granular_drift::build::build(&s, name, &Default::default()).expect("build");
@@ -678,8 +685,8 @@ fn tiny_scaling_sweep_snapshot() {
         .iter()
         .map(|&n| {
             let mut s = scaling::random_modules(&base, n).unwrap();
-            if let ParticlesSpec::Poured { settle_time, .. } = &mut s.particles {
-                *settle_time = 0.3;
+            if let ParticlesSpec::Poured(p) = &mut s.particles {
+                p.settle_time = 0.3;
             }
             (scaling::label(n), s)
         })
@@ -752,13 +759,13 @@ fn ordered_families_cover_the_grid_and_their_checks_decide() {
         .find(|f| f.label == "ord_c05_n6")
         .expect("c05 n6");
     assert_eq!(f.packing.grains(), 3 * 60 + 3 * 63);
-    assert_eq!(f.scene.grain_count(), Some(f.packing.grains()));
+    assert_eq!(grains(&f.scene), Some(f.packing.grains()));
     let s = fams
         .iter()
         .find(|f| f.label == "ord_stack_n7")
         .expect("stack");
     assert_eq!(s.packing.rows, 49);
-    assert_eq!(s.scene.grain_count(), Some(6 * 60 + 63));
+    assert_eq!(grains(&s.scene), Some(6 * 60 + 63));
     for f in &fams {
         f.scene.validate(&f.label).expect("valid scene");
     }

@@ -43,7 +43,9 @@ use serde::{Deserialize, Serialize};
 /// The replicated unit: a `rows x columns` patch and the vacancies of its defective version.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Module {
+    /// Rows of the patch (along z).
     pub rows: usize,
+    /// Sites per row (along x).
     pub columns: usize,
     /// Vacancies of the asymmetric module on the patch, sorted; the defect-free module has
     /// none.

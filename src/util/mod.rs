@@ -3,6 +3,9 @@
 
 pub mod error;
 pub mod fs;
+pub mod markdown;
 pub mod plot;
+pub mod progress;
+pub mod serde_nan;
 pub mod spectra;
 pub mod stats;
