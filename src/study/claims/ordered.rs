@@ -805,7 +805,7 @@ pub fn tables(sw: &Sweep, claim: &str) -> String {
 /// The reading named in the configuration (`cfg.reading`, default [`DEFAULT_READING`]), and
 /// the configuration with the report directory of that reading: another reading than the
 /// default writes under `<report root>/readings/<reading>/`.
-fn reading_config(
+pub fn reading_config(
     cfg: &super::harness::SweepConfig,
 ) -> Result<(super::layouts::Candidate, super::harness::SweepConfig), StudyError> {
     let reading = reading(cfg.reading.as_deref()).map_err(|m| StudyError::Invalid {

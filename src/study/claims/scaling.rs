@@ -69,7 +69,9 @@
 //! [`crate::model::modules`] builds rows of `N` modules with `c = 1/N, 0.5, 1` and stacks with a
 //! defect-free top module from any module reading; [`ordered_scene`] turns one into a scene from
 //! a hexagonal base scene. The checks [`ordered_decreasing`] and [`ordered_levels_off`] take
-//! the drifts against `N`. The runs wait for the layout reading of issue 9 (see the binary).
+//! the drifts against `N`. [`claim_scaling`] runs them on the module of [`ORDERED_LAYOUT`] under
+//! the configured reading ([`reading_families`], through [`super::layouts::candidate_scene`]) at
+//! [`ORDERED_GAMMA`] and decides on the intact parts of the windows ([`ordered_points`]).
 
 use super::{RunResult, Timing};
 use crate::model::lattice::Site;
@@ -1519,7 +1521,9 @@ pub fn tables(points: &[SizePoint], gammas: &[f64], cost: &[SizeCost]) -> String
 
 /// The claim's statement (paper, "System's size effects").
 pub const STATEMENT: &str = "Random packings scaled horizontally: a reduction of the drift as 1/sqrt(N); for \
-    Gamma > 1 the diffusivity of the fast fluctuations follows D ~ 1/N and D/<Vx_cm>^2 is independent of N";
+    Gamma > 1 the diffusivity of the fast fluctuations follows D ~ 1/N and D/<Vx_cm>^2 is independent of N. Ordered \
+    packings: along x, c = 1/N weakens the drift while finite c keeps a non-zero asymptotic <Vx_cm>; along z the \
+    drift is suppressed for large N";
 
 /// `points.csv`, `runs.csv`, `run_fits.csv`, `fig4e.png` and `sm_psd.png` (at the grid `Gamma`
 /// nearest 1.5, the supplement's) in `dir`; returns the figures with their captions.
@@ -1581,17 +1585,28 @@ pub fn metrics(
 }
 
 /// `cpu_over_run_wall` of the claim's previous summary under `report_root` when it covered the
-/// same sweep (modules and plan), so that a `--merge` or a re-analysis keeps the CPU-based cost
-/// measured by the invocation that ran the runs.
+/// same sweep (modules and plan, and the same ordered packings and plan), so that a `--merge`
+/// or a re-analysis keeps the CPU-based cost measured by the invocation that ran the runs.
 pub fn previous_cpu_over_wall(
     report_root: &std::path::Path,
     plan: &super::harness::Plan,
     modules: &[usize],
+    ordered_plan: Option<&super::harness::Plan>,
+    ordered_runs: &[String],
 ) -> Option<f64> {
     let text = std::fs::read_to_string(report_root.join("claim_scaling/summary.json")).ok()?;
     let old: serde_json::Value = serde_json::from_str(&text).ok()?;
     let m = &old["metrics"];
+    let ordered_same = match ordered_plan {
+        None => m["ordered"].is_null(),
+        Some(p) => {
+            m["ordered"]["runs"] == json!(ordered_runs)
+                && m["ordered"]["plan"]
+                    == json!({"gammas": p.gammas, "seeds": p.seeds, "timing": p.timing})
+        }
+    };
     let same = m["modules"] == json!(modules)
+        && ordered_same
         && m["sweep_timing"]["plan"]
             == json!({"gammas": plan.gammas, "seeds": plan.seeds, "timing": plan.timing});
     if same {
@@ -1602,8 +1617,8 @@ pub fn previous_cpu_over_wall(
 }
 
 /// The assumptions listed in the claim's README.
-pub fn assumptions(popts: &PsdOptions) -> Vec<String> {
-    vec![
+pub fn assumptions(popts: &PsdOptions, reading: Option<super::layouts::Candidate>) -> Vec<String> {
+    let mut a = vec![
         format!("N modules = the base scene {BASE_SCENE} with every species count and the x period times N \
                  (poured and settled 1 s as the base); the paper does not say how its large random packings were made."),
         "Drift magnitude: A = sqrt(mean V_i^2 - mean se_i^2) over the realizations (the spread of the signed drift, \
@@ -1621,9 +1636,31 @@ pub fn assumptions(popts: &PsdOptions) -> Vec<String> {
          pooled fit errors).".into(),
         "Exponents: weighted least squares in log-log; 95 % intervals with Student's t and the chi^2/dof scaling when \
          the scatter exceeds the errors, the normal quantile otherwise.".into(),
-        "Ordered packings (Fig. 4d) are not run yet: they wait for the layout reading of issue 9; the module builders, \
-         their scenes and their checks are ready (model::modules, scaling::ordered_families, scaling::ordered_checks).".into(),
-    ]
+        "Drift checks on the random packings use A, not <|V|> as the issue words it: the deviation is stated here \
+         because <|V|> carries the noise floor sqrt(2/pi) se; both exponents are in the table.".into(),
+    ];
+    match reading {
+        Some(r) => a.extend([
+            format!("Ordered packings (Fig. 4d): the module is layout {} of the reading {} (the layout exploration's \
+                     candidate; default study::claims::ordered::DEFAULT_READING, --reading picks another), built by \
+                     layouts::candidate_scene on quasi2d_ordered_fc (its lattice, vacancies, x period and settle) and \
+                     replicated by model::modules: rows along x with the asymmetric modules spread evenly (module \
+                     indices floor(i N / n_defective): c = 1/N module 0, c = 0.5 every other module), stacks along z \
+                     with every module asymmetric except the top one (the paper shows the stack at c = 1).",
+                    ORDERED_LAYOUT.name(), r.name()),
+            format!("Ordered runs at Gamma {ORDERED_GAMMA} and with layout {}: the values of the paper's Fig. 4a-c, to which \
+                     the size paragraph refers; the paper states neither for Fig. 4d.", ORDERED_LAYOUT.name()),
+            "Ordered drifts are decided over the intact parts of the windows (as claim_symmetry and claim_mirror: a run \
+             counts when its structure held >= 2 s, a point needs >= 3 such runs); a size whose structure did not \
+             hold has no point, and a check that needs it is inconclusive. Whole-window verdicts are reported beside.".into(),
+            "Packings that are the same (the row of one module, the stack of one module; c = 1/N and c = 0.5 at N = 2) \
+             are run once and shared by the families (run labels ord_x_<D/F per module>, ord_z_<bottom to top>).".into(),
+            "The stacks' sliding statement (no sliding above N = 5) is not checked: it needs the sliding fraction of the \
+             plate contacts, which the plate probe does not yet measure (scaling::stack_sliding is ready for it).".into(),
+        ]),
+        None => a.push("Ordered packings (Fig. 4d) were not run in this invocation (empty --ordered-x and --ordered-z).".into()),
+    }
+    a
 }
 
 /// The `Gamma` of `gammas` nearest `target`.
@@ -1863,30 +1900,45 @@ pub fn write_module_scenes(
     Ok(out)
 }
 
-/// Run (or resume, or merge) `claim_scaling` on the module counts `modules` (`None`:
-/// [`DEFAULT_MODULES`], or [`FULL_MODULES`] with `cfg.full`): load and check the scenes, run
-/// the sweep, fit the spectra, decide, write `<report>/claim_scaling/`. `None` after a
-/// `--shard` slice.
+/// The module grids of a `claim_scaling` run; `None` takes the default's (or, with `--full`,
+/// the full) grid.
+#[derive(Debug, Clone, Default)]
+pub struct Grid {
+    /// Random packings: module counts ([`DEFAULT_MODULES`], [`FULL_MODULES`]).
+    pub modules: Option<Vec<usize>>,
+    /// Ordered rows along x ([`ORDERED_DEFAULT_X_MODULES`], [`ORDERED_X_MODULES`]).
+    pub ordered_x: Option<Vec<usize>>,
+    /// Ordered stacks along z ([`ORDERED_DEFAULT_Z_MODULES`], [`ORDERED_Z_MODULES`]).
+    pub ordered_z: Option<Vec<usize>>,
+}
+
+/// Run (or resume, or merge) `claim_scaling` on `grid`: load and check the random scenes, build
+/// the ordered packings of the configured reading ([`ordered_setup`]), run both parts as one
+/// sweep (so that `--shard`/`--merge` cover both), fit the spectra, decide, write
+/// `<report>/claim_scaling/` (`<report>/readings/<reading>/claim_scaling/` for another reading
+/// than [`super::ordered::DEFAULT_READING`]). `None` after a `--shard` slice.
 pub fn claim_scaling(
     cfg: &super::harness::SweepConfig,
-    modules: Option<Vec<usize>>,
+    grid: Grid,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, crate::study::error::StudyError> {
     use super::harness::{self, Finish, Outcome};
     use crate::study::error::StudyError;
     const CLAIM: &str = "claim_scaling";
+    let (_, cfg) = super::ordered::reading_config(cfg)?;
+    let cfg = &cfg;
     let plan = cfg.plan(&sizes())?;
-    let modules = modules.unwrap_or_else(|| {
+    let modules = grid.modules.unwrap_or_else(|| {
         if cfg.full {
             FULL_MODULES.to_vec()
         } else {
             DEFAULT_MODULES.to_vec()
         }
     });
-    if modules.is_empty() || modules.contains(&0) {
+    if modules.contains(&0) {
         return Err(StudyError::Invalid {
             what: format!("--modules {modules:?}"),
-            message: "give one or more module counts >= 1".into(),
+            message: "module counts must be >= 1".into(),
         });
     }
     let base = cfg.scene(BASE_SCENE)?;
@@ -1901,22 +1953,46 @@ pub fn claim_scaling(
         }
         scenes.push((label(n), s));
     }
+    let ordered = ordered_setup(cfg, grid.ordered_x, grid.ordered_z)?;
+    if modules.is_empty() && ordered.is_none() {
+        return Err(StudyError::Invalid {
+            what: "--modules / --ordered-x / --ordered-z".into(),
+            message: "every grid is empty: nothing to run".into(),
+        });
+    }
     let popts = psd_options(plan.timing.measure, plan.timing.sample);
-    let members = harness::members(&scenes, &plan, |_| super::Probes {
+    let mut members = harness::members(&scenes, &plan, |_| super::Probes {
         spectrum: Some(popts),
         ..Default::default()
     })?;
+    let random_members = members.len();
+    if let Some(o) = &ordered {
+        members.extend(harness::members(&o.runs, &o.plan, |_| super::Probes {
+            structure: true,
+            ..Default::default()
+        })?);
+    }
     eprintln!(
-        "{CLAIM}: {} runs (N = {modules:?} x {} Gamma x {} pour seeds, {} s transient + {} s measured each; \
-         Welch segments of {} samples)",
+        "{CLAIM}: {} runs: random N = {modules:?} x {} Gamma x {} pour seeds, {} s transient + {} s measured each \
+         (Welch segments of {} samples){}",
         members.len(),
         plan.gammas.len(),
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure,
-        popts.segment_len
+        popts.segment_len,
+        ordered.as_ref().map_or(String::new(), |o| format!(
+            "; ordered ({}, module {}): {} packings at Gamma {} x {} velocity seeds, {} s + {} s each",
+            o.reading.name(),
+            ORDERED_LAYOUT.name(),
+            o.runs.len(),
+            ORDERED_GAMMA,
+            o.plan.seeds.len(),
+            o.plan.timing.transient,
+            o.plan.timing.measure
+        ))
     );
-    let (results, ran, reused) = match harness::run(&members, cfg, "scaling")? {
+    let (all, ran, reused) = match harness::run(&members, cfg, "scaling")? {
         Outcome::Shard {
             ran,
             reused,
@@ -1931,38 +2007,138 @@ pub fn claim_scaling(
             reused,
         } => (results, ran, reused),
     };
-    let fits = run_fits(&results);
-    let pts = size_points(&results, &fits);
-    let checks = random_checks(&pts, &plan.gammas);
+    let results = &all[..random_members];
+    let ordered_results = &all[random_members..];
+    let fits = run_fits(results);
+    let pts = size_points(results, &fits);
+    let mut checks = if modules.is_empty() {
+        Vec::new()
+    } else {
+        random_checks(&pts, &plan.gammas)
+    };
     let settle = settle_seconds(&base);
-    let run_wall: f64 = results.iter().map(|r| r.wall_seconds).sum();
-    let cpu_over_wall = if ran == results.len() && ran > 0 {
+    let run_wall: f64 = all.iter().map(|r| r.wall_seconds).sum();
+    let o_plan = ordered.as_ref().map(|o| &o.plan);
+    let o_runs: Vec<String> = ordered
+        .as_ref()
+        .map_or(Vec::new(), |o| o.runs.iter().map(|r| r.0.clone()).collect());
+    let cpu_over_wall = if ran == all.len() && ran > 0 {
         harness::process_cpu_seconds().map(|c| c / run_wall)
     } else {
-        previous_cpu_over_wall(&cfg.report_root(), &plan, &modules)
+        previous_cpu_over_wall(&cfg.report_root(), &plan, &modules, o_plan, &o_runs)
     };
-    let cost = costs(&results, &plan.timing, settle, cpu_over_wall);
-    let figures = write_report_files(&cfg.report_dir(CLAIM), &results, &fits, &pts, &plan.gammas)
-        .map_err(StudyError::Claim)?;
+    let cost = costs(results, &plan.timing, settle, cpu_over_wall);
+    let dir = cfg.report_dir(CLAIM);
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| StudyError::Claim(format!("{}: {e}", dir.display())))?;
+    let mut figures = if modules.is_empty() {
+        Vec::new()
+    } else {
+        write_report_files(&dir, results, &fits, &pts, &plan.gammas).map_err(StudyError::Claim)?
+    };
     let mut m = metrics(&modules, &pts, &fits, &popts, &cost, settle);
     m["cpu_over_run_wall"] = json!(cpu_over_wall);
+    let mut tables = tables(&pts, &plan.gammas, &cost);
+    let mut scenes_all = scenes.clone();
+    if let Some(o) = &ordered {
+        let opts = ordered_points(&o.families, ordered_results);
+        let (rows, stack) = family_drifts(&opts, true);
+        checks.extend(ordered_checks(&rows, &stack));
+        let (wrows, wstack) = family_drifts(&opts, false);
+        let whole: Vec<serde_json::Value> = ordered_checks(&wrows, &wstack)
+            .iter()
+            .map(|c| json!({"name": c.name, "verdict": c.verdict, "value": c.value}))
+            .collect();
+        let ocost = ordered_costs(&o.runs, ordered_results, &o.plan.timing, cpu_over_wall);
+        let full_runs = reading_families(
+            &cfg.scene(super::layouts::BASE_SCENE)?,
+            o.reading,
+            &ORDERED_X_MODULES,
+            &ORDERED_Z_MODULES,
+        )
+        .map(|f| ordered_runs(&f))
+        .map_err(StudyError::Claim)?;
+        let full_cpu =
+            ordered_cost_estimate(&ocost, &full_runs, FULL_SEEDS, TRANSIENT, FULL_MEASURE);
+        m["ordered"] = json!({
+            "reading": o.reading.name(),
+            "module_layout": ORDERED_LAYOUT.name(),
+            "gamma": ORDERED_GAMMA,
+            "plan": {"gammas": o.plan.gammas, "seeds": o.plan.seeds, "timing": o.plan.timing},
+            "runs": o_runs,
+            "points": opts,
+            "whole_window_checks": whole,
+            "cost_by_packing": ocost,
+            "full_sweep_cpu_seconds_estimate": full_cpu,
+            "full_sweep_packings": full_runs.len(),
+            "full_sweep_estimate_note": format!(
+                "CPU seconds of the ordered part of --full ({} packings: rows N = {ORDERED_X_MODULES:?}, stacks N = \
+                 {ORDERED_Z_MODULES:?}; {FULL_SEEDS} seeds; settle + {TRANSIENT} + {FULL_MEASURE} simulated s per run) at the \
+                 largest measured cost per grain and simulated second of this sweep's ordered packings",
+                full_runs.len()),
+        });
+        let total = m["full_sweep_cpu_seconds_estimate"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+            + full_cpu;
+        m["full_sweep_cpu_seconds_estimate_total"] = json!(total);
+        write_ordered_csv(&dir.join("ordered_points.csv"), &opts).map_err(StudyError::Claim)?;
+        harness::write_runs_csv(&dir.join("ordered_runs.csv"), ordered_results)?;
+        crate::util::plot::save_panels_png(
+            &fig4d_panels(&opts),
+            2,
+            &dir.join("fig4d.png"),
+            1500,
+            600,
+        )
+        .map_err(|e| StudyError::Claim(e.to_string()))?;
+        figures.push((
+            "fig4d.png".into(),
+            format!(
+                "Fig. 4d after the paper: <Vx_cm> of the ordered packings (module {} of reading {}, Gamma {ORDERED_GAMMA}) \
+                 against N, rows along x at c = 1/N, 0.5, 1 and the stack along z (top module defect-free); left over the \
+                 intact parts of the windows (the checks; sizes whose structure did not hold are missing), right over whole \
+                 windows; error bars one standard error",
+                ORDERED_LAYOUT.name(),
+                o.reading.name()
+            ),
+        ));
+        tables.push_str(&ordered_table(&opts, &ocost));
+        let random_cpu = m["full_sweep_cpu_seconds_estimate"]
+            .as_f64()
+            .unwrap_or(f64::NAN);
+        let full_members =
+            FULL_MODULES.len() * GAMMAS.len() * FULL_SEEDS + full_runs.len() * FULL_SEEDS;
+        tables.push_str(&format!(
+            "\n## Full sweep estimate (from the costs above)\n\n`--full`: {full_members} runs; random part {:.1} CPU hours, \
+             ordered part {:.1} CPU hours, total {:.1} CPU hours (one core per run; at the measured costs above, \
+             per grain and simulated second of the largest random N and the costliest ordered packing). On the {SLURM_SHARDS} \
+             shards of `experiments/slurm/claim_scaling.sh`: about {:.1} hours per shard on average.\n",
+            random_cpu / 3600.0,
+            full_cpu / 3600.0,
+            (random_cpu + full_cpu) / 3600.0,
+            (random_cpu + full_cpu) / 3600.0 / SLURM_SHARDS as f64
+        ));
+        scenes_all.extend(o.runs.iter().cloned());
+    }
     harness::finish(
         cfg,
         Finish {
             claim: CLAIM,
             statement: STATEMENT,
-            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
+            criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
+                        the ordered checks decide on the intact parts of the windows (whole-window verdicts beside)",
             checks,
             metrics: m,
-            assumptions: assumptions(&popts),
-            results: &results,
+            assumptions: assumptions(&popts, ordered.as_ref().map(|o| o.reading)),
+            results: &all,
             plan: &plan,
-            scenes: &scenes,
+            scenes: &scenes_all,
             started,
             ran,
             reused,
             figures,
-            tables: tables(&pts, &plan.gammas, &cost),
+            tables,
         },
     )
     .map(Some)
@@ -1970,11 +2146,58 @@ pub fn claim_scaling(
 
 // ---------------------------------------------------------------- ordered families
 
-/// Module counts of the ordered rows along x (`c = 0.5` uses the even ones).
+/// Shards of the committed job-array script `experiments/slurm/claim_scaling.sh` (its `SHARDS`
+/// and `--array=0-29`; `tests/scaling.rs` checks that they agree).
+pub const SLURM_SHARDS: usize = 30;
+
+/// Module counts of the ordered rows along x at full size (`c = 0.5` uses the even ones).
 pub const ORDERED_X_MODULES: [usize; 5] = [1, 2, 4, 6, 8];
-/// Module counts of the ordered stacks along z (the paper's sliding statement is about
-/// `N > 5`).
+/// Module counts of the ordered stacks along z at full size (the paper's sliding statement is
+/// about `N > 5`).
 pub const ORDERED_Z_MODULES: [usize; 7] = [1, 2, 3, 4, 5, 6, 7];
+/// Module counts of the ordered rows of the quick default.
+pub const ORDERED_DEFAULT_X_MODULES: [usize; 3] = [1, 2, 4];
+/// Module counts of the ordered stacks of the quick default.
+pub const ORDERED_DEFAULT_Z_MODULES: [usize; 3] = [1, 2, 3];
+
+/// The asymmetric module of the ordered size study: layout BL of the configured reading. The
+/// paper does not name the layout of Fig. 4d; BL is the layout of Fig. 4a-c, the panels the
+/// size-effect paragraph belongs to (its sliding statement refers to Fig. 4a). Fixed before
+/// any ordered size run.
+pub const ORDERED_LAYOUT: crate::model::lattice::Layout = crate::model::lattice::Layout::Bl;
+/// `Gamma` of the ordered size study: the value of Fig. 4a-c (BL, `Gamma = 1.25`); the paper
+/// does not state Fig. 4d's. Fixed before any ordered size run. `--gammas` does not change it
+/// (it sets the random packings' grid).
+pub const ORDERED_GAMMA: f64 = 1.25;
+/// Measured time per ordered run of the quick default, s (the ordered claims' block of 1 s;
+/// the fewest blocks whose intact part can count are [`super::MIN_INTACT_SECONDS`]).
+pub const ORDERED_DEFAULT_MEASURE: f64 = 5.0;
+/// Block length of the ordered runs, s (the ordered claims').
+pub const ORDERED_BLOCK: f64 = 1.0;
+
+/// The sizes of the ordered part: one `Gamma` ([`ORDERED_GAMMA`]), [`DEFAULT_SEEDS`] velocity
+/// seeds and [`ORDERED_DEFAULT_MEASURE`] s by default; [`FULL_SEEDS`] seeds and
+/// [`FULL_MEASURE`] s (the issue's "at least 100 s") with `--full`; transient [`TRANSIENT`],
+/// blocks of [`ORDERED_BLOCK`].
+pub fn ordered_sizes() -> super::harness::Sizes {
+    let timing = Timing {
+        transient: TRANSIENT,
+        measure: ORDERED_DEFAULT_MEASURE,
+        block: ORDERED_BLOCK,
+        sample: super::ordered::SAMPLE_SECONDS,
+    };
+    super::harness::Sizes {
+        gammas: vec![ORDERED_GAMMA],
+        seeds: DEFAULT_SEEDS,
+        timing,
+        full_gammas: vec![ORDERED_GAMMA],
+        full_seeds: FULL_SEEDS,
+        full_timing: Timing {
+            measure: FULL_MEASURE,
+            ..timing
+        },
+    }
+}
 
 /// How an ordered family is replicated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -1985,7 +2208,19 @@ pub enum OrderedKind {
     Stack,
 }
 
-/// One ordered packing of the size study: its family, `N`, the packing and its scene.
+impl OrderedKind {
+    /// The family's name in tables and figures: `c = 1/N`, `c = 0.5`, `c = 1`, `stack`.
+    pub fn name(self) -> &'static str {
+        match self {
+            OrderedKind::Row(c) => c.name(),
+            OrderedKind::Stack => "stack (top module defect-free)",
+        }
+    }
+}
+
+/// One ordered packing of the size study: its family, `N`, the packing, its scene and the
+/// label of the runs that measure it ([`packing_label`]: families that build the same packing
+/// share their runs).
 #[derive(Debug, Clone)]
 pub struct OrderedFamily {
     /// `ord_<c1n|c05|c1>_n<N>` or `ord_stack_n<N>`.
@@ -1994,11 +2229,41 @@ pub struct OrderedFamily {
     pub modules: usize,
     pub packing: ModulePacking,
     pub scene: Scene,
+    /// The sweep label of the packing's runs ([`packing_label`]).
+    pub run: String,
 }
 
-/// Every ordered packing of the size study for one module reading: rows of `x_modules` modules
-/// at `c = 1/N, 0.5, 1` (`c = 0.5` only for even `N`) and stacks of `z_modules` modules, each
-/// as a scene from the hexagonal one-module `base` ([`ordered_scene`]).
+/// The sweep label of an ordered packing, from its modules' defects (`D` asymmetric, `F`
+/// defect-free): `ord_x_<modules left to right>` for a row, `ord_z_<modules bottom to top>`
+/// for a stack; a stack of one module is the row of one module (`ord_x_D`), the same packing.
+/// Equal labels mean equal packings when the module is the same, so the row of two modules
+/// with `c = 1/N` and the one with `c = 0.5` (`ord_x_DF`) run once.
+pub fn packing_label(p: &ModulePacking) -> String {
+    let pattern: String = p
+        .defective
+        .iter()
+        .map(|&d| if d { 'D' } else { 'F' })
+        .collect();
+    if p.stacked && p.modules() > 1 {
+        format!("ord_z_{pattern}")
+    } else {
+        format!("ord_x_{pattern}")
+    }
+}
+
+/// The asymmetric module of a reading: its lattice shape and the vacancies of
+/// [`ORDERED_LAYOUT`] under it.
+pub fn reading_module(
+    reading: super::layouts::Candidate,
+) -> Result<crate::model::modules::Module, String> {
+    let (rows, columns) = reading.reading.shape();
+    crate::model::modules::Module::new(rows, columns, &reading.reading.vacancies(ORDERED_LAYOUT))
+}
+
+/// Every ordered packing of the size study for one module: rows of `x_modules` modules at
+/// `c = 1/N, 0.5, 1` (`c = 0.5` only for even `N`) and stacks of `z_modules` modules, each as a
+/// scene from the hexagonal one-module `base` ([`ordered_scene`]; the scene is named after its
+/// [`packing_label`]).
 pub fn ordered_families(
     base: &Scene,
     module: &crate::model::modules::Module,
@@ -2007,36 +2272,158 @@ pub fn ordered_families(
 ) -> Result<Vec<OrderedFamily>, String> {
     use crate::model::modules::{row_with_concentration, stack_of_modules, Concentration};
     let mut out = Vec::new();
+    let mut push = |label: String, kind, n, packing: ModulePacking| -> Result<(), String> {
+        let run = packing_label(&packing);
+        let scene = ordered_scene(base, &packing, module.rows, module.columns, &run)?;
+        out.push(OrderedFamily {
+            label,
+            kind,
+            modules: n,
+            packing,
+            scene,
+            run,
+        });
+        Ok(())
+    };
     for c in Concentration::ALL {
         for &n in x_modules {
             if c == Concentration::Half && n % 2 == 1 {
                 continue;
             }
             let packing = row_with_concentration(module, n, c)?;
-            let label = format!("ord_{}_n{n}", c.key());
-            let scene = ordered_scene(base, &packing, module.rows, module.columns, &label)?;
-            out.push(OrderedFamily {
-                label,
-                kind: OrderedKind::Row(c),
-                modules: n,
+            push(
+                format!("ord_{}_n{n}", c.key()),
+                OrderedKind::Row(c),
+                n,
                 packing,
-                scene,
-            });
+            )?;
         }
     }
     for &n in z_modules {
         let packing = stack_of_modules(module, n)?;
-        let label = format!("ord_stack_n{n}");
-        let scene = ordered_scene(base, &packing, module.rows, module.columns, &label)?;
-        out.push(OrderedFamily {
-            label,
-            kind: OrderedKind::Stack,
-            modules: n,
-            packing,
-            scene,
-        });
+        push(format!("ord_stack_n{n}"), OrderedKind::Stack, n, packing)?;
     }
     Ok(out)
+}
+
+/// The ordered families of the configured reading: the module scene is
+/// [`super::layouts::candidate_scene`] of [`ORDERED_LAYOUT`] on the FC base scene (the same
+/// builder as the ordered claims' scenes: the reading's lattice, vacancies, x period and
+/// preparation), replicated by [`ordered_families`].
+pub fn reading_families(
+    fc_base: &Scene,
+    reading: super::layouts::Candidate,
+    x_modules: &[usize],
+    z_modules: &[usize],
+) -> Result<Vec<OrderedFamily>, String> {
+    let module_scene = super::layouts::candidate_scene(fc_base, reading, ORDERED_LAYOUT)?;
+    let module = reading_module(reading)?;
+    ordered_families(&module_scene, &module, x_modules, z_modules)
+}
+
+/// The distinct packings of `families`, each once, as `(run label, scene)` in order of first
+/// appearance: the sweep's ordered families.
+pub fn ordered_runs(families: &[OrderedFamily]) -> Vec<(String, Scene)> {
+    let mut out: Vec<(String, Scene)> = Vec::new();
+    for f in families {
+        if !out.iter().any(|(l, _)| *l == f.run) {
+            out.push((f.run.clone(), f.scene.clone()));
+        }
+    }
+    out
+}
+
+/// The drift of one ordered family at one `N`, over whole windows and over the intact parts
+/// of the windows ([`super::intact_point`]: `None` when fewer than
+/// [`super::MIN_INTACT_RUNS`] runs kept the structure for [`super::MIN_INTACT_SECONDS`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OrderedPoint {
+    /// The family label (`ord_c1n_n4`).
+    pub label: String,
+    pub kind: OrderedKind,
+    pub modules: usize,
+    pub grains: usize,
+    /// The concentration built: asymmetric modules / N.
+    pub concentration: f64,
+    /// The runs' label ([`packing_label`]).
+    pub run: String,
+    /// Over the whole measured windows.
+    pub whole: super::Point,
+    /// Over the intact parts (the checks decide on these).
+    pub intact: Option<super::Point>,
+    /// Mean over runs of the intact fraction of the measured window.
+    pub intact_fraction: f64,
+}
+
+/// The [`OrderedPoint`] of every family, from the sweep's results (runs of other labels are
+/// ignored; a family without runs is left out).
+pub fn ordered_points(families: &[OrderedFamily], results: &[RunResult]) -> Vec<OrderedPoint> {
+    families
+        .iter()
+        .filter_map(|f| {
+            let runs: Vec<&RunResult> = results.iter().filter(|r| r.label == f.run).collect();
+            if runs.is_empty() {
+                return None;
+            }
+            let fr: Vec<f64> = runs
+                .iter()
+                .map(|r| super::layouts::window_intact(r))
+                .filter(|x| x.is_finite())
+                .collect();
+            Some(OrderedPoint {
+                label: f.label.clone(),
+                kind: f.kind,
+                modules: f.modules,
+                grains: f.packing.grains(),
+                concentration: f.packing.concentration(),
+                run: f.run.clone(),
+                whole: super::Point::from_runs(&runs),
+                intact: super::intact_point(&runs),
+                intact_fraction: if fr.is_empty() {
+                    f64::NAN
+                } else {
+                    stats::mean(&fr)
+                },
+            })
+        })
+        .collect()
+}
+
+/// The drifts of every family against `N`, over the intact parts (`intact`) or the whole
+/// windows: rows per concentration and the stack. A point without a value (no intact point)
+/// is kept with `NaN`, so that a check on that family cannot decide on a shorter grid.
+pub fn family_drifts(
+    points: &[OrderedPoint],
+    intact: bool,
+) -> (
+    Vec<(crate::model::modules::Concentration, Vec<SizeDrift>)>,
+    Vec<SizeDrift>,
+) {
+    use crate::model::modules::Concentration;
+    let drift = |p: &OrderedPoint| {
+        let pt = if intact {
+            p.intact.as_ref()
+        } else {
+            Some(&p.whole)
+        };
+        SizeDrift {
+            modules: p.modules,
+            mean: pt.map_or(f64::NAN, |q| q.mean),
+            se: pt.map_or(f64::NAN, |q| q.se),
+        }
+    };
+    let of = |k: OrderedKind| -> Vec<SizeDrift> {
+        let mut v: Vec<SizeDrift> = points.iter().filter(|p| p.kind == k).map(drift).collect();
+        v.sort_by_key(|d| d.modules);
+        v
+    };
+    (
+        Concentration::ALL
+            .iter()
+            .map(|&c| (c, of(OrderedKind::Row(c))))
+            .collect(),
+        of(OrderedKind::Stack),
+    )
 }
 
 /// The ordered checks from the drifts of each family against `N`: `c = 1/N` decreasing,
@@ -2087,4 +2474,264 @@ pub fn ordered_checks(
             stack,
         ),
     ]
+}
+
+/// Measured cost of the runs of one ordered packing (as [`SizeCost`], keyed by run label).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OrderedCost {
+    /// The runs' label ([`packing_label`]).
+    pub run: String,
+    pub runs: usize,
+    pub grains: usize,
+    /// Simulated seconds per run: settle + transient + measured window.
+    pub simulated_seconds: f64,
+    pub mean_wall_seconds: f64,
+    /// `mean_wall_seconds / (grains * simulated_seconds)`, s.
+    pub seconds_per_grain_second: f64,
+    /// The same in CPU seconds (see [`SizeCost::cpu_seconds_per_grain_second`]).
+    pub cpu_seconds_per_grain_second: f64,
+}
+
+/// Per ordered packing of `runs` (label, scene), the measured cost of its results.
+pub fn ordered_costs(
+    runs: &[(String, Scene)],
+    results: &[RunResult],
+    timing: &Timing,
+    cpu_over_wall: Option<f64>,
+) -> Vec<OrderedCost> {
+    runs.iter()
+        .filter_map(|(label, scene)| {
+            let sel: Vec<&RunResult> = results.iter().filter(|r| r.label == *label).collect();
+            let first = sel.first()?;
+            let wall = stats::mean(&sel.iter().map(|r| r.wall_seconds).collect::<Vec<_>>());
+            let sim = settle_seconds(scene) + timing.transient + first.measured;
+            let per = wall / (first.grains as f64 * sim);
+            Some(OrderedCost {
+                run: label.clone(),
+                runs: sel.len(),
+                grains: first.grains,
+                simulated_seconds: sim,
+                mean_wall_seconds: wall,
+                seconds_per_grain_second: per,
+                cpu_seconds_per_grain_second: cpu_over_wall.map_or(f64::NAN, |f| f * per),
+            })
+        })
+        .collect()
+}
+
+/// CPU seconds of the ordered part of a sweep over the packings `runs` with `seeds`
+/// realizations of `transient + measure` s after each scene's settle, at the largest cost per
+/// grain and simulated second measured over the packings of `measured` (CPU-based when known,
+/// else wall-based): the stacks cost more per grain than the rows (the quick default: about
+/// 7.6e-3 against 5.7e-3 CPU s), so the largest is the safe figure. `NaN` without a
+/// measurement.
+pub fn ordered_cost_estimate(
+    measured: &[OrderedCost],
+    runs: &[(String, Scene)],
+    seeds: usize,
+    transient: f64,
+    measure: f64,
+) -> f64 {
+    let per = measured
+        .iter()
+        .map(|c| {
+            if c.cpu_seconds_per_grain_second.is_finite() {
+                c.cpu_seconds_per_grain_second
+            } else {
+                c.seconds_per_grain_second
+            }
+        })
+        .filter(|x| x.is_finite())
+        .fold(f64::NAN, f64::max);
+    runs.iter()
+        .map(|(_, s)| {
+            let grains = match &s.particles {
+                ParticlesSpec::Hexagonal(h) => {
+                    h.rows * h.columns - h.vacancies.as_ref().map_or(0, |v| v.len())
+                }
+                _ => 0,
+            };
+            grains as f64 * (settle_seconds(s) + transient + measure)
+        })
+        .sum::<f64>()
+        * seeds as f64
+        * per
+}
+
+/// `ordered_points.csv`: one row per ordered family and `N`.
+pub fn write_ordered_csv(path: &std::path::Path, points: &[OrderedPoint]) -> Result<(), String> {
+    let f = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    let rows: Vec<Vec<String>> = points
+        .iter()
+        .map(|p| {
+            vec![
+                p.label.clone(),
+                p.kind.name().to_string(),
+                p.modules.to_string(),
+                p.grains.to_string(),
+                p.concentration.to_string(),
+                p.run.clone(),
+                p.whole.n.to_string(),
+                p.whole.mean.to_string(),
+                p.whole.se.to_string(),
+                f(p.intact.as_ref().map(|q| q.n as f64)),
+                f(p.intact.as_ref().map(|q| q.mean)),
+                f(p.intact.as_ref().map(|q| q.se)),
+                p.intact_fraction.to_string(),
+            ]
+        })
+        .collect();
+    crate::util::fs::write_csv_atomic(
+        path,
+        &[
+            "family",
+            "kind",
+            "modules",
+            "grains",
+            "concentration",
+            "run_label",
+            "runs",
+            "vx_mean_m_per_s",
+            "vx_se",
+            "intact_runs",
+            "intact_vx_mean_m_per_s",
+            "intact_vx_se",
+            "mean_intact_fraction",
+        ],
+        &rows,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// Markdown table of the ordered points.
+pub fn ordered_table(points: &[OrderedPoint], costs: &[OrderedCost]) -> String {
+    let mut s = format!(
+        "\n## Ordered packings (Gamma {ORDERED_GAMMA}, module {} of the reading)\n\n| family | N | grains | c | runs label | runs | <Vx_cm> whole windows (mm/s) | intact runs | <Vx_cm> intact parts (mm/s) | mean intact fraction |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        ORDERED_LAYOUT.name()
+    );
+    for p in points {
+        let intact = p
+            .intact
+            .as_ref()
+            .map_or("- (too few intact runs)".to_string(), |q| {
+                format!("{:.4} +- {:.4}", q.mean * 1e3, q.se * 1e3)
+            });
+        s.push_str(&format!(
+            "| {} | {} | {} | {:.3} | `{}` | {} | {:.4} +- {:.4} | {} | {} | {:.3} |\n",
+            p.kind.name(),
+            p.modules,
+            p.grains,
+            p.concentration,
+            p.run,
+            p.whole.n,
+            p.whole.mean * 1e3,
+            p.whole.se * 1e3,
+            p.intact.as_ref().map_or(0, |q| q.n),
+            intact,
+            p.intact_fraction
+        ));
+    }
+    s.push_str("\n## Cost of the ordered runs (measured)\n\n| runs label | grains | runs | simulated s per run | mean wall s per run | wall s per grain per simulated s | CPU s per grain per simulated s |\n|---|---|---|---|---|---|---|\n");
+    for c in costs {
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {:.1} | {:.1} | {:.3e} | {:.3e} |\n",
+            c.run,
+            c.grains,
+            c.runs,
+            c.simulated_seconds,
+            c.mean_wall_seconds,
+            c.seconds_per_grain_second,
+            c.cpu_seconds_per_grain_second
+        ));
+    }
+    s
+}
+
+/// Fig. 4d after the paper: `<V_x^CM>` against `N` per family, over the intact parts (left,
+/// the points the checks use; a family's missing points are the sizes whose structure did not
+/// hold) and over whole windows (right).
+pub fn fig4d_panels(points: &[OrderedPoint]) -> Vec<crate::util::plot::Figure> {
+    let series = |intact: bool| -> Vec<(String, Vec<SizeDrift>)> {
+        let (rows, stack) = family_drifts(points, intact);
+        rows.into_iter()
+            .map(|(c, v)| (format!("x, {}", c.name()), v))
+            .chain(std::iter::once(("z stack".to_string(), stack)))
+            .map(|(n, v)| {
+                (
+                    n,
+                    v.into_iter()
+                        .filter(|d| d.mean.is_finite() && d.se.is_finite())
+                        .collect(),
+                )
+            })
+            .collect()
+    };
+    let intact = series(true);
+    let none = intact.iter().all(|(_, v)| v.is_empty());
+    let mut a = fig4d(&intact);
+    a.title = if none {
+        "Intact parts of the windows (checks): no size kept its structure".into()
+    } else {
+        "Ordered packings, intact parts of the windows (checks)".into()
+    };
+    let mut b = fig4d(&series(false));
+    b.title = "Ordered packings, whole windows".into();
+    vec![a, b]
+}
+
+/// The ordered part of a `claim_scaling` sweep: the families of the reading, the distinct
+/// packings run, and the plan.
+#[derive(Debug, Clone)]
+pub struct OrderedSetup {
+    /// The reading the module follows.
+    pub reading: super::layouts::Candidate,
+    pub families: Vec<OrderedFamily>,
+    /// The distinct packings, `(run label, scene)`.
+    pub runs: Vec<(String, Scene)>,
+    pub plan: super::harness::Plan,
+}
+
+/// The ordered part for `cfg` (its reading, default [`super::ordered::DEFAULT_READING`]; its
+/// seed, time, transient and block overrides; always at [`ORDERED_GAMMA`]) on the module
+/// counts given (`None`: the default's or, with `cfg.full`, the full grid). `None` when both
+/// grids are empty.
+pub fn ordered_setup(
+    cfg: &super::harness::SweepConfig,
+    x_modules: Option<Vec<usize>>,
+    z_modules: Option<Vec<usize>>,
+) -> Result<Option<OrderedSetup>, crate::study::error::StudyError> {
+    use crate::study::error::StudyError;
+    let reading =
+        super::ordered::reading(cfg.reading.as_deref()).map_err(|m| StudyError::Invalid {
+            what: "--reading".into(),
+            message: m,
+        })?;
+    let pick = |given: Option<Vec<usize>>, full: &[usize], quick: &[usize]| {
+        given.unwrap_or_else(|| if cfg.full { full } else { quick }.to_vec())
+    };
+    let x = pick(x_modules, &ORDERED_X_MODULES, &ORDERED_DEFAULT_X_MODULES);
+    let z = pick(z_modules, &ORDERED_Z_MODULES, &ORDERED_DEFAULT_Z_MODULES);
+    if x.is_empty() && z.is_empty() {
+        return Ok(None);
+    }
+    if x.contains(&0) || z.contains(&0) {
+        return Err(StudyError::Invalid {
+            what: format!("--ordered-x {x:?} / --ordered-z {z:?}"),
+            message: "module counts must be >= 1".into(),
+        });
+    }
+    let ocfg = super::harness::SweepConfig {
+        gammas: None,
+        ..cfg.clone()
+    };
+    let plan = ocfg.plan(&ordered_sizes())?;
+    let fc = cfg.scene(super::layouts::BASE_SCENE)?;
+    let families = reading_families(&fc, reading, &x, &z).map_err(StudyError::Claim)?;
+    let runs = ordered_runs(&families);
+    Ok(Some(OrderedSetup {
+        reading,
+        families,
+        runs,
+        plan,
+    }))
 }
