@@ -787,3 +787,266 @@ fn ordered_families_cover_the_grid_and_their_checks_decide() {
         .iter()
         .all(|c| c.verdict == Inconclusive));
 }
+
+// ---- ordered packings of a layout reading ----
+
+#[test]
+fn every_reading_builds_its_ordered_families_from_the_candidate_module_scene() {
+    use granular_drift::study::claims::layouts::{self, Candidate};
+    let fc = scene(layouts::BASE_SCENE);
+    for cand in Candidate::all() {
+        let module = scaling::reading_module(cand).expect("module");
+        assert_eq!(module.rows, cand.reading.shape().0);
+        assert_eq!(module.columns, cand.reading.shape().1);
+        assert_eq!(
+            module.defect_vacancies,
+            cand.reading.vacancies(scaling::ORDERED_LAYOUT)
+        );
+        let fams = scaling::reading_families(
+            &fc,
+            cand,
+            &scaling::ORDERED_X_MODULES,
+            &scaling::ORDERED_Z_MODULES,
+        )
+        .expect("families");
+        // the single module is the candidate's own scene of the layout, up to name and
+        // description (same lattice, vacancies, period, preparation)
+        let single = fams.iter().find(|f| f.label == "ord_c1_n1").expect("n1");
+        let mut want = layouts::candidate_scene(&fc, cand, scaling::ORDERED_LAYOUT).unwrap();
+        let mut got = single.scene.clone();
+        for s in [&mut want, &mut got] {
+            s.name = None;
+            s.description = None;
+        }
+        assert_eq!(got.particles, want.particles, "{}", cand.name());
+        assert!((got.domain.hi[0] - want.domain.hi[0]).abs() < 1e-12);
+        for f in &fams {
+            let n = f.modules;
+            assert_eq!(grains(&f.scene), Some(f.packing.grains()), "{}", f.label);
+            f.scene.validate(&f.label).expect("valid scene");
+            if let ParticlesSpec::Hexagonal(h) = &f.scene.particles {
+                assert_eq!(h.settle_time, cand.prep.settle_time());
+            }
+            let defective = f.packing.defective.iter().filter(|&&d| d).count();
+            match f.kind {
+                scaling::OrderedKind::Row(c) => {
+                    assert_eq!(defective, c.defective_modules(n).unwrap(), "{}", f.label);
+                    let period = f.scene.domain.hi[0] - f.scene.domain.lo[0];
+                    assert!((period - n as f64 * want.domain.hi[0]).abs() < 1e-9);
+                }
+                scaling::OrderedKind::Stack => {
+                    // the top module defect-free, every other one a copy of the module
+                    if n > 1 {
+                        assert!(f.packing.module_vacancies(&module, n - 1).is_empty());
+                    }
+                    for k in 0..n.saturating_sub(1).max(1) {
+                        assert_eq!(
+                            f.packing.module_vacancies(&module, k),
+                            module.defect_vacancies,
+                            "{} module {k}",
+                            f.label
+                        );
+                    }
+                }
+            }
+        }
+        // equal packings share their runs: 12 rows and 6 stacks of more than one module
+        let runs = scaling::ordered_runs(&fams);
+        assert_eq!(runs.len(), 18, "{}", cand.name());
+        let run = |l: &str| fams.iter().find(|f| f.label == l).unwrap().run.clone();
+        assert_eq!(run("ord_c1n_n1"), "ord_x_D");
+        assert_eq!(run("ord_stack_n1"), "ord_x_D");
+        assert_eq!(run("ord_c05_n2"), run("ord_c1n_n2"));
+        assert_eq!(run("ord_c05_n4"), "ord_x_DFDF");
+        assert_eq!(run("ord_stack_n3"), "ord_z_DDF");
+    }
+}
+
+/// A run of `label` with drift `mean +- se` whose structure held `intact` seconds of its 5 s
+/// window (the intact part drifting at `mean +- se` too).
+fn ordered_run(label: &str, seed: u64, mean: f64, se: f64, intact: f64) -> RunResult {
+    use granular_drift::observe::structure::{IntactDrift, StructureRecord, StructureTrack};
+    use granular_drift::study::claims::StructureSummary;
+    let nan_if_none = |x: f64| if intact > 0.0 { x } else { f64::NAN };
+    RunResult {
+        label: label.into(),
+        gamma: scaling::ORDERED_GAMMA,
+        seed,
+        grains: 60,
+        measured: 5.0,
+        block: 1.0,
+        vx_mean: mean,
+        vx_se: se,
+        vx_blocks: Vec::new(),
+        vx_var: 0.0,
+        vx_var_se: 0.0,
+        grain_stats: None,
+        trace: None,
+        plate: None,
+        structure: Some(StructureSummary {
+            record: StructureRecord {
+                track: StructureTrack::new(),
+                x_cm: Vec::new(),
+            },
+            intact: IntactDrift {
+                window: (1.0, 6.0),
+                intact_time: intact,
+                intact_fraction: intact / 5.0,
+                vx_mean: nan_if_none(mean),
+                vx_se: nan_if_none(se),
+                blocks: Vec::new(),
+            },
+        }),
+        spectrum: None,
+        wall_seconds: 1.0,
+    }
+}
+
+#[test]
+fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
+    use granular_drift::study::claims::layouts::Candidate;
+    let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
+    let cand = ordered::reading(None).expect("default reading");
+    assert_eq!(Candidate::from_name(ordered::DEFAULT_READING), Some(cand));
+    let fams = scaling::reading_families(&fc, cand, &[1, 2, 4], &[1, 2, 3]).expect("families");
+    let runs = scaling::ordered_runs(&fams);
+    // every packing: three seeds; the single module drifts at -1 mm/s; c = 1/N falls as 1/N,
+    // c = 1 and c = 0.5 keep most of it; the stacks broke (intact 0.5 s, below the 2 s rule)
+    let v = |run: &str| -> (f64, f64) {
+        match run {
+            "ord_x_D" => (-1e-3, 0.05e-3),
+            "ord_x_DF" => (-0.5e-3, 0.05e-3),
+            "ord_x_DFFF" => (-0.25e-3, 0.05e-3),
+            "ord_x_DFDF" => (-0.6e-3, 0.05e-3),
+            r if r.starts_with("ord_x_") => (-0.9e-3, 0.05e-3),
+            _ => (-0.1e-3, 0.05e-3),
+        }
+    };
+    let results: Vec<RunResult> = runs
+        .iter()
+        .flat_map(|(l, _)| {
+            let (m, e) = v(l);
+            let intact = if l.starts_with("ord_z_") { 0.5 } else { 5.0 };
+            (1..=3).map(move |s| ordered_run(l, s, m, e, intact))
+        })
+        .collect();
+    let pts = scaling::ordered_points(&fams, &results);
+    assert_eq!(pts.len(), fams.len());
+    let p = pts.iter().find(|p| p.label == "ord_stack_n3").unwrap();
+    assert!(p.intact.is_none(), "broken stacks have no intact point");
+    assert_eq!(p.whole.n, 3);
+    let (rows, stack) = scaling::family_drifts(&pts, true);
+    assert_eq!(stack.len(), 3);
+    assert!(
+        stack[0].mean.is_finite(),
+        "the stack of one module is the intact single module"
+    );
+    assert!(stack[2].mean.is_nan(), "a missing point stays on the grid");
+    let checks = scaling::ordered_checks(&rows, &stack);
+    let verdicts: Vec<_> = checks
+        .iter()
+        .map(|c| (c.name.as_str(), c.verdict))
+        .collect();
+    assert_eq!(
+        verdicts,
+        [
+            ("ordered_c1n_weakens", Reproduced),
+            ("ordered_c05_levels_off", Reproduced),
+            ("ordered_c1_levels_off", Reproduced),
+            ("ordered_stack_suppressed", Inconclusive),
+        ]
+    );
+    // over whole windows the stack's drift falls to 0.1 of the single module's
+    let (wrows, wstack) = scaling::family_drifts(&pts, false);
+    assert_eq!(
+        scaling::ordered_checks(&wrows, &wstack)[3].verdict,
+        Reproduced
+    );
+    let cost = scaling::ordered_costs(
+        &runs,
+        &results,
+        &Timing {
+            transient: 1.0,
+            measure: 5.0,
+            block: 1.0,
+            sample: ordered::SAMPLE_SECONDS,
+        },
+        None,
+    );
+    assert_eq!(cost.len(), runs.len());
+    assert!(cost
+        .iter()
+        .all(|c| c.runs == 3 && c.cpu_seconds_per_grain_second.is_nan()));
+    let est = scaling::ordered_cost_estimate(&cost, &runs, 10, 1.0, 100.0);
+    assert!(est.is_finite() && est > 0.0);
+}
+
+// ---- the job-array script ----
+
+/// The SLURM script's shard count agrees with the library's, every option it passes exists in
+/// the binary's `--help`, and its merge command reaches the merge of the whole `--full` grid
+/// (here: every member missing, so the error names their number).
+#[test]
+fn slurm_script_matches_the_binary() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let script = std::fs::read_to_string(root.join("experiments/slurm/claim_scaling.sh"))
+        .expect("experiments/slurm/claim_scaling.sh");
+    let n = scaling::SLURM_SHARDS;
+    assert!(script.contains(&format!("\nSHARDS={n}\n")), "SHARDS={n}");
+    assert!(script.contains(&format!("#SBATCH --array=0-{}\n", n - 1)));
+    let exe = env!("CARGO_BIN_EXE_claim_scaling");
+    let help = std::process::Command::new(exe)
+        .arg("--help")
+        .output()
+        .expect("claim_scaling --help");
+    let help = String::from_utf8_lossy(&help.stdout).to_string();
+    let exec = script
+        .lines()
+        .find(|l| l.starts_with("exec "))
+        .expect("an exec line");
+    let merge = script
+        .lines()
+        .find(|l| l.contains("--merge"))
+        .expect("a merge command");
+    for line in [exec, merge] {
+        for flag in line.split_whitespace().filter(|w| w.starts_with("--")) {
+            let flag = flag.trim_matches('"');
+            assert!(
+                help.contains(flag),
+                "{flag} of `{line}` is not an option of claim_scaling"
+            );
+        }
+    }
+    // the merge of --full over an empty results directory: every member is missing
+    let dir = common::TempDir::new("slurm-merge");
+    let out = std::process::Command::new(exe)
+        .current_dir(&root)
+        .args(["--full", "--merge", "--quiet", "--runs-dir"])
+        .arg(dir.path().join("runs"))
+        .arg("--report")
+        .arg(dir.path().join("report"))
+        .output()
+        .expect("claim_scaling --full --merge");
+    assert_eq!(out.status.code(), Some(2));
+    let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
+    let ordered_runs = scaling::ordered_runs(
+        &scaling::reading_families(
+            &fc,
+            ordered::reading(None).unwrap(),
+            &scaling::ORDERED_X_MODULES,
+            &scaling::ORDERED_Z_MODULES,
+        )
+        .unwrap(),
+    )
+    .len();
+    let total =
+        (scaling::FULL_MODULES.len() * scaling::GAMMAS.len() + ordered_runs) * scaling::FULL_SEEDS;
+    assert_eq!(total, 360);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!(
+            "{total} of {total} sweep members have no result yet"
+        )),
+        "{err}"
+    );
+}
