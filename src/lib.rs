@@ -28,7 +28,7 @@
 //! | FC/SD never drift, asymmetric layouts do (Fig. 2c) | `claim_symmetry` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_symmetry/fig2c.png`, `fig2d.png` |
 //! | z-mirror reverses the drift; x-reflection; sign changes with Gamma (Fig. 2c-d) | `claim_mirror` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_mirror/fig2c.png`, `fig2d.png`, `fig3_*.png` |
 //! | random packings: coherent drift, variance set by the driving, no drift once fluidized (Fig. 2a-b) | `claim_fluidization` | [`study::claims::fluid`] | `tests/claims_dem.rs` | `report/claim_fluidization/fig2a.png`, `fig2b.png` |
-//! | random packings: drift ~ N^-1/2, D ~ 1/N, D/<V>^2 flat (Fig. 4e, SM size effects) | `claim_scaling` | [`study::claims::scaling`] | `tests/scaling.rs` | `report/claim_scaling/fig4e.png`, `sm_psd.png` |
+//! | size effects: random drift ~ N^-1/2, D ~ 1/N, D/<V>^2 flat; ordered rows c = 1/N weaken, finite c level off, stacks suppress (Fig. 4d-e, SM size effects) | `claim_scaling` | [`study::claims::scaling`] | `tests/scaling.rs` | `report/claim_scaling/fig4e.png`, `sm_psd.png`, `fig4d.png` |
 //! | the stick-slip ratchet model (SM Fig. 4) | `claim_ratchet` | [`ratchet::claims`] | `tests/ratchet_claims.rs` | `report/claim_ratchet/*.png` |
 
 // Index loops over the three axes read like the formulas they implement.

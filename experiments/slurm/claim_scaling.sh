@@ -1,13 +1,19 @@
 #!/bin/bash
 # claim_scaling --full as a SLURM job array: 30 shards, then one merge.
 #
-# The full sweep is 6 sizes (N = 1, 2, 4, 8, 16, 24 modules of 60 grains) x 3 Gamma x 10 pour
-# seeds = 180 runs of 102 simulated seconds (1 s settle + 1 s transient + 100 s measured), one
-# thread each. Members are dealt to shards round-robin (member i to shard i mod 30) in the order
-# size, Gamma, seed, so with 30 shards every shard gets one run of every size: the shards cost
-# the same. Per shard: sum over sizes of 60 N grains x 102 s ~ 3300 x 102 grain-seconds; see
-# report/claim_scaling/README.md for the measured cost per grain and simulated second and the
-# whole sweep's estimate.
+# The full sweep is 360 runs, one thread each:
+# * random packings: 6 sizes (N = 1, 2, 4, 8, 16, 24 modules of 60 grains) x 3 Gamma x 10 pour
+#   seeds = 180 runs of 102 simulated seconds (1 s settle + 1 s transient + 100 s measured);
+# * ordered packings (module BL of the layout reading, Gamma 1.25): 18 distinct packings (rows of
+#   N = 1, 2, 4, 6, 8 modules at c = 1/N, 0.5, 1 and stacks of N = 2..7; shared packings run
+#   once) x 10 velocity seeds = 180 runs of 101.5 simulated seconds (0.5 s settle + 1 s + 100 s).
+# Members are dealt to shards round-robin (member i to shard i mod 30) in the order random
+# (size, Gamma, seed), then ordered (packing, seed): with 30 shards every shard gets one random
+# run of every size and six ordered runs (24 to 33 modules of ordered packings per shard).
+# The summary of the quick default (report/quick/claim_scaling/README.md, "Full sweep estimate")
+# gives the measured cost per grain and simulated second and the whole sweep's CPU hours: about
+# 17-20 CPU hours measured on a shared 2-core machine, i.e. 35-50 min per shard on one such core;
+# the 2 h limit below leaves a factor of two or more.
 #
 # Usage, from the repository root on the cluster's login node (RUNS_DIR on the filesystem the
 # compute nodes share; default target/claim-runs):
@@ -18,9 +24,11 @@
 #       "./target/release/claim_scaling --full --merge --runs-dir $RUNS_DIR --quiet"
 # or, once every shard has finished, by hand:
 #   ./target/release/claim_scaling --full --merge --runs-dir "$RUNS_DIR"
-# The merge runs nothing: it reads the 180 results, fits the spectra, decides and writes
-# report/claim_scaling/. A shard that was killed (time limit) is simply resubmitted
-# (sbatch --array=<k> ...): finished runs are never redone.
+# The merge runs nothing: it reads the 360 results, fits the spectra, decides and writes
+# report/claim_scaling/. A merge must name the same grid as its shards (here: --full and the
+# default reading; with --reading NAME give it to the shards and to the merge alike). A shard
+# that was killed (time limit) is simply resubmitted (sbatch --array=<k> ...): finished runs
+# are never redone.
 #
 #SBATCH --job-name=claim_scaling
 #SBATCH --array=0-29
@@ -34,9 +42,12 @@ SHARDS=30
 # results directory shared by the shards and the merge (on the shared filesystem)
 RUNS_DIR=${RUNS_DIR:-target/claim-runs}
 BIN=${BIN:-./target/release/claim_scaling}
+# extra options for every shard and for the merge alike (e.g. READING_ARGS="--reading cluster_flip-settle")
+READING_ARGS=${READING_ARGS:-}
 
 if [ ! -x "$BIN" ]; then
     echo "claim_scaling: $BIN not found; run 'cargo build --release --bin claim_scaling' first" >&2
     exit 2
 fi
-exec "$BIN" --full --shard "${SLURM_ARRAY_TASK_ID}/${SHARDS}" --threads 1 --quiet --runs-dir "$RUNS_DIR"
+# shellcheck disable=SC2086
+exec "$BIN" --full --shard "${SLURM_ARRAY_TASK_ID}/${SHARDS}" --threads 1 --quiet --runs-dir "$RUNS_DIR" $READING_ARGS
