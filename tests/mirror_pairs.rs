@@ -95,6 +95,7 @@ fn run(seed: u64, drift: Option<(f64, f64)>) -> RunResult {
                 blocks: Vec::new(),
             },
         }),
+        spectrum: None,
         wall_seconds: 0.0,
     }
 }

@@ -17,12 +17,14 @@
 //! * [`structure`]: the ordered packings' lattice sites, vacancies and whether the layout is
 //!   intact;
 //! * [`sliding`]: the bottom plate's Coulomb state at high rate inside chosen windows, and the
-//!   sliding analysis (Fig. 3f-h, 4a-c).
+//!   sliding analysis (Fig. 3f-h, 4a-c);
+//! * [`spectrum`]: the centre-of-mass velocity kept as a series for its power spectrum.
 
 pub mod drift;
 pub mod quantities;
 pub mod series;
 pub mod sliding;
+pub mod spectrum;
 pub mod structure;
 
 pub use crate::engine::Needs;
