@@ -132,3 +132,33 @@ fn selection_prefers_admissible_candidates_then_the_score() {
     t.extend(table(z, &[1.0; 5], 0.5));
     assert_eq!(select(&all, &t).unwrap().selected, b.name());
 }
+
+/// The ordered claims' default reading is the one the committed full exploration selected
+/// (`explore_layouts --full` writes `report/explore_layouts/summary.json`): changing either
+/// without the other fails here. The summary must come from a full run of the current rule.
+#[test]
+fn the_default_reading_is_the_committed_explorations_selection() {
+    use granular_drift::study::claims::layouts::RULE;
+    use granular_drift::study::claims::ordered::DEFAULT_READING;
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("report/explore_layouts/summary.json");
+    let text = std::fs::read_to_string(&p).expect("committed report/explore_layouts/summary.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("summary JSON");
+    assert_eq!(
+        v["full"],
+        serde_json::Value::Bool(true),
+        "not a full exploration"
+    );
+    assert_eq!(v["rule"].as_str(), Some(RULE), "summary from another rule");
+    assert_eq!(v["selection"]["selected"].as_str(), Some(DEFAULT_READING));
+    let names: Vec<String> = Candidate::all().iter().map(|c| c.name()).collect();
+    let listed: Vec<&str> = v["candidates"]
+        .as_array()
+        .expect("candidates")
+        .iter()
+        .filter_map(|c| c["name"].as_str())
+        .collect();
+    assert_eq!(
+        listed, names,
+        "the candidates changed since the exploration"
+    );
+}

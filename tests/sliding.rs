@@ -755,7 +755,7 @@ fn the_mirror_pair_is_bl_and_br_of_the_reading() {
                 .digest()
         })
         .collect();
-    // today's reading (the default until the exploration selects) is the committed BL/BR
+    // when the default reading is the committed scenes' (today's), its BL/BR are the committed ones
     let today = ordered::reading(Some(ordered::TODAY_READING)).unwrap();
     if default == today {
         for (k, stem) in ["quasi2d_ordered_bl", "quasi2d_ordered_br"]

@@ -24,8 +24,8 @@ pub mod harness;
 pub mod layouts;
 pub mod mirror_pairs;
 pub mod ordered;
-pub mod sliding;
 pub mod scaling;
+pub mod sliding;
 
 use crate::build::{build_valid, BuildOptions};
 pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};

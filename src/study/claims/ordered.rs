@@ -348,8 +348,11 @@ pub const LAYOUTS: [&str; 6] = ["fc", "sd", "bl", "br", "tl", "tr"];
 /// The reading of the paper's layouts the ordered claims run by default: selected by the rule
 /// of [`super::layouts`] from the full exploration (`explore_layouts --full`,
 /// `report/explore_layouts/summary.json`; `tests/layouts.rs` checks that the committed
-/// summary selects this candidate).
-pub const DEFAULT_READING: &str = "plate_mirror-settle";
+/// summary selects this candidate). No candidate was admissible (every B layout breaks within
+/// 0.15 s at Gamma 1.25 in every reading and preparation), so this is the fallback's pick: the
+/// largest mean intact fraction of the asymmetric layouts over the survival grid (0.20, against
+/// 0.13 for the committed scenes' reading), won by the eight-column reading at Gamma 0.7.
+pub const DEFAULT_READING: &str = "eight_columns-settle";
 
 /// The committed scenes' reading (today's): kept as a row with its own verdicts.
 pub const TODAY_READING: &str = "plate_mirror-settle";
