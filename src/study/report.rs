@@ -24,6 +24,68 @@ pub const PROJECT_ASSUMPTIONS: &[&str] = &[
     "Neighbour-list skin 0.4 R_min by default: a numerical choice that affects rebuild timing (and hence rounding), not the physics.",
 ];
 
+/// One claim of the paper and where the suite tests it.
+#[derive(Debug, Clone, Copy)]
+pub struct PaperClaim {
+    /// The experiment binary (and the report directory `report/<binary>/`).
+    pub binary: &'static str,
+    /// Where in the paper.
+    pub source: &'static str,
+    /// The claim in short.
+    pub claim: &'static str,
+    /// Whether the claim runs on the ordered layouts (then its result depends on the reading).
+    pub ordered: bool,
+    /// Whether the binary exists; `false`: the issue that builds it.
+    pub built: Result<(), &'static str>,
+}
+
+/// Every claim of the paper and its supplement, tested or not: the report lists each with its
+/// status, so that an untested claim is visible as such.
+pub const PAPER_CLAIMS: &[PaperClaim] = &[
+    PaperClaim { binary: "claim_fluidization", source: "Fig. 2a-b", claim: "random packings: coherent drift at low Gamma, variance set by the driving, no drift once fluidized", ordered: false, built: Ok(()) },
+    PaperClaim { binary: "claim_symmetry", source: "Fig. 2c", claim: "FC and SD never drift, every asymmetric layout does; the drift vanishes near Gamma 3", ordered: true, built: Ok(()) },
+    PaperClaim { binary: "claim_mirror", source: "Fig. 2c-d", claim: "the z-mirror reverses the drift; the x-reflection changes its magnitude; sign changes in 0.8 <= Gamma <= 1.05", ordered: true, built: Ok(()) },
+    PaperClaim { binary: "claim_sliding", source: "Fig. 3e-h, 4a-c", claim: "the drift happens while the bottom layer slides (F_c ~ 0); stick-slip of the two lowest layers; drift towards lower plate friction", ordered: true, built: Ok(()) },
+    PaperClaim { binary: "claim_scaling", source: "Fig. 4d-e, SM size figure", claim: "random drift ~ N^-1/2, D ~ 1/N above Gamma 1, D/<V>^2 flat; ordered rows with c = 1/N weaken, finite c levels off, stacks suppress", ordered: true, built: Ok(()) },
+    PaperClaim { binary: "claim_ratchet", source: "SM Fig. 4", claim: "the stick-slip ratchet model: threshold, symmetry and sign changes of the drift", ordered: false, built: Ok(()) },
+    PaperClaim { binary: "claim_contacts", source: "Fig. 3a-c", claim: "the contact network and force distributions of the packings", ordered: false, built: Err("issue 14") },
+    PaperClaim { binary: "claim_rotations", source: "SM theta panels", claim: "single-grain rotations follow the collective drift", ordered: false, built: Err("issue 14") },
+    PaperClaim { binary: "claim_cubic", source: "Fig. 1h, 3c, SM cubic panels", claim: "the 3D cubic cell drifts like the quasi-2D packings", ordered: false, built: Err("issue 14") },
+    PaperClaim { binary: "claim_cylinder", source: "Fig. 1i, 3d, SM cylinder panels", claim: "the cylindrical cell with a conical base rotates collectively", ordered: false, built: Err("issue 15") },
+];
+
+/// The status of one paper claim in `dir`: `(verdict, note)`.
+fn claim_status(dir: &Path, c: &PaperClaim) -> (String, String) {
+    if let Err(issue) = c.built {
+        return ("not tested".into(), format!("no binary yet ({issue})"));
+    }
+    let Some(s) = read_json(&dir.join(c.binary).join("summary.json")) else {
+        return (
+            "not run".into(),
+            format!(
+                "no committed full-size result: `cargo run --release --bin {} -- --full`",
+                c.binary
+            ),
+        );
+    };
+    let verdict = s["verdict"].as_str().unwrap_or("?").to_string();
+    if !c.ordered {
+        return (verdict, String::new());
+    }
+    let default = crate::study::claims::ordered::DEFAULT_READING;
+    let note = match s["metrics"]["reading"].as_str() {
+        Some(r) if r == default => format!("reading `{r}`"),
+        Some(r) => format!(
+            "**stale**: ran reading `{r}`, the default is now `{default}`; rerun with `--full`"
+        ),
+        None => format!(
+            "**stale**: ran before the structure probe and the readings (whole windows of the \
+             committed scenes' layouts); the default reading is now `{default}`; rerun with `--full`"
+        ),
+    };
+    (verdict, note)
+}
+
 fn read_json(p: &Path) -> Option<Value> {
     serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()
 }
@@ -57,6 +119,16 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
          Every verdict comes from a criterion written in code before the run; `not_reproduced` is a \
          result, stated with its numbers and, as far as we know, its reason.\n\n",
     );
+    md.push_str("## The paper's claims\n\n| binary | paper | claim | verdict | note |\n|---|---|---|---|---|\n");
+    for c in PAPER_CLAIMS {
+        let (verdict, note) = claim_status(dir, c);
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {} | **{verdict}** | {note} |",
+            c.binary, c.source, c.claim
+        );
+    }
+    md.push_str("\nAn ordered claim's result depends on the reading of the paper's Fig. 1b-g and holds only while the layout does: see [explore_layouts/README.md](explore_layouts/README.md) and [packings/README.md](packings/README.md).\n\n");
     // claims
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| StudyError::io("read", dir, e))?
@@ -279,6 +351,22 @@ mod tests {
         assert!(md.contains("- `c`: **reproduced** (value 0.5000): k"));
         assert!(md.contains("- `packings`: [packings/](packings/)"));
         assert!(!md.contains("quick"), "{md}");
+        // every paper claim is listed, the untested ones as such, a missing result as not run
+        for c in PAPER_CLAIMS {
+            assert!(md.contains(&format!("| `{}` |", c.binary)), "{}", c.binary);
+        }
+        assert!(md.contains("**not tested** | no binary yet (issue 15)"));
+        assert!(md.contains("**not run** | no committed full-size result"));
+        // an ordered claim from another reading is flagged stale
+        let stale = serde_json::json!({"claim": "claim_mirror", "statement": "s", "verdict": "reproduced",
+            "runs": 1, "wall_seconds": 1.0, "metrics": {"reading": "no_such-reading", "checks": []}});
+        crate::util::fs::write_json_atomic(&dir.join("claim_mirror/summary.json"), &stale)
+            .expect("summary");
+        let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
+        assert!(
+            md.contains("**stale**: ran reading `no_such-reading`"),
+            "{md}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

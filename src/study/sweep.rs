@@ -138,7 +138,7 @@ pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult
         let p = member_path(&opts.dir, &key)?;
         if let Some(out) = load::<M::Output>(&p) {
             reused.fetch_add(1, Ordering::Relaxed);
-            bar.inc(1);
+            bar.skip(1);
             return Ok((i, key, out));
         }
         let out = m.run().map_err(|message| StudyError::Member {

@@ -25,6 +25,7 @@ struct Plain {
     unit: String,
     total: u64,
     done: AtomicU64,
+    skipped: AtomicU64,
     start: Instant,
     stop: Mutex<bool>,
     wake: Condvar,
@@ -34,9 +35,10 @@ struct Plain {
 
 impl Plain {
     fn line(&self) -> String {
-        plain_line(
+        plain_line_skipped(
             &self.what,
             self.done.load(Ordering::Relaxed),
+            self.skipped.load(Ordering::Relaxed),
             self.total,
             &self.unit,
             self.start.elapsed(),
@@ -70,13 +72,35 @@ fn hms(d: Duration) -> String {
 /// One plain progress line, e.g. `sweep: 12/150 runs, 00:01:40 elapsed, eta 00:19:10`; the eta
 /// extrapolates the mean time per finished unit and is `?` before the first one.
 pub fn plain_line(what: &str, done: u64, total: u64, unit: &str, elapsed: Duration) -> String {
-    let eta = if done == 0 {
+    plain_line_skipped(what, done, 0, total, unit, elapsed)
+}
+
+/// [`plain_line`] where `skipped` of the `done` units took no time (a sweep's stored results,
+/// reused): the eta extrapolates the mean time per unit actually worked on, and the line says
+/// how many were reused.
+pub fn plain_line_skipped(
+    what: &str,
+    done: u64,
+    skipped: u64,
+    total: u64,
+    unit: &str,
+    elapsed: Duration,
+) -> String {
+    let worked = done.saturating_sub(skipped);
+    let eta = if total <= done {
+        hms(Duration::ZERO)
+    } else if worked == 0 {
         "?".to_string()
     } else {
-        hms(elapsed.mul_f64(total.saturating_sub(done) as f64 / done as f64))
+        hms(elapsed.mul_f64(total.saturating_sub(done) as f64 / worked as f64))
+    };
+    let reused = if skipped > 0 {
+        format!(" ({skipped} reused)")
+    } else {
+        String::new()
     };
     format!(
-        "{what}: {done}/{total} {unit}, {} elapsed, eta {eta}",
+        "{what}: {done}/{total} {unit}{reused}, {} elapsed, eta {eta}",
         hms(elapsed)
     )
 }
@@ -127,6 +151,7 @@ impl Progress {
             unit: unit.to_string(),
             total,
             done: AtomicU64::new(0),
+            skipped: AtomicU64::new(0),
             start: Instant::now(),
             stop: Mutex::new(false),
             wake: Condvar::new(),
@@ -138,6 +163,10 @@ impl Progress {
             let mut next = interval;
             let Ok(mut stop) = p.stop.lock() else { return };
             loop {
+                // a stop that came before this thread first took the lock sent no wake-up
+                if *stop {
+                    return;
+                }
                 let left = next.saturating_sub(p.start.elapsed());
                 let Ok((s, _)) = p.wake.wait_timeout(stop, left) else {
                     return;
@@ -166,6 +195,20 @@ impl Progress {
         }
         if let Some(p) = &self.plain {
             p.done.fetch_add(n, Ordering::Relaxed);
+        }
+    }
+
+    /// `n` more units done that took no time (reused results): counted as done, left out of
+    /// the eta's rate.
+    pub fn skip(&self, n: u64) {
+        if let Some(b) = &self.bar {
+            b.inc(n);
+            // indicatif's eta comes from its own rate; restart it from the reused position
+            b.reset_eta();
+        }
+        if let Some(p) = &self.plain {
+            p.done.fetch_add(n, Ordering::Relaxed);
+            p.skipped.fetch_add(n, Ordering::Relaxed);
         }
     }
 
@@ -217,6 +260,15 @@ mod tests {
         assert_eq!(
             plain_line("x", 3, 3, "runs", Duration::from_secs(3725)),
             "x: 3/3 runs, 01:02:05 elapsed, eta 00:00:00"
+        );
+        // 100 reused in no time, 10 worked on in 100 s: 40 left take 400 s
+        assert_eq!(
+            plain_line_skipped("sweep", 110, 100, 150, "runs", Duration::from_secs(100)),
+            "sweep: 110/150 runs (100 reused), 00:01:40 elapsed, eta 00:06:40"
+        );
+        assert_eq!(
+            plain_line_skipped("sweep", 100, 100, 150, "runs", Duration::from_secs(1)),
+            "sweep: 100/150 runs (100 reused), 00:00:01 elapsed, eta ?"
         );
     }
 
