@@ -144,3 +144,58 @@ fn the_pair_verdict_reaches_all_three_outcomes() {
     assert!(c.value.is_nan());
     assert_eq!(c.verdict, Verdict::Inconclusive);
 }
+
+/// The pairs' originals are the ordered sweep's own runs at the plate Gamma (one stored result
+/// for both), the mirrors are new members, and a full sweep has the zoom's number of seeds.
+#[test]
+fn the_pair_originals_are_the_sweeps_own_runs() {
+    use granular_drift::study::claims::harness::SweepConfig;
+    use granular_drift::study::claims::ordered;
+    let cfg = SweepConfig {
+        scenes: Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes"),
+        ..SweepConfig::default()
+    };
+    let reading = ordered::reading(None).expect("default reading");
+    let (plan, scenes) = ordered::reading_scenes(&cfg, reading).expect("scenes");
+    let pairs = ordered::mirror_pair_members(&cfg, &plan, &scenes).expect("pairs");
+    let n = plan.seeds.len();
+    assert_eq!(pairs.len(), 2 * n);
+    let sweep: Vec<String> = ordered::members(&scenes, &plan, None)
+        .expect("members")
+        .iter()
+        .map(|m| m.key().to_string())
+        .collect();
+    for (k, m) in pairs.iter().enumerate() {
+        assert_eq!(m.gamma, ordered::PLATE_GAMMA);
+        assert_eq!(sweep.contains(&m.key().to_string()), k < n, "{}", m.key());
+        assert_eq!(m.scene.run.mirror_x, k >= n);
+    }
+    let full = SweepConfig {
+        full: true,
+        ..cfg.clone()
+    };
+    let (fplan, fscenes) = ordered::reading_scenes(&full, reading).expect("scenes");
+    let fpairs = ordered::mirror_pair_members(&full, &fplan, &fscenes).expect("pairs");
+    assert_eq!(
+        fpairs.len(),
+        2 * ordered::FULL_ZOOM_SEEDS.max(fplan.seeds.len())
+    );
+}
+
+/// The structure reference of a mirrored run is the mirror of the layout: the exact mirror of
+/// BL's start is intact against it (and not against BL's own vacancies).
+#[test]
+fn a_mirrored_run_is_intact_against_the_mirrored_layout() {
+    use granular_drift::observe::structure::match_state;
+    use granular_drift::study::claims::structure_spec;
+    let mut twin = bl_scene();
+    twin.run.mirror_x = true;
+    let vb = twin.validate("bl").expect("valid");
+    let spec = structure_spec(&vb).expect("hexagonal");
+    let st = initial_state(&vb, &BuildOptions::default()).expect("built");
+    let period = vb.geom().periods()[0];
+    assert!(match_state(&spec, &st, period).expect("match").intact);
+    let va = bl_scene().validate("bl").expect("valid");
+    let plain = structure_spec(&va).expect("hexagonal");
+    assert!(!match_state(&plain, &st, period).expect("match").intact);
+}

@@ -213,12 +213,17 @@ pub fn set_seed(scene: &mut Scene, seed: u64) {
     }
 }
 
+/// Version of the structure reference of runs with `run.mirror_x` (part of their key only).
+pub const MIRRORED_STRUCTURE_FORMAT: u32 = 2;
+
 /// The structure probe's reference for a hexagonal scene: its lattice and its vacancies (those
-/// of the built state: mirrored when the scene mirrors the packing); `None` for another
-/// builder.
+/// of the built state: mirrored when the lattice spec or the run mirrors the packing); `None`
+/// for another builder.
 pub fn structure_spec(scene: &crate::scene::ValidScene) -> Option<structure::StructureSpec> {
     let l = scene.lattice()?;
-    let reference = if l.mirror_x {
+    // the layout's vacancies as built: mirrored by the lattice's own `mirror_x`, and again by
+    // the run's (`run.mirror_x` mirrors the whole built state)
+    let reference = if l.mirror_x != scene.mirror_x() {
         l.lattice.mirror_sites_x(&l.vacancies)
     } else {
         l.vacancies.clone()
@@ -274,11 +279,18 @@ impl DemRun {
         h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
         h.update(
             format!(
-                "{RESULT_FORMAT}|{timing:?}|{}|{}{}",
+                "{RESULT_FORMAT}|{timing:?}|{}|{}{}{}",
                 probes.key_text(),
                 crate::study::experiment::crate_version(),
                 if probes.plate {
                     format!("|plate{PLATE_FORMAT}")
+                } else {
+                    String::new()
+                },
+                // the structure reference of a mirrored run was once taken unmirrored: those
+                // stored results must not be reused
+                if probes.structure && scene.run.mirror_x {
+                    format!("|mirrored-reference{MIRRORED_STRUCTURE_FORMAT}")
                 } else {
                     String::new()
                 }

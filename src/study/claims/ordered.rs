@@ -424,15 +424,12 @@ pub fn members(
     Ok(out)
 }
 
-/// Run (or resume, or merge) the sweep of the six layouts of `reading` shared by
-/// `claim_symmetry` and `claim_mirror`; `None` after a `--shard` slice. Progress and the size go
-/// to stderr.
-pub fn run_sweep(
-    claim: &str,
+/// The plan of `cfg` and the six layouts' scenes of `reading` (made from the FC scene by
+/// [`super::layouts::candidate_scene`]), in the order of [`LAYOUTS`].
+pub fn reading_scenes(
     cfg: &super::harness::SweepConfig,
     reading: super::layouts::Candidate,
-) -> Result<Option<Sweep>, StudyError> {
-    use super::harness::{self, Outcome};
+) -> Result<(super::harness::Plan, Vec<(String, crate::scene::Scene)>), StudyError> {
     let plan = cfg.plan(&sizes())?;
     let base = cfg.scene(super::layouts::BASE_SCENE)?;
     let scenes = LAYOUTS
@@ -452,6 +449,19 @@ pub fn run_sweep(
             Ok((l.to_string(), scene))
         })
         .collect::<Result<Vec<_>, StudyError>>()?;
+    Ok((plan, scenes))
+}
+
+/// Run (or resume, or merge) the sweep of the six layouts of `reading` shared by
+/// `claim_symmetry` and `claim_mirror`; `None` after a `--shard` slice. Progress and the size go
+/// to stderr.
+pub fn run_sweep(
+    claim: &str,
+    cfg: &super::harness::SweepConfig,
+    reading: super::layouts::Candidate,
+) -> Result<Option<Sweep>, StudyError> {
+    use super::harness::{self, Outcome};
+    let (plan, scenes) = reading_scenes(cfg, reading)?;
     let zoom = (cfg.full && cfg.gammas.is_none()).then_some(FULL_ZOOM_SEEDS);
     let members = members(&scenes, &plan, zoom)?;
     eprintln!(
@@ -890,11 +900,14 @@ pub fn claim_mirror(
     let (reading, cfg) = reading_config(cfg)?;
     let cfg = &cfg;
     let Some(sweep) = run_sweep(CLAIM, cfg, reading)? else {
+        // a shard slice: run this shard's slice of the exact mirror pairs too
+        let (plan, scenes) = reading_scenes(cfg, reading)?;
+        mirror_pair_sweep(cfg, &plan, &scenes)?;
         return Ok(None);
     };
     let pts = &sweep.points;
     let mut checks = mirror_checks(&sweep);
-    let pairs = mirror_pair_sweep(cfg, &sweep)?;
+    let pairs = mirror_pair_sweep(cfg, &sweep.plan, &sweep.scenes)?;
     if let Some(p) = &pairs {
         checks.push(super::mirror_pairs::pairs_reverse(
             &p.originals,
@@ -973,22 +986,21 @@ pub struct MirrorPairs {
     pub divergence: super::mirror_pairs::Divergence,
 }
 
-/// The exact mirror pairs of `claim_mirror` (issue 9): [`MIRROR_PAIR_LAYOUT`] at
-/// [`PLATE_GAMMA`] with [`mirror_pair_seeds`], each run and the run of its mirrored initial
-/// state (`run.mirror_x`), with the plate and structure probes of the ordered sweep (so the
-/// originals of the plan's seeds are the sweep's own runs); and the divergence of the first
-/// pair over the transient, compared every 100 steps. `None` when the grid has no
-/// [`PLATE_GAMMA`] or after a shard slice.
-pub fn mirror_pair_sweep(
+/// The members of the exact mirror pairs (issue 9): [`MIRROR_PAIR_LAYOUT`] at [`PLATE_GAMMA`]
+/// with [`mirror_pair_seeds`], each run and the run of its mirrored initial state
+/// (`run.mirror_x`), with the plate and structure probes of the ordered sweep (so the originals
+/// of the plan's seeds are the sweep's own runs): the originals first, then the mirrors, in
+/// seed order. Empty when the grid has no [`PLATE_GAMMA`].
+pub fn mirror_pair_members(
     cfg: &super::harness::SweepConfig,
-    sweep: &Sweep,
-) -> Result<Option<MirrorPairs>, StudyError> {
-    use super::harness::{self, Outcome};
-    if !sweep.plan.gammas.contains(&PLATE_GAMMA) {
-        return Ok(None);
+    plan: &super::harness::Plan,
+    scenes: &[(String, crate::scene::Scene)],
+) -> Result<Vec<super::DemRun>, StudyError> {
+    if !plan.gammas.contains(&PLATE_GAMMA) {
+        return Ok(Vec::new());
     }
-    let Some((_, scene)) = sweep.scenes.iter().find(|(l, _)| l == MIRROR_PAIR_LAYOUT) else {
-        return Ok(None);
+    let Some((_, scene)) = scenes.iter().find(|(l, _)| l == MIRROR_PAIR_LAYOUT) else {
+        return Ok(Vec::new());
     };
     let mut twin = scene.clone();
     twin.run.mirror_x = true;
@@ -997,7 +1009,7 @@ pub fn mirror_pair_sweep(
         structure: true,
         ..Default::default()
     };
-    let seeds = mirror_pair_seeds(cfg, &sweep.plan);
+    let seeds = mirror_pair_seeds(cfg, plan);
     let mut members = Vec::new();
     for (label, sc) in [
         (MIRROR_PAIR_LAYOUT.to_string(), scene),
@@ -1005,24 +1017,40 @@ pub fn mirror_pair_sweep(
     ] {
         for &s in &seeds {
             members.push(
-                super::DemRun::new(&label, sc, PLATE_GAMMA, s, sweep.plan.timing, probes)
+                super::DemRun::new(&label, sc, PLATE_GAMMA, s, plan.timing, probes)
                     .map_err(StudyError::Claim)?,
             );
         }
     }
+    Ok(members)
+}
+
+/// The exact mirror pairs of `claim_mirror`: the runs of [`mirror_pair_members`] and the
+/// divergence of the first pair over the transient, compared every 100 steps. `None` when
+/// there are no pairs or after a shard slice (the slice of the pairs is run then, as the
+/// main sweep's).
+pub fn mirror_pair_sweep(
+    cfg: &super::harness::SweepConfig,
+    plan: &super::harness::Plan,
+    scenes: &[(String, crate::scene::Scene)],
+) -> Result<Option<MirrorPairs>, StudyError> {
+    use super::harness::{self, Outcome};
+    let members = mirror_pair_members(cfg, plan, scenes)?;
+    if members.is_empty() {
+        return Ok(None);
+    }
+    let n = members.len() / 2;
     eprintln!(
-        "claim_mirror: {} exact mirror pair runs ({} seeds of {} at Gamma {PLATE_GAMMA})",
+        "claim_mirror: {} exact mirror pair runs ({n} seeds of {} at Gamma {PLATE_GAMMA})",
         members.len(),
-        seeds.len(),
         MIRROR_PAIR_LAYOUT.to_uppercase()
     );
     let Outcome::Complete { results, .. } = harness::run(&members, cfg, "ordered")? else {
         return Ok(None);
     };
-    let n = seeds.len();
     let mut first = members[0].scene.clone();
-    first.run.duration.seconds = Some(sweep.plan.timing.transient);
-    let steps = (sweep.plan.timing.transient / first.run.dt).round() as u64;
+    first.run.duration.seconds = Some(plan.timing.transient);
+    let steps = (plan.timing.transient / first.run.dt).round() as u64;
     let divergence = super::mirror_pairs::divergence(&first, MIRROR_PAIR_LAYOUT, steps, 100)?;
     Ok(Some(MirrorPairs {
         originals: results[..n].to_vec(),
