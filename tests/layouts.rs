@@ -162,3 +162,52 @@ fn the_default_reading_is_the_committed_explorations_selection() {
         "the candidates changed since the exploration"
     );
 }
+
+/// A tiny exploration end to end (every candidate's families at one Gamma, one seed, 0.3 s
+/// measured): the survival table, the admissions and the selection, pinned by a snapshot
+/// (rounded; the runs are deterministic).
+#[test]
+fn tiny_exploration_snapshot() {
+    use granular_drift::study::claims::harness::SweepConfig;
+    use granular_drift::study::claims::layouts;
+    let t = TempDir::new("tiny-exploration");
+    let cfg = SweepConfig {
+        gammas: Some(vec![ADMISSION_GAMMA]),
+        seeds: Some(1),
+        time: Some(0.3),
+        block: Some(0.1),
+        transient: Some(0.0),
+        threads: 2,
+        runs_dir: t.join("runs"),
+        scenes: Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes"),
+        progress: false,
+        ..SweepConfig::default()
+    };
+    let e = layouts::run(&cfg).expect("exploration").expect("complete");
+    assert_eq!(e.results.len(), e.families.len());
+    let round = |x: f64| (x * 1000.0).round() / 1000.0;
+    let rows: Vec<serde_json::Value> = e
+        .survival
+        .iter()
+        .map(|s| {
+            serde_json::json!({
+                "family": s.family,
+                "intact": s.intact.iter().map(|&x| round(x)).collect::<Vec<_>>(),
+                "survival_time": s.survival_time.iter().map(|&x| round(x)).collect::<Vec<_>>(),
+                "never_broke": s.never_broke,
+            })
+        })
+        .collect();
+    let sel = e.selection.expect("a selection");
+    insta::assert_json_snapshot!(
+        "tiny_exploration",
+        serde_json::json!({
+            "survival": rows,
+            "selected": sel.selected,
+            "admissible": sel.admissible,
+            "admissions": sel.admissions.iter().map(|a| serde_json::json!({
+                "candidate": a.candidate, "admissible": a.admissible, "score": round(a.score)
+            })).collect::<Vec<_>>(),
+        })
+    );
+}

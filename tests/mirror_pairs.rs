@@ -54,6 +54,12 @@ fn a_run_and_its_mirror_stay_mirror_images_over_the_first_steps() {
     assert_eq!(d.steps.len(), d.residual.len());
     assert_eq!(d.steps.last(), Some(&2000));
     assert!(d.residual[0] < 1e-15, "start residual {}", d.residual[0]);
+    // compared at every step: a first inexact step is the step itself, and kept
+    if let Some(k) = d.first_inexact_step {
+        let i = d.steps.iter().position(|&s| s == k).expect("kept");
+        assert!(d.residual[i] > 0.0);
+        assert!(d.residual[..i].iter().all(|&r| r == 0.0));
+    }
     // A wrong mirror (a sign of v_x or of the spin) shows within a few steps at the level of
     // v dt ~ 1e-8 m; rounding needs far longer to grow to the horizon.
     let worst = d.residual.iter().cloned().fold(0.0, f64::max);

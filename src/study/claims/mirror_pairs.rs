@@ -43,10 +43,10 @@ pub struct Divergence {
     /// Largest mirror residual over the grains at each compared step,
     /// `max_k |u_b - (lo + hi - u_a)|` on the unwrapped x, together with `|z_b - z_a|`, m.
     pub residual: Vec<f64>,
-    /// The first compared step with a non-zero residual (the runs are exact mirror images,
-    /// bit for bit, before it).
+    /// The first step with a non-zero residual (the runs are exact mirror images, bit for bit,
+    /// before it).
     pub first_inexact_step: Option<u64>,
-    /// The first compared step with a residual above [`MIRROR_HORIZON_M`].
+    /// The first step with a residual above [`MIRROR_HORIZON_M`].
     pub horizon_step: Option<u64>,
     /// Time step, s.
     pub dt: f64,
@@ -60,7 +60,8 @@ impl Divergence {
 }
 
 /// Run `scene` and its mirrored twin (`run.mirror_x` toggled on) for `steps`, comparing them
-/// every `every` steps. Both are built on one thread; the twin's initial state is the exact
+/// at every step and keeping the residual every `every` steps (and at the first inexact step
+/// and the horizon). Both are built on one thread; the twin's initial state is the exact
 /// mirror of the first's.
 pub fn divergence(
     scene: &Scene,
@@ -102,20 +103,23 @@ pub fn divergence(
         horizon_step: (r0 > MIRROR_HORIZON_M).then_some(0),
         dt: a.dt,
     };
-    let mut done = 0;
-    while done < steps {
-        let n = every.min(steps - done);
-        a.run(n)?;
-        b.run(n)?;
-        done += n;
+    // compared at every step (a few operations per grain against a force evaluation), stored
+    // every `every` steps and at the first inexact step and the horizon
+    for step in 1..=steps {
+        a.run(1)?;
+        b.run(1)?;
         let r = residual(&a, &b);
-        out.steps.push(done);
-        out.residual.push(r);
-        if r > 0.0 && out.first_inexact_step.is_none() {
-            out.first_inexact_step = Some(done);
+        let first = r > 0.0 && out.first_inexact_step.is_none();
+        let horizon = r > MIRROR_HORIZON_M && out.horizon_step.is_none();
+        if first {
+            out.first_inexact_step = Some(step);
         }
-        if r > MIRROR_HORIZON_M && out.horizon_step.is_none() {
-            out.horizon_step = Some(done);
+        if horizon {
+            out.horizon_step = Some(step);
+        }
+        if first || horizon || step % every == 0 || step == steps {
+            out.steps.push(step);
+            out.residual.push(r);
         }
     }
     Ok(out)

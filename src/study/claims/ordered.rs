@@ -1026,7 +1026,7 @@ pub fn mirror_pair_members(
 }
 
 /// The exact mirror pairs of `claim_mirror`: the runs of [`mirror_pair_members`] and the
-/// divergence of the first pair over the transient, compared every 100 steps. `None` when
+/// divergence of the first pair over the transient, compared at every step (kept every 100). `None` when
 /// there are no pairs or after a shard slice (the slice of the pairs is run then, as the
 /// main sweep's).
 pub fn mirror_pair_sweep(
@@ -1082,7 +1082,7 @@ fn mirror_figure(dir: &std::path::Path, p: &MirrorPairs) -> Result<(String, Stri
     Ok((
         "mirror_divergence.png".into(),
         format!(
-            "Exact mirror run: the mirror residual of BL (seed 1, Gamma {PLATE_GAMMA}) and the run of the mirror image of its initial state, every 100 steps over the transient (zero until step {:?}; above 1e-10 m from step {:?})",
+            "Exact mirror run: the mirror residual of BL (seed 1, Gamma {PLATE_GAMMA}) and the run of the mirror image of its initial state, compared at every step of the transient (drawn every 100): bit for bit the mirror image before step {:?}, above 1e-10 m from step {:?}",
             d.first_inexact_step, d.horizon_step
         ),
     ))
