@@ -1,8 +1,11 @@
 //! Sweeps of independent runs for the experiment binaries: parallel, resumable, shardable.
 //!
 //! A sweep is a list of members (one simulation each), every member named by a stable key.
-//! Each finished member's result is written atomically to `<dir>/<key>.json`; a sweep that is
-//! interrupted and restarted reads those files back instead of running the members again.
+//! Each finished member's result is written atomically to `<dir>/<key>.json`, sealed with its
+//! key, the crate version and a checksum ([`crate::util::seal`]); a sweep that is interrupted
+//! and restarted reads those files back (checked) instead of running the members again. While a
+//! member runs it is claimed by `<dir>/<key>.lock` ([`crate::util::lock`]), so that any number
+//! of processes can share one directory and each member is computed once.
 //! `--shard k/n` runs only the members whose index `i` has `i % n == k` (0-based `k`), so that
 //! a cluster job array can split a sweep; `--merge` then collects every member's file, in member
 //! order, and fails naming the members still missing. Members run in parallel on a thread pool;
@@ -79,6 +82,18 @@ pub struct SweepOptions {
     pub progress: bool,
 }
 
+impl Default for SweepOptions {
+    /// The whole sweep in the current directory, one thread, no progress.
+    fn default() -> Self {
+        SweepOptions {
+            dir: PathBuf::from("."),
+            shard: Shard::ALL,
+            threads: 1,
+            progress: false,
+        }
+    }
+}
+
 /// What a sweep did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct SweepStats {
@@ -86,11 +101,21 @@ pub struct SweepStats {
     pub members: usize,
     /// Members run now.
     pub ran: usize,
-    /// Members whose result was already on disk.
+    /// Members whose result was already on disk, or was written meanwhile by another process
+    /// that held their claim.
     pub reused: usize,
+    /// Of `reused`: members another process was running when this sweep reached them, whose
+    /// result this sweep waited for.
+    pub waited: usize,
+    /// Stored results that could not be used (damaged, unsealed, another member's) and were
+    /// recomputed: `key: reason`, in member order.
+    pub recomputed: Vec<String>,
 }
 
-fn member_path(dir: &Path, key: &str) -> Result<PathBuf, StudyError> {
+/// Interval at which a sweep looks again at the members other processes are running.
+pub const WAIT_POLL: std::time::Duration = std::time::Duration::from_millis(500);
+
+fn check_key(key: &str) -> Result<(), StudyError> {
     if key.is_empty()
         || !key
             .chars()
@@ -100,23 +125,91 @@ fn member_path(dir: &Path, key: &str) -> Result<PathBuf, StudyError> {
             key: key.to_string(),
         });
     }
+    Ok(())
+}
+
+fn member_path(dir: &Path, key: &str) -> Result<PathBuf, StudyError> {
+    check_key(key)?;
     Ok(dir.join(format!("{key}.json")))
 }
 
-fn load<T: DeserializeOwned>(p: &Path) -> Option<T> {
-    let text = std::fs::read_to_string(p).ok()?;
-    serde_json::from_str(&text).ok()
+/// The lock file that claims member `key` while it runs.
+pub fn lock_path(dir: &Path, key: &str) -> Result<PathBuf, StudyError> {
+    check_key(key)?;
+    Ok(dir.join(format!("{key}.lock")))
+}
+
+/// A stored result as found on disk.
+#[derive(Debug)]
+pub enum Stored<T> {
+    /// No file.
+    Absent,
+    /// A sealed result of this key whose checksum matches.
+    Valid(T),
+    /// A file that must not be used; the reason (damaged, unsealed, another key's result).
+    Unusable(String),
+}
+
+/// Read the stored result of `key` at `p`, checked ([`crate::util::seal::open_json`]): only a
+/// sealed file of this key whose checksum matches and whose content parses is used.
+pub fn load_stored<T: DeserializeOwned>(p: &Path, key: &str) -> Stored<T> {
+    let text = match std::fs::read_to_string(p) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Stored::Absent,
+        Err(e) => return Stored::Unusable(format!("cannot be read: {e}")),
+    };
+    match crate::util::seal::open_json(&text, key) {
+        Ok((content, _)) => match serde_json::from_str(content) {
+            Ok(v) => Stored::Valid(v),
+            Err(e) => Stored::Unusable(format!("its content is not a result of this sweep: {e}")),
+        },
+        Err(e) => Stored::Unusable(e.to_string()),
+    }
+}
+
+/// Write `out` as the sealed result of `key` at `p` (atomically).
+pub fn store<T: Serialize>(p: &Path, key: &str, out: &T) -> Result<(), StudyError> {
+    let json = serde_json::to_string_pretty(out).map_err(|source| StudyError::MemberJson {
+        key: key.to_string(),
+        source,
+    })?;
+    crate::util::fs::write_atomic(p, crate::util::seal::seal_json(key, &json).as_bytes())?;
+    Ok(())
+}
+
+/// Move an unusable stored result aside to `<key>.json.unusable` (kept for inspection, replaced
+/// by the next one).
+fn set_aside(p: &Path) {
+    let mut to = p.as_os_str().to_owned();
+    to.push(".unusable");
+    let _ = std::fs::rename(p, PathBuf::from(to));
+}
+
+/// One attempt at a member: its result, or `None` while another process holds its claim.
+enum Attempt<T> {
+    Done(T),
+    Busy(crate::util::lock::Holder),
 }
 
 /// Run this shard's members (reusing finished ones) and return `(index, key, output)` in
 /// member order.
+///
+/// Any number of processes (and threads) may run the same sweep on one directory at once:
+/// each member is claimed by a lock file `<key>.lock` ([`crate::util::lock`]) while it runs,
+/// so it is computed once; a sweep skips the members another live process holds and, once its
+/// own are done, waits for their results (or takes a member over when its holder dies). Stored
+/// results are sealed ([`crate::util::seal`]): a damaged, unsealed or misplaced one is reported
+/// (stderr and [`SweepStats::recomputed`]), moved aside to `<key>.json.unusable` and
+/// recomputed.
 pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult<M::Output> {
     std::fs::create_dir_all(&opts.dir).map_err(|e| StudyError::io("create", &opts.dir, e))?;
     let mine: Vec<usize> = (0..members.len()).filter(|&i| opts.shard.owns(i)).collect();
     let mut keys = std::collections::BTreeSet::new();
     for m in members {
-        if !keys.insert(m.key()) {
-            return Err(StudyError::DuplicateKey { key: m.key() });
+        let k = m.key();
+        check_key(&k)?;
+        if !keys.insert(k.clone()) {
+            return Err(StudyError::DuplicateKey { key: k });
         }
     }
     let bar = Progress::new(
@@ -132,47 +225,142 @@ pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult
     );
     let reused = AtomicUsize::new(0);
     let ran = AtomicUsize::new(0);
-    let work = |&i: &usize| -> Result<Done<M::Output>, StudyError> {
+    let waited = AtomicUsize::new(0);
+    let recomputed = std::sync::Mutex::new(Vec::<(usize, String)>::new());
+    let note = |i: usize, key: &str, p: &Path, why: &str| {
+        let line = format!("{}: {why}; recomputing {key}", p.display());
+        bar.note(&format!("warning: {line}"));
+        if let Ok(mut r) = recomputed.lock() {
+            r.push((i, format!("{key}: {why}")));
+        }
+    };
+    let attempt = |i: usize, waiting: bool| -> Result<Attempt<M::Output>, StudyError> {
         let m = &members[i];
         let key = m.key();
         let p = member_path(&opts.dir, &key)?;
-        if let Some(out) = load::<M::Output>(&p) {
+        if let Stored::Valid(out) = load_stored::<M::Output>(&p, &key) {
             reused.fetch_add(1, Ordering::Relaxed);
+            if waiting {
+                waited.fetch_add(1, Ordering::Relaxed);
+            }
             bar.inc(1);
-            return Ok((i, key, out));
+            return Ok(Attempt::Done(out));
+        }
+        let lock = lock_path(&opts.dir, &key)?;
+        let claim = match crate::util::lock::try_claim(&lock, |why| {
+            bar.note(&format!(
+                "warning: {}: stale claim ({why}); taking {key} over",
+                lock.display()
+            ))
+        })
+        .map_err(|e| StudyError::io("claim", &lock, e))?
+        {
+            crate::util::lock::Attempt::Busy(h) => return Ok(Attempt::Busy(h)),
+            crate::util::lock::Attempt::Claimed(c) => c,
+        };
+        // read again under the claim: another process may have finished the member between
+        // the first look and the claim
+        match load_stored::<M::Output>(&p, &key) {
+            Stored::Valid(out) => {
+                drop(claim);
+                reused.fetch_add(1, Ordering::Relaxed);
+                if waiting {
+                    waited.fetch_add(1, Ordering::Relaxed);
+                }
+                bar.inc(1);
+                return Ok(Attempt::Done(out));
+            }
+            Stored::Unusable(why) => {
+                note(i, &key, &p, &why);
+                set_aside(&p);
+            }
+            Stored::Absent => {}
         }
         let out = m.run().map_err(|message| StudyError::Member {
             key: key.clone(),
             message,
         })?;
-        let json = serde_json::to_string_pretty(&out).map_err(|source| StudyError::MemberJson {
-            key: key.clone(),
-            source,
-        })?;
-        crate::util::fs::write_atomic(&p, json.as_bytes())?;
+        store(&p, &key, &out)?;
+        drop(claim);
         ran.fetch_add(1, Ordering::Relaxed);
         bar.inc(1);
-        Ok((i, key, out))
+        Ok(Attempt::Done(out))
     };
-    let results: Vec<Result<Done<M::Output>, StudyError>> = if opts.threads > 1 {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(opts.threads)
-            .build()?;
-        pool.install(|| mine.par_iter().map(work).collect())
+    let pool = if opts.threads > 1 {
+        Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(opts.threads)
+                .build()?,
+        )
     } else {
-        mine.iter().map(work).collect()
+        None
     };
-    bar.finish();
-    let mut out = Vec::with_capacity(results.len());
-    for r in results {
-        out.push(r?);
+    let round = |todo: &[usize], waiting: bool| -> Vec<Result<Attempt<M::Output>, StudyError>> {
+        match &pool {
+            Some(pool) => pool.install(|| todo.par_iter().map(|&i| attempt(i, waiting)).collect()),
+            None => todo.iter().map(|&i| attempt(i, waiting)).collect(),
+        }
+    };
+    let mut done: Vec<Option<M::Output>> = (0..members.len()).map(|_| None).collect();
+    let mut todo = mine.clone();
+    let mut waiting = false;
+    let mut first_error = None;
+    while !todo.is_empty() {
+        if waiting {
+            std::thread::sleep(WAIT_POLL);
+        }
+        let results = round(&todo, waiting);
+        let mut busy = Vec::new();
+        let mut holders = Vec::new();
+        for (r, &i) in results.into_iter().zip(&todo) {
+            match r {
+                Ok(Attempt::Done(out)) => done[i] = Some(out),
+                Ok(Attempt::Busy(h)) => {
+                    busy.push(i);
+                    holders.push(h);
+                }
+                Err(e) => {
+                    if first_error.is_none() {
+                        first_error = Some(e);
+                    }
+                }
+            }
+        }
+        if first_error.is_some() {
+            break;
+        }
+        if !waiting && !busy.is_empty() {
+            let mut who: Vec<String> = holders.iter().map(|h| h.to_string()).collect();
+            who.sort();
+            who.dedup();
+            bar.note(&format!(
+                "{} of {} members are being run by another sweep ({}); waiting for their results",
+                busy.len(),
+                mine.len(),
+                who.join(", ")
+            ));
+        }
+        todo = busy;
+        waiting = true;
     }
+    bar.finish();
+    if let Some(e) = first_error {
+        return Err(e);
+    }
+    let out: Vec<Done<M::Output>> = mine
+        .iter()
+        .filter_map(|&i| done[i].take().map(|o| (i, members[i].key(), o)))
+        .collect();
+    let mut notes = recomputed.into_inner().unwrap_or_default();
+    notes.sort_by_key(|n| n.0);
     Ok((
         out,
         SweepStats {
             members: mine.len(),
             ran: ran.into_inner(),
             reused: reused.into_inner(),
+            waited: waited.into_inner(),
+            recomputed: notes.into_iter().map(|n| n.1).collect(),
         },
     ))
 }
@@ -184,9 +372,10 @@ pub fn merge<M: Member>(members: &[M], dir: &Path) -> Result<Vec<Done<M::Output>
     for (i, m) in members.iter().enumerate() {
         let key = m.key();
         let p = member_path(dir, &key)?;
-        match load::<M::Output>(&p) {
-            Some(o) => out.push((i, key, o)),
-            None => missing.push(key),
+        match load_stored::<M::Output>(&p, &key) {
+            Stored::Valid(o) => out.push((i, key, o)),
+            Stored::Absent => missing.push(key),
+            Stored::Unusable(why) => missing.push(format!("{key} ({why})")),
         }
     }
     if !missing.is_empty() {

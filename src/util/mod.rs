@@ -3,9 +3,11 @@
 
 pub mod error;
 pub mod fs;
+pub mod lock;
 pub mod markdown;
 pub mod plot;
 pub mod progress;
+pub mod seal;
 pub mod serde_nan;
 pub mod spectra;
 pub mod stats;

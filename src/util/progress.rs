@@ -169,6 +169,14 @@ impl Progress {
         }
     }
 
+    /// Print `line` on stderr without breaking the bar.
+    pub fn note(&self, line: &str) {
+        match &self.bar {
+            Some(b) => b.println(line),
+            None => eprintln!("{line}"),
+        }
+    }
+
     /// Stop: clear the bar, or stop the plain lines, printing a last one if any was printed
     /// (a job shorter than one interval stays silent).
     pub fn finish(mut self) {

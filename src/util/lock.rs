@@ -1,0 +1,319 @@
+//! Exclusive claims on a piece of work shared through a directory by any number of processes
+//! (and threads): a claim is a lock file created with `create_new` (`O_EXCL`), holding the
+//! holder's pid, host, start time and a nonce, kept fresh by a heartbeat and removed when the
+//! claim is dropped.
+//!
+//! A lock whose holder is gone is stale and is taken over: on the same host when the holder's
+//! process no longer exists (`/proc/<pid>`), on any host when its heartbeat is older than
+//! [`STALE_AFTER`]. The take-over itself is serialized by a second `create_new` file
+//! (`<lock>.takeover`) and removes the lock only if it still holds the content judged stale, so
+//! that two processes that both find a stale lock never both win.
+
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+/// Interval at which a held claim refreshes its lock file's modification time.
+pub const HEARTBEAT: Duration = Duration::from_secs(20);
+
+/// A lock whose heartbeat is older than this is stale whatever its host (ten heartbeats: a
+/// holder stalled that long, or on another host that died).
+pub const STALE_AFTER: Duration = Duration::from_secs(200);
+
+/// A take-over marker older than this is left over from a process that died while taking over,
+/// and is removed.
+const TAKEOVER_STALE: Duration = Duration::from_secs(30);
+
+static NONCE_SEQ: AtomicU64 = AtomicU64::new(0);
+
+/// Who holds a lock, as written in the lock file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Holder {
+    /// Process id of the holder.
+    pub pid: u32,
+    /// Host name of the holder.
+    pub host: String,
+    /// When the claim was made, seconds since the Unix epoch.
+    pub started_unix: u64,
+    /// Unique per claim (pid, time, sequence).
+    pub nonce: String,
+}
+
+impl std::fmt::Display for Holder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "process {} on host {}", self.pid, self.host)
+    }
+}
+
+/// This machine's host name (`/proc/sys/kernel/hostname`, `$HOSTNAME`, or `unknown`).
+pub fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+fn now_unix() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
+}
+
+/// Whether process `pid` of this host exists; `None` when this platform cannot tell (no
+/// `/proc`).
+fn pid_alive(pid: u32) -> Option<bool> {
+    if !Path::new("/proc/self").exists() {
+        return None;
+    }
+    Some(Path::new(&format!("/proc/{pid}")).exists())
+}
+
+/// A held claim: the lock file exists and names us; dropping it removes the file.
+#[derive(Debug)]
+pub struct Claim {
+    path: PathBuf,
+    holder: Holder,
+    stop: Option<mpsc::Sender<()>>,
+    heartbeat: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Claim {
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(h) = self.heartbeat.take() {
+            let _ = h.join();
+        }
+        // remove the lock only while it is still ours (a holder judged stale and taken over
+        // must not remove its successor's lock)
+        if read_holder(&self.path).is_some_and(|h| h.nonce == self.holder.nonce) {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// What [`try_claim`] found.
+#[derive(Debug)]
+pub enum Attempt {
+    /// The work is ours.
+    Claimed(Claim),
+    /// A live holder has it.
+    Busy(Holder),
+}
+
+fn read_holder(path: &Path) -> Option<Holder> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Why the lock at `path` (content `text`, parsed `holder`) is stale, or `None` if it is live.
+fn stale_reason(path: &Path, holder: Option<&Holder>) -> Option<String> {
+    let age = std::fs::metadata(path)
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| SystemTime::now().duration_since(t).ok())
+        .unwrap_or_default();
+    if let Some(h) = holder {
+        if h.host == host_name() && h.pid != std::process::id() && pid_alive(h.pid) == Some(false) {
+            return Some(format!("{h} no longer exists"));
+        }
+    }
+    if age > STALE_AFTER {
+        return Some(format!(
+            "no heartbeat for {:.0} s (more than {} s)",
+            age.as_secs_f64(),
+            STALE_AFTER.as_secs()
+        ));
+    }
+    None
+}
+
+fn io_err(path: &Path, e: std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))
+}
+
+/// Remove the stale lock `path` if it still holds `seen`, serialized by `<path>.takeover`.
+fn take_over(path: &Path, seen: &str) -> std::io::Result<()> {
+    let marker = path.with_extension("lock.takeover");
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&marker)
+    {
+        Ok(_) => {
+            let still = std::fs::read_to_string(path).ok();
+            if still.as_deref() == Some(seen) {
+                let _ = std::fs::remove_file(path);
+            }
+            let _ = std::fs::remove_file(&marker);
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            let old = std::fs::metadata(&marker)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| SystemTime::now().duration_since(t).ok())
+                .is_some_and(|a| a > TAKEOVER_STALE);
+            if old {
+                let _ = std::fs::remove_file(&marker);
+            }
+            Ok(())
+        }
+        Err(e) => Err(io_err(&marker, e)),
+    }
+}
+
+/// Try to claim the work guarded by the lock file `path`: create it (with `create_new`), or
+/// take it over when its holder is gone (the reason is passed to `on_stale`), or report the
+/// live holder.
+pub fn try_claim(path: &Path, mut on_stale: impl FnMut(&str)) -> std::io::Result<Attempt> {
+    let mut last = None;
+    for _ in 0..4 {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+        {
+            Ok(mut f) => {
+                let pid = std::process::id();
+                let holder = Holder {
+                    pid,
+                    host: host_name(),
+                    started_unix: now_unix(),
+                    nonce: format!(
+                        "{pid}-{}-{}",
+                        SystemTime::now()
+                            .duration_since(UNIX_EPOCH)
+                            .map_or(0, |d| d.as_nanos()),
+                        NONCE_SEQ.fetch_add(1, Ordering::Relaxed)
+                    ),
+                };
+                let text = serde_json::to_string(&holder).map_err(std::io::Error::other)?;
+                f.write_all(text.as_bytes())
+                    .and_then(|()| f.sync_all())
+                    .map_err(|e| io_err(path, e))?;
+                let (tx, rx) = mpsc::channel::<()>();
+                let p = path.to_path_buf();
+                let heartbeat = std::thread::spawn(move || {
+                    while let Err(mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(HEARTBEAT) {
+                        if let Ok(f) = std::fs::OpenOptions::new().write(true).open(&p) {
+                            let _ = f.set_modified(SystemTime::now());
+                        }
+                    }
+                });
+                return Ok(Attempt::Claimed(Claim {
+                    path: path.to_path_buf(),
+                    holder,
+                    stop: Some(tx),
+                    heartbeat: Some(heartbeat),
+                }));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let Ok(text) = std::fs::read_to_string(path) else {
+                    continue; // released meanwhile: try again
+                };
+                let holder: Option<Holder> = serde_json::from_str(&text).ok();
+                match stale_reason(path, holder.as_ref()) {
+                    Some(why) => {
+                        on_stale(&why);
+                        take_over(path, &text)?;
+                    }
+                    None => {
+                        // a lock being written right now has no content yet: a live holder
+                        last = Some(holder.unwrap_or(Holder {
+                            pid: 0,
+                            host: "?".into(),
+                            started_unix: 0,
+                            nonce: String::new(),
+                        }));
+                        break;
+                    }
+                }
+            }
+            Err(e) => return Err(io_err(path, e)),
+        }
+    }
+    match last {
+        Some(h) => Ok(Attempt::Busy(h)),
+        // four rounds of released or taken-over locks: report as busy and try again later
+        None => Ok(Attempt::Busy(read_holder(path).unwrap_or(Holder {
+            pid: 0,
+            host: "?".into(),
+            started_unix: 0,
+            nonce: String::new(),
+        }))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("gd_lock_{name}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn claim_is_exclusive_and_released() {
+        let d = tmp("excl");
+        let p = d.join("a.lock");
+        let a = try_claim(&p, |_| {}).unwrap();
+        assert!(matches!(a, Attempt::Claimed(_)));
+        match try_claim(&p, |_| {}).unwrap() {
+            Attempt::Busy(h) => assert_eq!(h.pid, std::process::id()),
+            Attempt::Claimed(_) => panic!("claimed twice"),
+        }
+        drop(a);
+        assert!(!p.exists(), "released on drop");
+        assert!(matches!(
+            try_claim(&p, |_| {}).unwrap(),
+            Attempt::Claimed(_)
+        ));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn lock_of_a_dead_process_is_taken_over() {
+        let d = tmp("stale");
+        let p = d.join("a.lock");
+        let dead = Holder {
+            pid: 999_999_999, // above any pid_max
+            host: host_name(),
+            started_unix: 0,
+            nonce: "x".into(),
+        };
+        std::fs::write(&p, serde_json::to_string(&dead).unwrap()).unwrap();
+        let mut why = String::new();
+        let a = try_claim(&p, |w| why = w.to_string()).unwrap();
+        assert!(matches!(a, Attempt::Claimed(_)), "{a:?}");
+        assert!(
+            why.contains("999999999") && why.contains("no longer exists"),
+            "{why}"
+        );
+        // a lock of another host is not judged by its pid
+        drop(a);
+        let other = Holder {
+            host: format!("{}-elsewhere", host_name()),
+            ..dead
+        };
+        std::fs::write(&p, serde_json::to_string(&other).unwrap()).unwrap();
+        assert!(matches!(try_claim(&p, |_| {}).unwrap(), Attempt::Busy(_)));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}
