@@ -1,7 +1,7 @@
 //! `drift`: the general command-line tool of granular-drift.
 //!
 //! * `drift check <scene>`: validate a scene and print what will run.
-//! * `drift run <scene> [--out DIR] [--seed S] [--time T | --steps N] [--threads N] [--force]`
+//! * `drift run <scene> [--out DIR] [--seed S] [--time T | --steps N] [--threads N] [--force] [--overwrite]`
 //! * `drift resume <checkpoint> [--steps N]`
 //! * `drift lammps <scene> [--out DIR] [--steps N] [--every K]`
 //! * `drift liggghts <scene> [--out DIR] [--steps N] [--every K]`
@@ -60,6 +60,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             steps,
             threads,
             force,
+            overwrite,
             quiet,
         } => {
             let cancel = install_ctrlc_with_cancel();
@@ -71,6 +72,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
                 steps,
                 threads,
                 force,
+                overwrite,
                 progress: !quiet,
                 cancel: Some(cancel),
                 build_progress: (!quiet).then(build_progress_bar),

@@ -6,8 +6,18 @@
 //!   `step,t,<observables...>` and one row per sample (the first at t = 0);
 //! * `dump.lammpstrj`: LAMMPS text dump (`id type radius x y z vx vy vz wx wy wz`, wrapped
 //!   positions), which OVITO opens;
-//! * `checkpoint.bin`: the latest checkpoint (written to a temporary file, fsynced, renamed);
-//! * `meta.json`: seed, scene hash, crate version, steps, wall seconds, final digest.
+//! * `checkpoint.bin`: the latest checkpoint (written to a temporary file, fsynced, renamed),
+//!   sealed ([`crate::util::seal`]) under the run's id with the crate version and a blake3
+//!   checksum; it records the length and the blake3 hash of `timeseries.csv` and
+//!   `dump.lammpstrj` at that step, so that resume refuses outputs of another run, or cut or
+//!   edited ones, instead of padding or mixing them;
+//! * `meta.json`: run id, seed, scene hash, crate version, steps, wall seconds, final digest;
+//! * `run.lock`: held while a `drift run` or `drift resume` writes the directory
+//!   ([`crate::util::lock`]), so that two processes never write one output set.
+//!
+//! `drift run` refuses an output directory that is not empty unless told to overwrite (then it
+//! removes the files above before it builds); both checks come before the build, so that a long
+//! pour or settle is not lost to an unusable directory.
 
 use crate::build::{build_valid, sim_config, BuildOptions};
 use crate::engine::{EngineSnapshot, Needs, Simulation};
@@ -32,14 +42,29 @@ pub fn install_ctrlc() {
 /// Steps between progress/interrupt checks.
 const CHUNK_STEPS: u64 = 2000;
 
-/// Checkpoint format version.
-const CHECKPOINT_VERSION: u32 = 1;
+/// Checkpoint format version (2: sealed, with the run id and the outputs' hashes).
+const CHECKPOINT_VERSION: u32 = 2;
 
-/// A checkpoint on disk.
+/// The files a run writes into its output directory (removed by an overwriting run).
+pub const RUN_FILES: [&str; 4] = [
+    "checkpoint.bin",
+    "meta.json",
+    "timeseries.csv",
+    "dump.lammpstrj",
+];
+
+/// The lock file of a run's output directory.
+pub const RUN_LOCK: &str = "run.lock";
+
+/// A checkpoint on disk (the content of the sealed `checkpoint.bin`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Checkpoint {
     pub format: u32,
     pub crate_version: String,
+    /// The run's id (also the key of the seal), made when `drift run` started it.
+    pub run_id: String,
+    /// Hash of the embedded scene, checked against it on resume.
+    pub scene_hash: String,
     pub scene_toml: String,
     pub scene_file: String,
     pub base_dir: Option<PathBuf>,
@@ -50,6 +75,9 @@ pub struct Checkpoint {
     /// Bytes of `timeseries.csv` and `dump.lammpstrj` at the checkpoint.
     pub timeseries_bytes: u64,
     pub dump_bytes: u64,
+    /// blake3 (hex) of those bytes.
+    pub timeseries_blake3: String,
+    pub dump_blake3: String,
     pub wall_seconds: f64,
 }
 
@@ -59,11 +87,14 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     pub build: BuildOptions,
     pub progress: bool,
+    /// Replace a previous run's files in `out_dir` (otherwise a non-empty `out_dir` is refused).
+    pub overwrite: bool,
 }
 
 /// What a finished run reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
+    pub run_id: String,
     pub scene: String,
     pub scene_hash: String,
     pub seed: u64,
@@ -83,10 +114,76 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
     crate::util::fs::write_atomic(path, bytes).map_err(|e| RunError::io(path, e))
 }
 
+/// An output file that hashes every byte written to it.
+struct Hashed {
+    w: BufWriter<File>,
+    hash: blake3::Hasher,
+}
+
+impl Write for Hashed {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.w.write(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
+}
+
+/// Open `p` to continue it after a checkpoint that recorded its first `len` bytes with hash
+/// `hex`: refuse a file that is shorter (cut) or whose first `len` bytes differ (another run's,
+/// or edited); drop what was written after the checkpoint.
+fn reopen_checked(p: &Path, len: u64, hex: &str) -> Result<Hashed, RunError> {
+    use std::io::{Read, Seek};
+    let name = p
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let mut f = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(p)
+        .map_err(|e| RunError::io(p, format!("{e}; the checkpoint expects {len} bytes of it")))?;
+    let have = f.metadata().map_err(|e| RunError::io(p, e))?.len();
+    if have < len {
+        return Err(RunError::Checkpoint {
+            file: p.display().to_string(),
+            message: format!(
+                "{name} has {have} bytes, its checkpoint recorded {len}: the file was cut or replaced; refusing to resume (nothing is padded)"
+            ),
+        });
+    }
+    let mut hash = blake3::Hasher::new();
+    let mut left = len;
+    let mut buf = vec![0u8; 1 << 20];
+    while left > 0 {
+        let n = (left as usize).min(buf.len());
+        f.read_exact(&mut buf[..n])
+            .map_err(|e| RunError::io(p, e))?;
+        hash.update(&buf[..n]);
+        left -= n as u64;
+    }
+    if hash.finalize().to_hex().as_str() != hex {
+        return Err(RunError::Checkpoint {
+            file: p.display().to_string(),
+            message: format!(
+                "the first {len} bytes of {name} are not those its checkpoint recorded: the output belongs to another run or was edited; refusing to resume"
+            ),
+        });
+    }
+    f.set_len(len).map_err(|e| RunError::io(p, e))?;
+    f.seek(std::io::SeekFrom::Start(len))
+        .map_err(|e| RunError::io(p, e))?;
+    Ok(Hashed {
+        w: BufWriter::new(f),
+        hash,
+    })
+}
+
 struct Outputs {
     dir: PathBuf,
-    ts: Option<(TimeSeries, BufWriter<File>)>,
-    dump: Option<BufWriter<File>>,
+    ts: Option<(TimeSeries, Hashed)>,
+    dump: Option<Hashed>,
     sample_every: u64,
     dump_every: u64,
     ckpt_every: u64,
@@ -103,28 +200,22 @@ impl Outputs {
         let sample_every = o.sample_every.unwrap_or(0);
         let dump_every = o.dump_every.unwrap_or(0);
         let ckpt_every = o.checkpoint_every.unwrap_or(0);
-        let open = |name: &str, keep: Option<u64>| -> Result<BufWriter<File>, RunError> {
+        let open = |name: &str, keep: Option<(u64, &str)>| -> Result<Hashed, RunError> {
             let p = dir.join(name);
-            let f = match keep {
-                Some(len) => {
-                    let f = OpenOptions::new()
-                        .write(true)
-                        .open(&p)
-                        .map_err(|e| RunError::io(&p, e))?;
-                    f.set_len(len).map_err(|e| RunError::io(&p, e))?;
-                    let mut f = f;
-                    use std::io::Seek;
-                    f.seek(std::io::SeekFrom::End(0))
-                        .map_err(|e| RunError::io(&p, e))?;
-                    f
-                }
-                None => File::create(&p).map_err(|e| RunError::io(&p, e))?,
-            };
-            Ok(BufWriter::new(f))
+            match keep {
+                Some((len, hex)) => reopen_checked(&p, len, hex),
+                None => Ok(Hashed {
+                    w: BufWriter::new(File::create(&p).map_err(|e| RunError::io(&p, e))?),
+                    hash: blake3::Hasher::new(),
+                }),
+            }
         };
         let ts = if !o.observables.is_empty() && sample_every > 0 {
             let probe = TimeSeries::new(&o.observables);
-            let mut w = open("timeseries.csv", resume.map(|c| c.timeseries_bytes))?;
+            let mut w = open(
+                "timeseries.csv",
+                resume.map(|c| (c.timeseries_bytes, c.timeseries_blake3.as_str())),
+            )?;
             if resume.is_none() {
                 w.write_all(probe.header().as_bytes())
                     .map_err(|e| RunError::io(&dir.join("timeseries.csv"), e))?;
@@ -134,7 +225,10 @@ impl Outputs {
             None
         };
         let dump = if dump_every > 0 {
-            Some(open("dump.lammpstrj", resume.map(|c| c.dump_bytes))?)
+            Some(open(
+                "dump.lammpstrj",
+                resume.map(|c| (c.dump_bytes, c.dump_blake3.as_str())),
+            )?)
         } else {
             None
         };
@@ -148,25 +242,28 @@ impl Outputs {
         })
     }
 
-    /// Flush and fsync both outputs; returns their lengths in bytes.
-    fn flush(&mut self) -> Result<(u64, u64), RunError> {
-        fn sync(w: &mut BufWriter<File>, p: &Path) -> Result<u64, RunError> {
+    /// Flush and fsync both outputs; returns their lengths in bytes and their blake3 hashes.
+    fn flush(&mut self) -> Result<[(u64, String); 2], RunError> {
+        fn sync(w: &mut Hashed, p: &Path) -> Result<(u64, String), RunError> {
             w.flush().map_err(|e| RunError::io(p, e))?;
-            w.get_ref().sync_data().map_err(|e| RunError::io(p, e))?;
-            Ok(w.get_ref()
-                .metadata()
-                .map_err(|e| RunError::io(p, e))?
-                .len())
+            w.w.get_ref().sync_data().map_err(|e| RunError::io(p, e))?;
+            let len =
+                w.w.get_ref()
+                    .metadata()
+                    .map_err(|e| RunError::io(p, e))?
+                    .len();
+            Ok((len, w.hash.finalize().to_hex().to_string()))
         }
+        let none = || (0, blake3::Hasher::new().finalize().to_hex().to_string());
         let ts = match &mut self.ts {
             Some((_, w)) => sync(w, &self.dir.join("timeseries.csv"))?,
-            None => 0,
+            None => none(),
         };
         let dump = match &mut self.dump {
             Some(w) => sync(w, &self.dir.join("dump.lammpstrj"))?,
-            None => 0,
+            None => none(),
         };
-        Ok((ts, dump))
+        Ok([ts, dump])
     }
 
     fn on_step(&mut self, sim: &Simulation) -> Result<(), RunError> {
@@ -228,15 +325,105 @@ pub struct Runner {
     wall_before: f64,
     /// The checkpoint this run resumed from, if any (the last good one until a new is written).
     resumed_from: Option<PathBuf>,
+    /// The run's id (the key of its checkpoints).
+    pub run_id: String,
+    /// The output directory's lock, held while this runner exists.
+    _lock: crate::util::lock::Claim,
 }
+
+/// Claim the output directory `dir` (created if missing) for this process: refused while
+/// another live `drift` process holds it.
+fn lock_dir(dir: &Path) -> Result<crate::util::lock::Claim, RunError> {
+    std::fs::create_dir_all(dir).map_err(|e| RunError::io(dir, e))?;
+    let p = dir.join(RUN_LOCK);
+    match crate::util::lock::try_claim(&p, |why| {
+        eprintln!(
+            "warning: {}: stale lock ({why}); taking the directory over",
+            p.display()
+        )
+    })
+    .map_err(|e| RunError::io(&p, e))?
+    {
+        crate::util::lock::Attempt::Claimed(c) => Ok(c),
+        crate::util::lock::Attempt::Busy(h) => Err(RunError::Io {
+            file: dir.display().to_string(),
+            message: format!(
+                "another drift run is writing this directory ({h}, {}); wait for it or choose another --out",
+                p.display()
+            ),
+        }),
+    }
+}
+
+/// Make `dir` ready for a new run before anything is built: claim it, refuse it when it holds
+/// anything (unless `overwrite`, which removes a previous run's [`RUN_FILES`]), and check that
+/// it is writable.
+fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<crate::util::lock::Claim, RunError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(RunError::io(dir, "exists and is not a directory"));
+    }
+    let lock = lock_dir(dir)?;
+    let mut found: Vec<String> = std::fs::read_dir(dir)
+        .map_err(|e| RunError::io(dir, e))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != RUN_LOCK && !n.starts_with(&format!("{RUN_LOCK}.")))
+        .collect();
+    found.sort();
+    if !found.is_empty() {
+        if !overwrite {
+            let shown = found.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+            return Err(RunError::Io {
+                file: dir.display().to_string(),
+                message: format!(
+                    "the output directory is not empty ({shown}{}); pass --overwrite to replace a previous run there, or choose another --out",
+                    if found.len() > 5 { ", ..." } else { "" }
+                ),
+            });
+        }
+        for f in RUN_FILES {
+            let p = dir.join(f);
+            match std::fs::remove_file(&p) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(RunError::io(&p, e)),
+            }
+        }
+    }
+    let probe = dir.join(format!(".drift-write-test.{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| RunError::io(dir, format!("not writable: {e}")))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(lock)
+}
+
+/// A new run's id: a hash of the scene, the host, the process and the time.
+fn new_run_id(scene_hash: &str) -> String {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let h = blake3::hash(
+        format!(
+            "{scene_hash}|{}|{}|{t}",
+            crate::util::lock::host_name(),
+            std::process::id()
+        )
+        .as_bytes(),
+    );
+    h.to_hex()[..20].to_string()
+}
+
+/// Largest `--steps` of `drift resume`: the scene's step limit.
+pub const MAX_RESUME_STEPS: u64 = crate::scene::MAX_STEPS;
 
 impl Runner {
     /// Validate a scene, build its simulation and open its outputs.
     pub fn new(scene: Scene, scene_file: &str, opts: RunOptions) -> Result<Runner, RunError> {
         let scene = scene.validate(scene_file)?;
+        let lock = prepare_out_dir(&opts.out_dir, opts.overwrite)?;
         let sim = build_valid(&scene, &opts.build)?;
         let outputs = Outputs::open(&scene, &opts.out_dir, None)?;
         let end_step = scene.steps();
+        let run_id = new_run_id(&scene.hash());
         let mut r = Runner {
             scene,
             scene_file: scene_label(scene_file),
@@ -246,6 +433,8 @@ impl Runner {
             outputs,
             wall_before: 0.0,
             resumed_from: None,
+            run_id,
+            _lock: lock,
         };
         r.outputs.on_step(&r.sim)?;
         Ok(r)
@@ -259,11 +448,28 @@ impl Runner {
         progress: bool,
     ) -> Result<Runner, RunError> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| RunError::io(path, e))?;
-        let ck: Checkpoint = bincode::deserialize(&bytes).map_err(|e| RunError::Checkpoint {
+        let bytes = std::fs::read(path)
+            .map_err(|e| RunError::io(path, format!("cannot read the checkpoint: {e}")))?;
+        let bad = |message: String| RunError::Checkpoint {
             file: file.clone(),
-            message: e.to_string(),
+            message,
+        };
+        let (content, seal) = crate::util::seal::open_bytes(&bytes).map_err(|e| {
+            bad(format!(
+                "{e}; refusing to resume (start the run again with `drift run`)"
+            ))
         })?;
+        let ck: Checkpoint = bincode::deserialize(content).map_err(|e| {
+            bad(format!(
+                "the checksum holds but the content does not decode: {e}"
+            ))
+        })?;
+        if ck.run_id != seal.key {
+            return Err(bad(format!(
+                "sealed for run {} but holds run {}",
+                seal.key, ck.run_id
+            )));
+        }
         if ck.format != CHECKPOINT_VERSION {
             return Err(RunError::Checkpoint {
                 file,
@@ -280,8 +486,46 @@ impl Runner {
                 env!("CARGO_PKG_VERSION")
             );
         }
+        // the embedded scene is validated again, as `drift run` did, dt check included
         let embedded = format!("{file} (embedded scene)");
         let scene = Scene::from_toml_str(&ck.scene_toml, &embedded)?.validate(&embedded)?;
+        if scene.hash() != ck.scene_hash {
+            return Err(bad(format!(
+                "the embedded scene hashes to {}, the checkpoint recorded {}",
+                scene.hash(),
+                ck.scene_hash
+            )));
+        }
+        crate::build::check_dt(&scene, &ck.engine.state.radius, ck.force)?;
+        let end_step = match extra_steps {
+            Some(n) if n > MAX_RESUME_STEPS => {
+                return Err(crate::util::error::SceneError::invalid(
+                    &file,
+                    "--steps",
+                    n,
+                    format!("must be at most {MAX_RESUME_STEPS} (1e11) steps"),
+                )
+                .into())
+            }
+            Some(n) => ck.engine.step.checked_add(n).ok_or_else(|| {
+                crate::util::error::SceneError::invalid(
+                    &file,
+                    "--steps",
+                    n,
+                    format!(
+                        "step {} + {n} overflows a 64-bit step count",
+                        ck.engine.step
+                    ),
+                )
+            })?,
+            None => ck.end_step,
+        };
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        let lock = lock_dir(&dir)?;
         let bopts = BuildOptions {
             threads: ck.threads,
             force: ck.force,
@@ -296,15 +540,7 @@ impl Runner {
             },
             e => e,
         })?;
-        let dir = path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from("."));
         let outputs = Outputs::open(&scene, &dir, Some(&ck))?;
-        let end_step = match extra_steps {
-            Some(n) => sim.step + n,
-            None => ck.end_step,
-        };
         Ok(Runner {
             scene,
             scene_file: ck.scene_file,
@@ -314,19 +550,24 @@ impl Runner {
                 out_dir: dir,
                 build: bopts,
                 progress,
+                overwrite: false,
             },
             outputs,
             wall_before: ck.wall_seconds,
             resumed_from: Some(path.to_path_buf()),
+            run_id: ck.run_id,
+            _lock: lock,
         })
     }
 
     /// Write a checkpoint now (atomically); returns its path.
     pub fn checkpoint(&mut self, wall: f64) -> Result<PathBuf, RunError> {
-        let (ts, dump) = self.outputs.flush()?;
+        let [(ts, ts_hash), (dump, dump_hash)] = self.outputs.flush()?;
         let ck = Checkpoint {
             format: CHECKPOINT_VERSION,
             crate_version: env!("CARGO_PKG_VERSION").into(),
+            run_id: self.run_id.clone(),
+            scene_hash: self.scene.hash(),
             scene_toml: self.scene.to_toml().to_string(),
             scene_file: self.scene_file.clone(),
             base_dir: self.opts.build.base_dir.clone(),
@@ -336,6 +577,8 @@ impl Runner {
             engine: self.sim.snapshot(),
             timeseries_bytes: ts,
             dump_bytes: dump,
+            timeseries_blake3: ts_hash,
+            dump_blake3: dump_hash,
             wall_seconds: wall,
         };
         let bytes = bincode::serialize(&ck).map_err(|e| RunError::Checkpoint {
@@ -343,7 +586,7 @@ impl Runner {
             message: e.to_string(),
         })?;
         let p = self.opts.out_dir.join("checkpoint.bin");
-        write_atomic(&p, &bytes)?;
+        write_atomic(&p, &crate::util::seal::seal_bytes(&self.run_id, &bytes))?;
         Ok(p)
     }
 
@@ -423,6 +666,7 @@ impl Runner {
         let wall = self.wall_before + t0.elapsed().as_secs_f64();
         self.checkpoint(wall)?;
         let summary = RunSummary {
+            run_id: self.run_id.clone(),
             scene: self.scene_file.clone(),
             scene_hash: self.scene.hash(),
             seed: self.scene.seed(),

@@ -74,6 +74,7 @@ fn run(scene: Scene, dir: &Path, threads: usize) -> String {
             ..BuildOptions::default()
         },
         progress: false,
+        overwrite: false,
     };
     let mut r = Runner::new(scene, "test-scene", opts).expect("build");
     r.run().expect("run").final_state_digest

@@ -34,6 +34,7 @@ fn run(columns: &[&str], dir: &str) -> (String, Vec<Vec<f64>>, Vec<String>, f64)
             out_dir: out.to_path_buf(),
             build: Default::default(),
             progress: false,
+            overwrite: false,
         },
     )
     .expect("build");

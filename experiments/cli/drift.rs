@@ -52,6 +52,10 @@ pub enum Cmd {
         /// Run even if dt exceeds the stability estimate.
         #[arg(long)]
         force: bool,
+        /// Replace a previous run in the output directory (its checkpoint.bin, meta.json,
+        /// timeseries.csv and dump.lammpstrj); without it a non-empty directory is refused.
+        #[arg(long)]
+        overwrite: bool,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,

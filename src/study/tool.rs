@@ -97,6 +97,8 @@ pub struct RunCommand {
     pub threads: usize,
     /// Run even if dt exceeds the stability estimate.
     pub force: bool,
+    /// Replace a previous run in `out` (otherwise a non-empty `out` is refused).
+    pub overwrite: bool,
     /// Progress bar.
     pub progress: bool,
     /// Set (by the program's Ctrl-C handler) to stop the pour or the settling; nothing is
@@ -138,6 +140,7 @@ pub fn run(cmd: &RunCommand) -> Result<RunSummary, RunError> {
             progress: cmd.build_progress.clone(),
         },
         progress: cmd.progress,
+        overwrite: cmd.overwrite,
     };
     eprintln!("building {} ...", cmd.scene.display());
     let mut r = Runner::new(s, &file, opts)?;
