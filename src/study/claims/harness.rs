@@ -14,7 +14,7 @@
 //! `--full` (the paper's size) writes.
 
 use super::{DemRun, Point, Probes, RunResult, Timing};
-use crate::scene::Scene;
+use crate::scene::{num, Scene};
 use crate::study::error::StudyError;
 use crate::study::experiment::{Check, ClaimReport, Verdict};
 use crate::study::sweep::{self, Shard, SweepOptions};
@@ -30,6 +30,14 @@ pub const QUICK_REPORT_ROOT: &str = "report/quick";
 pub const RUNS_DIR: &str = "target/claim-runs";
 /// Default directory of the scene files.
 pub const SCENES_DIR: &str = "experiments/scenes";
+
+/// Largest `--time` and `--transient`, simulated seconds (about 28 h of simulated time, far
+/// beyond the paper's windows of tens to hundreds of seconds).
+pub const MAX_RUN_SECONDS: f64 = 1e5;
+/// Largest `--threads`.
+pub const MAX_THREADS: usize = 1024;
+/// Largest `--seeds` (realizations per family and `Gamma`).
+pub const MAX_REALIZATIONS: usize = 100_000;
 
 /// How a DEM claim runs its sweep and where it writes: the command line's choices as plain
 /// data (the binaries' `--full`, `--gammas`, ... options fill it).
@@ -149,13 +157,61 @@ impl SweepConfig {
                 "need at least one realization",
             ));
         }
+        if n > MAX_REALIZATIONS {
+            return Err(StudyError::invalid(
+                format!("--seeds {n}"),
+                format!("must be in 1..={MAX_REALIZATIONS}"),
+            ));
+        }
+        let max_seed = crate::scene::MAX_SEED;
+        let last = self
+            .first_seed
+            .checked_add(n as u64 - 1)
+            .filter(|&l| l <= max_seed);
+        if last.is_none() {
+            return Err(StudyError::invalid(
+                format!("--first-seed {} --seeds {n}", self.first_seed),
+                format!(
+                    "the seeds must stay in 0..={max_seed} (scene seeds are TOML integers): the first seed may be at most {}",
+                    max_seed - (n as u64 - 1)
+                ),
+            ));
+        }
+        if self.threads > MAX_THREADS {
+            return Err(StudyError::invalid(
+                format!("--threads {}", self.threads),
+                format!("must be in 0..={MAX_THREADS} (0: one per core)"),
+            ));
+        }
         if let Some(v) = self.time {
+            if !(v > 0.0 && v <= MAX_RUN_SECONDS) {
+                return Err(StudyError::invalid(
+                    format!("--time {}", num(v)),
+                    format!("must be in (0, {}] simulated seconds", num(MAX_RUN_SECONDS)),
+                ));
+            }
             t.measure = v;
         }
         if let Some(v) = self.transient {
+            if !(v >= 0.0 && v <= MAX_RUN_SECONDS) {
+                return Err(StudyError::invalid(
+                    format!("--transient {}", num(v)),
+                    format!("must be in [0, {}] simulated seconds", num(MAX_RUN_SECONDS)),
+                ));
+            }
             t.transient = v;
         }
         if let Some(v) = self.block {
+            if !(v >= t.sample && v <= MAX_RUN_SECONDS) {
+                return Err(StudyError::invalid(
+                    format!("--block {}", num(v)),
+                    format!(
+                        "must be in [{}, {}] s (at least the sampling interval) and at most half of the measured time",
+                        num(t.sample),
+                        num(MAX_RUN_SECONDS)
+                    ),
+                ));
+            }
             t.block = v;
         }
         if !(t.block > 0.0 && t.measure >= 2.0 * t.block && t.transient >= 0.0) {
@@ -874,6 +930,63 @@ mod tests {
             ..SweepConfig::default()
         })
         .starts_with("--time 1.5 / --block 1 / --transient 1: need block > 0"));
+        let bounded = [
+            (
+                SweepConfig {
+                    first_seed: u64::MAX,
+                    seeds: Some(2),
+                    ..SweepConfig::default()
+                },
+                "--first-seed 18446744073709551615 --seeds 2: the seeds must stay in 0..=9223372036854775807",
+            ),
+            (
+                SweepConfig {
+                    first_seed: crate::scene::MAX_SEED,
+                    seeds: Some(2),
+                    ..SweepConfig::default()
+                },
+                "the first seed may be at most 9223372036854775806",
+            ),
+            (
+                SweepConfig {
+                    time: Some(1e300),
+                    ..SweepConfig::default()
+                },
+                "--time 1e300: must be in (0, 100000.0] simulated seconds",
+            ),
+            (
+                SweepConfig {
+                    transient: Some(1e300),
+                    ..SweepConfig::default()
+                },
+                "--transient 1e300: must be in [0, 100000.0]",
+            ),
+            (
+                SweepConfig {
+                    block: Some(1e-300),
+                    ..SweepConfig::default()
+                },
+                "--block 1e-300: must be in [0.001, 100000.0] s",
+            ),
+            (
+                SweepConfig {
+                    threads: 100_000,
+                    ..SweepConfig::default()
+                },
+                "--threads 100000: must be in 0..=1024",
+            ),
+            (
+                SweepConfig {
+                    seeds: Some(1_000_000),
+                    ..SweepConfig::default()
+                },
+                "--seeds 1000000: must be in 1..=100000",
+            ),
+        ];
+        for (c, want) in bounded {
+            let e = err(c);
+            assert!(e.contains(want), "{e}");
+        }
         let missing = SweepConfig {
             scenes: "no/such/dir".into(),
             ..SweepConfig::default()
