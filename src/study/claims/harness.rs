@@ -193,7 +193,7 @@ impl SweepConfig {
             t.measure = v;
         }
         if let Some(v) = self.transient {
-            if !(v >= 0.0 && v <= MAX_RUN_SECONDS) {
+            if !(0.0..=MAX_RUN_SECONDS).contains(&v) {
                 return Err(StudyError::invalid(
                     format!("--transient {}", num(v)),
                     format!("must be in [0, {}] simulated seconds", num(MAX_RUN_SECONDS)),
