@@ -205,7 +205,9 @@ impl Member for Logged {
             .append(true)
             .open(&self.log)
             .map_err(|e| e.to_string())?;
-        writeln!(f, "{}", self.key()).map_err(|e| e.to_string())?;
+        // one write per line: O_APPEND keeps whole writes of concurrent writers apart
+        f.write_all(format!("{}\n", self.key()).as_bytes())
+            .map_err(|e| e.to_string())?;
         let mut x = self.k as f64;
         for _ in 0..1000 {
             x = (x * 1.000001).sin() + self.k as f64;
@@ -409,6 +411,20 @@ fn stale_claim_is_taken_over_and_live_claim_is_waited_for() {
     assert_eq!(out.len(), 6);
     assert_eq!((stats.ran, stats.reused), (6, 0));
     assert!(run_counts(&log).values().all(|&c| c == 1));
+    // a holder killed after storing c002's result but before releasing the claim leaves the
+    // lock: the next sweep reuses the result and removes the lock
+    let leftover = lock_path(&runs, "c002").expect("path");
+    std::fs::write(&leftover, serde_json::to_string(&dead).expect("json")).expect("lock");
+    let (_, stats) = run_members(
+        &ms,
+        &SweepOptions {
+            dir: runs.clone(),
+            ..SweepOptions::default()
+        },
+    )
+    .expect("again");
+    assert_eq!((stats.ran, stats.reused), (0, 6));
+    assert!(!leftover.exists(), "the leftover lock is removed");
 }
 
 #[test]

@@ -238,7 +238,13 @@ pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult
         let m = &members[i];
         let key = m.key();
         let p = member_path(&opts.dir, &key)?;
+        let lock = lock_path(&opts.dir, &key)?;
         if let Stored::Valid(out) = load_stored::<M::Output>(&p, &key) {
+            // a holder killed between storing the result and releasing its claim leaves the
+            // lock behind: remove it
+            if lock.exists() {
+                crate::util::lock::clear_if_stale(&lock);
+            }
             reused.fetch_add(1, Ordering::Relaxed);
             if waiting {
                 waited.fetch_add(1, Ordering::Relaxed);
@@ -246,7 +252,6 @@ pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult
             bar.inc(1);
             return Ok(Attempt::Done(out));
         }
-        let lock = lock_path(&opts.dir, &key)?;
         let claim = match crate::util::lock::try_claim(&lock, |why| {
             bar.note(&format!(
                 "warning: {}: stale claim ({why}); taking {key} over",

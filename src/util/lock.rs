@@ -176,6 +176,19 @@ fn take_over(path: &Path, seen: &str) -> std::io::Result<()> {
     }
 }
 
+/// Remove the lock file `path` if it exists and its holder is gone (a holder killed after its
+/// work was finished but before it released the lock); returns whether it was removed.
+pub fn clear_if_stale(path: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return false;
+    };
+    let holder: Option<Holder> = serde_json::from_str(&text).ok();
+    if stale_reason(path, holder.as_ref()).is_none() {
+        return false;
+    }
+    take_over(path, &text).is_ok() && !path.exists()
+}
+
 /// Try to claim the work guarded by the lock file `path`: create it (with `create_new`), or
 /// take it over when its holder is gone (the reason is passed to `on_stale`), or report the
 /// live holder.
