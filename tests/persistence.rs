@@ -286,3 +286,50 @@ proptest! {
         prop_assert!(matches!(r, Stored::Unusable(_)), "byte {} bit {}: {:?}", i, bit, r);
     }
 }
+
+/// The output directory is checked before the build: a pour and settle that would be stopped
+/// by the (already set) cancel flag is never reached when the directory is unusable.
+#[test]
+fn out_dir_is_checked_before_the_build() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let text = std::fs::read_to_string(Path::new(MANIFEST).join("tests/scenes/base.toml"))
+        .expect("base scene");
+    let (i, j) = (
+        text.find("[particles]").expect("[particles]"),
+        text.find("[output]").expect("[output]"),
+    );
+    let text = format!(
+        "{}[particles]\nbuilder = \"poured\"\nspecies = [{{ radius = 2.0e-3, count = 20 }}]\nsettle_time = 0.05\n\n{}",
+        &text[..i],
+        &text[j..]
+    )
+    .replace("periodic = [true, false, false]", "periodic = [true, true, false]");
+    let poured = Scene::from_toml_str(&text, "poured.toml").expect("poured scene");
+    let cancelled = |dir: &Path| RunOptions {
+        build: granular_drift::build::BuildOptions {
+            cancel: Some(Arc::new(AtomicBool::new(true))),
+            ..Default::default()
+        },
+        ..opts(dir, false)
+    };
+    let d = TempDir::new("persist-order");
+    let full = d.join("full");
+    std::fs::create_dir_all(&full).expect("dir");
+    std::fs::write(full.join("notes.txt"), "keep me").expect("file");
+    let e = Runner::new(poured.clone(), "poured.toml", cancelled(&full))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("not empty (notes.txt)"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(full.join("notes.txt")).expect("kept"),
+        "keep me"
+    );
+    // the control: into an empty directory the build starts and the cancel flag stops it
+    let e = Runner::new(poured, "poured.toml", cancelled(&d.join("empty")))
+        .err()
+        .expect("cancelled")
+        .to_string();
+    assert!(e.contains("interrupted while"), "{e}");
+}
