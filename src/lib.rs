@@ -8,7 +8,7 @@
 //!
 //! | layer | module | what it holds |
 //! |---|---|---|
-//! | 0 | [`util`] | durable atomic files, statistics, spectra, plotting, error types |
+//! | 0 | [`util`] | durable atomic files, sealed (checksummed) files, claim locks, statistics, spectra, plotting, error types |
 //! | 1 | [`model`] | particle state, contact laws, walls, neighbour list, lattice geometry |
 //! | 2 | [`engine`] | the stepper (LAMMPS `nve/sphere` order), pair and wall passes, snapshots |
 //! | 3 | [`scene`] | the TOML scene format, its validation, the lattice and start checks |

@@ -326,6 +326,23 @@ fn out_dir_is_checked_before_the_build() {
         std::fs::read_to_string(full.join("notes.txt")).expect("kept"),
         "keep me"
     );
+    // overwriting removes the previous run's checkpoint before building: a new run stopped
+    // before its first checkpoint leaves nothing that resume would take for it
+    let old = d.join("old");
+    run_into(&old, 100, 1, false).expect("old run");
+    let e = Runner::new(
+        poured.clone(),
+        "poured.toml",
+        RunOptions {
+            overwrite: true,
+            ..cancelled(&old)
+        },
+    )
+    .err()
+    .expect("cancelled")
+    .to_string();
+    assert!(e.contains("interrupted while"), "{e}");
+    assert!(!old.join("checkpoint.bin").exists() && !old.join("timeseries.csv").exists());
     // the control: into an empty directory the build starts and the cancel flag stops it
     let e = Runner::new(poured, "poured.toml", cancelled(&d.join("empty")))
         .err()

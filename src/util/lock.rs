@@ -327,6 +327,16 @@ mod tests {
         };
         std::fs::write(&p, serde_json::to_string(&other).unwrap()).unwrap();
         assert!(matches!(try_claim(&p, |_| {}).unwrap(), Attempt::Busy(_)));
+        // ... but by its heartbeat: silent for longer than STALE_AFTER, it is taken over
+        let f = std::fs::OpenOptions::new().write(true).open(&p).unwrap();
+        f.set_modified(SystemTime::now() - STALE_AFTER - Duration::from_secs(5))
+            .unwrap();
+        drop(f);
+        let mut why = String::new();
+        let a = try_claim(&p, |w| why = w.to_string()).unwrap();
+        assert!(matches!(a, Attempt::Claimed(_)), "{a:?}");
+        assert!(why.contains("no heartbeat"), "{why}");
+        drop(a);
         std::fs::remove_dir_all(&d).unwrap();
     }
 }
