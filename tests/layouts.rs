@@ -9,6 +9,9 @@ use granular_drift::study::claims::layouts::{
 };
 use std::path::Path;
 
+mod common;
+use common::TempDir;
+
 fn base() -> Scene {
     Scene::from_file(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/quasi2d_ordered_fc.toml"),

@@ -414,8 +414,9 @@ pub fn sizes() -> super::harness::Sizes {
         sample: super::ordered::SAMPLE_SECONDS,
     };
     super::harness::Sizes {
-        gammas: SURVIVAL_GAMMAS.to_vec(),
-        seeds: 2,
+        // the quick default: the lowest Gamma and the rule's, one seed (64 runs, a few minutes)
+        gammas: vec![SURVIVAL_GAMMAS[0], ADMISSION_GAMMA],
+        seeds: 1,
         timing,
         full_gammas: SURVIVAL_GAMMAS.to_vec(),
         full_seeds: 5,
