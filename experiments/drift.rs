@@ -17,7 +17,6 @@ use clap::Parser;
 use cli::{Cli, Cmd};
 use granular_drift::build::{BuildProgress, BuildStage, ProgressFn};
 use granular_drift::interop::crosscheck_report::crosscheck;
-use granular_drift::run::install_ctrlc;
 use granular_drift::study::tool::{self, RunCommand};
 use granular_drift::util::error::RunError;
 use std::process::ExitCode;
@@ -63,7 +62,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             overwrite,
             quiet,
         } => {
-            let cancel = install_ctrlc_with_cancel();
+            let cancel = install_ctrlc();
             let sum = tool::run(&RunCommand {
                 scene,
                 out,
@@ -114,8 +113,8 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             steps,
             quiet,
         } => {
-            install_ctrlc();
-            let sum = tool::resume(&checkpoint, steps, !quiet)?;
+            let stop = install_ctrlc();
+            let sum = tool::resume(&checkpoint, steps, !quiet, Some(stop))?;
             tool::summary_lines(&sum)
                 .iter()
                 .for_each(|l| println!("{l}"));
@@ -124,16 +123,13 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
     }
 }
 
-/// Ctrl-C sets the run loop's flag ([`granular_drift::run::INTERRUPTED`]: checkpoint and stop)
-/// and the returned cancel flag of the build (the pour or the settling stops, nothing written).
-fn install_ctrlc_with_cancel() -> Arc<AtomicBool> {
-    let cancel = Arc::new(AtomicBool::new(false));
-    let flag = cancel.clone();
-    let _ = ctrlc::set_handler(move || {
-        granular_drift::run::INTERRUPTED.store(true, Ordering::SeqCst);
-        flag.store(true, Ordering::SeqCst);
-    });
-    cancel
+/// Ctrl-C sets the returned flag: the pour or the settling stops (nothing written), a run
+/// checkpoints and stops at its next check.
+fn install_ctrlc() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let set = flag.clone();
+    let _ = ctrlc::set_handler(move || set.store(true, Ordering::SeqCst));
+    flag
 }
 
 /// A progress bar on stderr for the pour and the settling.

@@ -31,14 +31,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Set by the Ctrl-C handler; the run loop checkpoints and stops when it sees it.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Install the Ctrl-C handler (once per process).
-pub fn install_ctrlc() {
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
-}
-
 /// Steps between progress/interrupt checks.
 const CHUNK_STEPS: u64 = 2000;
 
@@ -416,6 +408,13 @@ fn new_run_id(scene_hash: &str) -> String {
 pub const MAX_RESUME_STEPS: u64 = crate::scene::MAX_STEPS;
 
 impl Runner {
+    /// Stop at the next check of `flag` (every few thousand steps) with a checkpoint and
+    /// [`RunError::Interrupted`], e.g. when the binary's Ctrl-C handler sets it; a new run's
+    /// flag is [`RunOptions::build`]'s `cancel`, which also stops the pour and the settling.
+    pub fn stop_on(&mut self, flag: std::sync::Arc<AtomicBool>) {
+        self.opts.build.cancel = Some(flag);
+    }
+
     /// Validate a scene, build its simulation and open its outputs.
     pub fn new(scene: Scene, scene_file: &str, opts: RunOptions) -> Result<Runner, RunError> {
         let scene = scene.validate(scene_file)?;
@@ -653,7 +652,13 @@ impl Runner {
                 last_ckpt = Some(self.checkpoint(self.wall_before + t0.elapsed().as_secs_f64())?);
             }
             bar.set_position(st - start);
-            if INTERRUPTED.load(Ordering::SeqCst) {
+            if self
+                .opts
+                .build
+                .cancel
+                .as_ref()
+                .is_some_and(|c| c.load(Ordering::SeqCst))
+            {
                 bar.abandon();
                 let p = self.checkpoint(self.wall_before + t0.elapsed().as_secs_f64())?;
                 return Err(RunError::Interrupted {

@@ -1,8 +1,9 @@
 //! The commands of the general `drift` tool, as library calls: the scene check's report, a run
 //! with the command line's overrides, resume, and the LAMMPS and LIGGGHTS decks (the
 //! cross-check is [`crate::interop::crosscheck_report`]). Each returns what the tool prints;
-//! progress goes to stderr. Installing the Ctrl-C handler ([`crate::run::install_ctrlc`]) is
-//! left to the program.
+//! progress goes to stderr. The library installs no signal handler: a program that wants
+//! Ctrl-C to checkpoint and stop passes a flag its handler sets (`RunCommand::cancel`, the
+//! `stop` of [`resume`]).
 
 use crate::build::{scene_info, BuildOptions, ProgressFn};
 use crate::run::{RunOptions, RunSummary, Runner};
@@ -153,13 +154,18 @@ pub fn run(cmd: &RunCommand) -> Result<RunSummary, RunError> {
     r.run()
 }
 
-/// `drift resume`: continue from `checkpoint`, `steps` more steps or up to the planned end.
+/// `drift resume`: continue from `checkpoint`, `steps` more steps or up to the planned end;
+/// stops with a checkpoint when `stop` is set.
 pub fn resume(
     checkpoint: &Path,
     steps: Option<u64>,
     progress: bool,
+    stop: Option<std::sync::Arc<AtomicBool>>,
 ) -> Result<RunSummary, RunError> {
     let mut r = Runner::resume(checkpoint, steps, progress)?;
+    if let Some(flag) = stop {
+        r.stop_on(flag);
+    }
     eprintln!("resuming at step {} up to step {}", r.sim.step, r.end_step);
     r.run()
 }
