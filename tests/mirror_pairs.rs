@@ -128,6 +128,7 @@ fn the_pair_verdict_reaches_all_three_outcomes() {
     let c = pairs_reverse(&originals, &reversed, &inside, 1.0);
     assert_eq!(c.verdict, Verdict::Reproduced);
     assert_eq!(c.value, 1.0);
+    assert_eq!(c.details["median_magnitude_ratio"], 1.0);
     let c = pairs_reverse(&originals, &same, &inside, 1.0);
     assert_eq!(c.verdict, Verdict::NotReproduced);
     assert_eq!(c.value, 0.0);

@@ -4,11 +4,14 @@
 //!
 //! Physics is mirror-symmetric, so the mirrored run is the mirror image of the first one for as
 //! long as floating-point rounding (which the mirror does not commute with) has not been
-//! amplified by the chaotic dynamics; [`divergence`] measures when that is. Past that horizon
-//! the two runs are independent realizations of mirror-image packings: their drifts reverse
-//! when the structure sets the drift, and need not when the history (the particular initial
-//! velocities and transient) sets it. [`pairs_reverse`] decides on the drifts over the intact
-//! parts of the windows, counting only pairs whose horizon is shorter than the window.
+//! amplified by the chaotic dynamics; [`divergence`] measures when that is (the first inexact
+//! step and a 1e-10 m horizon). Past that horizon the two runs differ microscopically: if the
+//! drift were set by details that chaos scrambles, their drifts would decorrelate, and a drift
+//! that reverses in every pair is one that rounding-level differences do not change.
+//! [`pairs_reverse`] decides on the drifts over the intact parts of the windows, counting only
+//! pairs whose horizon falls inside the transient, and reports the pairs' magnitude ratio:
+//! near 1, the pair is still one realization and its mirror at the scale of the drift (not two
+//! independent realizations).
 
 use super::{intact_estimate, RunResult, SIGNIFICANCE_K};
 use crate::build::{build_valid, BuildOptions};
@@ -186,6 +189,14 @@ pub fn pairs_reverse(
     } else {
         reversed as f64 / compared.len() as f64
     };
+    // |mirror drift| / |drift| of the compared pairs: near 1 when the two runs, although past
+    // the microscopic horizon, are still one realization and its mirror at the scale of the
+    // drift (the horizon is a 1e-10 m residual, not a macroscopic decorrelation)
+    let ratios: Vec<f64> = compared
+        .iter()
+        .filter_map(|p| Some((p.mirror?.0 / p.drift?.0).abs()))
+        .collect();
+    let median_ratio = crate::util::stats::median(&ratios);
     let past = div.horizon_seconds().is_some_and(|h| h < transient);
     let verdict = if !past || compared.len() < PAIRS_MIN {
         Verdict::Inconclusive
@@ -218,6 +229,8 @@ pub fn pairs_reverse(
             "horizon_seconds": div.horizon_seconds(),
             "first_inexact_step": div.first_inexact_step,
             "transient_seconds": transient,
+            "median_magnitude_ratio": median_ratio,
+            "note": "the horizon is microscopic (a 1e-10 m residual); a magnitude ratio near 1 says the pair is still one realization and its mirror at the scale of the drift, so a reversal shows that the drift does not depend on rounding-level differences, not that the two runs are independent realizations",
         }),
     }
 }
