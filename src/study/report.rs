@@ -48,10 +48,10 @@ pub const PAPER_CLAIMS: &[PaperClaim] = &[
     PaperClaim { binary: "claim_sliding", source: "Fig. 3e-h, 4a-c", claim: "the drift happens while the bottom layer slides (F_c ~ 0); stick-slip of the two lowest layers; drift towards lower plate friction", ordered: true, built: Ok(()) },
     PaperClaim { binary: "claim_scaling", source: "Fig. 4d-e, SM size figure", claim: "random drift ~ N^-1/2, D ~ 1/N above Gamma 1, D/<V>^2 flat; ordered rows with c = 1/N weaken, finite c levels off, stacks suppress", ordered: true, built: Ok(()) },
     PaperClaim { binary: "claim_ratchet", source: "SM Fig. 4", claim: "the stick-slip ratchet model: threshold, symmetry and sign changes of the drift", ordered: false, built: Ok(()) },
-    PaperClaim { binary: "claim_contacts", source: "Fig. 3a-c", claim: "the contact network and force distributions of the packings", ordered: false, built: Err("issue 14") },
-    PaperClaim { binary: "claim_rotations", source: "SM theta panels", claim: "single-grain rotations follow the collective drift", ordered: false, built: Err("issue 14") },
-    PaperClaim { binary: "claim_cubic", source: "Fig. 1h, 3c, SM cubic panels", claim: "the 3D cubic cell drifts like the quasi-2D packings", ordered: false, built: Err("issue 14") },
-    PaperClaim { binary: "claim_cylinder", source: "Fig. 1i, 3d, SM cylinder panels", claim: "the cylindrical cell with a conical base rotates collectively", ordered: false, built: Err("issue 15") },
+    PaperClaim { binary: "claim_contacts", source: "Fig. 3a-c", claim: "the drift changes together with the coordination number Z(t) of the contact network (changes < 1 %): the collective motion is sensitive to small deformations of the network", ordered: false, built: Err("issue 14") },
+    PaperClaim { binary: "claim_rotations", source: "SM theta panels", claim: "persistent single-grain rotations in every setup, beside the collective drift; none evident in FC; in SD only in the single-grain dynamics; TL/TR distributions roughly specular", ordered: false, built: Err("issue 14") },
+    PaperClaim { binary: "claim_cubic", source: "Fig. 1h, 3c, SM cubic panels", claim: "collective drifts in the 3D cubic cell, with the same correlation between V_xy^CM and Z(t)", ordered: false, built: Err("issue 14") },
+    PaperClaim { binary: "claim_cylinder", source: "Fig. 1i, 3d, SM cylinder panels", claim: "in the 3D cone-base cylinder the collective motion is a rotation about the axis (Omega_c), correlated with Z(t)", ordered: false, built: Err("issue 15") },
 ];
 
 /// The status of one paper claim in `dir`: `(verdict, note)`.
