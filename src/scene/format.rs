@@ -9,12 +9,11 @@
 //! [`Scene::validate`](super::Scene::validate) turns a [`Scene`] into a
 //! [`ValidScene`](super::ValidScene); nothing downstream reads these types without it.
 
-use super::locate::{schema_error, syntax_error};
 use crate::model::contact::Coeffs;
 use crate::util::error::SceneError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// How long to run: exactly one of the two (checked by validation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -324,25 +323,6 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Read and parse a scene file (no validation).
-    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            file: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Scene::from_toml_str(&text, &path.display().to_string())
-    }
-
-    /// Parse TOML text; `file` names the source in errors. Syntax errors give the line and
-    /// column; unknown, missing and mistyped fields are named by their full path
-    /// (`walls[1].motion.gama`).
-    pub fn from_toml_str(text: &str, file: &str) -> Result<Scene, SceneError> {
-        if let Err(e) = text.parse::<toml::Table>() {
-            return Err(syntax_error(text, file, &e));
-        }
-        toml::from_str::<Scene>(text).map_err(|e| schema_error(text, file, &e))
-    }
-
     /// Serialise back to TOML (embedded in checkpoints and metadata, and hashed). Fails only on
     /// a scene that validation refuses (an integer beyond TOML's signed 64 bits, such as a seed
     /// of 2^63 or more); the message names the scene by its `name`.

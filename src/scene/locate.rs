@@ -9,11 +9,12 @@
 //! tag, at that path alone ([`focus`]): that second pass goes through the `toml` deserializer
 //! and its error carries the span of the bad value.
 
-use super::format::{CsvSpec, HexagonalSpec, ListSpec, PouredSpec, VibratingSpec};
+use super::format::{CsvSpec, HexagonalSpec, ListSpec, PouredSpec, Scene, VibratingSpec};
 use crate::util::error::SceneError;
 use serde::de::{DeserializeSeed, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 use std::marker::PhantomData;
+use std::path::Path;
 
 /// Line and column (1-based, column in characters) of a byte offset.
 pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -708,5 +709,26 @@ impl<'de, K: DeserializeSeed<'de>> DeserializeSeed<'de> for KeyOrTag<'_, K> {
         self.seed
             .deserialize(serde::de::value::StringDeserializer::<D::Error>::new(key))
             .map(Ok)
+    }
+}
+
+impl Scene {
+    /// Read and parse a scene file (no validation).
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            file: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Scene::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Parse TOML text; `file` names the source in errors. Syntax errors give the line and
+    /// column; unknown, missing and mistyped fields are named by their full path
+    /// (`walls[1].motion.gama`).
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Scene, SceneError> {
+        if let Err(e) = text.parse::<toml::Table>() {
+            return Err(syntax_error(text, file, &e));
+        }
+        toml::from_str::<Scene>(text).map_err(|e| schema_error(text, file, &e))
     }
 }

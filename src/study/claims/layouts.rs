@@ -411,7 +411,7 @@ pub fn sizes() -> super::harness::Sizes {
         transient: 1.0,
         measure: 5.0,
         block: 1.0,
-        sample: super::ordered::SAMPLE_SECONDS,
+        sample: super::SAMPLE_SECONDS,
     };
     super::harness::Sizes {
         // the quick default: the lowest Gamma and the rule's, one seed (64 runs, a few minutes)

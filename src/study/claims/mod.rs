@@ -27,6 +27,9 @@ pub mod ordered;
 pub mod scaling;
 pub mod sliding;
 
+/// Sampling interval of `V_x^CM` in every claim's runs: 100 steps of the paper's dt (1.35 ms).
+pub const SAMPLE_SECONDS: f64 = 1.35e-3;
+
 use crate::build::{build_valid, BuildOptions};
 pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
 use crate::observe::{

@@ -294,8 +294,7 @@ pub fn scene_name(layout: &str) -> String {
 /// The `Gamma` at which the plate's forces are recorded (paper Fig. 3e-h: `Gamma = 0.7`).
 pub const PLATE_GAMMA: f64 = 0.7;
 
-/// Sampling interval of `V_x^CM`: 100 steps of the paper's dt (1.35 ms).
-pub const SAMPLE_SECONDS: f64 = 1.35e-3;
+pub use super::SAMPLE_SECONDS;
 
 /// The step of the full sweep's grid inside [`ZOOM`] (Fig. 2d's window), where the sign of the
 /// drift is said to change several times.
