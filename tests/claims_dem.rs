@@ -207,6 +207,7 @@ fn run(gamma: f64, seed: u64, mean: f64, se: f64, var: f64, coherence: f64) -> R
         plate: None,
         structure: None,
         spectrum: None,
+        sliding: None,
         wall_seconds: 0.0,
     }
 }
@@ -414,6 +415,7 @@ fn tiny_random_sweep_snapshot() {
         plate: g == 0.7,
         structure: false,
         spectrum: None,
+        sliding_every: None,
     };
     let members = harness::members(&fams, &plan, probes).expect("members");
     let d = tmp("random");

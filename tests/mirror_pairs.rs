@@ -102,6 +102,7 @@ fn run(seed: u64, drift: Option<(f64, f64)>) -> RunResult {
             },
         }),
         spectrum: None,
+        sliding: None,
         wall_seconds: 0.0,
     }
 }

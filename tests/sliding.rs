@@ -9,8 +9,9 @@ use common::TempDir;
 use granular_drift::build::{build, BuildOptions};
 use granular_drift::engine::Simulation;
 use granular_drift::observe::sliding::{
-    self, analyse, classify, decompose, gammas, measure_sliding_fraction, sliding_intervals,
-    stick_slip, Definition, Layers, PlateSample, SlideClass, SlidingRecord, SlidingRecorder,
+    self, analyse, classify, decompose, gammas, measure_sliding_fraction, sliding_fraction,
+    sliding_intervals, stick_slip, Definition, Layers, PlateSample, SlideClass, SlidingCounter,
+    SlidingFraction, SlidingRecord, SlidingRecorder,
 };
 use granular_drift::observe::{self, structure};
 use granular_drift::scene::{
@@ -227,6 +228,76 @@ fn the_recorder_samples_inside_its_windows_only_and_changes_nothing() {
     assert!(e.to_string().contains("50"), "{e}");
     assert!(SlidingRecorder::new(&watched, b, 0, &[], None, false).is_err());
     assert!(SlidingRecorder::new(&watched, 9, 10, &[], None, false).is_err());
+}
+
+/// The fields of a fraction as bits (NaN-safe equality).
+fn fraction_bits(f: &SlidingFraction) -> [u64; 8] {
+    [
+        f.samples as u64,
+        f.contact_samples as u64,
+        f.sliding_fc as u64,
+        f.sliding_cap as u64,
+        f.fraction_fc.to_bits(),
+        f.fraction_cap.to_bits(),
+        f.grain_capped_fraction.to_bits(),
+        f.grain_fc_small_fraction.to_bits(),
+    ]
+}
+
+#[test]
+fn the_streaming_counter_equals_the_sliding_fraction_of_the_recorded_window() {
+    // the vibrated random packing (Gamma 1.5) for 4000 steps (5.4 periods): a window that
+    // starts after the drive does and ends before it, sampled every 10 steps
+    let s = scene("quasi2d_random", 0.3);
+    let mut plain = sim(&s);
+    plain.run(4000).unwrap();
+    let mut sim = sim(&s);
+    let b = observe::bottom_wall(&sim).unwrap();
+    let s0 = sim.step;
+    let window = (s0 + 105, s0 + 3905);
+    let mut rec = SlidingRecorder::new(&sim, b, 10, &[window], None, false).unwrap();
+    let mut count = SlidingCounter::new(&sim, b, 10, window).unwrap();
+    observe::drive(&mut sim, 4000, &mut [&mut rec, &mut count]).unwrap();
+    assert_eq!(
+        plain.state.digest(),
+        sim.state.digest(),
+        "counting changes nothing"
+    );
+    let rec = rec.finish();
+    let want = sliding_fraction(&rec);
+    let got = count.finish();
+    assert_eq!(want.samples, 380, "(105, 3905] every 10 steps from 105");
+    assert!(
+        want.sliding_fc > 0 && want.sliding_fc < want.contact_samples,
+        "a window with both states: {want:?}"
+    );
+    assert_eq!(
+        fraction_bits(&got),
+        fraction_bits(&want),
+        "{got:?} vs {want:?}"
+    );
+
+    // alone (no recorder beside it) it samples the same steps
+    let mut again = self::sim(&s);
+    let mut alone = SlidingCounter::new(&again, b, 10, window).unwrap();
+    observe::drive(&mut again, 4000, &mut [&mut alone]).unwrap();
+    assert_eq!(fraction_bits(&alone.finish()), fraction_bits(&want));
+
+    // a window shorter than the interval holds nothing; the recorder's refusals
+    let mut short = SlidingCounter::new(&again, b, 10, (again.step, again.step + 5)).unwrap();
+    observe::drive(&mut again, 100, &mut [&mut short]).unwrap();
+    assert_eq!(short.finish().samples, 0);
+    assert!(short.finish().fraction_fc.is_nan());
+    assert!(SlidingCounter::new(&again, b, 0, (0, 10)).is_err());
+    assert!(SlidingCounter::new(&again, 9, 10, (0, 10)).is_err());
+    assert!(matches!(
+        SlidingCounter::new(&again, b, 10, (10, 10)),
+        Err(sliding::SlidingError::Window { .. })
+    ));
+    assert!(matches!(
+        SlidingCounter::new(&again, b, 20, (0, 100)),
+        Err(sliding::SlidingError::Resolution { .. })
+    ));
 }
 
 #[test]

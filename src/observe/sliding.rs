@@ -473,35 +473,13 @@ impl Observer for SlidingRecorder {
 impl SlidingRecorder {
     fn record_sample(&mut self, f: &Frame) {
         let sim = f.sim;
-        let mu = self.record.mu;
         let index = self.record.samples.len() as u32;
-        let mut s = PlateSample {
-            step: sim.step,
-            ..Default::default()
+        let grains = if self.per_grain {
+            Some((&mut self.record.grains, index))
+        } else {
+            None
         };
-        for c in sim.wall_contacts(self.wall) {
-            let k = c.grain as usize;
-            let n_along = c.normal[self.axis] * self.sign;
-            let n_abs = norm(c.normal);
-            s.normal += n_along;
-            s.tangential_x += c.tangential[0];
-            s.contacts += 1;
-            s.capped += c.capped as u32;
-            if mu * n_abs - c.tangential[0].abs() <= SLIDING_EPS * mu * n_abs {
-                s.fc_small += 1;
-            }
-            s.vx_touching += sim.state.vel[k][0];
-            if self.per_grain {
-                self.record.grains.push(GrainContactSample {
-                    sample: index,
-                    grain: c.grain,
-                    normal: n_along,
-                    tangential_x: c.tangential[0],
-                    tangential_abs: norm(c.tangential),
-                    capped: c.capped,
-                });
-            }
-        }
+        let mut s = plate_sample(sim, self.wall, self.axis, self.sign, self.record.mu, grains);
         if let Some(l) = &self.record.layers {
             let ux = |k: usize| sim.state.unwrapped(k, self.periods)[0];
             let mean_x = |g: &[usize]| g.iter().map(|&k| ux(k)).sum::<f64>() / g.len() as f64;
@@ -511,6 +489,166 @@ impl SlidingRecorder {
         }
         s.x_cm = f.cm().0[0];
         self.record.samples.push(s);
+    }
+}
+
+/// The contact part of a [`PlateSample`] of wall `wall` (normal along `axis` with `sign`, law
+/// friction `mu`) at the simulation's current step: the summed forces, the contact counts and
+/// the touching grains' `sum v_x` (the layer and centre-of-mass fields are left 0). With
+/// `grains`, every contact is pushed there as sample `index`. Shared by [`SlidingRecorder`]
+/// and [`SlidingCounter`], so that both classify the same numbers.
+fn plate_sample(
+    sim: &Simulation,
+    wall: usize,
+    axis: usize,
+    sign: f64,
+    mu: f64,
+    mut grains: Option<(&mut Vec<GrainContactSample>, u32)>,
+) -> PlateSample {
+    let mut s = PlateSample {
+        step: sim.step,
+        ..Default::default()
+    };
+    for c in sim.wall_contacts(wall) {
+        let k = c.grain as usize;
+        let n_along = c.normal[axis] * sign;
+        let n_abs = norm(c.normal);
+        s.normal += n_along;
+        s.tangential_x += c.tangential[0];
+        s.contacts += 1;
+        s.capped += c.capped as u32;
+        if mu * n_abs - c.tangential[0].abs() <= SLIDING_EPS * mu * n_abs {
+            s.fc_small += 1;
+        }
+        s.vx_touching += sim.state.vel[k][0];
+        if let Some((out, index)) = grains.as_mut() {
+            out.push(GrainContactSample {
+                sample: *index,
+                grain: c.grain,
+                normal: n_along,
+                tangential_x: c.tangential[0],
+                tangential_abs: norm(c.tangential),
+                capped: c.capped,
+            });
+        }
+    }
+    s
+}
+
+/// A streaming [`SlidingFraction`]: every `every` steps inside one window `(start, end]` it
+/// takes the bottom plate's contact state ([`Needs::WALL_CONTACTS`], the same numbers as a
+/// [`SlidingRecorder`]'s samples), classifies it under both [`Definition`]s ([`classify`]) and
+/// keeps only counts, so its memory does not grow with the window (a 100 s window at
+/// `dt = 1.35e-5 s` sampled every 10 steps is 7.4e5 samples, 70 MB as a record). Its
+/// [`SlidingCounter::finish`] equals [`sliding_fraction`] of the record a recorder with the
+/// same wall, interval and window keeps (tested in `tests/sliding.rs`). Outside its window it
+/// is never due: zero cost, and the motion is bit-identical with or without it.
+pub struct SlidingCounter {
+    wall: usize,
+    axis: usize,
+    sign: f64,
+    mu: f64,
+    every: u64,
+    window: (u64, u64),
+    origin: u64,
+    samples: usize,
+    contact_samples: usize,
+    sliding_fc: usize,
+    sliding_cap: usize,
+    contacts: u64,
+    capped: u64,
+    fc_small: u64,
+}
+
+impl SlidingCounter {
+    /// Count wall `wall` every `every` steps in the window `(start, end]` (steps). Refuses what
+    /// [`SlidingRecorder::new`] refuses: an interval of 0, a missing wall, an empty window
+    /// (`start >= end`), and fewer than [`MIN_SAMPLES_PER_PERIOD`] samples per period of a
+    /// vibrating wall.
+    pub fn new(
+        sim: &Simulation,
+        wall: usize,
+        every: u64,
+        window: (u64, u64),
+    ) -> Result<SlidingCounter, SlidingError> {
+        // the same checks, with the same messages, as the recorder of this one window
+        let rec = SlidingRecorder::new(sim, wall, every, &[window], None, false)?;
+        let w = &sim.walls[wall];
+        let mut c = SlidingCounter {
+            wall,
+            axis: w.axis,
+            sign: w.sign,
+            mu: w.coeffs.mu,
+            every,
+            window,
+            origin: 0,
+            samples: 0,
+            contact_samples: 0,
+            sliding_fc: 0,
+            sliding_cap: 0,
+            contacts: 0,
+            capped: 0,
+            fc_small: 0,
+        };
+        // a window shorter than the interval holds no sample (the recorder drops it)
+        c.origin = if rec.windows.is_empty() {
+            u64::MAX - every
+        } else {
+            window.0
+        };
+        Ok(c)
+    }
+
+    /// The fraction over the samples taken (`NaN` fractions without a contact sample).
+    pub fn finish(&self) -> SlidingFraction {
+        let nc = self.contact_samples as f64;
+        let contacts = self.contacts as f64;
+        SlidingFraction {
+            samples: self.samples,
+            contact_samples: self.contact_samples,
+            sliding_fc: self.sliding_fc,
+            sliding_cap: self.sliding_cap,
+            fraction_fc: self.sliding_fc as f64 / nc,
+            fraction_cap: self.sliding_cap as f64 / nc,
+            grain_capped_fraction: self.capped as f64 / contacts,
+            grain_fc_small_fraction: self.fc_small as f64 / contacts,
+        }
+    }
+}
+
+impl Observer for SlidingCounter {
+    fn every(&self) -> u64 {
+        self.every
+    }
+    fn origin(&self) -> u64 {
+        self.origin
+    }
+    fn needs(&self) -> Needs {
+        Needs::WALL_CONTACTS
+    }
+    fn observe(&mut self, f: &Frame) {
+        let step = f.sim.step;
+        let (a, e) = self.window;
+        if a < step && step <= e {
+            let s = plate_sample(f.sim, self.wall, self.axis, self.sign, self.mu, None);
+            self.samples += 1;
+            if s.contacts > 0 {
+                self.contact_samples += 1;
+                self.contacts += s.contacts as u64;
+                self.capped += s.capped as u64;
+                self.fc_small += s.fc_small as u64;
+            }
+            if classify(&s, self.mu, Definition::FcSummed) == SlideClass::Sliding {
+                self.sliding_fc += 1;
+            }
+            if classify(&s, self.mu, Definition::CapAll) == SlideClass::Sliding {
+                self.sliding_cap += 1;
+            }
+        }
+        if step + self.every > e {
+            // the next sample would fall beyond the window: never due again
+            self.origin = u64::MAX - self.every;
+        }
     }
 }
 

@@ -89,6 +89,11 @@ pub struct Probes {
     /// with these options ([`crate::observe::spectrum`]); `RunResult::spectrum`.
     #[serde(default)]
     pub spectrum: Option<crate::util::spectra::PsdOptions>,
+    /// Count the bottom plate's sliding states every this many steps over the measured window
+    /// ([`crate::observe::sliding::SlidingCounter`]: the fraction of the sampled steps in which
+    /// the plate-grain contacts slide, streamed, no record kept); `RunResult::sliding`.
+    #[serde(default)]
+    pub sliding_every: Option<u64>,
 }
 
 impl Probes {
@@ -109,9 +114,17 @@ impl Probes {
         if let Some(o) = &self.spectrum {
             t.push_str(&format!("|spectrum{o:?}"));
         }
+        if let Some(k) = self.sliding_every {
+            t.push_str(&format!("|sliding{SLIDING_FORMAT}@{k}"));
+        }
         t
     }
 }
+
+/// Version of the sliding count ([`crate::observe::sliding::SlidingFraction`] with
+/// [`crate::observe::sliding::SLIDING_EPS`]); part of the key of the members with
+/// [`Probes::sliding_every`] only.
+pub const SLIDING_FORMAT: u32 = 1;
 
 /// Version of [`StructureSummary`]; part of the key of the members with [`Probes::structure`].
 pub const STRUCTURE_FORMAT: u32 = 1;
@@ -170,6 +183,9 @@ pub struct RunResult {
     /// ([`Probes::spectrum`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spectrum: Option<crate::util::spectra::Spectrum>,
+    /// The bottom plate's sliding fraction over the measured window ([`Probes::sliding_every`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sliding: Option<crate::observe::sliding::SlidingFraction>,
     /// Wall-clock seconds this run took (build and settling included).
     pub wall_seconds: f64,
 }
@@ -372,8 +388,25 @@ impl DemRun {
             .probes
             .spectrum
             .map(|_| observe::spectrum::CmVelocitySeries::start(&sim, sample_steps));
+        let measured_steps = n_blocks * block_steps;
+        let mut sliding = match self.probes.sliding_every {
+            Some(k) => {
+                let b = observe::bottom_wall(&sim).ok_or_else(|| {
+                    format!("{file}: the sliding count needs a bottom plate (a wall facing against gravity)")
+                })?;
+                let s0 = sim.step;
+                Some(
+                    observe::sliding::SlidingCounter::new(&sim, b, k, (s0, s0 + measured_steps))
+                        .map_err(|e| format!("{file}: {e}"))?,
+                )
+            }
+            None => None,
+        };
         {
             let mut obs: Vec<&mut dyn Observer> = vec![&mut cm];
+            if let Some(o) = sliding.as_mut() {
+                obs.push(o);
+            }
             if let Some(o) = series.as_mut() {
                 obs.push(o);
             }
@@ -389,7 +422,7 @@ impl DemRun {
             if let Some(o) = structure.as_mut() {
                 obs.push(o);
             }
-            observe::drive(&mut sim, n_blocks * block_steps, &mut obs).map_err(err)?;
+            observe::drive(&mut sim, measured_steps, &mut obs).map_err(err)?;
         }
         let d = cm.finish();
         let spectrum = match (&series, &self.probes.spectrum) {
@@ -427,6 +460,7 @@ impl DemRun {
             plate: plate.map(|p| p.finish(&sim, d.samples)),
             structure,
             spectrum,
+            sliding: sliding.map(|c| c.finish()),
             wall_seconds: started.elapsed().as_secs_f64(),
         })
     }

@@ -72,6 +72,15 @@
 //! the drifts against `N`. [`claim_scaling`] runs them on the module of [`ORDERED_LAYOUT`] under
 //! the configured reading ([`reading_families`], through [`super::layouts::candidate_scene`]) at
 //! [`ORDERED_GAMMA`] and decides on the intact parts of the windows ([`ordered_points`]).
+//!
+//! The stacks of more than one module (runs `ord_z_*`, [`ordered_probes`]) also count the
+//! bottom plate's sliding states over their measured window every
+//! [`STACK_SLIDING_EVERY_STEPS`] steps ([`crate::observe::sliding::SlidingCounter`], streamed:
+//! no record kept); the other runs do not, and their keys are those of the runs without it.
+//! A stack's sliding fraction is the mean over its seeds of the runs' `F_c` fraction
+//! (sliding samples over samples in contact, [`crate::observe::sliding::Definition::FcSummed`]),
+//! and [`stack_sliding`] decides the paper's "for packings higher than N = 5 the sliding
+//! condition is never satisfied" on these per-`N` fractions ([`stack_fractions`]).
 
 use super::{RunResult, Timing};
 use crate::model::lattice::Site;
@@ -1203,7 +1212,8 @@ pub const SLIDING_NEVER: f64 = 1e-3;
 pub const SLIDING_SEEN: f64 = 1e-2;
 
 /// Stacks: the sliding condition is never met above [`SLIDING_MAX_MODULES`] modules, from the
-/// sliding fraction per `N` (the plate probe of issue 11 measures it). Reproduced if every
+/// sliding fraction per `N` ([`stack_fractions`]: per stack the mean over seeds of the runs'
+/// `F_c` fractions, counted every [`STACK_SLIDING_EVERY_STEPS`] steps). Reproduced if every
 /// stack with `N > SLIDING_MAX_MODULES` has a fraction `<= SLIDING_NEVER`, not reproduced if any
 /// exceeds [`SLIDING_SEEN`], inconclusive otherwise or without such a stack. Value: the largest
 /// fraction above `SLIDING_MAX_MODULES`.
@@ -1223,14 +1233,71 @@ pub fn stack_sliding(fractions: &[(usize, f64)]) -> Check {
         name: "stack_sliding_never_above_5".into(),
         statement: "for packings higher than N = 5, the sliding condition mu |F^N| ~ |F^T_x| is never satisfied".into(),
         criterion: format!(
-            "sliding fraction of the plate contacts per stack height: reproduced if every stack with N > \
-             {SLIDING_MAX_MODULES} has <= {SLIDING_NEVER}, not_reproduced if any has > {SLIDING_SEEN}, else \
-             inconclusive; value = largest fraction above N = {SLIDING_MAX_MODULES}"
+            "sliding fraction of the plate contacts per stack height (samples every {STACK_SLIDING_EVERY_STEPS} steps \
+             of the measured window with F_c <= {} mu |F^N| on the summed plate forces, over the samples in contact; \
+             mean over seeds): reproduced if every stack with N > {SLIDING_MAX_MODULES} has <= {SLIDING_NEVER}, \
+             not_reproduced if any has > {SLIDING_SEEN}, else inconclusive (also without a stack above N = \
+             {SLIDING_MAX_MODULES}); value = largest fraction above N = {SLIDING_MAX_MODULES}",
+            crate::observe::sliding::SLIDING_EPS
         ),
         verdict,
         value: worst,
         details: json!({"fractions": fractions}),
     }
+}
+
+/// Sampling interval of the stacks' sliding count, steps: the dense interval of
+/// `claim_sliding` ([`crate::observe::sliding::DENSE_EVERY_STEPS`], 74 samples per 100 Hz
+/// period at `dt = 1.35e-5 s`), so that a sliding phase of a few hundredths of a period is
+/// seen and the stacks' fractions compare with the single module's of that claim. A count, not
+/// a record: 7.4e5 samples of a 100 s window cost no memory.
+pub const STACK_SLIDING_EVERY_STEPS: u64 = crate::observe::sliding::DENSE_EVERY_STEPS;
+
+/// Whether the runs of an ordered packing count the plate's sliding: the stacks of more than
+/// one module (`ord_z_*`, [`packing_label`]). The stack of one module is the row of one module
+/// (`ord_x_D`), which does not: its key stays that of the rows.
+pub fn counts_sliding(run: &str) -> bool {
+    run.starts_with("ord_z_")
+}
+
+/// The probes of an ordered packing's runs: the structure probe, and for the stacks
+/// ([`counts_sliding`]) the sliding count every [`STACK_SLIDING_EVERY_STEPS`] steps.
+pub fn ordered_probes(run: &str) -> super::Probes {
+    super::Probes {
+        structure: true,
+        sliding_every: counts_sliding(run).then_some(STACK_SLIDING_EVERY_STEPS),
+        ..Default::default()
+    }
+}
+
+/// The sweep members of the ordered packings `runs` (`(run label, scene)`) on `plan`, each with
+/// its [`ordered_probes`], in the order of `runs`.
+pub fn ordered_members(
+    runs: &[(String, Scene)],
+    plan: &super::harness::Plan,
+) -> Result<Vec<super::DemRun>, crate::study::error::StudyError> {
+    let mut out = Vec::new();
+    for run in runs {
+        let probes = ordered_probes(&run.0);
+        out.extend(super::harness::members(
+            std::slice::from_ref(run),
+            plan,
+            |_| probes,
+        )?);
+    }
+    Ok(out)
+}
+
+/// `(N, fraction)` of every stack with a measured sliding fraction
+/// ([`OrderedPoint::sliding_fraction`]), in increasing `N`: the input of [`stack_sliding`].
+pub fn stack_fractions(points: &[OrderedPoint]) -> Vec<(usize, f64)> {
+    let mut v: Vec<(usize, f64)> = points
+        .iter()
+        .filter(|p| p.kind == OrderedKind::Stack)
+        .filter_map(|p| p.sliding_fraction.map(|f| (p.modules, f)))
+        .collect();
+    v.sort_by_key(|x| x.0);
+    v
 }
 
 // ---------------------------------------------------------------- cost
@@ -1655,8 +1722,13 @@ pub fn assumptions(popts: &PsdOptions, reading: Option<super::layouts::Candidate
              hold has no point, and a check that needs it is inconclusive. Whole-window verdicts are reported beside.".into(),
             "Packings that are the same (the row of one module, the stack of one module; c = 1/N and c = 0.5 at N = 2) \
              are run once and shared by the families (run labels ord_x_<D/F per module>, ord_z_<bottom to top>).".into(),
-            "The stacks' sliding statement (no sliding above N = 5) is not checked: it needs the sliding fraction of the \
-             plate contacts, which the plate probe does not yet measure (scaling::stack_sliding is ready for it).".into(),
+            format!("Stacks' sliding (no sliding above N = {SLIDING_MAX_MODULES}): the stacks of more than one module count \
+                     the bottom plate's state every {STACK_SLIDING_EVERY_STEPS} steps of the measured window \
+                     (observe::sliding::SlidingCounter); a sample slides when F_c = mu |F^N| - |F^T_x| <= {} mu |F^N| on the \
+                     summed plate forces (claim_sliding's definition), the fraction is over the samples with a grain on the \
+                     plate (flight apart), and a stack's fraction is the mean over its seeds. The stack of one module is the \
+                     row of one module and is not counted (claim_sliding measures the single module).",
+                    crate::observe::sliding::SLIDING_EPS),
         ]),
         None => a.push("Ordered packings (Fig. 4d) were not run in this invocation (empty --ordered-x and --ordered-z).".into()),
     }
@@ -1967,10 +2039,7 @@ pub fn claim_scaling(
     })?;
     let random_members = members.len();
     if let Some(o) = &ordered {
-        members.extend(harness::members(&o.runs, &o.plan, |_| super::Probes {
-            structure: true,
-            ..Default::default()
-        })?);
+        members.extend(ordered_members(&o.runs, &o.plan)?);
     }
     eprintln!(
         "{CLAIM}: {} runs: random N = {modules:?} x {} Gamma x {} pour seeds, {} s transient + {} s measured each \
@@ -2044,6 +2113,7 @@ pub fn claim_scaling(
         let opts = ordered_points(&o.families, ordered_results);
         let (rows, stack) = family_drifts(&opts, true);
         checks.extend(ordered_checks(&rows, &stack));
+        checks.push(stack_sliding(&stack_fractions(&opts)));
         let (wrows, wstack) = family_drifts(&opts, false);
         let whole: Vec<serde_json::Value> = ordered_checks(&wrows, &wstack)
             .iter()
@@ -2353,6 +2423,13 @@ pub struct OrderedPoint {
     pub intact: Option<super::Point>,
     /// Mean over runs of the intact fraction of the measured window.
     pub intact_fraction: f64,
+    /// Mean over the runs that counted it ([`counts_sliding`]) of the plate's `F_c` sliding
+    /// fraction over the measured window (`None` when no run did or none had a contact).
+    #[serde(default)]
+    pub sliding_fraction: Option<f64>,
+    /// Runs whose sliding fraction entered the mean.
+    #[serde(default)]
+    pub sliding_runs: usize,
 }
 
 /// The [`OrderedPoint`] of every family, from the sweep's results (runs of other labels are
@@ -2370,6 +2447,11 @@ pub fn ordered_points(families: &[OrderedFamily], results: &[RunResult]) -> Vec<
                 .map(|r| super::layouts::window_intact(r))
                 .filter(|x| x.is_finite())
                 .collect();
+            let sl: Vec<f64> = runs
+                .iter()
+                .filter_map(|r| r.sliding.map(|s| s.fraction_fc))
+                .filter(|x| x.is_finite())
+                .collect();
             Some(OrderedPoint {
                 label: f.label.clone(),
                 kind: f.kind,
@@ -2384,6 +2466,8 @@ pub fn ordered_points(families: &[OrderedFamily], results: &[RunResult]) -> Vec<
                 } else {
                     stats::mean(&fr)
                 },
+                sliding_fraction: (!sl.is_empty()).then(|| stats::mean(&sl)),
+                sliding_runs: sl.len(),
             })
         })
         .collect()
@@ -2578,6 +2662,8 @@ pub fn write_ordered_csv(path: &std::path::Path, points: &[OrderedPoint]) -> Res
                 f(p.intact.as_ref().map(|q| q.mean)),
                 f(p.intact.as_ref().map(|q| q.se)),
                 p.intact_fraction.to_string(),
+                f(p.sliding_fraction),
+                p.sliding_runs.to_string(),
             ]
         })
         .collect();
@@ -2597,6 +2683,8 @@ pub fn write_ordered_csv(path: &std::path::Path, points: &[OrderedPoint]) -> Res
             "intact_vx_mean_m_per_s",
             "intact_vx_se",
             "mean_intact_fraction",
+            "sliding_fraction_fc",
+            "sliding_runs",
         ],
         &rows,
     )
@@ -2606,7 +2694,7 @@ pub fn write_ordered_csv(path: &std::path::Path, points: &[OrderedPoint]) -> Res
 /// Markdown table of the ordered points.
 pub fn ordered_table(points: &[OrderedPoint], costs: &[OrderedCost]) -> String {
     let mut s = format!(
-        "\n## Ordered packings (Gamma {ORDERED_GAMMA}, module {} of the reading)\n\n| family | N | grains | c | runs label | runs | <Vx_cm> whole windows (mm/s) | intact runs | <Vx_cm> intact parts (mm/s) | mean intact fraction |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Ordered packings (Gamma {ORDERED_GAMMA}, module {} of the reading)\n\n| family | N | grains | c | runs label | runs | <Vx_cm> whole windows (mm/s) | intact runs | <Vx_cm> intact parts (mm/s) | mean intact fraction | plate sliding fraction (F_c, mean over runs) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
         ORDERED_LAYOUT.name()
     );
     for p in points {
@@ -2616,8 +2704,13 @@ pub fn ordered_table(points: &[OrderedPoint], costs: &[OrderedCost]) -> String {
             .map_or("- (too few intact runs)".to_string(), |q| {
                 format!("{:.4} +- {:.4}", q.mean * 1e3, q.se * 1e3)
             });
+        let sliding = match (p.sliding_fraction, counts_sliding(&p.run)) {
+            (Some(f), _) => format!("{f:.2e} ({} runs)", p.sliding_runs),
+            (None, true) => "- (no run counted it)".to_string(),
+            (None, false) => "- (not counted)".to_string(),
+        };
         s.push_str(&format!(
-            "| {} | {} | {} | {:.3} | `{}` | {} | {:.4} +- {:.4} | {} | {} | {:.3} |\n",
+            "| {} | {} | {} | {:.3} | `{}` | {} | {:.4} +- {:.4} | {} | {} | {:.3} | {} |\n",
             p.kind.name(),
             p.modules,
             p.grains,
@@ -2628,7 +2721,8 @@ pub fn ordered_table(points: &[OrderedPoint], costs: &[OrderedCost]) -> String {
             p.whole.se * 1e3,
             p.intact.as_ref().map_or(0, |q| q.n),
             intact,
-            p.intact_fraction
+            p.intact_fraction,
+            sliding
         ));
     }
     s.push_str("\n## Cost of the ordered runs (measured)\n\n| runs label | grains | runs | simulated s per run | mean wall s per run | wall s per grain per simulated s | CPU s per grain per simulated s |\n|---|---|---|---|---|---|---|\n");
