@@ -1051,3 +1051,160 @@ fn slurm_script_matches_the_binary() {
         "{err}"
     );
 }
+
+// ---- the stacks' sliding count ----
+
+/// The ordered members' keys: the stacks of more than one module count the plate's sliding
+/// (their key changes), every other run keeps the key it had before the count existed (the
+/// key text of that time written out here), and so do the random runs.
+#[test]
+fn only_the_stacks_keys_change_with_the_sliding_count() {
+    use granular_drift::study::claims::{RESULT_FORMAT, STRUCTURE_FORMAT};
+    use granular_drift::study::experiment::crate_version;
+    let old_key = |m: &granular_drift::study::claims::DemRun, probes_text: &str| {
+        let mut h = blake3::Hasher::new();
+        h.update(m.scene.to_toml().unwrap().as_bytes());
+        h.update(
+            format!(
+                "{RESULT_FORMAT}|{:?}|Probes {{ grains: false, trace_every: None, plate: false }}{probes_text}|{}",
+                m.timing,
+                crate_version()
+            )
+            .as_bytes(),
+        );
+        format!(
+            "{}-G{}-s{}-{}",
+            m.label,
+            m.gamma,
+            m.seed,
+            &h.finalize().to_hex()[..12]
+        )
+    };
+    let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
+    let cand = ordered::reading(None).expect("default reading");
+    let fams = scaling::reading_families(&fc, cand, &[1, 2], &[1, 2, 3]).expect("families");
+    let runs = scaling::ordered_runs(&fams);
+    let plan = harness::Plan {
+        gammas: vec![scaling::ORDERED_GAMMA],
+        seeds: vec![1, 2],
+        timing: scaling::ordered_sizes().timing,
+    };
+    let members = scaling::ordered_members(&runs, &plan).expect("members");
+    assert_eq!(members.len(), runs.len() * 2);
+    let structure = format!(
+        "|structure{STRUCTURE_FORMAT}@{}",
+        granular_drift::observe::structure::SNAPSHOT_SECONDS
+    );
+    let (mut stacks, mut others) = (0, 0);
+    for m in &members {
+        assert!(!m.scene.run.mirror_x);
+        let before = old_key(m, &structure);
+        if m.label.starts_with("ord_z_") {
+            stacks += 1;
+            assert_eq!(
+                m.probes.sliding_every,
+                Some(scaling::STACK_SLIDING_EVERY_STEPS)
+            );
+            assert_ne!(m.key(), before, "{}: the stack counts sliding", m.label);
+        } else {
+            others += 1;
+            assert_eq!(m.probes.sliding_every, None);
+            assert_eq!(m.key(), before, "{}: key unchanged", m.label);
+        }
+    }
+    // ord_z_DF, ord_z_DDF; ord_x_D, ord_x_DF, ord_x_DD
+    assert_eq!((stacks, others), (2 * 2, 3 * 2));
+    assert!(
+        !scaling::counts_sliding("ord_x_D"),
+        "the stack of one module"
+    );
+
+    // the random runs (as claim_scaling makes them) keep theirs
+    let base = scene(scaling::BASE_SCENE);
+    let t = scaling::sizes().timing;
+    let popts = psd_options(t.measure, t.sample);
+    let rplan = harness::Plan {
+        gammas: vec![1.5],
+        seeds: vec![1],
+        timing: t,
+    };
+    let r = harness::members(&[(scaling::label(1), base)], &rplan, |_| Probes {
+        spectrum: Some(popts),
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!(r[0].key(), old_key(&r[0], &format!("|spectrum{popts:?}")));
+}
+
+#[test]
+fn stack_sliding_is_decided_on_the_seed_means_of_the_stacks_counts() {
+    use granular_drift::observe::sliding::SlidingFraction;
+    let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
+    let cand = ordered::reading(None).expect("default reading");
+    let fams = scaling::reading_families(&fc, cand, &[1], &[1, 2, 6, 7]).expect("families");
+    let runs = scaling::ordered_runs(&fams);
+    let counted = |f: f64| SlidingFraction {
+        samples: 1000,
+        contact_samples: if f.is_nan() { 0 } else { 1000 },
+        sliding_fc: if f.is_nan() { 0 } else { (f * 1000.0) as usize },
+        sliding_cap: 0,
+        fraction_fc: f,
+        fraction_cap: f64::NAN,
+        grain_capped_fraction: f64::NAN,
+        grain_fc_small_fraction: f64::NAN,
+    };
+    let results = |n7: [f64; 3]| -> Vec<RunResult> {
+        runs.iter()
+            .flat_map(|(l, _)| {
+                let f: [f64; 3] = match l.as_str() {
+                    "ord_z_DF" => [0.2, 0.3, 0.1],
+                    // a seed without any contact sample (NaN) is left out of the mean
+                    r if r.starts_with("ord_z_") && r.len() == 12 => [0.0, 1e-3, f64::NAN],
+                    r if r.starts_with("ord_z_") => n7,
+                    _ => [f64::NAN; 3],
+                };
+                let l = l.clone();
+                (0..3).map(move |s| {
+                    let mut r = ordered_run(&l, s as u64 + 1, -1e-4, 5e-5, 5.0);
+                    if scaling::counts_sliding(&l) {
+                        r.sliding = Some(counted(f[s]));
+                    }
+                    r
+                })
+            })
+            .collect()
+    };
+    let pts = scaling::ordered_points(&fams, &results([0.0, 0.0, 0.0]));
+    let fr = scaling::stack_fractions(&pts);
+    assert_eq!(
+        fr.len(),
+        3,
+        "the stack of one module is not counted: {fr:?}"
+    );
+    assert_eq!(fr[0].0, 2);
+    assert!((fr[0].1 - 0.2).abs() < 1e-12);
+    assert_eq!(fr[1].0, 6);
+    assert!((fr[1].1 - 5e-4).abs() < 1e-12, "mean of 0 and 1e-3");
+    let p6 = pts.iter().find(|p| p.label == "ord_stack_n6").unwrap();
+    assert_eq!(p6.sliding_runs, 2);
+    assert_eq!(
+        scaling::stack_sliding(&fr).verdict,
+        Reproduced,
+        "N = 2 slides, N = 6 and 7 do not"
+    );
+    let table = scaling::ordered_table(&pts, &[]);
+    assert!(table.contains("plate sliding fraction"));
+    assert!(table.contains("5.00e-4 (2 runs)"), "{table}");
+    assert!(table.contains("- (not counted)"));
+    // one seed of N = 7 sliding 6 % of the time: mean 2 % > SLIDING_SEEN
+    let pts = scaling::ordered_points(&fams, &results([0.06, 0.0, 0.0]));
+    let c = scaling::stack_sliding(&scaling::stack_fractions(&pts));
+    assert_eq!(c.verdict, NotReproduced);
+    assert!((c.value - 0.02).abs() < 1e-12);
+    // between the levels
+    let pts = scaling::ordered_points(&fams, &results([0.009, 0.0, 0.0]));
+    assert_eq!(
+        scaling::stack_sliding(&scaling::stack_fractions(&pts)).verdict,
+        Inconclusive
+    );
+}
