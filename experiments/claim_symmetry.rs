@@ -22,9 +22,12 @@ use granular_drift::study::claims::ordered;
     long_about = "Paper Fig. 2c: the mirror-symmetric ordered packings FC and SD do not drift \
 (|<Vx_cm>| within 3 standard errors of zero at every Gamma), the asymmetric BL, BR, TL, TR do \
 at low Gamma; reports the Gamma from which no drift is resolved (the paper: about 3).\n\n\
-Default (about 5 minutes on 2 cores): the six ordered layouts at Gamma = 0.7, 0.8, 0.9, 1.0, \
-1.25, five velocity seeds, 1 s transient and 10 s measured per run. --full: the paper's grid \
-0.6-3.0 with the zoom 0.8-1.05 in steps of 0.05, 20 s measured. The runs are shared with \
+Default (about 7 minutes on 2 cores; 414 s wall measured): the six ordered layouts of the \
+reading (--reading, default the layout exploration's selection) at Gamma = 0.7, 0.8, 0.9, 1.0, \
+1.25, five velocity seeds, 1 s transient and 10 s measured per run; the checks decide on the \
+parts of the windows where the layout is intact. --full: the paper's grid 0.6-3.0 with \
+the zoom 0.8-1.05 in steps of 0.025 (10 seeds there), 20 s measured: 870 runs, about 6.6 CPU \
+hours, a cluster job (experiments/slurm/claim_ordered.sh). The runs are shared with \
 claim_mirror. Interrupted sweeps resume from the finished runs in --runs-dir; --shard k/n and \
 --merge split a sweep over a job array.\n\n\
 Writes summary.json, points.csv, runs.csv, fig2c.png, fig2d.png, the plate figures and README.md \
