@@ -25,7 +25,7 @@ under gravity before the vibration, as the committed scenes; nosettle: the exact
 Gaussian velocities) at Gamma = 0.7, 1.0, 1.25, 1.5 with the structure probe, and decides \
 which candidates are admissible by a rule on survival alone: BL and BR intact over >= 80 % of \
 the measured window at Gamma = 1.25 in more than half of the seeds.\n\n\
-Default (a few minutes on 2 cores): Gamma = 0.7 and 1.25, 1 seed, 5 s measured (64 runs), \
+Default (84 s wall, 158 CPU-s measured on 2 cores): Gamma = 0.7 and 1.25, 1 seed, 5 s measured (64 runs), \
 writes report/quick/explore_layouts/. --full: the four Gamma, 5 seeds, 20 s measured (the \
 rule's window; 640 runs, 17155 s of run time, about 2.4 h wall on 2 cores shared with other jobs), writes \
 report/explore_layouts/. Runs are kept in --runs-dir (resume, --shard k/n and --merge as for \
