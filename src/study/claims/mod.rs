@@ -232,6 +232,35 @@ pub fn set_seed(scene: &mut Scene, seed: u64) {
     }
 }
 
+/// A sweep member's scene: `base` at `gamma` with `seed`, its own output section dropped (a
+/// member writes only its result) and its duration the transient plus the measured window.
+pub fn member_scene(base: &Scene, gamma: f64, seed: u64, timing: Timing) -> Scene {
+    let mut scene = base.clone();
+    set_gamma(&mut scene, gamma);
+    set_seed(&mut scene, seed);
+    scene.output = Default::default();
+    scene.run.duration.steps = None;
+    scene.run.duration.seconds = Some(timing.transient + timing.measure);
+    scene
+}
+
+/// A sweep member's stable key, `{label}-G{gamma}-s{seed}-{hash}`: the first 12 hex digits of
+/// the blake3 hash of the member scene's TOML followed by `extra` (what else the result
+/// depends on: formats, timing, probes, version).
+pub fn member_key(
+    label: &str,
+    gamma: f64,
+    seed: u64,
+    scene: &Scene,
+    extra: &str,
+) -> Result<String, String> {
+    let mut h = blake3::Hasher::new();
+    h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
+    h.update(extra.as_bytes());
+    let hash = h.finalize().to_hex()[..12].to_string();
+    Ok(format!("{label}-G{gamma}-s{seed}-{hash}"))
+}
+
 /// Version of the structure reference of runs with `run.mirror_x` (part of their key only).
 pub const MIRRORED_STRUCTURE_FORMAT: u32 = 2;
 
@@ -288,16 +317,13 @@ impl DemRun {
                 timing.measure, timing.block
             ));
         }
-        let mut scene = base.clone();
-        set_gamma(&mut scene, gamma);
-        set_seed(&mut scene, seed);
-        scene.output = Default::default();
-        scene.run.duration.steps = None;
-        scene.run.duration.seconds = Some(timing.transient + timing.measure);
-        let mut h = blake3::Hasher::new();
-        h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
-        h.update(
-            format!(
+        let scene = member_scene(base, gamma, seed, timing);
+        let key = member_key(
+            label,
+            gamma,
+            seed,
+            &scene,
+            &format!(
                 "{RESULT_FORMAT}|{timing:?}|{}|{}{}{}",
                 probes.key_text(),
                 crate::study::experiment::crate_version(),
@@ -313,11 +339,8 @@ impl DemRun {
                 } else {
                     String::new()
                 }
-            )
-            .as_bytes(),
-        );
-        let hash = h.finalize().to_hex()[..12].to_string();
-        let key = format!("{label}-G{gamma}-s{seed}-{hash}");
+            ),
+        )?;
         Ok(DemRun {
             label: label.to_string(),
             scene,

@@ -23,7 +23,7 @@
 
 use super::harness::{self, Plan, SweepConfig};
 use super::layouts::Candidate;
-use super::{set_gamma, set_seed, structure_spec, RunResult, Timing, SIGNIFICANCE_K};
+use super::{member_key, member_scene, structure_spec, RunResult, Timing, SIGNIFICANCE_K};
 use crate::build::{build_valid, BuildOptions};
 use crate::model::lattice::Layout;
 use crate::observe::sliding::{
@@ -274,26 +274,21 @@ impl SlidingRun {
                 ));
             }
         }
-        let mut scene = base.clone();
-        set_gamma(&mut scene, gamma);
-        set_seed(&mut scene, seed);
-        scene.output = Default::default();
-        scene.run.duration.steps = None;
-        scene.run.duration.seconds = Some(timing.transient + timing.measure);
-        let mut h = blake3::Hasher::new();
-        h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
-        h.update(
-            format!(
+        let scene = member_scene(base, gamma, seed, timing);
+        let key = member_key(
+            label,
+            gamma,
+            seed,
+            &scene,
+            &format!(
                 "sliding{SLIDING_FORMAT}|{family:?}|{timing:?}|{DENSE_EVERY_STEPS}|{}|{}|{}",
                 sliding::SLIDING_EPS,
                 FIGURE_SECONDS,
                 crate::study::experiment::crate_version()
-            )
-            .as_bytes(),
-        );
-        let hash = h.finalize().to_hex()[..12].to_string();
+            ),
+        )?;
         Ok(SlidingRun {
-            key: format!("{label}-G{gamma}-s{seed}-{hash}"),
+            key,
             label: label.to_string(),
             family,
             scene,
