@@ -269,6 +269,123 @@ fn hard_x_walls_replace_the_period_with_frictionless_walls() {
         .contains("not periodic"));
 }
 
+#[test]
+fn both_senses_verdicts_reach_every_value() {
+    use Verdict::*;
+    // mixed runs: reproduced; one sign only: not; nothing persistent: not; too few: inconclusive
+    assert_eq!(decide_both_senses(&[(2, 1), (1, 3)]).0, Reproduced);
+    assert_eq!(
+        decide_both_senses(&[(2, 1), (3, 0), (0, 4)]).0,
+        Inconclusive
+    );
+    assert_eq!(decide_both_senses(&[(3, 0), (0, 4)]).0, NotReproduced);
+    assert_eq!(
+        decide_both_senses(&[(0, 0), (0, 0), (0, 0)]).0,
+        NotReproduced
+    );
+    assert_eq!(decide_both_senses(&[(1, 0), (0, 0)]).0, Inconclusive);
+    assert_eq!(decide_both_senses(&[(2, 2)]).0, Inconclusive);
+    assert_eq!(decide_both_senses(&[(2, 1), (1, 3)]).1, 2);
+}
+
+#[test]
+fn walls_layers_verdicts_reach_every_value() {
+    use Verdict::*;
+    assert_eq!(decide_walls_layers(&[0.0, 0.1], &[0.8, 0.9]).0, Reproduced);
+    assert_eq!(
+        decide_walls_layers(&[0.6, 0.7], &[0.8, 0.9]).0,
+        NotReproduced
+    );
+    assert_eq!(
+        decide_walls_layers(&[0.0, 0.1], &[0.1, 0.0]).0,
+        NotReproduced
+    );
+    assert_eq!(
+        decide_walls_layers(&[0.3, 0.3], &[0.8, 0.9]).0,
+        Inconclusive
+    );
+    assert_eq!(decide_walls_layers(&[0.0], &[0.9]).0, Inconclusive);
+}
+
+#[test]
+fn layer_senses_split_the_bottom_row_from_the_rest() {
+    // bottom row: one grain turning +, one -, one not at all; above: two persistent, one not
+    let z = [2.0e-3, 2.0e-3, 2.0e-3, 5.46e-3, 5.46e-3, 5.46e-3];
+    let rec = record(
+        &[0.5, -0.5, 0.0, 2.0, -2.0, 0.0],
+        &[0.01, 0.01, 0.3, 0.01, 0.01, 0.3],
+        0.0,
+        &z,
+        10,
+    );
+    let s = layer_senses(&rec).expect("layers");
+    assert_eq!((s.bottom, s.bottom_pos, s.bottom_neg), (3, 1, 1));
+    assert_eq!((s.upper, s.upper_persistent), (3, 2));
+    assert!((s.bottom_fraction() - 2.0 / 3.0).abs() < 1e-12);
+    // the panel-c check on two such runs: mixed in both
+    let res = vec![
+        result("tr_g125", 1, (0.0, 1e-6), Some(rec.clone())),
+        result("tr_g125", 2, (0.0, 1e-6), Some(rec)),
+    ];
+    let c = bottom_both_senses(&res, "tr_g125");
+    assert_eq!(c.verdict, Verdict::Reproduced, "{c:?}");
+    assert_eq!(c.value, 1.0);
+}
+
+#[test]
+fn a_walled_ordered_layout_keeps_every_site_inside_the_walls() {
+    let cfg = SweepConfig {
+        scenes: scenes_dir(),
+        ..SweepConfig::default()
+    };
+    let base = cfg.scene("quasi2d_ordered_tr").expect("scene");
+    let walled = hard_x_walls(&base).expect("walls");
+    assert!(!walled.domain.periodic[0]);
+    let r = 2e-3;
+    assert!(
+        (walled.domain.hi[0] - walled.domain.lo[0] - (base.domain.hi[0] - base.domain.lo[0] + r))
+            .abs()
+            < 1e-12
+    );
+    let valid = walled.validate("tr_walls").expect("a valid walled scene");
+    let plain = base.validate("tr").expect("valid");
+    let state = |v: &granular_drift::scene::ValidScene| v.lattice().expect("lattice").state(8000.0);
+    let (a, b) = (state(&valid), state(&plain));
+    assert_eq!(a.len(), b.len(), "every site kept");
+    let (lo, hi) = (walled.domain.lo[0], walled.domain.hi[0]);
+    for k in 0..a.len() {
+        let x = a.pos[k][0];
+        assert!(
+            x - r >= lo - 1e-12 && x + r <= hi + 1e-12,
+            "grain {k} at {x}"
+        );
+        // the same layout, shifted by one radius
+        assert!((x - b.pos[k][0] - r).abs() < 1e-12);
+    }
+    // the walls are refused without the x walls or with the mirror
+    let mut no_walls = walled.clone();
+    no_walls.walls.retain(|w| !w.normal.ends_with('x'));
+    let e = no_walls.validate("t").expect_err("no x walls").to_string();
+    assert!(e.contains("x_walls"), "{e}");
+    let mut short = walled.clone();
+    short.domain.hi[0] -= r;
+    short
+        .walls
+        .iter_mut()
+        .filter(|w| w.normal == "-x")
+        .for_each(|w| w.position -= r);
+    let e = short.validate("t").expect_err("too short").to_string();
+    assert!(e.contains("extent"), "{e}");
+    let mut periodic = walled.clone();
+    periodic.domain.periodic[0] = true;
+    periodic.walls.retain(|w| !w.normal.ends_with('x'));
+    let e = periodic.validate("t").expect_err("periodic").to_string();
+    assert!(
+        e.contains("domain.periodic[0]") && e.contains("x_walls"),
+        "{e}"
+    );
+}
+
 fn r6(x: f64) -> f64 {
     if x == 0.0 || !x.is_finite() {
         return x;
@@ -304,14 +421,15 @@ fn tiny_claim_run_snapshot() {
         "theta_bottom_tr_tl.png",
         "rolling_ratio.png",
         "rates.png",
+        "theta_bottom_c_d.png",
     ] {
         assert!(dir.join(f).exists(), "{f}");
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["runs"], 6);
+    assert_eq!(summary["runs"], 10);
     let checks = summary["metrics"]["checks"].as_array().expect("checks");
-    assert_eq!(checks.len(), 9);
+    assert_eq!(checks.len(), 13);
     // the stored runs: angles in every one, the structure probe in the ordered ones only
     let mut runs: Vec<RunResult> = Vec::new();
     for e in std::fs::read_dir(t.join("runs/rotations")).unwrap() {
@@ -324,7 +442,7 @@ fn tiny_claim_run_snapshot() {
         }
     }
     runs.sort_by(|a, b| a.label.cmp(&b.label));
-    assert_eq!(runs.len(), 6);
+    assert_eq!(runs.len(), 10);
     for r in &runs {
         let rec = r.rotations.as_ref().expect("angles");
         assert_eq!(rec.blocks(), 2);

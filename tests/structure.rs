@@ -371,6 +371,9 @@ fn bad_input_is_refused() {
         match_state(&sp, &st, 0.032),
         Err(StructureError::Period { .. })
     ));
+    // period 0: a non-periodic x (walled box); the built layout matches as it is
+    let walled = match_state(&sp, &st, 0.0).expect("a walled box");
+    assert_eq!(walled.vacant, sp.reference);
     assert!(matches!(
         match_positions(&sp, &[[0.0, f64::NAN]]),
         Err(StructureError::NonFinite { grain: 0 })

@@ -375,14 +375,17 @@ impl Snapshot {
 }
 
 /// Match a state: positions along the periodic x axis are unwrapped with the image counts,
-/// `u = x + image_x period` (`period` in m, must be the lattice's `2 R columns`).
+/// `u = x + image_x period` (`period` in m, must be the lattice's `2 R columns`). `period = 0`
+/// is a non-periodic x (the walled box of the scene's `particles.x_walls`): positions are taken
+/// as they are, and the columns still wrap, so a grain pushed past the last column counts on
+/// the first (a row slid by whole sites reads as the translated layout, as in the periodic box).
 pub fn match_state(
     spec: &StructureSpec,
     state: &State,
     period: f64,
 ) -> Result<Snapshot, StructureError> {
     let lp = spec.lattice.period_x();
-    if !((period - lp).abs() <= PERIOD_REL_TOL * lp) {
+    if period != 0.0 && !((period - lp).abs() <= PERIOD_REL_TOL * lp) {
         return Err(StructureError::Period {
             period,
             lattice: lp,

@@ -274,6 +274,14 @@ pub struct HexagonalSpec {
     pub velocity_seed: Option<u64>,
     /// Settling time under gravity before t = 0, s.
     pub settle_time: f64,
+    /// Hard walls in x instead of the periodic x (the supplement's TR/TL "without periodic
+    /// boundary conditions"): x must not be periodic and the box between the x walls must be the
+    /// packing's extent `2 radius columns + radius`; the lattice then starts at the left wall
+    /// `+ radius`, so every site of the periodic layout is kept and none overlaps a wall (the
+    /// odd rows touch the left wall, the even rows the right one, each row has a slack of one
+    /// radius). Not with `mirror_x` (the mirror of a walled box is not a lattice map).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub x_walls: bool,
 }
 
 /// The `[output]` table.

@@ -307,6 +307,7 @@ mod tests {
             velocity_std: 0.0,
             velocity_seed: None,
             settle_time: 0.0,
+            x_walls: false,
         };
         let poured = PouredSpec {
             species: vec![],

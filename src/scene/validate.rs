@@ -671,11 +671,35 @@ impl Check<'_> {
             );
         }
         let settle = self.settle(h.settle_time, dt)?;
-        if !geom.periodic[0] {
+        if h.x_walls {
+            if geom.periodic[0] {
+                return self.inv(
+                    "domain.periodic[0]",
+                    "true",
+                    "particles.x_walls = true puts hard walls in x: must be false",
+                );
+            }
+            if h.mirror_x {
+                return self.inv(
+                    "particles.mirror_x",
+                    "true",
+                    "not with particles.x_walls = true (the mirror of the walled box maps no site onto a site): must be false",
+                );
+            }
+            for (normal, axis, sign) in [("+x", 0, 1.0), ("-x", 0, -1.0)] {
+                if !walls.iter().any(|w| (w.axis, w.sign) == (axis, sign)) {
+                    return self.inv(
+                        "walls",
+                        format!("no wall with normal \"{normal}\""),
+                        "particles.x_walls = true needs a wall with normal \"+x\" and one with \"-x\"",
+                    );
+                }
+            }
+        } else if !geom.periodic[0] {
             return self.inv(
                 "domain.periodic[0]",
                 "false",
-                "the hexagonal builder tiles x periodically: must be true",
+                "the hexagonal builder tiles x periodically: must be true (or set particles.x_walls = true)",
             );
         }
         if geom.periodic[2] {
@@ -686,16 +710,38 @@ impl Check<'_> {
             );
         }
         let period = 2.0 * radius * columns as f64;
-        let lx = geom.hi[0] - geom.lo[0];
-        if !((lx - period).abs() <= MULTIPLE_TOL * period) {
+        // the cell starts at domain.lo[0] (periodic) or one radius right of the left wall
+        let (lo, hi) = between_walls(geom, walls);
+        let (x0, x1, extent, what) = if h.x_walls {
+            (
+                lo[0],
+                hi[0],
+                period + radius,
+                "2 x radius x columns + radius (the walled packing's extent)",
+            )
+        } else {
+            (
+                geom.lo[0],
+                geom.hi[0],
+                period,
+                "the lattice period 2 x radius x columns",
+            )
+        };
+        let lx = x1 - x0;
+        if !((lx - extent).abs() <= MULTIPLE_TOL * extent) {
             return self.inv(
-                "domain.hi[0]",
-                num(geom.hi[0]),
+                if h.x_walls { "walls" } else { "domain.hi[0]" },
+                num(x1),
                 &format!(
-                    "the x length {} m must equal the lattice period 2 x radius x columns = {} m (domain.lo[0] = {} m)",
+                    "the x length {} m must equal {what} = {} m ({} = {} m)",
                     num(lx),
-                    num(period),
-                    num(geom.lo[0])
+                    num(extent),
+                    if h.x_walls {
+                        "the left x wall"
+                    } else {
+                        "domain.lo[0]"
+                    },
+                    num(x0)
                 ),
             );
         }
@@ -716,11 +762,10 @@ impl Check<'_> {
         }
         let seed = h.velocity_seed.unwrap_or(self.scene.run.seed);
         self.seed("particles.velocity_seed", seed)?;
-        // the cell starts at domain.lo[0], the floor is the highest +z wall, the plane is the
-        // middle of the space between the y walls
-        let (lo, hi) = between_walls(geom, walls);
+        // the floor is the highest +z wall, the plane is the middle of the space between the
+        // y walls
         let lattice = Lattice::hexagonal(radius, rows, columns).placed(
-            geom.lo[0],
+            if h.x_walls { x0 + radius } else { x0 },
             0.5 * (lo[1] + hi[1]),
             lo[2],
         );

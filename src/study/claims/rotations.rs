@@ -98,14 +98,26 @@ pub const W1_QUANTILES: usize = 200;
 /// Angles kept for the figures every this many seconds.
 pub const TRACE_SECONDS: f64 = 0.05;
 
+/// `Gamma` of the supplement's bottom-layer panel c (TR/TL, "going toward higher Gamma").
+pub const HIGH_GAMMA: f64 = 1.25;
+
+/// Panel c: a run's bottom layer "rotates in both senses" when it has at least one persistent
+/// grain of each sign; a run counts only with at least this many persistent bottom grains.
+pub const MIN_PERSISTENT_BOTTOM: usize = 2;
+
+/// Panel c and d checks need at least this many qualifying runs to decide.
+pub const MIN_DECIDING_RUNS: usize = 2;
+
 /// An ordered run's window counts as intact from this intact fraction on (as `claim_sliding`).
 pub const INTACT_WINDOW_FRACTION: f64 = super::sliding::INTACT_WINDOW_FRACTION;
 
 /// The random packings' scene.
 pub const RANDOM_SCENE: &str = "quasi2d_random";
 
-/// The families: label, what it is, `Gamma`.
-pub const FAMILIES: [(&str, &str, f64); 6] = [
+/// The families: label, what it is, `Gamma`. The first six are the supplement's theta panels
+/// a-f; the last four its bottom-layer panels c (TR/TL at `Gamma` 1.25) and d (TR/TL with hard x
+/// walls, [`hard_x_walls`]).
+pub const FAMILIES: [(&str, &str, f64); 10] = [
     (
         "random_walls",
         "random packing, hard x walls",
@@ -116,7 +128,14 @@ pub const FAMILIES: [(&str, &str, f64); 6] = [
     ("tr", "ordered, TR defects", DRIFT_GAMMA),
     ("tl", "ordered, TL defects", DRIFT_GAMMA),
     ("sd", "ordered, symmetric defects (SD)", DRIFT_GAMMA),
+    ("tr_g125", "ordered, TR defects", HIGH_GAMMA),
+    ("tl_g125", "ordered, TL defects", HIGH_GAMMA),
+    ("tr_walls", "ordered, TR defects, hard x walls", DRIFT_GAMMA),
+    ("tl_walls", "ordered, TL defects, hard x walls", DRIFT_GAMMA),
 ];
+
+/// The number of the supplement's theta panels (a-f) among [`FAMILIES`].
+pub const THETA_PANELS: usize = 6;
 
 /// Sizes: default 3 seeds, 1 s transient, 10 s measured in 1 s blocks; `--full` 5 seeds,
 /// 30 s measured. The `Gamma` of each family is the paper's ([`FAMILIES`]).
@@ -128,10 +147,10 @@ pub fn sizes() -> Sizes {
         sample: SAMPLE_SECONDS,
     };
     Sizes {
-        gammas: vec![DRIFT_GAMMA, HARD_WALL_GAMMA],
+        gammas: vec![DRIFT_GAMMA, HARD_WALL_GAMMA, HIGH_GAMMA],
         seeds: 3,
         timing,
-        full_gammas: vec![DRIFT_GAMMA, HARD_WALL_GAMMA],
+        full_gammas: vec![DRIFT_GAMMA, HARD_WALL_GAMMA, HIGH_GAMMA],
         full_seeds: 5,
         full_timing: Timing {
             measure: 30.0,
@@ -142,12 +161,21 @@ pub fn sizes() -> Sizes {
 
 /// The hard-x-wall version of a periodic quasi-2D scene: x no longer periodic, two static
 /// walls at the box's x ends with the side walls' law (`contacts.side_wall`: the frictionless
-/// PMMA of the supplement; the paper gives the hard x walls no other law).
+/// PMMA of the supplement; the paper gives the hard x walls no other law). An ordered
+/// (hexagonal) scene keeps every site of its layout: the box grows by one radius to the
+/// packing's extent and the lattice starts one radius right of the left wall
+/// (`particles.x_walls`, the rule fixed before any walled ordered run; the paper does not say how
+/// its TR/TL "without periodic boundary conditions" were cut).
 pub fn hard_x_walls(base: &Scene) -> Result<Scene, String> {
     let mut s = base.clone();
     let name = s.name.clone().unwrap_or_else(|| "(unnamed)".into());
     if !s.domain.periodic[0] {
         return Err(format!("scene {name}: x is not periodic"));
+    }
+    if let crate::scene::ParticlesSpec::Hexagonal(h) = &mut s.particles {
+        h.x_walls = true;
+        // to the nanometre, as a scene file writes it
+        s.domain.hi[0] = ((s.domain.hi[0] + h.radius) * 1e9).round() / 1e9;
     }
     let law = s
         .walls
@@ -434,6 +462,144 @@ pub fn decide_rolling(ratios: &[(f64, f64)]) -> (Verdict, f64, f64) {
         Verdict::Inconclusive
     };
     (v, r, se)
+}
+
+/// A run's persistent grains ([`persistent`]) split into its bottom layer (as
+/// [`bottom_layer`]) and the grains above it, by sign of `Omega_y`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct LayerSenses {
+    /// Grains of the bottom layer.
+    pub bottom: usize,
+    /// Persistent bottom grains turning with `Omega_y > 0` and `< 0`.
+    pub bottom_pos: usize,
+    pub bottom_neg: usize,
+    /// Grains above the bottom layer.
+    pub upper: usize,
+    /// Persistent grains above the bottom layer (either sign).
+    pub upper_persistent: usize,
+}
+
+impl LayerSenses {
+    /// Persistent fraction of the bottom layer (`NaN` without grains).
+    pub fn bottom_fraction(&self) -> f64 {
+        (self.bottom_pos + self.bottom_neg) as f64 / self.bottom as f64
+    }
+    /// Persistent fraction of the grains above it (`NaN` without grains).
+    pub fn upper_fraction(&self) -> f64 {
+        self.upper_persistent as f64 / self.upper as f64
+    }
+}
+
+/// [`LayerSenses`] of a record (`None` with fewer than two blocks or no bottom layer).
+pub fn layer_senses(rec: &RotationRecord) -> Option<LayerSenses> {
+    if rec.blocks() < 2 {
+        return None;
+    }
+    let rmin = rec.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    let bottom = rec.bottom_layer(BOTTOM_LAYER_DZ_RADII * rmin);
+    if bottom.is_empty() {
+        return None;
+    }
+    let rates = rates_y(rec);
+    let mut out = LayerSenses {
+        bottom: bottom.len(),
+        bottom_pos: 0,
+        bottom_neg: 0,
+        upper: rates.len() - bottom.len(),
+        upper_persistent: 0,
+    };
+    for (k, &(w, se)) in rates.iter().enumerate() {
+        if !persistent(w, se) {
+            continue;
+        }
+        if bottom.contains(&k) {
+            if w > 0.0 {
+                out.bottom_pos += 1;
+            } else {
+                out.bottom_neg += 1;
+            }
+        } else {
+            out.upper_persistent += 1;
+        }
+    }
+    Some(out)
+}
+
+/// Panel c ("the bottom theta_y's for Gamma = 1.25 rotate in both the verses within the same
+/// configuration") on per-run counts `(positive, negative)` of persistent bottom grains. A run
+/// qualifies with at least [`MIN_PERSISTENT_BOTTOM`] persistent bottom grains and is *mixed*
+/// when it has both signs. With fewer than [`MIN_DECIDING_RUNS`] runs: inconclusive. Not
+/// reproduced when no run has a single persistent bottom grain (they do not rotate
+/// persistently in either sense) or no qualifying run is mixed (at least
+/// [`MIN_DECIDING_RUNS`] qualifying); reproduced when at least half of at least
+/// [`MIN_DECIDING_RUNS`] qualifying runs are mixed; otherwise inconclusive. Returns the verdict,
+/// the qualifying and the mixed runs.
+pub fn decide_both_senses(runs: &[(usize, usize)]) -> (Verdict, usize, usize) {
+    let qualifying: Vec<&(usize, usize)> = runs
+        .iter()
+        .filter(|(p, n)| p + n >= MIN_PERSISTENT_BOTTOM)
+        .collect();
+    let mixed = qualifying.iter().filter(|(p, n)| *p > 0 && *n > 0).count();
+    let q = qualifying.len();
+    let v = if runs.len() < MIN_DECIDING_RUNS {
+        Verdict::Inconclusive
+    } else if runs.iter().all(|(p, n)| p + n == 0) {
+        Verdict::NotReproduced
+    } else if q < MIN_DECIDING_RUNS {
+        Verdict::Inconclusive
+    } else if mixed == 0 {
+        Verdict::NotReproduced
+    } else if 2 * mixed >= q {
+        Verdict::Reproduced
+    } else {
+        Verdict::Inconclusive
+    };
+    (v, q, mixed)
+}
+
+/// Panel d ("without periodic boundary conditions along the x-axis, the coordinated rolling of
+/// the bottom particles disappears and their motion is not persistent ... the long memory effect
+/// of the rotations is very strong on the upper layers") on the per-run persistent fractions of
+/// the bottom layer and of the grains above it: medians `m_b`, `m_u` over the runs. Reproduced
+/// when `m_b <= NOT_PERSISTENT_FRACTION` and `m_u >= PERSISTENT_FRACTION`; not reproduced when
+/// `m_b >= PERSISTENT_FRACTION` or `m_u <= NOT_PERSISTENT_FRACTION`; otherwise, or with fewer
+/// than [`MIN_DECIDING_RUNS`] runs, inconclusive. Returns the verdict, `m_b`, `m_u`.
+pub fn decide_walls_layers(bottom: &[f64], upper: &[f64]) -> (Verdict, f64, f64) {
+    let b: Vec<f64> = bottom.iter().cloned().filter(|x| x.is_finite()).collect();
+    let u: Vec<f64> = upper.iter().cloned().filter(|x| x.is_finite()).collect();
+    if b.len() < MIN_DECIDING_RUNS || u.len() < MIN_DECIDING_RUNS {
+        return (Verdict::Inconclusive, f64::NAN, f64::NAN);
+    }
+    let (mb, mu) = (stats::median(&b), stats::median(&u));
+    let v = if mb <= NOT_PERSISTENT_FRACTION && mu >= PERSISTENT_FRACTION {
+        Verdict::Reproduced
+    } else if mb >= PERSISTENT_FRACTION || mu <= NOT_PERSISTENT_FRACTION {
+        Verdict::NotReproduced
+    } else {
+        Verdict::Inconclusive
+    };
+    (v, mb, mu)
+}
+
+/// The structure gate of the bottom-layer panels c and d (fixed before their runs): a check of
+/// an ordered layout is decided only when the median intact fraction of its runs' windows is at
+/// least [`INTACT_WINDOW_FRACTION`]; otherwise it is inconclusive and this says why (`None`:
+/// decide).
+pub fn structure_gate(runs: &[&RunResult]) -> Option<String> {
+    let fr: Vec<f64> = runs
+        .iter()
+        .map(|r| super::layouts::window_intact(r))
+        .filter(|x| x.is_finite())
+        .collect();
+    if fr.is_empty() {
+        return None;
+    }
+    let m = stats::median(&fr);
+    (m < INTACT_WINDOW_FRACTION).then(|| {
+        format!(
+            "the layout did not hold: median intact fraction {m:.2} < {INTACT_WINDOW_FRACTION}, so the check measures another structure and is not decided"
+        )
+    })
 }
 
 fn group<'a>(results: &'a [RunResult], label: &str) -> Vec<&'a RunResult> {
@@ -732,6 +898,105 @@ pub fn bottom_rolling(results: &[RunResult], label: &str) -> Check {
     }
 }
 
+/// Panel c: the bottom grains of `label` (TR or TL at [`HIGH_GAMMA`]) rotate in both senses
+/// within one run ([`decide_both_senses`], behind [`structure_gate`]). Value: the fraction of
+/// qualifying runs that are mixed. The details carry the rolling ratio, which the paper says is
+/// "even more different from the unity" there (recorded, not decided: the paper shows no value).
+pub fn bottom_both_senses(results: &[RunResult], label: &str) -> Check {
+    let runs = group(results, label);
+    let senses: Vec<(u64, Option<LayerSenses>)> = runs
+        .iter()
+        .map(|r| (r.seed, r.rotations.as_ref().and_then(layer_senses)))
+        .collect();
+    let counts: Vec<(usize, usize)> = senses
+        .iter()
+        .filter_map(|(_, s)| s.map(|s| (s.bottom_pos, s.bottom_neg)))
+        .collect();
+    let (decided, q, mixed) = decide_both_senses(&counts);
+    let gate = structure_gate(&runs);
+    let verdict = if gate.is_some() {
+        Verdict::Inconclusive
+    } else {
+        decided
+    };
+    let (slabel, sdet) = structure_label(&runs);
+    let (_, gamma) = describe(label);
+    let ratios: Vec<serde_json::Value> = runs
+        .iter()
+        .map(|r| {
+            let b = r.rotations.as_ref().and_then(bottom_layer);
+            json!({"seed": r.seed, "ratio": b.as_ref().map(|b| b.ratio),
+                "ratio_se": b.as_ref().map(|b| b.ratio_se)})
+        })
+        .collect();
+    Check {
+        name: format!("{label}_bottom_layer_both_senses"),
+        statement: format!(
+            "at higher Gamma the bottom grains of one configuration rotate in both senses (supplement, bottom-layer panel c) [{}, Gamma {gamma}; {slabel}]",
+            label.trim_end_matches("_g125").to_uppercase()
+        ),
+        criterion: format!(
+            "decided only if the median intact fraction of the runs' windows is >= {INTACT_WINDOW_FRACTION}, else \
+             inconclusive; bottom layer as in the rolling check; per run the persistent bottom grains by sign of \
+             Omega_y (persistence as above); a run qualifies with >= {MIN_PERSISTENT_BOTTOM} of them and is mixed with \
+             both signs; not_reproduced if no run has a persistent bottom grain or no qualifying run is mixed; \
+             reproduced if >= half of >= {MIN_DECIDING_RUNS} qualifying runs are mixed; else inconclusive; value = \
+             mixed / qualifying runs"
+        ),
+        verdict,
+        value: mixed as f64 / q as f64,
+        details: json!({"decided_without_gate": decided, "structure_gate": gate, "qualifying_runs": q,
+            "mixed_runs": mixed, "structure": sdet,
+            "per_run": senses.iter().map(|(s, l)| json!({"seed": s, "senses": l})).collect::<Vec<_>>(),
+            "rolling_ratio": ratios}),
+    }
+}
+
+/// Panel d: TR/TL with hard x walls: bottom layer not persistent, upper layers persistent
+/// ([`decide_walls_layers`], behind [`structure_gate`]). Value: the median persistent fraction
+/// of the grains above the bottom layer.
+pub fn walls_bottom_still_upper_persistent(results: &[RunResult], label: &str) -> Check {
+    let runs = group(results, label);
+    let senses: Vec<(u64, Option<LayerSenses>)> = runs
+        .iter()
+        .map(|r| (r.seed, r.rotations.as_ref().and_then(layer_senses)))
+        .collect();
+    let (b, u): (Vec<f64>, Vec<f64>) = senses
+        .iter()
+        .filter_map(|(_, s)| s.map(|s| (s.bottom_fraction(), s.upper_fraction())))
+        .unzip();
+    let (decided, mb, mu) = decide_walls_layers(&b, &u);
+    let gate = structure_gate(&runs);
+    let verdict = if gate.is_some() {
+        Verdict::Inconclusive
+    } else {
+        decided
+    };
+    let (slabel, sdet) = structure_label(&runs);
+    let (_, gamma) = describe(label);
+    let point = Point::from_runs(&runs);
+    Check {
+        name: format!("{label}_bottom_not_persistent_upper_persistent"),
+        statement: format!(
+            "without periodic x the bottom grains' rotation is not persistent while the upper layers keep a strong long memory (supplement, bottom-layer panel d) [{}, hard x walls, Gamma {gamma}; {slabel}]",
+            label.trim_end_matches("_walls").to_uppercase()
+        ),
+        criterion: format!(
+            "decided only if the median intact fraction of the runs' windows is >= {INTACT_WINDOW_FRACTION}, else \
+             inconclusive; per run the persistent fractions of the bottom layer and of the grains above it \
+             (persistence as above); medians m_b, m_u over >= {MIN_DECIDING_RUNS} runs: reproduced if m_b <= \
+             {NOT_PERSISTENT_FRACTION} and m_u >= {PERSISTENT_FRACTION}; not_reproduced if m_b >= \
+             {PERSISTENT_FRACTION} or m_u <= {NOT_PERSISTENT_FRACTION}; else inconclusive; value = m_u"
+        ),
+        verdict,
+        value: mu,
+        details: json!({"decided_without_gate": decided, "structure_gate": gate,
+            "median_bottom_fraction": mb, "median_upper_fraction": mu, "drift_point": point,
+            "structure": sdet,
+            "per_run": senses.iter().map(|(s, l)| json!({"seed": s, "senses": l})).collect::<Vec<_>>()}),
+    }
+}
+
 /// Every check of the claim, in the order of the supplement's panels.
 pub fn checks(results: &[RunResult]) -> Vec<Check> {
     vec![
@@ -744,6 +1009,10 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
         persistent_without_drift(results, "sd"),
         bottom_rolling(results, "tr"),
         bottom_rolling(results, "tl"),
+        bottom_both_senses(results, "tr_g125"),
+        bottom_both_senses(results, "tl_g125"),
+        walls_bottom_still_upper_persistent(results, "tr_walls"),
+        walls_bottom_still_upper_persistent(results, "tl_walls"),
     ]
 }
 
@@ -772,12 +1041,23 @@ pub fn scenes(
         ("random_walls".to_string(), walls),
         ("random".to_string(), random),
     ];
-    for l in ["fc", "tr", "tl", "sd"] {
-        let s = ordered
+    let layout = |l: &str| {
+        ordered
             .iter()
             .find(|(x, _)| x == l)
-            .ok_or_else(|| StudyError::invalid(format!("layout {l}"), "not in the reading"))?;
-        out.push(s.clone());
+            .map(|(_, s)| s.clone())
+            .ok_or_else(|| StudyError::invalid(format!("layout {l}"), "not in the reading"))
+    };
+    for l in ["fc", "tr", "tl", "sd"] {
+        out.push((l.to_string(), layout(l)?));
+    }
+    for l in ["tr", "tl"] {
+        out.push((format!("{l}_g125"), layout(l)?));
+    }
+    for l in ["tr", "tl"] {
+        let walled = hard_x_walls(&layout(l)?)
+            .map_err(|m| StudyError::invalid(format!("layout {l} with hard x walls"), m))?;
+        out.push((format!("{l}_walls"), walled));
     }
     Ok(out)
 }
@@ -831,7 +1111,7 @@ pub fn write_figures(
 ) -> Result<Vec<(String, String)>, StudyError> {
     let first = |l: &str| results.iter().find(|r| r.label == l);
     let mut panels = Vec::new();
-    for (i, (l, what, g)) in FAMILIES.iter().enumerate() {
+    for (i, (l, what, g)) in FAMILIES[..THETA_PANELS].iter().enumerate() {
         let Some(r) = first(l) else { continue };
         let letter = (b'a' + i as u8) as char;
         panels.push(theta_panel(
@@ -866,6 +1146,45 @@ pub fn write_figures(
     }
     crate::util::plot::save_panels_png(&bottom, 2, &dir.join("theta_bottom_tr_tl.png"), 1200, 500)
         .map_err(err)?;
+    // panels c and d: bottom layer at Gamma 1.25, bottom layer and every grain with hard x walls
+    let mut cd = Vec::new();
+    for l in ["tr", "tl"] {
+        for (fam, what, all) in [
+            (
+                format!("{l}_g125"),
+                format!("Gamma {HIGH_GAMMA}, bottom layer"),
+                false,
+            ),
+            (
+                format!("{l}_walls"),
+                "hard x walls, bottom layer".to_string(),
+                false,
+            ),
+            (
+                format!("{l}_walls"),
+                "hard x walls, every grain".to_string(),
+                true,
+            ),
+        ] {
+            let Some(r) = first(&fam) else { continue };
+            let ids = r
+                .rotations
+                .as_ref()
+                .and_then(bottom_layer)
+                .map(|b| b.grains)
+                .unwrap_or_default();
+            cd.push(theta_panel(
+                &format!("{}: {what}, seed {}", l.to_uppercase(), r.seed),
+                r,
+                (!all).then_some(&ids[..]),
+            ));
+        }
+    }
+    let has_cd = !cd.is_empty();
+    if has_cd {
+        crate::util::plot::save_panels_png(&cd, 3, &dir.join("theta_bottom_c_d.png"), 1500, 800)
+            .map_err(err)?;
+    }
     let mut roll = Figure::new(
         "Bottom layer: <R omega_y> / <v_x> per run (1 = pure rolling)",
         "seed",
@@ -919,13 +1238,18 @@ pub fn write_figures(
         ));
     }
     harness::save(&rates, dir, "rates.png")?;
-    Ok(vec![
+    let mut out = vec![
         ("theta_panels.png".into(), format!(
             "The supplement's theta panels after the paper: theta_y(t) = integral omega_y dt of every grain over the measured window (first seed): a) random packing with hard x walls (Gamma {HARD_WALL_GAMMA}), b) random packing with periodic x, c) FC, d) TR, e) TL, f) SD (Gamma {DRIFT_GAMMA})")),
         ("theta_bottom_tr_tl.png".into(), "theta_y(t) of the bottom-layer grains of TR and TL (first seed), after the supplement's bottom-layer panel a".into()),
         ("rolling_ratio.png".into(), "Per run, <R omega_y>/<v_x> of the bottom layer (1 = pure rolling, 0 = no rotation), with its delta-method error".into()),
         ("rates.png".into(), "Quantile functions of the grains' mean rates Omega_y = theta_y(T)/T, all seeds pooled, per family; TR and TL are specular when one is the other turned upside down".into()),
-    ])
+    ];
+    if has_cd {
+        out.push(("theta_bottom_c_d.png".into(), format!(
+            "After the supplement's bottom-layer panels c and d (first seed): theta_y(t) of the bottom layer of TR and TL at Gamma {HIGH_GAMMA}, and of the bottom layer and of every grain of TR and TL with hard x walls at Gamma {DRIFT_GAMMA}")));
+    }
+    Ok(out)
 }
 
 /// The per-family table of the README.
@@ -975,6 +1299,25 @@ pub fn tables(results: &[RunResult]) -> String {
             }
         ));
     }
+    md.push_str("\n## Bottom layer and the layers above it (panels c and d)\n\n| family | Gamma | seed | bottom grains | persistent + / - | grains above | persistent above | intact fraction |\n|---|---|---|---|---|---|---|---|\n");
+    for l in ["tr", "tl", "tr_g125", "tl_g125", "tr_walls", "tl_walls"] {
+        for r in group(results, l) {
+            if let Some(s) = r.rotations.as_ref().and_then(layer_senses) {
+                md.push_str(&format!(
+                    "| {} | {} | {} | {} | {} / {} | {} | {} | {:.2} |\n",
+                    l.to_uppercase(),
+                    r.gamma,
+                    r.seed,
+                    s.bottom,
+                    s.bottom_pos,
+                    s.bottom_neg,
+                    s.upper,
+                    s.upper_persistent,
+                    super::layouts::window_intact(r)
+                ));
+            }
+        }
+    }
     md.push_str("\n## Bottom layer of TR and TL\n\n| family | seed | grains | <R omega_y> (mm/s) | <v_x> (mm/s) | ratio +- se | translates |\n|---|---|---|---|---|---|---|\n");
     for l in ["tr", "tl"] {
         for r in group(results, l) {
@@ -1016,7 +1359,13 @@ pub fn assumptions(reading: super::layouts::Candidate) -> Vec<String> {
              rad/s, family thresholds {PERSISTENT_FRACTION} / {NOT_PERSISTENT_FRACTION} (fixed before the runs)."
         ),
         "Only theta_y is decided on (the quasi-2D panels); theta_x and theta_z are recorded.".into(),
-        "Not run: the Gamma 1.25 bottom-layer panel (c) and TR/TL without periodic x (panel d).".into(),
+        format!(
+            "Bottom-layer panels c and d: TR/TL at Gamma {HIGH_GAMMA}, and TR/TL with hard x walls (the side walls' \
+             frictionless law) at Gamma {DRIFT_GAMMA}; the walled box keeps every site of the layout and grows by one \
+             radius to the packing's extent (scene `particles.x_walls`; the paper does not say how its walled TR/TL were \
+             cut); both checks are decided only while the layout holds (median intact fraction >= \
+             {INTACT_WINDOW_FRACTION}); rules fixed before their runs."
+        ),
         "Gamma set through the amplitude at f = 100 Hz on both plates, as in the paper.".into(),
     ]
 }
@@ -1064,7 +1413,8 @@ pub fn claim_rotations(
             statement: "persistent single-grain rotations theta_y(t) = integral omega_y dt: in random packings with hard x \
                         walls (no drift) and with periodic x (with the drift); none evident in FC; TR and TL roughly \
                         specular; SD persistent in single grains without a net drift; the bottom grains of TR/TL roll in \
-                        the drift's sense, only partly purely (supplement, theta panels)",
+                        the drift's sense, only partly purely; at Gamma 1.25 they turn both ways; with hard x walls \
+                        they are not persistent while the upper layers are (supplement, theta and bottom-layer panels)",
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; every \
                         check of ordered layouts names the state of their structure",
             checks,
