@@ -16,10 +16,11 @@ f = 200 Hz, Gamma 10.5) drifts in xy, its grains rotate persistently about x and
     long_about = "The 2600-grain cubic cell of experiments/scenes/cubic3d.toml (98 x 98 mm^2, x and y periodic, \
 f = 200 Hz, Gamma 10.5 as the supplement's trajectories). Checks: a run drifts when (V_x/se_x)^2 + (V_y/se_y)^2 > \
 11.83 (block errors), reproduced when at least half of the runs do; theta_x and theta_y persistent by the rule of \
-claim_rotations; |V_xy^CM| and Z(t) change together by the rule of claim_contacts.\n\n\
+claim_rotations; |V_xy^CM| and Z(t) change together by the rule of claim_contacts, and so do the \
+orientation theta_xy^CM of the drift and Z(t) (Fig. 3c).\n\n\
 Default: 2 pour seeds, 0.5 s transient and 4 s measured (short: the windows allow few blocks and few \
 changes, so its verdicts carry little weight; the full size is the test). Measured 149 s wall and 98 \
-CPU-s for the 2 runs on the 2 shared cores at load ~7. --full: 5 seeds, 30 s measured (not run by us). --gammas is refused.\n\n\
+CPU-s for the 2 runs on the 2 shared cores at load ~7. --full: 5 seeds, 30 s measured (1161 s of run time, report/claim_cubic/). --gammas is refused.\n\n\
 Writes summary.json, runs.csv, theta_xy.png, fig3c.png and README.md into report/quick/claim_cubic/ (quick default) \
 or report/claim_cubic/ (--full); --report DIR writes DIR/claim_cubic/."
 )]

@@ -44,6 +44,64 @@ fn block_means_and_the_xy_drift_of_a_record() {
     assert!(d[4] > DRIFT_CHI2, "{d:?}");
 }
 
+#[test]
+fn the_orientation_is_unwrapped_and_follows_z_when_they_change_together() {
+    // a velocity turning at 1 rad/s for 20 s: the orientation grows past pi without jumps
+    let (dt, n) = (0.01, 2000);
+    let vx: Vec<f64> = (0..n).map(|i| (i as f64 * dt).cos()).collect();
+    let vy: Vec<f64> = (0..n).map(|i| (i as f64 * dt).sin()).collect();
+    let th = orientation(&vx, &vy, 1);
+    assert_eq!(th.len(), n);
+    assert!(
+        (th[n - 1] - (n - 1) as f64 * dt).abs() < 1e-9,
+        "{}",
+        th[n - 1]
+    );
+    assert!(th.windows(2).all(|w| (w[1] - w[0]).abs() < 0.02));
+    assert_eq!(orientation(&vx, &vy, 5).len(), n - 4);
+    // Z steps at random instants, the drift turns by 1 rad at each of them: co-variation; the
+    // same turns at other instants: none
+    let mut rng = 12345u64;
+    let mut next = || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng >> 33) as f64 / (1u64 << 31) as f64
+    };
+    let (dt, n) = (0.01, 60_000);
+    let jumps: Vec<bool> = (0..n).map(|_| next() < 0.002).collect();
+    let other: Vec<bool> = (0..n).map(|_| next() < 0.002).collect();
+    let mut record = |turns: &[bool]| {
+        let (mut z, mut a) = (4.0f64, 0.0f64);
+        let (mut zs, mut xs, mut ys) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            if jumps[i] {
+                z += if next() < 0.5 { 0.05 } else { -0.05 };
+            }
+            if turns[i] {
+                a += 1.0;
+            }
+            zs.push(z as f32);
+            xs.push((1e-3 * a.cos()) as f32);
+            ys.push((1e-3 * a.sin()) as f32);
+        }
+        ContactRecord {
+            interval: dt,
+            delta: 1e-4,
+            z: zs,
+            vx: xs,
+            vy: ys,
+        }
+    };
+    let with = orientation_covariation(&record(&jumps));
+    let without = orientation_covariation(&record(&other));
+    assert!(with.excess > 5.0 * with.surrogate_sd, "{with:?}");
+    assert!(
+        without.excess.abs() < 3.0 * without.surrogate_sd,
+        "{without:?}"
+    );
+}
+
 fn r6(x: f64) -> f64 {
     if x == 0.0 || !x.is_finite() {
         return x;

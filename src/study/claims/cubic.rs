@@ -84,6 +84,46 @@ pub fn drift_xy(rec: &ContactRecord, block_seconds: f64) -> [f64; 5] {
     [vx, sx, vy, sy, (vx / sx).powi(2) + (vy / sy).powi(2)]
 }
 
+/// `theta_xy^CM(t)` (Fig. 3c): the orientation `atan2(V_y, V_x)` of the centre of mass's
+/// velocity smoothed by the running mean of `w` samples ([`super::contacts::running_mean`]),
+/// unwrapped (no step larger than pi between samples), rad; `vx.len() - w + 1` values centred
+/// like the running mean.
+pub fn orientation(vx: &[f64], vy: &[f64], w: usize) -> Vec<f64> {
+    let (sx, sy) = (
+        super::contacts::running_mean(vx, w),
+        super::contacts::running_mean(vy, w),
+    );
+    let mut out: Vec<f64> = Vec::with_capacity(sx.len());
+    for (a, b) in sx.iter().zip(&sy) {
+        let mut t = b.atan2(*a);
+        if let Some(&prev) = out.last() {
+            t += std::f64::consts::TAU * ((prev - t) / std::f64::consts::TAU).round();
+        }
+        out.push(t);
+    }
+    out
+}
+
+/// The co-variation of `Z(t)` with `theta_xy^CM(t)` ([`orientation`] over
+/// [`super::contacts::SMOOTH_SECONDS`]): `Z` is trimmed to the orientation's centres, then the
+/// rule of claim_contacts ([`super::contacts::analyse`]) smooths both again with the same width,
+/// so the orientation is smoothed twice and `Z` once, with their centres aligned.
+pub fn orientation_covariation(rec: &ContactRecord) -> super::contacts::Covariation {
+    let w = ((super::contacts::SMOOTH_SECONDS / rec.interval).round() as usize).max(1);
+    let vx: Vec<f64> = rec.vx.iter().map(|x| *x as f64).collect();
+    let vy: Vec<f64> = rec.vy.iter().map(|x| *x as f64).collect();
+    let theta = orientation(&vx, &vy, w);
+    let h = (w - 1) / 2;
+    let z: Vec<f64> = rec
+        .z
+        .iter()
+        .skip(h)
+        .take(theta.len())
+        .map(|x| *x as f64)
+        .collect();
+    super::contacts::analyse(&z, &theta, rec.interval)
+}
+
 /// The drift check's core on the runs' `chi2`: reproduced when at least half of them exceed
 /// [`DRIFT_CHI2`], not reproduced when none does, otherwise (or without runs) inconclusive.
 pub fn decide_drift(chi2: &[f64]) -> (Verdict, f64) {
@@ -150,6 +190,20 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
             .map(|c| (c.1.excess, c.1.surrogate_sd))
             .collect::<Vec<_>>(),
     );
+    let ocov: Vec<(u64, super::contacts::Covariation)> = results
+        .iter()
+        .filter_map(|r| {
+            r.contacts
+                .as_ref()
+                .map(|c| (r.seed, orientation_covariation(c)))
+        })
+        .collect();
+    let (ov, oe, ose) = super::contacts::decide_covariation(
+        &ocov
+            .iter()
+            .map(|c| (c.1.excess, c.1.surrogate_sd))
+            .collect::<Vec<_>>(),
+    );
     vec![
         Check {
             name: "cubic_collective_drift_xy".into(),
@@ -188,6 +242,16 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
             verdict: cv,
             value: ce,
             details: json!({"se": cse, "per_run": cov.iter().map(|(s, c)| json!({"seed": s, "covariation": c})).collect::<Vec<_>>()}),
+        },
+        Check {
+            name: "cubic_z_and_orientation_change_together".into(),
+            statement: format!("the orientation theta_xy^CM(t) of the drift and Z(t), smoothed, change together in the cubic cell (Fig. 3c) [Gamma {GAMMA}; check added with the orientation, rule fixed before its run]"),
+            criterion: "theta_xy^CM = atan2(V_y, V_x) of the velocity smoothed like Z, unwrapped; the co-variation rule of \
+                        claim_contacts with theta_xy^CM in place of V_x^CM (which smooths it once more; Z trimmed to the same \
+                        centres); value = combined excess".into(),
+            verdict: ov,
+            value: oe,
+            details: json!({"se": ose, "per_run": ocov.iter().map(|(s, c)| json!({"seed": s, "covariation": c})).collect::<Vec<_>>()}),
         },
     ]
 }
@@ -264,8 +328,8 @@ pub fn write_figures(
             .collect();
         let angle: Vec<(f64, f64)> = sx
             .iter()
-            .zip(&sy)
-            .map(|(a, b)| (a.0, b.1.atan2(a.1)))
+            .zip(orientation(&vx, &vy, w))
+            .map(|(a, t)| (a.0, t))
             .collect();
         c3.push(
             Figure::new("|V_xy^CM| of the smoothed velocity", "t (s)", "mm/s")
@@ -281,7 +345,7 @@ pub fn write_figures(
         .map_err(StudyError::from)?;
     Ok(vec![
         ("theta_xy.png".into(), format!("The supplement's cubic theta panels after the paper: theta_y(t) and theta_x(t) of {PANEL_GRAINS} grains (every 65th), first seed, Gamma {GAMMA}")),
-        ("fig3c.png".into(), "Fig. 3c after the paper: |V_xy^CM| and its orientation theta_xy^CM of the velocity smoothed over 0.5 s, and Z(t) smoothed alike, first seed".into()),
+        ("fig3c.png".into(), "Fig. 3c after the paper: |V_xy^CM| and its orientation theta_xy^CM (unwrapped) of the velocity smoothed over 0.5 s, and Z(t) smoothed alike, first seed".into()),
     ])
 }
 
@@ -321,8 +385,8 @@ pub fn claim_cubic(
         Finish {
             claim: CLAIM,
             statement: "the 3D cubic cell (2600 grains, x and y periodic, f = 200 Hz, Gamma 10.5) drifts collectively in \
-                        the xy plane, its single grains rotate persistently about x and y, and |V_xy^CM| changes \
-                        together with Z(t) (Fig. 1h, 3c, supplement)",
+                        the xy plane, its single grains rotate persistently about x and y, and |V_xy^CM| and its \
+                        orientation theta_xy^CM change together with Z(t) (Fig. 1h, 3c, supplement)",
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
             checks: checks(&results),
             metrics: json!({"drift_chi2": DRIFT_CHI2}),
