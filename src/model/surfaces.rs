@@ -672,6 +672,43 @@ pub enum Shape {
     Cone(Cone),
 }
 
+impl Shape {
+    /// Radius of the container this shape bounds at height `z` (rest position), m: the
+    /// cylinder's radius; for a cone `R(z)` between its ends, `0` below a closed `lo` face and
+    /// above a closed `hi` face, `radius_lo` below an open `lo` face; `None` where the shape
+    /// does not bound the container (above an open `hi` face). For pour regions and volume
+    /// estimates, not for forces.
+    pub fn section_radius(&self, z: f64) -> Option<f64> {
+        match self {
+            Shape::Cylinder(c) => Some(c.radius),
+            Shape::Cone(c) => {
+                if z < c.lo {
+                    Some(if c.open.lo { c.radius_lo } else { 0.0 })
+                } else if z > c.hi {
+                    if c.open.hi {
+                        None
+                    } else {
+                        Some(0.0)
+                    }
+                } else {
+                    Some(c.radius_at(z))
+                }
+            }
+        }
+    }
+
+    /// Whether a grain of radius `rad` centred at `x` (rest position) lies inside the container
+    /// this shape bounds, at least `rad` from every wall of it: cylinder `Rc - sqrt(x^2 + y^2)
+    /// >= R`; cone: the centre not below its top outside it ([`Cone::inside`]) and at least `R`
+    /// from its closed faces ([`Cone::distance`]). For the pour's insertion test.
+    pub fn clear_inside(&self, x: [f64; 3], rad: f64) -> bool {
+        match self {
+            Shape::Cylinder(c) => c.gap(x) >= rad,
+            Shape::Cone(c) => (x[2] > c.hi || c.inside(x)) && c.distance(x) >= rad,
+        }
+    }
+}
+
 /// A curved container wall: its shape, its vibration along z, its grain-wall law and the
 /// tangential histories of its contacts.
 ///

@@ -156,6 +156,49 @@ pub struct WallSpec {
     pub motion: MotionSpec,
 }
 
+/// One curved container wall (an element of `[[surfaces]]`): the inner surface of a cylinder
+/// or of a cone, both around the z axis through `x = y = 0`, with LAMMPS semantics
+/// ([`crate::model::surfaces`]). Which fields apply depends on `kind` (validation refuses the
+/// others):
+///
+/// * `kind = "zcylinder"`: `radius` (m); LAMMPS `fix wall/gran ... zcylinder`.
+/// * `kind = "cone"`: `radius_lo`, `radius_hi` (m, at `z_lo` and `z_hi`), `z_lo`, `z_hi` (m, the
+///   rest position), optional `open` (faces without a wall: `"lo"`, `"hi"`, `"side"`); grains
+///   inside; LAMMPS `region cone z 0 0 ... side in` with `fix wall/gran/region`.
+///
+/// `motion` moves the surface along z ([`MotionSpec`]; a vibrating cone needs `phase = 0`).
+/// The optional fields are absent from the canonical TOML when not given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceSpec {
+    /// Name, used in messages and decks.
+    pub name: String,
+    /// `"zcylinder"` or `"cone"`.
+    pub kind: String,
+    /// Cylinder radius, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Cone radius at `z_lo`, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_lo: Option<f64>,
+    /// Cone radius at `z_hi`, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_hi: Option<f64>,
+    /// Lower end of the cone at rest, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_lo: Option<f64>,
+    /// Upper end of the cone at rest, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_hi: Option<f64>,
+    /// The cone's faces without a wall (`"lo"`, `"hi"`, `"side"`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub open: Vec<String>,
+    /// Key of the `[contacts]` table that gives the grain-wall law.
+    pub contact: String,
+    /// How the surface moves along z.
+    pub motion: MotionSpec,
+}
+
 /// One grain given explicitly.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -315,6 +358,10 @@ pub struct Scene {
     /// Flat walls.
     #[serde(default)]
     pub walls: Vec<WallSpec>,
+    /// Curved walls (cylinder, cone). Absent from the TOML when empty, so that the text and
+    /// the hash of every plane-only scene are unchanged.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub surfaces: Vec<SurfaceSpec>,
     /// The initial state's builder.
     pub particles: ParticlesSpec,
     /// What a run writes.

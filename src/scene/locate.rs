@@ -552,8 +552,10 @@ fn variant_error(text: &str, path: &[Seg]) -> Option<toml::de::Error> {
             let tag = doc.get("particles")?.get("builder")?.as_str()?;
             (&path[..1], "builder", tag, &BUILDERS)
         }
-        [Seg::Key(w), Seg::Index(k), Seg::Key(m), ..] if w == "walls" && m == "motion" => {
-            let motion = doc.get("walls")?.get(*k)?.get("motion")?;
+        [Seg::Key(w), Seg::Index(k), Seg::Key(m), ..]
+            if (w == "walls" || w == "surfaces") && m == "motion" =>
+        {
+            let motion = doc.get(w.as_str())?.get(*k)?.get("motion")?;
             (&path[..3], "kind", motion.get("kind")?.as_str()?, &MOTIONS)
         }
         _ => return None,

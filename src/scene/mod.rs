@@ -76,9 +76,12 @@ mod validate;
 
 pub use format::{
     CsvSpec, Domain, Duration, GrainMaterial, GrainSpec, HexagonalSpec, ListSpec, MotionSpec,
-    OutputSpec, ParticlesSpec, PouredSpec, RunSpec, Scene, Species, VibratingSpec, WallSpec,
+    OutputSpec, ParticlesSpec, PouredSpec, RunSpec, Scene, Species, SurfaceSpec, VibratingSpec,
+    WallSpec,
 };
-pub use valid::{LatticeStart, Output, Particles, Pour, Settle, ValidScene, ValidWall};
+pub use valid::{
+    LatticeStart, Output, Particles, Pour, Settle, ValidScene, ValidSurface, ValidWall,
+};
 pub(crate) use validate::MULTIPLE_TOL;
 pub use validate::{
     DENSEST_PACKING, MAX_BOX_CELLS, MAX_GRAINS, MAX_LATTICE_SIDE, MAX_SEED, MAX_STEPS,

@@ -117,6 +117,29 @@ pub fn check_start(scene: &ValidScene, st: &State) -> Result<(), SceneError> {
             }
         }
     }
+    let surfaces: Vec<_> = scene
+        .surfaces()
+        .iter()
+        .map(|s| (s, s.to_surface(false)))
+        .collect();
+    for k in 0..st.len() {
+        let (x, r) = (st.pos[k], st.radius[k]);
+        for (s, w) in &surfaces {
+            // the depth of the grain in the surface at rest (step 0), m
+            let depth = w.depth(x, r, 0, scene.dt());
+            if !(depth <= r * tol) {
+                return Err(SceneError::invalid(
+                    file,
+                    format!("surfaces[{}]", s.index),
+                    format!("{} at {x:?} m (radius {r:?} m)", label(k)),
+                    format!(
+                        "the grain is behind or into surface `{}` by {depth:.4e} m; at most {tol} of its radius is allowed at the start",
+                        s.name
+                    ),
+                ));
+            }
+        }
+    }
     let geom = scene.geom();
     let mut nl = crate::model::neighbor::NeighborList::new(0.0, rmax, false);
     nl.rebuild(&st.pos, &geom, false);

@@ -13,6 +13,7 @@ use super::lattice::LatticeSpec;
 use crate::model::contact::Coeffs;
 use crate::model::neighbor::BoxGeom;
 use crate::model::state::State;
+use crate::model::surfaces::{Shape, SurfaceWall};
 use crate::model::walls::{Motion, Wall};
 use std::path::PathBuf;
 
@@ -33,6 +34,7 @@ pub struct ValidScene {
     pub(super) geom: BoxGeom,
     pub(super) grain_grain: Coeffs,
     pub(super) walls: Vec<ValidWall>,
+    pub(super) surfaces: Vec<ValidSurface>,
     pub(super) particles: Particles,
     pub(super) output: Output,
 }
@@ -90,6 +92,37 @@ impl ValidWall {
             contact: self.contact.clone(),
             history: Vec::new(),
         }
+    }
+}
+
+/// A curved wall (cylinder or cone around the z axis through `x = y = 0`), resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidSurface {
+    /// Index in the scene's `[[surfaces]]` (messages name it `surfaces[index]`).
+    pub index: usize,
+    /// The surface's name.
+    pub name: String,
+    /// The geometry at rest.
+    pub shape: Shape,
+    /// Name of the grain-wall contact law (a key of `[contacts]`).
+    pub contact: String,
+    /// The grain-wall contact law.
+    pub coeffs: Coeffs,
+    /// The motion along z, amplitude resolved.
+    pub motion: Motion,
+    /// The vibration as written (None for a static surface), for messages and decks.
+    pub vibration: Option<VibratingSpec>,
+}
+
+impl ValidSurface {
+    /// The model wall; `settling` makes it static.
+    pub fn to_surface(&self, settling: bool) -> SurfaceWall {
+        let motion = if settling {
+            Motion::STATIC
+        } else {
+            self.motion
+        };
+        SurfaceWall::new(&self.name, self.shape, motion, self.coeffs, &self.contact)
     }
 }
 
@@ -234,6 +267,11 @@ impl ValidScene {
     /// The walls, in the scene's order.
     pub fn walls(&self) -> &[ValidWall] {
         &self.walls
+    }
+
+    /// The curved walls, in the scene's order.
+    pub fn surfaces(&self) -> &[ValidSurface] {
+        &self.surfaces
     }
 
     /// The particle builder.

@@ -9,17 +9,20 @@
 
 use super::columns::Column;
 use super::format::{
-    fmt_duration, fmt_motion, HexagonalSpec, ListSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene,
+    fmt_duration, fmt_motion, HexagonalSpec, ListSpec, MotionSpec, ParticlesSpec, PouredSpec,
+    Scene, VibratingSpec,
 };
 use super::lattice::LatticeSpec;
 use super::valid::{
-    between_walls, LatticeStart, Output, Particles, Pour, Settle, ValidScene, ValidWall,
+    between_walls, LatticeStart, Output, Particles, Pour, Settle, ValidScene, ValidSurface,
+    ValidWall,
 };
 use super::{norm, num, parse_normal, steps_in, AXES};
 use crate::model::contact::Coeffs;
 use crate::model::lattice::{Lattice, Layout, Site, MODULE_COLUMNS, MODULE_ROWS};
 use crate::model::neighbor::BoxGeom;
 use crate::model::state::State;
+use crate::model::surfaces::{Cone, OpenFaces, Shape, ZCylinder};
 use crate::model::walls::Motion;
 use crate::util::error::SceneError;
 
@@ -58,6 +61,34 @@ pub(crate) const MULTIPLE_TOL: f64 = 1e-9;
 
 fn sphere_volume(r: f64) -> f64 {
     4.0 / 3.0 * std::f64::consts::PI * r * r * r
+}
+
+/// Slices of the numerical volume of a container with curved walls ([`container_volume`]).
+const VOLUME_SLICES: usize = 4000;
+
+/// Volume of the space between the walls (`lo`, `hi`: the box between the planes) and inside
+/// every curved wall, m^3: the midpoint sum over [`VOLUME_SLICES`] slices along z of the
+/// cross-section `min(box area, pi r(z)^2)`, `r(z)` the smallest
+/// [`Shape::section_radius`] (an estimate: the disc is not clipped by the box's corners). The
+/// box's volume without curved walls.
+pub(crate) fn container_volume(lo: [f64; 3], hi: [f64; 3], surfaces: &[ValidSurface]) -> f64 {
+    let area = (hi[0] - lo[0]).max(0.0) * (hi[1] - lo[1]).max(0.0);
+    let height = (hi[2] - lo[2]).max(0.0);
+    if surfaces.is_empty() {
+        return area * height;
+    }
+    let dz = height / VOLUME_SLICES as f64;
+    (0..VOLUME_SLICES)
+        .map(|i| {
+            let z = lo[2] + (i as f64 + 0.5) * dz;
+            let disc = surfaces
+                .iter()
+                .filter_map(|s| s.shape.section_radius(z))
+                .map(|r| std::f64::consts::PI * r * r)
+                .fold(area, f64::min);
+            disc * dz
+        })
+        .sum()
 }
 
 /// The validation of one scene: its file name for the messages.
@@ -258,7 +289,6 @@ impl Check<'_> {
     /// `[[walls]]`: normals, positions, contact laws and motions, resolved.
     fn walls(&self, geom: &BoxGeom, dt: f64) -> Result<Vec<ValidWall>, SceneError> {
         let mut out = Vec::with_capacity(self.scene.walls.len());
-        let gnorm = norm(self.scene.run.gravity);
         for (k, w) in self.scene.walls.iter().enumerate() {
             let f = |x: &str| format!("walls[{k}].{x}");
             let Some((axis, sign)) = parse_normal(&w.normal) else {
@@ -298,75 +328,7 @@ impl Check<'_> {
                     &format!("must be a key of [contacts]: {}", keys.join(", ")),
                 );
             };
-            let (motion, vibration) = match w.motion {
-                MotionSpec::Static => (Motion::STATIC, None),
-                MotionSpec::Vibrating(v) => {
-                    if !(v.frequency > 0.0 && v.frequency.is_finite()) {
-                        return self.inv(
-                            &f("motion.frequency"),
-                            num(v.frequency),
-                            "must be finite and > 0 Hz",
-                        );
-                    }
-                    if !v.phase.is_finite() {
-                        return self.inv(&f("motion.phase"), num(v.phase), "must be finite (rad)");
-                    }
-                    match (v.amplitude, v.gamma) {
-                        (Some(_), Some(_)) | (None, None) => {
-                            return self.inv(
-                                &f("motion"),
-                                fmt_motion(&w.motion),
-                                "a vibrating wall needs exactly one of `amplitude` (m) or `gamma` (A w^2 / |g|)",
-                            );
-                        }
-                        (Some(a), None) if !(a >= 0.0 && a.is_finite()) => {
-                            return self.inv(
-                                &f("motion.amplitude"),
-                                num(a),
-                                "must be finite and >= 0 m",
-                            );
-                        }
-                        (None, Some(gm)) if !(gm >= 0.0 && gm.is_finite()) => {
-                            return self.inv(
-                                &f("motion.gamma"),
-                                num(gm),
-                                "must be finite and >= 0",
-                            );
-                        }
-                        (None, Some(gm)) if gnorm == 0.0 => {
-                            return self.inv(
-                                &f("motion.gamma"),
-                                num(gm),
-                                "needs non-zero run.gravity (Gamma = A w^2 / |g|); give `amplitude` in m instead",
-                            );
-                        }
-                        _ => {}
-                    }
-                    let fdt = v.frequency * dt;
-                    if !(fdt <= 1.0 / MIN_STEPS_PER_PERIOD) {
-                        return self.inv(
-                            &f("motion.frequency"),
-                            num(v.frequency),
-                            &format!(
-                                "f x run.dt = {} ({} steps per period); at least {MIN_STEPS_PER_PERIOD} steps per period are required (f x dt <= {}, a tenth of the Nyquist limit 0.5) so that the sampled plate keeps its acceleration A w^2 within 1%: lower run.dt to at most {} s or the frequency",
-                                num(fdt),
-                                num(1.0 / fdt),
-                                num(1.0 / MIN_STEPS_PER_PERIOD),
-                                num(1.0 / (MIN_STEPS_PER_PERIOD * v.frequency))
-                            ),
-                        );
-                    }
-                    let a = v.amplitude(gnorm);
-                    if !a.is_finite() {
-                        return self.inv(
-                            &f("motion"),
-                            fmt_motion(&w.motion),
-                            &format!("gives a non-finite amplitude {a:?} m"),
-                        );
-                    }
-                    (Motion::vibrating(a, v.frequency, v.phase), Some(v))
-                }
-            };
+            let (motion, vibration) = self.motion(&f, &w.motion, dt)?;
             out.push(ValidWall {
                 index: k,
                 name: w.name.clone(),
@@ -383,11 +345,324 @@ impl Check<'_> {
         Ok(out)
     }
 
+    /// A wall's or surface's `motion` (`f` makes the field name: `walls[0].motion`, ...):
+    /// frequency, phase, exactly one of amplitude or gamma, enough steps per period; the motion
+    /// with its amplitude resolved and the vibration as written.
+    fn motion(
+        &self,
+        f: &dyn Fn(&str) -> String,
+        m: &MotionSpec,
+        dt: f64,
+    ) -> Result<(Motion, Option<VibratingSpec>), SceneError> {
+        let gnorm = norm(self.scene.run.gravity);
+        Ok(match *m {
+            MotionSpec::Static => (Motion::STATIC, None),
+            MotionSpec::Vibrating(v) => {
+                if !(v.frequency > 0.0 && v.frequency.is_finite()) {
+                    return self.inv(
+                        &f("motion.frequency"),
+                        num(v.frequency),
+                        "must be finite and > 0 Hz",
+                    );
+                }
+                if !v.phase.is_finite() {
+                    return self.inv(&f("motion.phase"), num(v.phase), "must be finite (rad)");
+                }
+                match (v.amplitude, v.gamma) {
+                    (Some(_), Some(_)) | (None, None) => {
+                        return self.inv(
+                        &f("motion"),
+                        fmt_motion(m),
+                        "a vibrating wall needs exactly one of `amplitude` (m) or `gamma` (A w^2 / |g|)",
+                    );
+                    }
+                    (Some(a), None) if !(a >= 0.0 && a.is_finite()) => {
+                        return self.inv(
+                            &f("motion.amplitude"),
+                            num(a),
+                            "must be finite and >= 0 m",
+                        );
+                    }
+                    (None, Some(gm)) if !(gm >= 0.0 && gm.is_finite()) => {
+                        return self.inv(&f("motion.gamma"), num(gm), "must be finite and >= 0");
+                    }
+                    (None, Some(gm)) if gnorm == 0.0 => {
+                        return self.inv(
+                        &f("motion.gamma"),
+                        num(gm),
+                        "needs non-zero run.gravity (Gamma = A w^2 / |g|); give `amplitude` in m instead",
+                    );
+                    }
+                    _ => {}
+                }
+                let fdt = v.frequency * dt;
+                if !(fdt <= 1.0 / MIN_STEPS_PER_PERIOD) {
+                    return self.inv(
+                    &f("motion.frequency"),
+                    num(v.frequency),
+                    &format!(
+                        "f x run.dt = {} ({} steps per period); at least {MIN_STEPS_PER_PERIOD} steps per period are required (f x dt <= {}, a tenth of the Nyquist limit 0.5) so that the sampled plate keeps its acceleration A w^2 within 1%: lower run.dt to at most {} s or the frequency",
+                        num(fdt),
+                        num(1.0 / fdt),
+                        num(1.0 / MIN_STEPS_PER_PERIOD),
+                        num(1.0 / (MIN_STEPS_PER_PERIOD * v.frequency))
+                    ),
+                );
+                }
+                let a = v.amplitude(gnorm);
+                if !a.is_finite() {
+                    return self.inv(
+                        &f("motion"),
+                        fmt_motion(m),
+                        &format!("gives a non-finite amplitude {a:?} m"),
+                    );
+                }
+                (Motion::vibrating(a, v.frequency, v.phase), Some(v))
+            }
+        })
+    }
+
+    /// `[[surfaces]]`: kinds, the fields of each kind, geometry inside the domain, contact laws
+    /// and motions (a cone's phase must be 0), resolved. `rmax` is the largest grain radius
+    /// known before building (None for a CSV file: the bounds that need it are checked by the
+    /// start checks of the built state).
+    fn surfaces(
+        &self,
+        geom: &BoxGeom,
+        dt: f64,
+        rmax: Option<f64>,
+    ) -> Result<Vec<ValidSurface>, SceneError> {
+        let mut out = Vec::with_capacity(self.scene.surfaces.len());
+        for (k, w) in self.scene.surfaces.iter().enumerate() {
+            let f = |x: &str| format!("surfaces[{k}].{x}");
+            for a in 0..2 {
+                if geom.periodic[a] {
+                    return self.inv(
+                        &format!("domain.periodic[{a}]"),
+                        "true",
+                        &format!(
+                            "a curved wall (surfaces[{k}], `{}`) closes the container in x and y: {} must not be periodic",
+                            w.name, AXES[a]
+                        ),
+                    );
+                }
+            }
+            let given = |field: &str, v: bool| -> Result<(), SceneError> {
+                if v {
+                    return self.inv(
+                        &f(field),
+                        "(given)",
+                        &format!("does not apply to kind = {:?}: remove it", w.kind),
+                    );
+                }
+                Ok(())
+            };
+            let need = |field: &str, v: Option<f64>| -> Result<f64, SceneError> {
+                match v {
+                    None => self.inv(
+                        &f(field),
+                        "(missing)",
+                        &format!("required for kind = {:?} (m)", w.kind),
+                    ),
+                    Some(x) if !x.is_finite() => self.inv(&f(field), num(x), "must be finite (m)"),
+                    Some(x) => Ok(x),
+                }
+            };
+            // the container's widest radius, checked against the domain below
+            let (shape, widest) = match w.kind.as_str() {
+                "zcylinder" => {
+                    given("radius_lo", w.radius_lo.is_some())?;
+                    given("radius_hi", w.radius_hi.is_some())?;
+                    given("z_lo", w.z_lo.is_some())?;
+                    given("z_hi", w.z_hi.is_some())?;
+                    given("open", !w.open.is_empty())?;
+                    let rc = need("radius", w.radius)?;
+                    let rmin_allowed = rmax.unwrap_or(0.0);
+                    if !(rc > rmin_allowed) {
+                        return self.inv(
+                            &f("radius"),
+                            num(rc),
+                            &format!(
+                                "must be > the largest grain radius ({} m), so that a grain fits inside",
+                                num(rmin_allowed)
+                            ),
+                        );
+                    }
+                    (Shape::Cylinder(ZCylinder { radius: rc }), rc)
+                }
+                "cone" => {
+                    given("radius", w.radius.is_some())?;
+                    let rlo = need("radius_lo", w.radius_lo)?;
+                    let rhi = need("radius_hi", w.radius_hi)?;
+                    let zlo = need("z_lo", w.z_lo)?;
+                    let zhi = need("z_hi", w.z_hi)?;
+                    for (field, r) in [("radius_lo", rlo), ("radius_hi", rhi)] {
+                        if !(r >= 0.0) {
+                            return self.inv(&f(field), num(r), "must be >= 0 m");
+                        }
+                    }
+                    if rlo == 0.0 && rhi == 0.0 {
+                        return self.inv(
+                            &f("radius_hi"),
+                            num(rhi),
+                            "radius_lo and radius_hi cannot both be 0 m",
+                        );
+                    }
+                    if !(zhi > zlo) {
+                        return self.inv(
+                            &f("z_hi"),
+                            num(zhi),
+                            &format!("must be > surfaces[{k}].z_lo = {} m", num(zlo)),
+                        );
+                    }
+                    if geom.periodic[2] {
+                        return self.inv(
+                            "domain.periodic[2]",
+                            "true",
+                            &format!("a cone (surfaces[{k}]) needs a non-periodic z axis"),
+                        );
+                    }
+                    for (field, z) in [("z_lo", zlo), ("z_hi", zhi)] {
+                        if !(z >= geom.lo[2] && z <= geom.hi[2]) {
+                            return self.inv(
+                                &f(field),
+                                num(z),
+                                &format!(
+                                    "must lie inside the domain along z: [{}, {}] m",
+                                    num(geom.lo[2]),
+                                    num(geom.hi[2])
+                                ),
+                            );
+                        }
+                    }
+                    // LAMMPS's curvature factor sqrt(delta R rwall / (rwall + R)) with
+                    // rwall = -2 R(z_s) is NaN when R(z_s) < R / 2 (model::surfaces); every
+                    // lateral contact point has R(z_s) >= min(radius_lo, radius_hi)
+                    let narrow = rlo.min(rhi);
+                    if let Some(r) = rmax {
+                        if !(narrow > 0.5 * r) {
+                            let field = if rlo <= rhi { "radius_lo" } else { "radius_hi" };
+                            return self.inv(
+                                &f(field),
+                                num(narrow),
+                                &format!(
+                                    "must be > half the largest grain radius ({} m): LAMMPS's curvature factor of a cone contact, sqrt(delta R rwall / (rwall + R)) with rwall = -2 R(z), is not finite where the cone's radius is below R / 2 (truncate the cone)",
+                                    num(0.5 * r)
+                                ),
+                            );
+                        }
+                    }
+                    let mut open = OpenFaces::default();
+                    for (j, face) in w.open.iter().enumerate() {
+                        let slot = match face.as_str() {
+                            "lo" => &mut open.lo,
+                            "hi" => &mut open.hi,
+                            "side" => &mut open.side,
+                            _ => {
+                                return self.inv(
+                                    &f(&format!("open[{j}]")),
+                                    format!("{face:?}"),
+                                    "must be one of \"lo\", \"hi\", \"side\"",
+                                )
+                            }
+                        };
+                        if *slot {
+                            return self.inv(
+                                &f(&format!("open[{j}]")),
+                                format!("{face:?}"),
+                                "is listed twice",
+                            );
+                        }
+                        *slot = true;
+                    }
+                    let cone = Cone::new([0.0, 0.0], rlo, rhi, zlo, zhi, open).map_err(|e| {
+                        SceneError::invalid(self.file, f("kind"), "\"cone\"", e.to_string())
+                    })?;
+                    (Shape::Cone(cone), rlo.max(rhi))
+                }
+                other => {
+                    return self.inv(
+                        &f("kind"),
+                        format!("{other:?}"),
+                        "must be \"zcylinder\" (inner surface of a cylinder around the z axis through x = y = 0) or \"cone\" (inside of a cone around that axis)",
+                    )
+                }
+            };
+            for a in 0..2 {
+                if !(geom.lo[a] <= -widest && geom.hi[a] >= widest) {
+                    return self.inv(
+                        &format!("domain.lo[{a}]"),
+                        num(geom.lo[a]),
+                        &format!(
+                            "the domain must contain surfaces[{k}] (`{}`, radius {} m around {} = 0): domain.lo[{a}] <= {} m and domain.hi[{a}] >= {} m",
+                            w.name,
+                            num(widest),
+                            AXES[a],
+                            num(-widest),
+                            num(widest)
+                        ),
+                    );
+                }
+            }
+            let Some(&coeffs) = self.scene.contacts.get(&w.contact) else {
+                let keys: Vec<_> = self.scene.contacts.keys().map(|s| s.as_str()).collect();
+                return self.inv(
+                    &f("contact"),
+                    format!("{:?}", w.contact),
+                    &format!("must be a key of [contacts]: {}", keys.join(", ")),
+                );
+            };
+            let (motion, vibration) = self.motion(&f, &w.motion, dt)?;
+            if let (Shape::Cone(_), Some(v)) = (shape, vibration) {
+                if v.phase != 0.0 {
+                    return self.inv(
+                        &f("motion.phase"),
+                        num(v.phase),
+                        "must be 0 for a cone: a vibrating cone is a LAMMPS dynamic region moved by A - A cos(w t) (the wiggle phase), with the backward-difference wall velocity",
+                    );
+                }
+            }
+            out.push(ValidSurface {
+                index: k,
+                name: w.name.clone(),
+                shape,
+                contact: w.contact.clone(),
+                coeffs,
+                motion,
+                vibration,
+            });
+        }
+        // a cone continued by a cylinder of its top radius must leave its top face open
+        for c in &out {
+            let Shape::Cone(cone) = c.shape else { continue };
+            for s in &out {
+                let Shape::Cylinder(cyl) = s.shape else {
+                    continue;
+                };
+                let continued = (cone.radius_hi - cyl.radius).abs() <= MULTIPLE_TOL * cyl.radius;
+                if continued && !cone.open.hi {
+                    return self.inv(
+                        &format!("surfaces[{}].open", c.index),
+                        format!("{:?}", self.scene.surfaces[c.index].open),
+                        &format!(
+                            "must contain \"hi\": the cylinder surfaces[{}] (`{}`) continues the cone at its top radius {} m, so its top face is the way into the cylinder, not a wall",
+                            s.index,
+                            s.name,
+                            num(cyl.radius)
+                        ),
+                    );
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// `[particles]`, by builder.
     fn particles(
         &self,
         geom: &BoxGeom,
         walls: &[ValidWall],
+        surfaces: &[ValidSurface],
         density: f64,
         dt: f64,
     ) -> Result<Particles, SceneError> {
@@ -403,7 +678,7 @@ impl Check<'_> {
                 }
                 Ok(Particles::Csv(c.path.clone()))
             }
-            ParticlesSpec::Poured(p) => self.poured(p, geom, walls, dt),
+            ParticlesSpec::Poured(p) => self.poured(p, geom, walls, surfaces, dt),
             ParticlesSpec::Hexagonal(h) => self.hexagonal(h, geom, walls, density, dt),
         }
     }
@@ -458,6 +733,7 @@ impl Check<'_> {
         p: &PouredSpec,
         geom: &BoxGeom,
         walls: &[ValidWall],
+        surfaces: &[ValidSurface],
         dt: f64,
     ) -> Result<Particles, SceneError> {
         if p.species.is_empty() {
@@ -518,7 +794,19 @@ impl Check<'_> {
                 ),
             );
         }
-        if !walls.iter().any(|w| w.axis == ga && w.is_floor(gv)) {
+        let down_z = ga == 2 && gv[2] < 0.0;
+        if !surfaces.is_empty() && !down_z {
+            return self.inv(
+                "run.gravity",
+                format!("{gv:?}"),
+                "the poured builder with curved walls (around the z axis) needs gravity along -z",
+            );
+        }
+        // a cone with a closed bottom face is a floor too
+        let cone_floor = surfaces
+            .iter()
+            .any(|s| matches!(s.shape, Shape::Cone(c) if !c.open.lo));
+        if !cone_floor && !walls.iter().any(|w| w.axis == ga && w.is_floor(gv)) {
             return self.inv(
                 "walls",
                 format!("{} wall(s), none a floor", walls.len()),
@@ -535,13 +823,18 @@ impl Check<'_> {
             .map(|s| s.count as f64 * sphere_volume(s.radius))
             .sum();
         let (lo, hi) = between_walls(geom, walls);
-        let space: f64 = (0..3).map(|a| (hi[a] - lo[a]).max(0.0)).product();
+        let space = container_volume(lo, hi, surfaces);
         if !(solid <= DENSEST_PACKING * space) {
             return self.inv(
                 "particles.species",
                 format!("{} grains, solid volume {:.4e} m^3", total, solid),
                 &format!(
-                    "the grains do not fit: the space between the walls is {space:.4e} m^3 and at most {DENSEST_PACKING} of it can be solid (densest sphere packing)"
+                    "the grains do not fit: the space between the walls{} is {space:.4e} m^3 and at most {DENSEST_PACKING} of it can be solid (densest sphere packing)",
+                    if surfaces.is_empty() {
+                        ""
+                    } else {
+                        " and inside the curved walls"
+                    }
                 ),
             );
         }
@@ -832,7 +1125,8 @@ impl Scene {
         let grain_grain = check.contacts()?;
         let geom = check.domain()?;
         let walls = check.walls(&geom, dt)?;
-        let particles = check.particles(&geom, &walls, density, dt)?;
+        let surfaces = check.surfaces(&geom, dt, self.max_radius())?;
+        let particles = check.particles(&geom, &walls, &surfaces, density, dt)?;
         if self.run.mirror_x && !geom.periodic[0] {
             return Err(SceneError::invalid(
                 file,
@@ -875,6 +1169,7 @@ impl Scene {
             geom,
             grain_grain,
             walls,
+            surfaces,
             particles,
             output,
         };
