@@ -25,6 +25,7 @@ pub use pack::{POUR_CHUNK_GRAINS, POUR_STREAM, SETTLE_CHUNK_STEPS};
 use crate::engine::{SimConfig, Simulation};
 use crate::model::contact::stability_dt;
 use crate::model::state::{sphere_mass, State};
+use crate::model::surfaces::{effective_radius, Shape, SurfaceWall};
 use crate::model::walls::Wall;
 pub use crate::scene::start::{
     check_speeds, check_start, start_tolerance, START_OVERLAP_TOLERANCE, START_STEP_FRACTION,
@@ -164,8 +165,33 @@ pub fn stability_estimate(scene: &ValidScene, radii: &[f64]) -> f64 {
         for w in scene.walls() {
             best = best.min(stability_dt(&w.coeffs, ra, sphere_mass(ra, rho), f * ra));
         }
+        for s in scene.surfaces() {
+            let reff = effective_radius(ra, stiffest_curvature(&s.shape));
+            best = best.min(stability_dt(&s.coeffs, reff, sphere_mass(ra, rho), f * ra));
+        }
     }
     best
+}
+
+/// The curvature `rwall` of a curved wall (LAMMPS's convention, m) whose contact is the
+/// stiffest: the concave `-2 Rc` of a cylinder, and `-2 min(Rlo, Rhi)` on a cone's side (the
+/// effective radius `R rwall / (rwall + R)` grows as `|rwall|` shrinks towards `R`). Flat
+/// (`0`) for a cone that is only a flat cap.
+pub fn stiffest_curvature(shape: &Shape) -> f64 {
+    match shape {
+        Shape::Cylinder(c) => -2.0 * c.radius,
+        Shape::Cone(c) if c.open.side => 0.0,
+        Shape::Cone(c) => -2.0 * c.radius_lo.min(c.radius_hi),
+    }
+}
+
+/// The engine's curved walls; `settling` makes them static.
+pub fn surfaces(scene: &ValidScene, settling: bool) -> Vec<SurfaceWall> {
+    scene
+        .surfaces()
+        .iter()
+        .map(|s| s.to_surface(settling))
+        .collect()
 }
 
 /// Everything `drift check` prints. Builds nothing, but reads a `csv` builder's file (relative
@@ -214,6 +240,44 @@ pub fn scene_info(scene: &ValidScene, opts: &BuildOptions) -> Result<SceneInfo, 
             motion
         ));
     }
+    for s in scene.surfaces() {
+        let motion = match &s.vibration {
+            None => "static".to_string(),
+            Some(v) => match (v.amplitude, v.gamma) {
+                (Some(a), _) => format!("vibrating along z, A = {a:.4e} m at {} Hz", v.frequency),
+                (_, Some(g)) => format!("vibrating along z, Gamma = {g} at {} Hz", v.frequency),
+                _ => "vibrating".into(),
+            },
+        };
+        let what = match s.shape {
+            Shape::Cylinder(c) => format!("cylinder radius {:.4e} m around the z axis", c.radius),
+            Shape::Cone(c) => format!(
+                "cone radius {:.4e} m at z = {:.4e} m to {:.4e} m at z = {:.4e} m{}",
+                c.radius_lo,
+                c.lo,
+                c.radius_hi,
+                c.hi,
+                match (c.open.lo, c.open.hi, c.open.side) {
+                    (false, false, false) => String::new(),
+                    (lo, hi, side) => format!(
+                        ", open:{}{}{}",
+                        if lo { " lo" } else { "" },
+                        if hi { " hi" } else { "" },
+                        if side { " side" } else { "" }
+                    ),
+                }
+            ),
+        };
+        effects.push(format!(
+            "curved wall `{}` ({what}, LAMMPS curvature, {}, {motion})",
+            s.name,
+            if s.coeffs.frictional() {
+                "frictional"
+            } else {
+                "frictionless"
+            },
+        ));
+    }
     let geom = scene.geom();
     for a in 0..3 {
         if geom.periodic[a] {
@@ -242,7 +306,8 @@ pub fn scene_info(scene: &ValidScene, opts: &BuildOptions) -> Result<SceneInfo, 
         dt_stability: stability_estimate(scene, &radii),
         steps: scene.steps(),
         // state ~180 B, pair list with history ~8 pairs x 56 B, wall history 24 B per wall
-        expected_bytes: grains * (180 + 8 * 56 + 24 * scene.walls().len()),
+        expected_bytes: grains
+            * (180 + 8 * 56 + 24 * scene.walls().len() + 64 * scene.surfaces().len()),
     })
 }
 
@@ -373,7 +438,7 @@ pub fn sim_config(scene: &ValidScene, st: &State, opts: &BuildOptions) -> SimCon
         geom: scene.geom(),
         gravity: scene.gravity(),
         grain_grain: scene.grain_grain(),
-        surfaces: Vec::new(),
+        surfaces: surfaces(scene, false),
         walls: walls(scene, false),
         skin: scene.skin().unwrap_or(default_skin(rmin)),
         max_overlap_fraction: scene.max_overlap_fraction(),

@@ -1,10 +1,11 @@
 //! The builders that make their packing: the pour (random insertion) and the settling stage of
 //! the poured and lattice builders, with progress reports and cancellation.
 
-use super::{default_skin, walls, BuildOptions, BuildProgress, BuildStage};
+use super::{default_skin, surfaces, walls, BuildOptions, BuildProgress, BuildStage};
 use crate::engine::{SimConfig, Simulation};
 use crate::model::neighbor::BoxGeom;
 use crate::model::state::{sphere_mass, State};
+use crate::model::surfaces::Shape;
 use crate::scene::{Pour, Settle, ValidScene};
 use crate::util::error::{RunError, SceneError};
 use rand::Rng;
@@ -78,11 +79,21 @@ pub(super) fn pour(scene: &ValidScene, p: &Pour, opts: &BuildOptions) -> Result<
             area *= hi[a] - lo[a];
         }
     }
-    let height = vol / (p.fill_fraction * area);
-    let (zlo, zhi) = if down < 0.0 {
-        (lo[ga], lo[ga] + height)
+    let shapes: Vec<Shape> = scene.surfaces().iter().map(|s| s.shape).collect();
+    let (zlo, zhi) = if !shapes.is_empty() {
+        // inside curved walls (validation: gravity along -z): from the box's floor up to the
+        // height where the container's volume holds the grains at the fill fraction
+        (
+            lo[2],
+            container_height(lo, hi, &shapes, vol / p.fill_fraction),
+        )
     } else {
-        (hi[ga] - height, hi[ga])
+        let height = vol / (p.fill_fraction * area);
+        if down < 0.0 {
+            (lo[ga], lo[ga] + height)
+        } else {
+            (hi[ga] - height, hi[ga])
+        }
     };
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
     let periodic = scene.geom().periodic;
@@ -110,6 +121,11 @@ pub(super) fn pour(scene: &ValidScene, p: &Pour, opts: &BuildOptions) -> Result<
             }
             if !ok {
                 break;
+            }
+            // inside every curved wall, a radius away from it (none in a plane-only scene:
+            // the same draws as before curved walls existed)
+            if !shapes.iter().all(|s| s.clear_inside(q, r)) {
+                continue;
             }
             let clear = (0..st.len()).all(|k| {
                 let mut d2 = 0.0;
@@ -162,6 +178,37 @@ pub(super) fn pour(scene: &ValidScene, p: &Pour, opts: &BuildOptions) -> Result<
     settle(scene, st, p.settle, geom, rmin, opts)
 }
 
+/// Slice thickness of [`container_height`], as a fraction of the insertion volume's cube
+/// root (fine enough for a pour region; the region's height only sets how loose the pour is).
+const HEIGHT_SLICE_FRACTION: f64 = 1e-4;
+
+/// Height above `lo[2]` at which the container between the planes (`lo`, `hi`: the box between
+/// the walls; the box continues above `hi[2]`, as the lids are removed while settling) and
+/// inside every curved wall holds `volume` m^3: the cross-section `min(box area, pi r(z)^2)`
+/// with `r(z)` the smallest [`Shape::section_radius`], summed slice by slice from `lo[2]`, m.
+fn container_height(lo: [f64; 3], hi: [f64; 3], shapes: &[Shape], volume: f64) -> f64 {
+    let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+    let dz = HEIGHT_SLICE_FRACTION * volume.cbrt();
+    let mut z = lo[2];
+    let mut held = 0.0;
+    // a section that never opens (all zero) is refused by validation's volume check; the
+    // bound keeps the loop finite anyway
+    for _ in 0..100_000_000u64 {
+        if held >= volume {
+            break;
+        }
+        let mid = z + 0.5 * dz;
+        let a = shapes
+            .iter()
+            .filter_map(|s| s.section_radius(mid))
+            .map(|r| std::f64::consts::PI * r * r)
+            .fold(area, f64::min);
+        held += a * dz;
+        z += dz;
+    }
+    z
+}
+
 /// Run `st` for `settle.steps` steps under the scene's gravity with every wall static and the
 /// lids removed ([`walls`] with `settling`), in the box `geom`, in chunks of
 /// [`SETTLE_CHUNK_STEPS`] (bit-identical to one run: the engine's steps do not depend on how
@@ -184,7 +231,7 @@ pub(super) fn settle(
             geom,
             gravity: scene.gravity(),
             grain_grain: scene.grain_grain(),
-            surfaces: Vec::new(),
+            surfaces: surfaces(scene, true),
             walls: walls(scene, true),
             skin: scene.skin().unwrap_or(default_skin(rmin)),
             max_overlap_fraction: scene.max_overlap_fraction(),
