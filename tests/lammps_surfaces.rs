@@ -7,6 +7,9 @@
 //! bookkeeping) fed to the engine's `hertz_history` kernel. This checks the LAMMPS semantics
 //! `report/cylinder/ASSUMPTIONS.md` section 3 was read from (newer sources) on the installed
 //! version, before any engine code relies on them.
+//! The curved walls' LAMMPS commands come from the deck writer
+//! (`interop::lammps::surface_commands`, and the whole deck from `interop::lammps::deck` for the
+//! moving grains), so these tests also pin the writer's output to LAMMPS's bits.
 //! Without `lmp` the test says so and passes, unless REQUIRE_LAMMPS=1.
 
 // component loops over several 3-vectors at once read better indexed
@@ -16,13 +19,15 @@ mod common;
 
 use common::TempDir;
 use granular_drift::interop::crosscheck::lammps_available;
-use granular_drift::interop::lammps::read_dump;
+use granular_drift::interop::lammps::{read_dump, surface_commands};
 use granular_drift::model::contact::{hertz_history, Coeffs};
 use granular_drift::model::state::sphere_mass;
 use granular_drift::model::surfaces::{
-    polyhertz, region_displacement, region_velocity, Cone, OpenFaces, RegionHistory, ZCylinder,
+    polyhertz, region_displacement, region_velocity, Cone, OpenFaces, RegionHistory, Shape,
+    ZCylinder,
 };
 use granular_drift::model::walls::Motion;
+use granular_drift::scene::{Scene, ValidSurface, VibratingSpec};
 use std::fmt::Write as _;
 use std::process::Command;
 
@@ -144,15 +149,6 @@ fn deck(cone: &Cone, ps: &[Probe], motion: &Motion) -> (String, String) {
             .collect::<Vec<_>>()
             .join(" ")
     };
-    let law = format!(
-        "{} {} {} {} {} 1",
-        num(WALL.kn),
-        num(WALL.kt),
-        num(WALL.gamma_n),
-        num(WALL.gamma_t),
-        num(WALL.mu)
-    );
-    let a = motion.amplitude;
     let mut input = String::new();
     input.push_str("units si\natom_style sphere\ndimension 3\nboundary f f f\nnewton off\n");
     input.push_str("comm_modify vel yes\natom_modify map array sort 0 0.0\nread_data data.lmp\n");
@@ -164,33 +160,25 @@ fn deck(cone: &Cone, ps: &[Probe], motion: &Motion) -> (String, String) {
         ids(true),
         ids(false)
     );
-    let _ = writeln!(
-        input,
-        "fix side cyl wall/gran hertz/history {law} zcylinder {} wiggle z {} {}",
-        num(RC),
-        num(a),
-        num(1.0 / F)
-    );
-    let _ = writeln!(
-        input,
-        "variable base_dz equal {}-{}*cos({}*step*{})",
-        num(a),
-        num(a),
-        num(motion.omega),
-        num(DT)
-    );
-    let _ = writeln!(
-        input,
-        "region base cone z 0 0 {} {} {} {} side in open 2 move NULL NULL v_base_dz units box",
-        num(cone.radius_lo),
-        num(cone.radius_hi),
-        num(cone.lo),
-        num(cone.hi)
-    );
-    let _ = writeln!(
-        input,
-        "fix base cone wall/gran/region hertz/history {law} region base"
-    );
+    // the curved walls' commands from the deck writer, each on its group of probes
+    let surface = |index: usize, name: &str, shape: Shape| ValidSurface {
+        index,
+        name: name.to_string(),
+        shape,
+        contact: "plate".into(),
+        coeffs: WALL,
+        motion: *motion,
+        vibration: Some(VibratingSpec {
+            amplitude: Some(motion.amplitude),
+            gamma: None,
+            frequency: F,
+            phase: 0.0,
+        }),
+    };
+    let side = surface(0, "side", Shape::Cylinder(ZCylinder { radius: RC }));
+    let base = surface(1, "base", Shape::Cone(*cone));
+    input.push_str(&surface_commands(&side, "cyl", DT, "probe").expect("cylinder commands"));
+    input.push_str(&surface_commands(&base, "cone", DT, "probe").expect("cone commands"));
     input.push_str("dump d all custom 1 dump.txt id fx fy fz\n");
     input.push_str("dump_modify d sort id format float %.17g\n");
     let _ = writeln!(input, "thermo 1000\nrun {STEPS}");
@@ -363,10 +351,7 @@ fn static_grains_on_the_vibrating_cylinder_and_cone_get_the_lammps_forces_bit_fo
 /// dumped step.
 #[test]
 fn moving_grains_in_the_vibrating_cell_follow_lammps() {
-    use granular_drift::engine::{SimConfig, Simulation};
-    use granular_drift::model::neighbor::BoxGeom;
     use granular_drift::model::state::State;
-    use granular_drift::model::surfaces::{Shape, SurfaceWall};
 
     if !lammps_available() {
         if std::env::var("REQUIRE_LAMMPS").as_deref() == Ok("1") {
@@ -410,78 +395,93 @@ fn moving_grains_in_the_vibrating_cell_follow_lammps() {
     // on the flat bottom, near the axis
     st.push(R, RHO, [3e-4, -2e-4, R - 1e-6], [0.0; 3], [0.0; 3]);
 
-    // LAMMPS deck
-    let mut data = String::from("curved-wall trajectories\n\n");
-    let _ = writeln!(data, "{} atoms\n1 atom types\n", st.len());
-    data.push_str(
-        "-6e-2 6e-2 xlo xhi\n-6e-2 6e-2 ylo yhi\n-1e-2 6e-2 zlo zhi\n\nAtoms # sphere\n\n",
-    );
-    granular_drift::interop::lammps::write_atoms_and_velocities(&mut data, &st, RHO);
-    let gg = common::GRAIN_GRAIN;
+    // the scene of these grains in the cell (the cone's exact ends written with all their
+    // bits), its deck from the writer, and our engine built from the same scene
+    let grains: Vec<String> = (0..st.len())
+        .map(|k| {
+            format!(
+                "  {{ radius = {:?}, pos = {:?}, vel = {:?}, omega = {:?} }},",
+                st.radius[k], st.pos[k], st.vel[k], st.omega[k]
+            )
+        })
+        .collect();
     let law = |c: &Coeffs| {
         format!(
-            "{} {} {} {} {} 1",
-            num(c.kn),
-            num(c.kt),
-            num(c.gamma_n),
-            num(c.gamma_t),
-            num(c.mu)
+            "kn = {:?}\nkt = {:?}\ngamma_n = {:?}\ngamma_t = {:?}\nmu = {:?}",
+            c.kn, c.kt, c.gamma_n, c.gamma_t, c.mu
         )
     };
-    let mut input = String::new();
-    input.push_str("units si\natom_style sphere\ndimension 3\nboundary f f f\nnewton off\n");
-    input.push_str("comm_modify vel yes\natom_modify map array sort 0 0.0\nread_data data.lmp\n");
-    let _ = writeln!(
-        input,
-        "pair_style gran/hertz/history {}\npair_coeff * *",
-        law(&gg)
-    );
-    let _ = writeln!(
-        input,
-        "neighbor {} bin\nneigh_modify delay 0 every 1 check yes\ntimestep {}",
-        num(SKIN),
-        num(DT)
-    );
-    input.push_str("fix integ all nve/sphere\n");
-    let _ = writeln!(
-        input,
-        "fix side all wall/gran hertz/history {} zcylinder {} wiggle z {} {}",
+    let vib = format!("{{ kind = \"vibrating\", gamma = {GAMMA:?}, frequency = {F:?} }}");
+    let text = format!(
+        r#"name = "cell-trajectories"
+[run]
+dt = {DT:?}
+duration = {{ steps = {RUN} }}
+seed = 1
+gravity = [0.0, 0.0, {:?}]
+skin = {SKIN:?}
+[grains]
+density = {RHO:?}
+[contacts.grain_grain]
+{}
+[contacts.plate]
+{}
+[domain]
+lo = [-0.06, -0.06, -0.01]
+hi = [0.06, 0.06, 0.06]
+periodic = [false, false, false]
+[[surfaces]]
+name = "side"
+kind = "zcylinder"
+radius = {RC:?}
+contact = "plate"
+motion = {vib}
+[[surfaces]]
+name = "base"
+kind = "cone"
+radius_lo = {:?}
+radius_hi = {:?}
+z_lo = {:?}
+z_hi = {:?}
+open = ["hi"]
+contact = "plate"
+motion = {vib}
+[particles]
+builder = "list"
+grains = [
+{}
+]
+"#,
+        -g,
+        law(&common::GRAIN_GRAIN),
         law(&WALL),
-        num(RC),
-        num(motion.amplitude),
-        num(1.0 / F)
+        cone.radius_lo,
+        cone.radius_hi,
+        cone.lo,
+        cone.hi,
+        grains.join("\n")
     );
-    let _ = writeln!(
-        input,
-        "variable base_dz equal {}-{}*cos({}*step*{})",
-        num(motion.amplitude),
-        num(motion.amplitude),
-        num(motion.omega),
-        num(DT)
-    );
-    let _ = writeln!(
-        input,
-        "region base cone z 0 0 {} {} {} {} side in open 2 move NULL NULL v_base_dz units box",
-        num(cone.radius_lo),
-        num(cone.radius_hi),
-        num(cone.lo),
-        num(cone.hi)
-    );
-    let _ = writeln!(
-        input,
-        "fix base all wall/gran/region hertz/history {} region base",
-        law(&WALL)
-    );
-    let _ = writeln!(input, "fix grav all gravity {} vector 0 0 -1", num(g));
-    let _ = writeln!(
-        input,
-        "dump d all custom {EVERY} dump.txt id xu yu zu vx vy vz omegax omegay omegaz"
-    );
-    input.push_str("dump_modify d sort id format float %.17g\n");
-    let _ = writeln!(input, "thermo 10000\nrun {RUN}");
+    let valid = Scene::from_toml_str(&text, "cell.toml")
+        .expect("scene parses")
+        .validate("cell.toml")
+        .expect("scene is valid");
+    assert_eq!(valid.surfaces()[0].motion, motion);
+    assert_eq!(valid.surfaces()[1].shape, Shape::Cone(cone));
+    let deck = granular_drift::interop::lammps::deck(
+        &valid,
+        &st,
+        "cell.toml",
+        &granular_drift::interop::lammps::DeckOptions {
+            steps: RUN,
+            dump_every: EVERY,
+            data_file: "data.lmp".into(),
+            dump_file: "dump.txt".into(),
+        },
+    )
+    .expect("deck");
     let dir = TempDir::new("xc-surfaces-run");
-    std::fs::write(dir.path().join("in.run"), &input).expect("write deck");
-    std::fs::write(dir.path().join("data.lmp"), &data).expect("write data");
+    std::fs::write(dir.path().join("in.run"), &deck.input).expect("write deck");
+    std::fs::write(dir.path().join("data.lmp"), &deck.data).expect("write data");
     let out = Command::new("lmp")
         .args(["-in", "in.run", "-log", "none", "-screen", "none"])
         .current_dir(dir.path())
@@ -492,34 +492,13 @@ fn moving_grains_in_the_vibrating_cell_follow_lammps() {
     let frames = read_dump(&text).expect("parse dump");
     assert_eq!(frames.len() as u64, RUN / EVERY + 1);
 
-    // our engine
-    let cfg = SimConfig {
-        dt: DT,
-        geom: BoxGeom {
-            lo: [-0.06, -0.06, -0.01],
-            hi: [0.06, 0.06, 0.06],
-            periodic: [false; 3],
-        },
-        gravity: [0.0, 0.0, -g],
-        grain_grain: gg,
-        walls: Vec::new(),
-        surfaces: vec![
-            SurfaceWall::new(
-                "side",
-                Shape::Cylinder(ZCylinder { radius: RC }),
-                motion,
-                WALL,
-                "plate",
-            ),
-            SurfaceWall::new("base", Shape::Cone(cone), motion, WALL, "plate"),
-        ],
-        skin: SKIN,
-        max_overlap_fraction: 0.1,
+    // our engine, built from the same scene
+    let opts = granular_drift::build::BuildOptions {
         threads: 1,
-        force_friction_kernel: false,
+        ..Default::default()
     };
     let x0 = st.pos.clone();
-    let mut sim = Simulation::new(st, cfg).expect("simulation");
+    let mut sim = granular_drift::build::build_valid(&valid, &opts).expect("simulation");
     let (mut dx, mut dv, mut exact) = (0.0f64, 0.0f64, true);
     let (mut travel, mut inward) = (0.0f64, f64::INFINITY);
     for fr in &frames {
@@ -527,9 +506,10 @@ fn moving_grains_in_the_vibrating_cell_follow_lammps() {
         for (id, row) in &fr.rows {
             let k = (*id - 1) as usize;
             for a in 0..3 {
-                dx = dx.max((sim.state.pos[k][a] - row[a]).abs());
-                dv = dv.max((sim.state.vel[k][a] - row[3 + a]).abs());
-                exact &= sim.state.pos[k][a].to_bits() == row[a].to_bits();
+                // the writer's dump: radius, xu yu zu, vx vy vz, omega
+                dx = dx.max((sim.state.pos[k][a] - row[1 + a]).abs());
+                dv = dv.max((sim.state.vel[k][a] - row[4 + a]).abs());
+                exact &= sim.state.pos[k][a].to_bits() == row[1 + a].to_bits();
             }
         }
         let p = sim.state.pos[0];
@@ -548,4 +528,6 @@ fn moving_grains_in_the_vibrating_cell_follow_lammps() {
         "the thrown grain never came back from the cylinder"
     );
     assert!(dx <= 1e-10, "positions differ by {dx:e} m");
+    // with the deck writer's commands the agreement is exact
+    assert!(exact, "positions are close but not bit-identical");
 }

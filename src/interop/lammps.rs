@@ -12,7 +12,8 @@
 use crate::build::default_skin;
 use crate::model::neighbor::clamp_skin;
 use crate::model::state::State;
-use crate::scene::{ValidScene, AXES};
+use crate::model::surfaces::Shape;
+use crate::scene::{ValidScene, ValidSurface, AXES};
 use crate::util::error::SceneError;
 use std::fmt::Write as _;
 
@@ -209,6 +210,10 @@ pub fn deck_with(
             num(c.mu)
         );
     }
+    // curved walls after the planes, in scene order: the engine's force order
+    for sw in scene.surfaces() {
+        input.push_str(&surface_commands(sw, "all", scene.dt(), file)?);
+    }
     if gnorm > 0.0 {
         let _ = writeln!(
             input,
@@ -265,6 +270,104 @@ pub fn deck_with(
     data.push_str("\nAtoms # sphere\n\n");
     write_atoms_and_velocities(&mut data, state, rho);
     Ok(Deck { input, data })
+}
+
+/// The LAMMPS commands of one curved wall acting on `group` (one line each, `\n`-terminated),
+/// with LAMMPS 29 Sep 2021 semantics ([`crate::model::surfaces`]):
+///
+/// * cylinder: `fix surf_NAME GROUP wall/gran hertz/history KN KT GN GT MU 1 zcylinder RC
+///   [wiggle z A T]`, `T = 1/f`;
+/// * cone: `variable surf_NAME_dz equal A-A*cos(W*step*DT)` (when vibrating), `region surf_NAME
+///   cone z 0 0 RLO RHI ZLO ZHI side in [open 1] [open 2] [open 3] [move NULL NULL
+///   v_surf_NAME_dz] units box`, `fix surf_NAME GROUP wall/gran/region hertz/history KN KT GN
+///   GT MU 1 region surf_NAME`. `W` is the engine's own `w = 2 pi f` with all its bits and `DT`
+///   the time step, so that LAMMPS evaluates `(W*step)*DT` and `A - A*cos(...)` with the
+///   engine's operations ([`crate::model::surfaces::region_displacement`]).
+///
+/// Every number in the round-trip `{:e}` form. A vibrating surface with a phase other than 0
+/// is refused (`wiggle` and the variable have none). `file` names the scene in the error.
+pub fn surface_commands(
+    sw: &ValidSurface,
+    group: &str,
+    dt: f64,
+    file: &str,
+) -> Result<String, SceneError> {
+    let c = sw.coeffs;
+    let law = format!(
+        "{} {} {} {} {} 1",
+        num(c.kn),
+        num(c.kt),
+        num(c.gamma_n),
+        num(c.gamma_t),
+        num(c.mu)
+    );
+    if let Some(v) = &sw.vibration {
+        if v.phase != 0.0 {
+            return Err(SceneError::Unsupported {
+                file: file.to_string(),
+                message: format!(
+                    "surfaces[{}].motion.phase = {}: LAMMPS wiggle and a moving region have no phase (only phase = 0 can be exported)",
+                    sw.index, v.phase
+                ),
+            });
+        }
+    }
+    let id = format!("surf_{}", sanitize(&sw.name));
+    let a = sw.motion.amplitude;
+    let vibrating = sw.vibration.is_some() && a != 0.0;
+    let mut out = String::new();
+    match sw.shape {
+        Shape::Cylinder(cyl) => {
+            let wiggle = match &sw.vibration {
+                Some(v) if vibrating => format!(" wiggle z {} {}", num(a), num(1.0 / v.frequency)),
+                _ => String::new(),
+            };
+            let _ = writeln!(
+                out,
+                "fix {id} {group} wall/gran hertz/history {law} zcylinder {}{wiggle}",
+                num(cyl.radius)
+            );
+        }
+        Shape::Cone(cone) => {
+            let mv = if vibrating {
+                let _ = writeln!(
+                    out,
+                    "variable {id}_dz equal {}-{}*cos({}*step*{})",
+                    num(a),
+                    num(a),
+                    num(sw.motion.omega),
+                    num(dt)
+                );
+                format!(" move NULL NULL v_{id}_dz")
+            } else {
+                String::new()
+            };
+            let mut open = String::new();
+            for (k, o) in [cone.open.lo, cone.open.hi, cone.open.side]
+                .into_iter()
+                .enumerate()
+            {
+                if o {
+                    let _ = write!(open, " open {}", k + 1);
+                }
+            }
+            let _ = writeln!(
+                out,
+                "region {id} cone z {} {} {} {} {} {} side in{open}{mv} units box",
+                num(cone.c[0]),
+                num(cone.c[1]),
+                num(cone.radius_lo),
+                num(cone.radius_hi),
+                num(cone.lo),
+                num(cone.hi)
+            );
+            let _ = writeln!(
+                out,
+                "fix {id} {group} wall/gran/region hertz/history {law} region {id}"
+            );
+        }
+    }
+    Ok(out)
 }
 
 /// The `Atoms` lines (`id type diameter density x y z`, atom style sphere, type 1) and the

@@ -197,6 +197,15 @@ pub fn deck(
     file: &str,
     opts: &LiggghtsOptions,
 ) -> Result<LiggghtsDeck, SceneError> {
+    if let Some(s) = scene.surfaces().first() {
+        return Err(SceneError::Unsupported {
+            file: file.to_string(),
+            message: format!(
+                "surfaces[{}] (`{}`): the LIGGGHTS deck writes flat walls only; curved walls are exported to LAMMPS (`drift lammps`)",
+                s.index, s.name
+            ),
+        });
+    }
     let geom = scene.geom();
     let g = scene.gravity();
     let gnorm = crate::scene::norm(g);
