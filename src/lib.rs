@@ -33,6 +33,7 @@
 //! | persistent single-grain rotations theta_y: hard-x-wall and periodic random packings, none in FC, TR/TL specular, SD without drift, bottom-layer rolling (SM theta panels) | `claim_rotations` | [`study::claims::rotations`] | `tests/rotations.rs` | `report/claim_rotations/theta_panels.png`, `theta_bottom_tr_tl.png`, `rolling_ratio.png`, `rates.png` |
 //! | Z(t) and V_x^CM(t) of random packings change together; Z's changes can be < 1 % (Fig. 3a-b) | `claim_contacts` | [`study::claims::contacts`] | `tests/contacts.rs` | `report/claim_contacts/fig3ab.png` |
 //! | the 3D cubic cell drifts in xy, its grains rotate persistently about x and y, the speed of V_xy^CM changes with Z (Fig. 1h, 3c, SM cubic panels) | `claim_cubic` | [`study::claims::cubic`] | `tests/cubic.rs` | `report/claim_cubic/theta_xy.png`, `fig3c.png` |
+//! | the 3D cylinder with a conical base rotates collectively about its axis (Omega_c), Omega_c changes with Z, grains rotate persistently about z (Fig. 1i, 3d, SM cylinder panels) | `claim_cylinder` | [`study::claims::cylinder`] | `tests/cylinder.rs` | `report/claim_cylinder/fig3d.png`, `theta_z.png` |
 //! | the stick-slip ratchet model (SM Fig. 4) | `claim_ratchet` | [`ratchet::claims`] | `tests/ratchet_claims.rs` | `report/claim_ratchet/*.png` |
 
 // Index loops over the three axes read like the formulas they implement.

@@ -210,6 +210,7 @@ fn run(gamma: f64, seed: u64, mean: f64, se: f64, var: f64, coherence: f64) -> R
         sliding: None,
         rotations: None,
         contacts: None,
+        swirl: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }
@@ -422,6 +423,7 @@ fn tiny_random_sweep_snapshot() {
         sliding_every: None,
         rotations: None,
         contacts_every: None,
+        swirl_every: None,
     };
     let members = harness::members(&fams, &plan, probes).expect("members");
     let d = tmp("random");

@@ -105,6 +105,7 @@ fn run(seed: u64, drift: Option<(f64, f64)>) -> RunResult {
         sliding: None,
         rotations: None,
         contacts: None,
+        swirl: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }

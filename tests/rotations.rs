@@ -67,6 +67,7 @@ fn result(label: &str, seed: u64, vx: (f64, f64), rec: Option<RotationRecord>) -
         sliding: None,
         rotations: rec,
         contacts: None,
+        swirl: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }

@@ -901,6 +901,7 @@ fn ordered_run(label: &str, seed: u64, mean: f64, se: f64, intact: f64) -> RunRe
         sliding: None,
         rotations: None,
         contacts: None,
+        swirl: None,
         wall_seconds: 1.0,
         cpu_seconds: None,
     }

@@ -20,7 +20,8 @@
 //!   sliding analysis (Fig. 3f-h, 4a-c);
 //! * [`spectrum`]: the centre-of-mass velocity kept as a series for its power spectrum;
 //! * [`rotation`]: every grain's rotation angles, integrated every step;
-//! * [`contacts`]: the coordination number `Z(t)` and `V^CM(t)` as time series.
+//! * [`contacts`]: the coordination number `Z(t)` and `V^CM(t)` as time series;
+//! * [`swirl`]: the cylindrical cell's collective rotation `Omega_c(t)` with `Z(t)`.
 
 pub mod contacts;
 pub mod drift;
@@ -30,6 +31,7 @@ pub mod series;
 pub mod sliding;
 pub mod spectrum;
 pub mod structure;
+pub mod swirl;
 
 pub use crate::engine::Needs;
 use crate::engine::Simulation;

@@ -52,7 +52,7 @@ pub const PAPER_CLAIMS: &[PaperClaim] = &[
     PaperClaim { binary: "claim_rotations", source: "SM theta panels", claim: "persistent single-grain rotations in every setup, beside the collective drift; none evident in FC; in SD only in the single-grain dynamics; TL/TR distributions roughly specular", ordered: true, built: Ok(()) },
     PaperClaim { binary: "claim_cubic", source: "Fig. 1h, 3c, SM cubic panels", claim: "collective drifts in the 3D cubic cell, with the same correlation between V_xy^CM and Z(t)", ordered: false, built: Ok(()) },
     PaperClaim { binary: "claim_robustness", source: "all DEM claims (issue 13)", claim: "key verdicts of claim_fluidization, claim_symmetry and claim_mirror kept under the choices the paper does not fix (stiffness x10/x100, dt/2, preparation, settle, window, reading); the ratchet's noise sensitivity beside", ordered: true, built: Ok(()) },
-    PaperClaim { binary: "claim_cylinder", source: "Fig. 1i, 3d, SM cylinder panels", claim: "in the 3D cone-base cylinder the collective motion is a rotation about the axis (Omega_c), correlated with Z(t)", ordered: false, built: Err("issue 15") },
+    PaperClaim { binary: "claim_cylinder", source: "Fig. 1i, 3d, SM cylinder panels", claim: "in the 3D cone-base cylinder the collective motion is a rotation about the axis (Omega_c), correlated with Z(t)", ordered: false, built: Ok(()) },
 ];
 
 /// The status of one paper claim in `dir`: `(verdict, note)`.

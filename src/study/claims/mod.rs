@@ -21,6 +21,7 @@
 
 pub mod contacts;
 pub mod cubic;
+pub mod cylinder;
 pub mod fluid;
 pub mod harness;
 pub mod layouts;
@@ -110,6 +111,11 @@ pub struct Probes {
     /// ([`crate::observe::contacts::ContactRecorder`]); `RunResult::contacts`.
     #[serde(default)]
     pub contacts_every: Option<u64>,
+    /// Record `Z(t)` and the collective rotation about the z axis `Omega_c(t)` every this many
+    /// steps over the measured window ([`crate::observe::swirl::SwirlRecorder`]);
+    /// `RunResult::swirl`.
+    #[serde(default)]
+    pub swirl_every: Option<u64>,
 }
 
 impl Probes {
@@ -144,6 +150,12 @@ impl Probes {
             t.push_str(&format!(
                 "|contacts{}@{k}",
                 crate::observe::contacts::CONTACTS_FORMAT
+            ));
+        }
+        if let Some(k) = self.swirl_every {
+            t.push_str(&format!(
+                "|swirl{}@{k}",
+                crate::observe::swirl::SWIRL_FORMAT
             ));
         }
         t
@@ -221,6 +233,9 @@ pub struct RunResult {
     /// `Z(t)` and `V^CM(t)` over the measured window ([`Probes::contacts_every`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contacts: Option<crate::observe::contacts::ContactRecord>,
+    /// `Z(t)` and `Omega_c(t)` over the measured window ([`Probes::swirl_every`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swirl: Option<crate::observe::swirl::SwirlRecord>,
     /// Wall-clock seconds this run took (build and settling included).
     pub wall_seconds: f64,
     /// CPU seconds of the thread that ran it (build and settling included; Linux, 10 ms
@@ -241,14 +256,20 @@ impl RunResult {
     }
 }
 
-/// Set the vibration of every vibrating wall to `gamma` (amplitude from `Gamma`).
+/// Set the vibration of every vibrating wall and curved wall to `gamma` (amplitude from
+/// `Gamma`).
 pub fn set_gamma(scene: &mut Scene, gamma: f64) {
-    for w in &mut scene.walls {
+    let motions = scene
+        .walls
+        .iter_mut()
+        .map(|w| &mut w.motion)
+        .chain(scene.surfaces.iter_mut().map(|s| &mut s.motion));
+    for motion in motions {
         if let MotionSpec::Vibrating(VibratingSpec {
             amplitude: a,
             gamma: g,
             ..
-        }) = &mut w.motion
+        }) = motion
         {
             *a = None;
             *g = Some(gamma);
@@ -497,8 +518,24 @@ impl DemRun {
                 observe::COORDINATION_DELTA_FRACTION * rmin,
             )
         });
+        let mut swirl = self.probes.swirl_every.map(|k| {
+            let rmin = sim
+                .state
+                .radius
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min);
+            crate::observe::swirl::SwirlRecorder::start(
+                &sim,
+                k,
+                observe::COORDINATION_DELTA_FRACTION * rmin,
+            )
+        });
         {
             let mut obs: Vec<&mut dyn Observer> = vec![&mut cm];
+            if let Some(o) = swirl.as_mut() {
+                obs.push(o);
+            }
             if let Some(o) = rotations.as_mut() {
                 obs.push(o);
             }
@@ -564,6 +601,7 @@ impl DemRun {
             sliding: sliding.map(|c| c.finish()),
             rotations: rotations.map(|r| r.finish()),
             contacts: contacts.map(|c| c.finish()),
+            swirl: swirl.map(|c| c.finish()),
             wall_seconds: started.elapsed().as_secs_f64(),
             cpu_seconds: thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a),
         })

@@ -1,0 +1,39 @@
+//! `claim_cylinder`: the 3D cylindrical cell's collective rotation Omega_c, its co-variation
+//! with Z(t), and persistent theta_z of single grains; decided by
+//! [`granular_drift::study::claims::cylinder::checks`].
+
+#[path = "cli/mod.rs"]
+mod cli;
+
+use clap::Parser;
+use granular_drift::study::claims::cylinder;
+
+#[derive(Parser)]
+#[command(
+    name = "claim_cylinder",
+    about = "Paper Fig. 1i, 3d and the supplement's cylinder panels: in the 2600-grain cylinder with a conical base \
+(f = 200 Hz, Gamma 19.5 and 39.8) the collective motion is a rotation Omega_c about the axis, which changes with Z(t), \
+and single grains rotate persistently about z",
+    long_about = "The 2600-grain cell of experiments/scenes/cylinder3d.toml (cylinder radius 55.3 mm, 15-degree funnel \
+base, lid 40 mm above the seam: assumed dimensions, report/cylinder/ASSUMPTIONS.md), f = 200 Hz, Gamma 19.5 and 39.8. \
+Checks, fixed before any run: a run rotates when |Omega_c| > 3 block errors, reproduced when at least half of the runs \
+do; Omega_c and Z(t) change together by the rule of claim_contacts; theta_z persistent at each Gamma by the rule of \
+claim_rotations.\n\n\
+Default: 1 pour seed per Gamma (2 runs), 1 s transient and 6 s measured (short: few blocks and few changes, so its \
+verdicts carry little weight; the full size is the test). Measured: 216 s wall, 399 s of run time for the 2 runs \
+on the 2 shared cores (load ~4, a build running beside), i.e. about 27 s of run time per simulated second. --full: \
+5 seeds per Gamma (10 runs), 30 s measured: 10 x 31.5 simulated s at that rate, about 8500 s of run time, about \
+1.2 h on 2 cores (estimated from the quick run, not run by us; each stored result holds theta_z traces of about 25 MB). \
+--gammas is refused.\n\n\
+Writes summary.json, runs.csv, fig3d.png, theta_z.png and README.md into report/quick/claim_cylinder/ (quick default) \
+or report/claim_cylinder/ (--full); --report DIR writes DIR/claim_cylinder/."
+)]
+struct Cli {
+    #[command(flatten)]
+    sweep: cli::SweepArgs,
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    cli::run_claim("claim_cylinder", &cli.sweep, cylinder::claim_cylinder)
+}
