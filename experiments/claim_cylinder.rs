@@ -20,11 +20,11 @@ Checks, fixed before any run: a run rotates when |Omega_c| > 3 block errors, rep
 do; Omega_c and Z(t) change together by the rule of claim_contacts; theta_z persistent at each Gamma by the rule of \
 claim_rotations.\n\n\
 Default: 1 pour seed per Gamma (2 runs), 1 s transient and 6 s measured (short: few blocks and few changes, so its \
-verdicts carry little weight; the full size is the test). Measured: 216 s wall, 399 s of run time for the 2 runs \
-on the 2 shared cores (load ~4, a build running beside), i.e. about 27 s of run time per simulated second. --full: \
-5 seeds per Gamma (10 runs), 30 s measured: 10 x 31.5 simulated s at that rate, about 8500 s of run time, about \
-1.2 h on 2 cores (estimated from the quick run, not run by us; each stored result holds theta_z traces of about 25 MB). \
---gammas is refused.\n\n\
+verdicts carry little weight; the full size is the test). Measured: 145 s wall, 280 s of run time for the 2 runs \
+on the 2 shared cores at load ~7 (216 s wall, 399 s of run time with a build beside), i.e. 19-27 s of run time per \
+simulated second. --full: 5 seeds per Gamma (10 runs), 30 s measured: 10 x 31.5 simulated s at that rate, 6000-8500 s \
+of run time, 50-70 min on 2 cores (estimated from the quick runs, not run by us; each stored result holds theta_z \
+traces: 15.6 MB per quick run, about 75 MB per full run). --gammas is refused.\n\n\
 Writes summary.json, runs.csv, fig3d.png, theta_z.png and README.md into report/quick/claim_cylinder/ (quick default) \
 or report/claim_cylinder/ (--full); --report DIR writes DIR/claim_cylinder/."
 )]
