@@ -356,7 +356,21 @@ mod tests {
         for c in PAPER_CLAIMS {
             assert!(md.contains(&format!("| `{}` |", c.binary)), "{}", c.binary);
         }
-        assert!(md.contains("**not tested** | no binary yet (issue 15)"));
+        // every claim has its binary now: the untested status on a made-up one
+        let untested = PaperClaim {
+            binary: "claim_y",
+            source: "s",
+            claim: "c",
+            ordered: false,
+            built: Err("issue 99"),
+        };
+        assert_eq!(
+            claim_status(&dir, &untested),
+            (
+                "not tested".to_string(),
+                "no binary yet (issue 99)".to_string()
+            )
+        );
         assert!(md.contains("**not run** | no committed full-size result"));
         // an ordered claim from another reading is flagged stale
         let stale = serde_json::json!({"claim": "claim_mirror", "statement": "s", "verdict": "reproduced",
