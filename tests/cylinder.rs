@@ -337,3 +337,80 @@ fn a_tiny_cylinder_claim_runs_end_to_end() {
     .to_string();
     assert!(e.starts_with("--gammas"), "{e}");
 }
+
+/// The seam test on a poured packing (issue 15, item 4): `count` grains poured into the cell
+/// and settled, then shaken at the supplement's highest Gamma (39.8) for `seconds`; the engine
+/// stops with an overlap violation if a grain gets behind a wall or deeper than its limit into
+/// one, and at the end every grain is inside the cylinder, below the lid and inside the funnel
+/// or above the seam.
+fn poured_shake_without_leaks(count: usize, seconds: f64) {
+    let text = std::fs::read_to_string(Path::new(ROOT).join("experiments/scenes/cylinder3d.toml"))
+        .expect("scene text")
+        .replace("count = 2600", &format!("count = {count}"))
+        .replace("gamma = 19.5", "gamma = 39.8");
+    let scene = Scene::from_toml_str(&text, "seam.toml").expect("scene");
+    let v = scene.validate("seam.toml").expect("valid");
+    let mut sim = build_valid(
+        &v,
+        &BuildOptions {
+            threads: 1,
+            ..Default::default()
+        },
+    )
+    .expect("poured and settled");
+    assert_eq!(sim.state.len(), count);
+    let steps = (seconds / sim.dt).round() as u64;
+    let t0 = std::time::Instant::now();
+    let z0: Vec<f64> = sim.state.pos.iter().map(|x| x[2]).collect();
+    let step0 = sim.step;
+    sim.run(steps).expect("no overlap violation at Gamma 39.8");
+    eprintln!(
+        "{count} poured grains, {} steps (dt {} s) at Gamma 39.8: {:.1} s wall",
+        sim.step - step0,
+        sim.dt,
+        t0.elapsed().as_secs_f64()
+    );
+    assert_eq!(sim.step - step0, steps);
+    // the grains were shaken: most moved by more than a radius
+    let moved = sim
+        .state
+        .pos
+        .iter()
+        .zip(&z0)
+        .filter(|(x, z)| (x[2] - **z).abs() > 2e-3)
+        .count();
+    eprintln!("{moved} of {count} grains moved vertically by more than a radius");
+    let shapes: Vec<Shape> = v.surfaces().iter().map(|s| s.shape).collect();
+    // the container moves by at most 2 A from its rest position
+    let a2 = 2.0 * 39.8 * 9.81 / (2.0 * std::f64::consts::PI * 200.0).powi(2);
+    let lid = v.walls()[0].position;
+    for k in 0..sim.state.len() {
+        let x = sim.state.pos[k];
+        assert!(x.iter().all(|c| c.is_finite()), "grain {k}: {x:?}");
+        assert!(x[2] < lid + a2, "grain {k} above the lid: {x:?}");
+        // inside every surface at the container's rest position or shifted by up to 2 A
+        let inside = |dz: f64| {
+            shapes
+                .iter()
+                .all(|s| s.clear_inside([x[0], x[1], x[2] - dz], 0.0))
+        };
+        assert!(
+            inside(0.0) || inside(a2) || inside(-a2),
+            "grain {k} outside the container: {x:?}"
+        );
+    }
+}
+
+#[test]
+fn no_poured_grain_leaks_at_gamma_39_8() {
+    // 300 grains poured, 10 s of shaking (740 741 steps; about 4 s wall)
+    poured_shake_without_leaks(300, 10.0);
+}
+
+/// Full size and a long run: 2600 poured grains, 10 s at Gamma 39.8.
+/// `cargo test --release --test cylinder -- --ignored`
+#[test]
+#[ignore]
+fn no_poured_grain_leaks_at_full_size_over_10_s() {
+    poured_shake_without_leaks(2600, 10.0);
+}
