@@ -46,6 +46,7 @@ fn member(cli: &Cli, on: bool) -> Result<DemRun, String> {
     let probes = Probes {
         rotations: on.then_some(RotationOptions {
             trace_every: Some(0.05),
+            trace_stride: None,
         }),
         ..Default::default()
     };

@@ -120,6 +120,7 @@ fn a_claim_run_carries_angles_only_when_asked() {
         Probes {
             rotations: Some(RotationOptions {
                 trace_every: Some(0.01),
+                trace_stride: None,
             }),
             ..Default::default()
         },
@@ -144,4 +145,35 @@ fn a_claim_run_carries_angles_only_when_asked() {
     let back: granular_drift::study::claims::RunResult =
         serde_json::from_str(&serde_json::to_string(&rb).expect("json")).expect("parse");
     assert_eq!(back.rotations, rb.rotations);
+    // a trace stride keeps grains 0, 7, 14, ... of the same angles, and is part of the key
+    let strided = DemRun::new(
+        "random",
+        &s,
+        0.7,
+        1,
+        t,
+        Probes {
+            rotations: Some(RotationOptions {
+                trace_every: Some(0.01),
+                trace_stride: Some(7),
+            }),
+            ..Default::default()
+        },
+    )
+    .expect("member");
+    assert_ne!(strided.key(), probed.key());
+    let rc = strided.execute().expect("run");
+    let sc = rc.rotations.as_ref().expect("angles");
+    assert_eq!(sc.trace_stride, 7);
+    assert_eq!(sc.theta_blocks, rec.theta_blocks);
+    assert_eq!(sc.trace_t, rec.trace_t);
+    for (a, b) in sc.trace_theta.iter().zip(&rec.trace_theta) {
+        assert_eq!(a.len(), 60_usize.div_ceil(7));
+        for (q, th) in a.iter().enumerate() {
+            assert_eq!(*th, b[7 * q]);
+        }
+    }
+    let back: granular_drift::study::claims::RunResult =
+        serde_json::from_str(&serde_json::to_string(&rc).expect("json")).expect("parse");
+    assert_eq!(back.rotations, rc.rotations);
 }

@@ -43,6 +43,7 @@ fn record(rates: &[f64], noise: &[f64], vx: f64, z0: &[f64], blocks: usize) -> R
         x_blocks: xb,
         trace_t: Vec::new(),
         trace_theta: Vec::new(),
+        trace_stride: 1,
     }
 }
 

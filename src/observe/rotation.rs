@@ -49,6 +49,7 @@ pub struct RotationTracker {
     dt: f64,
     block_steps: u64,
     trace_steps: Option<u64>,
+    trace_stride: usize,
     theta: Vec<[f64; 3]>,
     omega_prev: Vec<[f64; 3]>,
     done: u64,
@@ -76,8 +77,20 @@ pub struct RotationRecord {
     pub x_blocks: Vec<Vec<f64>>,
     /// Times of the trace samples from the start of the window, s.
     pub trace_t: Vec<f64>,
-    /// Per trace sample, per grain: `theta`, rad (`f32`: figures only).
+    /// Per trace sample, per traced grain: `theta`, rad (`f32`: figures only). The traced
+    /// grains are the indices `0, s, 2 s, ...` with `s` = [`Self::trace_stride`].
     pub trace_theta: Vec<Vec<[f32; 3]>>,
+    /// Every how many grains the trace keeps one (1: every grain).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub trace_stride: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(s: &usize) -> bool {
+    *s == 1
 }
 
 fn unwrapped_x(sim: &Simulation, k: usize) -> f64 {
@@ -94,6 +107,7 @@ impl RotationTracker {
             dt: sim.dt,
             block_steps: block_steps.max(1),
             trace_steps: trace_steps.map(|t| t.max(1)),
+            trace_stride: 1,
             theta: vec![[0.0; 3]; n],
             omega_prev: sim.state.omega.clone(),
             done: 0,
@@ -107,8 +121,17 @@ impl RotationTracker {
                 x_blocks: Vec::new(),
                 trace_t: Vec::new(),
                 trace_theta: Vec::new(),
+                trace_stride: 1,
             },
         }
+    }
+
+    /// Keep only every `stride`-th grain (indices `0, stride, ...`) in the trace (0 counts as
+    /// 1): a figure of a subset of a large packing then stores that subset only.
+    pub fn with_trace_stride(mut self, stride: usize) -> RotationTracker {
+        self.trace_stride = stride.max(1);
+        self.record.trace_stride = self.trace_stride;
+        self
     }
 
     /// The running angles, rad, per grain.
@@ -164,6 +187,7 @@ impl Observer for RotationTracker {
                 self.record.trace_theta.push(
                     self.theta
                         .iter()
+                        .step_by(self.trace_stride)
                         .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32])
                         .collect(),
                 );
@@ -285,4 +309,9 @@ pub struct RotationOptions {
     /// Keep the angles every this many seconds for figures (`None`: no trace; the per-block
     /// record is always kept).
     pub trace_every: Option<f64>,
+    /// Trace every this many grains only ([`RotationTracker::with_trace_stride`]; `None`: every
+    /// grain). Left out of the serialized options when `None`, so runs without it keep their
+    /// keys.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trace_stride: Option<usize>,
 }

@@ -262,6 +262,7 @@ pub fn members(scene: &crate::scene::Scene, plan: &Plan) -> Result<Vec<DemRun>, 
     let probes = Probes {
         rotations: Some(RotationOptions {
             trace_every: Some(super::rotations::TRACE_SECONDS),
+            trace_stride: None,
         }),
         contacts_every: Some(super::contacts::SAMPLE_STEPS),
         ..Default::default()

@@ -48,6 +48,10 @@ pub const AXIS_Z: usize = 2;
 /// Grains drawn in the `theta_z` panels (the paper shows "a subset of grains").
 pub const PANEL_GRAINS: usize = 40;
 
+/// The `theta_z` traces keep every this many grains (2600 / 65 = 40 = [`PANEL_GRAINS`]): the
+/// figure draws these only, so a run stores 40 traces, not 2600.
+pub const TRACE_STRIDE: usize = 65;
+
 /// Interval of the `theta_z` traces kept for the figures, s (20 vibration periods; coarser
 /// than `claim_rotations`' 0.05 s, as 2600 grains make every trace sample 31 kB).
 pub const TRACE_SECONDS: f64 = 0.1;
@@ -207,6 +211,7 @@ pub fn members(scene: &crate::scene::Scene, plan: &Plan) -> Result<Vec<DemRun>, 
     let probes = Probes {
         rotations: Some(RotationOptions {
             trace_every: Some(TRACE_SECONDS),
+            trace_stride: Some(TRACE_STRIDE),
         }),
         swirl_every: Some(super::contacts::SAMPLE_STEPS),
         ..Default::default()
@@ -264,17 +269,17 @@ pub fn write_figures(
                 "t (s)",
                 "theta_z (rad)",
             );
-            let step = (rec.grains() / PANEL_GRAINS).max(1);
-            for k in (0..rec.grains()).step_by(step).take(PANEL_GRAINS) {
+            let traced = rec.trace_theta.first().map_or(0, |s| s.len());
+            for q in 0..traced.min(PANEL_GRAINS) {
                 let pts = std::iter::once((0.0, 0.0))
                     .chain(
                         rec.trace_t
                             .iter()
                             .zip(&rec.trace_theta)
-                            .map(|(t, th)| (*t, th[k][AXIS_Z] as f64)),
+                            .map(|(t, th)| (*t, th[q][AXIS_Z] as f64)),
                     )
                     .collect();
-                f = f.with(Series::line("", pts).with_color(palette(k)));
+                f = f.with(Series::line("", pts).with_color(palette(q * rec.trace_stride)));
             }
             th.push(f);
         }

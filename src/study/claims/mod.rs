@@ -145,6 +145,10 @@ impl Probes {
                 crate::observe::rotation::ROTATION_FORMAT,
                 o.trace_every
             ));
+            // only when set, so that the keys of the runs without a stride stay valid
+            if let Some(k) = o.trace_stride {
+                t.push_str(&format!("/stride{k}"));
+            }
         }
         if let Some(k) = self.contacts_every {
             t.push_str(&format!(
@@ -504,6 +508,7 @@ impl DemRun {
                 block_steps,
                 o.trace_every.map(|e| steps(e, dt)),
             )
+            .with_trace_stride(o.trace_stride.unwrap_or(1))
         });
         let mut contacts = self.probes.contacts_every.map(|k| {
             let rmin = sim

@@ -1023,6 +1023,7 @@ fn probes(ordered: bool) -> Probes {
         structure: ordered,
         rotations: Some(RotationOptions {
             trace_every: Some(TRACE_SECONDS),
+            trace_stride: None,
         }),
         ..Default::default()
     }
