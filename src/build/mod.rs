@@ -407,6 +407,18 @@ pub fn initial_state(scene: &ValidScene, opts: &BuildOptions) -> Result<State, R
     Ok(st)
 }
 
+/// The poured builder's insertion alone (no settle, so it costs only the overlap tests): `Ok`
+/// with the grains at rest where the pour places them, or the error naming the grain that
+/// found no room (`particles.fill_fraction`); `None` for another builder.
+pub fn pour_insertion(scene: &ValidScene) -> Option<Result<State, RunError>> {
+    match scene.particles() {
+        Particles::Poured(p) => {
+            Some(pack::insert(scene, p, &BuildOptions::default()).map(|(st, _)| st))
+        }
+        _ => None,
+    }
+}
+
 /// The initial state as the particle builder makes it (before `run.mirror_x`).
 fn built_state(scene: &ValidScene, opts: &BuildOptions) -> Result<State, RunError> {
     Ok(match scene.particles() {

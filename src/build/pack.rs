@@ -53,6 +53,31 @@ fn interrupted(scene: &ValidScene, stage: BuildStage, done: u64, total: u64) -> 
 /// Random insertion without overlap in the box above the bottom wall, filling a region tall
 /// enough for `fill_fraction`, then settling with static walls and no lid.
 pub(super) fn pour(scene: &ValidScene, p: &Pour, opts: &BuildOptions) -> Result<State, RunError> {
+    let (st, ins) = insert(scene, p, opts)?;
+    // settle: static walls, lids removed, domain stretched to hold the insertion region
+    let mut geom = scene.geom();
+    let ga = p.gravity_axis;
+    geom.lo[ga] = geom.lo[ga].min(ins.zlo - ins.rmax);
+    geom.hi[ga] = geom.hi[ga].max(ins.zhi + ins.rmax);
+    settle(scene, st, p.settle, geom, ins.rmin, opts)
+}
+
+/// What [`insert`] tells [`pour`]'s settle: the insertion region along gravity and the radii's
+/// range, m.
+pub(super) struct Insertion {
+    zlo: f64,
+    zhi: f64,
+    rmax: f64,
+    rmin: f64,
+}
+
+/// The insertion of [`pour`] alone: every grain placed at rest without overlap in the
+/// insertion region (same draws as the pour), or the error naming the grain that did not fit.
+pub(super) fn insert(
+    scene: &ValidScene,
+    p: &Pour,
+    opts: &BuildOptions,
+) -> Result<(State, Insertion), RunError> {
     let g = scene.gravity();
     // the gravity axis: largest |g| component (validation: not periodic)
     let ga = p.gravity_axis;
@@ -170,12 +195,16 @@ pub(super) fn pour(scene: &ValidScene, p: &Pour, opts: &BuildOptions) -> Result<
         }
     }
     opts.report(BuildStage::Pouring, total, total);
-    // settle: static walls, lids removed, domain stretched to hold the insertion region
-    let mut geom = scene.geom();
-    geom.lo[ga] = geom.lo[ga].min(zlo - rmax);
-    geom.hi[ga] = geom.hi[ga].max(zhi + rmax);
     let rmin = radii.iter().cloned().fold(f64::INFINITY, f64::min);
-    settle(scene, st, p.settle, geom, rmin, opts)
+    Ok((
+        st,
+        Insertion {
+            zlo,
+            zhi,
+            rmax,
+            rmin,
+        },
+    ))
 }
 
 /// Slice thickness of [`container_height`], as a fraction of the insertion volume's cube

@@ -35,6 +35,44 @@ pub const STIFFNESS_FACTORS: [u32; 2] = [10, 100];
 /// short next to the poured builder's 1 s. A "short settle", by a rule on the geometry only.
 pub const INSERT_SETTLE_FREE_FALLS: f64 = 3.0;
 
+/// A realization of the [`Variant::Inserted`] preparation whose insertion finds no room for
+/// every grain (random sequential insertion at the box's solid fraction can jam: the quasi-2D
+/// slab holds the grains at an area fraction near 0.47) is redrawn with the seed
+/// `seed + k INSERT_RESEED_STRIDE`, `k = 1, 2, ...` (the first that inserts), at most
+/// [`INSERT_MAX_REDRAWS`] times. Fixed when the first full run met such a seed (seed 6), before
+/// any inserted run of it: the rule looks at the insertion only, never at a run's outcome.
+pub const INSERT_RESEED_STRIDE: u64 = 1000;
+
+/// See [`INSERT_RESEED_STRIDE`].
+pub const INSERT_MAX_REDRAWS: u64 = 10;
+
+/// The seeds of the [`Variant::Inserted`] realizations of `scene` (already prepared by
+/// [`Variant::apply`]): each of `seeds`, or its redraw ([`INSERT_RESEED_STRIDE`]) when its
+/// insertion jams; an error when no redraw inserts.
+pub fn inserted_seeds(scene: &Scene, seeds: &[u64]) -> Result<Vec<u64>, String> {
+    seeds
+        .iter()
+        .map(|&seed| {
+            for k in 0..=INSERT_MAX_REDRAWS {
+                let s = seed + k * INSERT_RESEED_STRIDE;
+                let mut trial = scene.clone();
+                super::set_seed(&mut trial, s);
+                let valid = trial
+                    .validate("claim_robustness inserted variant")
+                    .map_err(|e| e.to_string())?;
+                match crate::build::pour_insertion(&valid) {
+                    Some(Ok(_)) | None => return Ok(s),
+                    Some(Err(_)) => continue,
+                }
+            }
+            Err(format!(
+                "the inserted preparation of seed {seed} jams for every redraw up to seed {}",
+                seed + INSERT_MAX_REDRAWS * INSERT_RESEED_STRIDE
+            ))
+        })
+        .collect()
+}
+
 /// Which builder a family's scene uses, and so which variants apply to it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -97,7 +135,7 @@ impl Variant {
             ),
             Variant::HalfDt => "dt / 2 (0.1 t_ray)".into(),
             Variant::Inserted => format!(
-                "grains inserted at random without overlap over the whole height between the plates, at rest, then a settle of {INSERT_SETTLE_FREE_FALLS} free-fall times of that height (instead of the pour above the box and its 1 s settle)"
+                "grains inserted at random without overlap over the whole height between the plates, at rest, then a settle of {INSERT_SETTLE_FREE_FALLS} free-fall times of that height (instead of the pour above the box and its 1 s settle); a seed whose insertion jams is redrawn as seed + {INSERT_RESEED_STRIDE} k"
             ),
             Variant::Prepared(p) => format!(
                 "ordered packing prepared {} ({} s settle before the vibration)",
@@ -593,9 +631,14 @@ pub fn cell_members(
     for f in &row.families {
         let base = scene_of(variant, f)?;
         let (scene, t) = variant.apply(&base, timing).map_err(StudyError::Claim)?;
+        let seeds = if variant == Variant::Inserted {
+            inserted_seeds(&scene, seeds).map_err(StudyError::Claim)?
+        } else {
+            seeds.to_vec()
+        };
         let plan = super::harness::Plan {
             gammas: row.gammas.clone(),
-            seeds: seeds.to_vec(),
+            seeds,
             timing: t,
         };
         let fam = [(f.clone(), scene)];
@@ -1508,6 +1551,34 @@ mod tests {
         assert!(Variant::Reading(Reading::PlateMirror)
             .apply(&random, t)
             .is_err());
+    }
+
+    #[test]
+    fn a_jammed_insertion_is_redrawn_and_the_others_keep_their_seeds() {
+        let random = scene(fluid::SCENE);
+        let (ins, _) = Variant::Inserted
+            .apply(&random, timing())
+            .expect("inserted");
+        let seeds: Vec<u64> = (1..=10).collect();
+        let got = inserted_seeds(&ins, &seeds).expect("every seed inserts or is redrawn");
+        // seed 6 jams (grain 58 finds no room); its redraw 1006 inserts; the others are kept
+        let jams = |s: u64| {
+            let mut t = ins.clone();
+            super::super::set_seed(&mut t, s);
+            let v = t.validate("t").expect("valid");
+            crate::build::pour_insertion(&v).expect("poured").is_err()
+        };
+        for (a, b) in seeds.iter().zip(&got) {
+            if jams(*a) {
+                assert_eq!(*b % INSERT_RESEED_STRIDE, *a);
+                assert!(*b > *a && !jams(*b), "{a} -> {b}");
+            } else {
+                assert_eq!(a, b);
+            }
+        }
+        assert!(jams(6), "the seed that stopped the first full run");
+        // the plain pour (above the box) never needs a redraw
+        assert_eq!(inserted_seeds(&random, &seeds).expect("pour"), seeds);
     }
 
     #[test]
