@@ -34,10 +34,9 @@ Gamma 12 and 16 under stiffness x10 and x100 (3 pour seeds, 1 s transient + 20 s
 variance set by the driving at Gamma 0.7 and 2 poured and inserted; the z-mirror of BL/BR at Gamma \
 0.7 under stiffness x10 (5 seeds, 1 s + 10 s). --full: every variant on the fluidized drift, all but \
 x100 on the coherence, the variance, and the z-mirror and asymmetric drift of BL, BR, TL, TR at \
-Gamma 0.7, at the claims' --full windows (10 pour seeds, 40 s; 5 seeds, 20 s): 420 runs, estimated from the \
-quick default's measured CPU time per simulated second of each variant at 6500 CPU-s, 0.9 h on 2 \
-cores (0.83 h when the claims' own --full base runs are stored in --runs-dir), plus about 70 CPU-s \
-for the ratchet part (both eps, the fine onset grid of 41 points); a job array: \
+Gamma 0.7, at the claims' --full windows (10 pour seeds, 40 s; 5 seeds, 20 s): 420 runs, measured at \
+5141 CPU-s, 0.71 h on 2 cores (0.65 h when the claims' own --full base runs are stored in --runs-dir; \
+report/claim_robustness/), plus about 90 CPU-s for the ratchet part (both eps, the fine onset grid of 41 points); a job array: \
 experiments/slurm/claim_robustness.sh. --gammas replaces every row's grid. The ratchet's \
 noise sensitivity (granular_drift::ratchet::noise; claim_ratchet's pre-registered verdict is left as \
 it is): the D = 0 curve with the same integrator as D > 0, the D ladder 1e-6..1e-3, a finer A_x grid \

@@ -9,9 +9,8 @@
 #   under 8 variants (all but stiffness x100).
 # 60 of the runs are the base column, i.e. the claims' own --full runs (claim_fluidization's and
 # the ordered claims'), found under the same keys in RUNS_DIR if those sweeps ran there.
-# Cost: the quick default measured the CPU time per simulated second of every variant it runs
-# (report/quick/claim_robustness/README.md, "Variants and their cost"); from those rates the full
-# table is about 6500 CPU-s (0.9 h on 2 cores), i.e. about 11 min per shard on one core; the 1 h
+# Cost: the full table measured 5141 CPU-s (0.71 h on 2 cores; report/claim_robustness/README.md,
+# "Variants and their cost"), i.e. about 9 min per shard on one core; the 1 h
 # limit below leaves a factor of five. The merge also runs the ratchet's noise sensitivity
 # (about 70 CPU-s, deterministic, on the merge's threads).
 #
