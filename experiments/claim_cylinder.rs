@@ -22,10 +22,9 @@ claim_rotations.\n\n\
 Default: 1 pour seed per Gamma (2 runs), 1 s transient and 6 s measured (short: few blocks and few changes, so its \
 verdicts carry little weight; the full size is the test). Measured: 145 s wall, 280 s of run time for the 2 runs \
 on the 2 shared cores at load ~7 (216 s wall, 399 s of run time with a build beside), i.e. 19-27 s of run time per \
-simulated second. --full: 5 seeds per Gamma (10 runs), 30 s measured: 10 x 31.5 simulated s at that rate, 6000-8500 s \
-of run time, 50-70 min on 2 cores (estimated from the quick runs, not run by us; each stored result holds theta_z \
-traces, before they kept only the 40 grains drawn: 15.6 MB per quick run, about 75 MB per full run; now \
-the traces hold 40 of the 2600 grains and a stored result is mostly its per-block angles). --gammas is refused.\n\n\
+simulated second. --full: 5 seeds per Gamma (10 runs), 30 s measured: measured at 2849 CPU-s (257-297 CPU-s per run), \
+0.4 h on 2 cores (report/claim_cylinder/); the theta_z traces keep the 40 grains drawn, so a stored full run \
+is about 13 MB, mostly its per-block angles. --gammas is refused.\n\n\
 Writes summary.json, runs.csv, fig3d.png, theta_z.png and README.md into report/quick/claim_cylinder/ (quick default) \
 or report/claim_cylinder/ (--full); --report DIR writes DIR/claim_cylinder/."
 )]
