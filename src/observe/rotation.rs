@@ -93,6 +93,28 @@ fn is_one(s: &usize) -> bool {
     *s == 1
 }
 
+impl RotationRecord {
+    /// `theta` about `axis` of grain `k` over the trace, starting at `(0, 0)` (the window's
+    /// start), `(s, rad)`; `None` when the trace skips grain `k` ([`Self::trace_stride`]).
+    pub fn trace_of(&self, k: usize, axis: usize) -> Option<Vec<(f64, f64)>> {
+        let stride = self.trace_stride.max(1);
+        let q = k / stride;
+        if k % stride != 0 || self.trace_theta.first().is_some_and(|s| q >= s.len()) {
+            return None;
+        }
+        Some(
+            std::iter::once((0.0, 0.0))
+                .chain(
+                    self.trace_t
+                        .iter()
+                        .zip(&self.trace_theta)
+                        .map(|(t, th)| (*t, th[q][axis] as f64)),
+                )
+                .collect(),
+        )
+    }
+}
+
 fn unwrapped_x(sim: &Simulation, k: usize) -> f64 {
     sim.state.unwrapped(k, sim.geom.periods())[0]
 }

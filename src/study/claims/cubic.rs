@@ -292,15 +292,9 @@ pub fn write_figures(
             );
             let step = (rec.grains() / PANEL_GRAINS).max(1);
             for k in (0..rec.grains()).step_by(step).take(PANEL_GRAINS) {
-                let pts = std::iter::once((0.0, 0.0))
-                    .chain(
-                        rec.trace_t
-                            .iter()
-                            .zip(&rec.trace_theta)
-                            .map(|(t, th)| (*t, th[k][axis] as f64)),
-                    )
-                    .collect();
-                f = f.with(Series::line("", pts).with_color(palette(k)));
+                if let Some(pts) = rec.trace_of(k, axis) {
+                    f = f.with(Series::line("", pts).with_color(palette(k)));
+                }
             }
             panels.push(f);
         }

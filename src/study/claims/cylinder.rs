@@ -269,17 +269,17 @@ pub fn write_figures(
                 "t (s)",
                 "theta_z (rad)",
             );
-            let traced = rec.trace_theta.first().map_or(0, |s| s.len());
-            for q in 0..traced.min(PANEL_GRAINS) {
-                let pts = std::iter::once((0.0, 0.0))
-                    .chain(
-                        rec.trace_t
-                            .iter()
-                            .zip(&rec.trace_theta)
-                            .map(|(t, th)| (*t, th[q][AXIS_Z] as f64)),
-                    )
-                    .collect();
-                f = f.with(Series::line("", pts).with_color(palette(q * rec.trace_stride)));
+            // the traced grains (none without a trace sample)
+            let stride = rec.trace_stride.max(1);
+            let traced = if rec.trace_theta.is_empty() {
+                0
+            } else {
+                PANEL_GRAINS
+            };
+            for k in (0..rec.grains()).step_by(stride).take(traced) {
+                if let Some(pts) = rec.trace_of(k, AXIS_Z) {
+                    f = f.with(Series::line("", pts).with_color(palette(k)));
+                }
             }
             th.push(f);
         }

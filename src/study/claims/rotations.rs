@@ -1090,15 +1090,9 @@ fn theta_panel(title: &str, r: &RunResult, only: Option<&[u32]>) -> Figure {
         if only.is_some_and(|o| !o.contains(&(k as u32 + 1))) {
             continue;
         }
-        let pts = std::iter::once((0.0, 0.0))
-            .chain(
-                rec.trace_t
-                    .iter()
-                    .zip(&rec.trace_theta)
-                    .map(|(t, th)| (*t, th[k][AXIS_Y] as f64)),
-            )
-            .collect();
-        fig = fig.with(Series::line("", pts).with_color(palette(k)));
+        if let Some(pts) = rec.trace_of(k, AXIS_Y) {
+            fig = fig.with(Series::line("", pts).with_color(palette(k)));
+        }
     }
     fig
 }
