@@ -175,7 +175,10 @@ fn a_claim_run_carries_angles_only_when_asked() {
     }
     // one grain's series by its index: the same in both, absent where the stride skips it
     assert_eq!(sc.trace_of(14, 1), rec.trace_of(14, 1));
-    assert_eq!(sc.trace_of(14, 1).expect("traced").len(), rec.trace_t.len() + 1);
+    assert_eq!(
+        sc.trace_of(14, 1).expect("traced").len(),
+        rec.trace_t.len() + 1
+    );
     assert_eq!(sc.trace_of(3, 1), None);
     assert_eq!(sc.trace_of(63, 1), None, "past the last grain");
     let back: granular_drift::study::claims::RunResult =

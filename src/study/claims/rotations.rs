@@ -363,6 +363,13 @@ pub fn mirror_specular(tr: &[Vec<f64>], tl: &[Vec<f64>]) -> (Verdict, MirrorStat
     (v, st)
 }
 
+/// The bottom layer of a record: the grains starting less than [`BOTTOM_LAYER_DZ_RADII`]
+/// smallest radii above the lowest (indices).
+fn bottom_grains(rec: &RotationRecord) -> Vec<usize> {
+    let rmin = rec.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    rec.bottom_layer(BOTTOM_LAYER_DZ_RADII * rmin)
+}
+
 /// A run's bottom layer: `(<R omega_y>, se, <v_x>, se, ratio, ratio se, grains)` from the block
 /// means over the bottom grains ([`BOTTOM_LAYER_DZ_RADII`]); `None` with fewer than two blocks.
 pub fn bottom_layer(rec: &RotationRecord) -> Option<BottomLayer> {
@@ -370,8 +377,7 @@ pub fn bottom_layer(rec: &RotationRecord) -> Option<BottomLayer> {
     if nb < 2 {
         return None;
     }
-    let rmin = rec.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-    let grains = rec.bottom_layer(BOTTOM_LAYER_DZ_RADII * rmin);
+    let grains = bottom_grains(rec);
     if grains.is_empty() {
         return None;
     }
@@ -495,8 +501,7 @@ pub fn layer_senses(rec: &RotationRecord) -> Option<LayerSenses> {
     if rec.blocks() < 2 {
         return None;
     }
-    let rmin = rec.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-    let bottom = rec.bottom_layer(BOTTOM_LAYER_DZ_RADII * rmin);
+    let bottom = bottom_grains(rec);
     if bottom.is_empty() {
         return None;
     }
@@ -581,16 +586,36 @@ pub fn decide_walls_layers(bottom: &[f64], upper: &[f64]) -> (Verdict, f64, f64)
     (v, mb, mu)
 }
 
+/// The intact fractions of the runs' windows that carry the structure probe.
+fn intact_fractions(runs: &[&RunResult]) -> Vec<f64> {
+    runs.iter()
+        .map(|r| super::layouts::window_intact(r))
+        .filter(|x| x.is_finite())
+        .collect()
+}
+
+/// A check's verdict behind [`structure_gate`]: inconclusive when the gate closed.
+fn gated(decided: Verdict, gate: &Option<String>) -> Verdict {
+    if gate.is_some() {
+        Verdict::Inconclusive
+    } else {
+        decided
+    }
+}
+
+/// Per run, its seed and its [`LayerSenses`].
+fn senses_of(runs: &[&RunResult]) -> Vec<(u64, Option<LayerSenses>)> {
+    runs.iter()
+        .map(|r| (r.seed, r.rotations.as_ref().and_then(layer_senses)))
+        .collect()
+}
+
 /// The structure gate of the bottom-layer panels c and d (fixed before their runs): a check of
 /// an ordered layout is decided only when the median intact fraction of its runs' windows is at
 /// least [`INTACT_WINDOW_FRACTION`]; otherwise it is inconclusive and this says why (`None`:
 /// decide).
 pub fn structure_gate(runs: &[&RunResult]) -> Option<String> {
-    let fr: Vec<f64> = runs
-        .iter()
-        .map(|r| super::layouts::window_intact(r))
-        .filter(|x| x.is_finite())
-        .collect();
+    let fr = intact_fractions(runs);
     if fr.is_empty() {
         return None;
     }
@@ -609,11 +634,7 @@ fn group<'a>(results: &'a [RunResult], label: &str) -> Vec<&'a RunResult> {
 /// The structure label of a group of ordered runs: `n/a` without the probe, else `intact`,
 /// `broken` or `partly broken` by the windows' intact fractions ([`INTACT_WINDOW_FRACTION`]).
 pub fn structure_label(runs: &[&RunResult]) -> (String, serde_json::Value) {
-    let fr: Vec<f64> = runs
-        .iter()
-        .map(|r| super::layouts::window_intact(r))
-        .filter(|x| x.is_finite())
-        .collect();
+    let fr = intact_fractions(runs);
     if fr.is_empty() {
         return (
             "n/a (random packing)".into(),
@@ -904,21 +925,14 @@ pub fn bottom_rolling(results: &[RunResult], label: &str) -> Check {
 /// "even more different from the unity" there (recorded, not decided: the paper shows no value).
 pub fn bottom_both_senses(results: &[RunResult], label: &str) -> Check {
     let runs = group(results, label);
-    let senses: Vec<(u64, Option<LayerSenses>)> = runs
-        .iter()
-        .map(|r| (r.seed, r.rotations.as_ref().and_then(layer_senses)))
-        .collect();
+    let senses = senses_of(&runs);
     let counts: Vec<(usize, usize)> = senses
         .iter()
         .filter_map(|(_, s)| s.map(|s| (s.bottom_pos, s.bottom_neg)))
         .collect();
     let (decided, q, mixed) = decide_both_senses(&counts);
     let gate = structure_gate(&runs);
-    let verdict = if gate.is_some() {
-        Verdict::Inconclusive
-    } else {
-        decided
-    };
+    let verdict = gated(decided, &gate);
     let (slabel, sdet) = structure_label(&runs);
     let (_, gamma) = describe(label);
     let ratios: Vec<serde_json::Value> = runs
@@ -957,21 +971,14 @@ pub fn bottom_both_senses(results: &[RunResult], label: &str) -> Check {
 /// of the grains above the bottom layer.
 pub fn walls_bottom_still_upper_persistent(results: &[RunResult], label: &str) -> Check {
     let runs = group(results, label);
-    let senses: Vec<(u64, Option<LayerSenses>)> = runs
-        .iter()
-        .map(|r| (r.seed, r.rotations.as_ref().and_then(layer_senses)))
-        .collect();
+    let senses = senses_of(&runs);
     let (b, u): (Vec<f64>, Vec<f64>) = senses
         .iter()
         .filter_map(|(_, s)| s.map(|s| (s.bottom_fraction(), s.upper_fraction())))
         .unzip();
     let (decided, mb, mu) = decide_walls_layers(&b, &u);
     let gate = structure_gate(&runs);
-    let verdict = if gate.is_some() {
-        Verdict::Inconclusive
-    } else {
-        decided
-    };
+    let verdict = gated(decided, &gate);
     let (slabel, sdet) = structure_label(&runs);
     let (_, gamma) = describe(label);
     let point = Point::from_runs(&runs);
@@ -1273,11 +1280,7 @@ pub fn tables(results: &[RunResult]) -> String {
             .count();
         let abs: Vec<f64> = rates.iter().map(|x| x.0.abs()).collect();
         let p = Point::from_runs(&runs);
-        let it: Vec<f64> = runs
-            .iter()
-            .map(|r| super::layouts::window_intact(r))
-            .filter(|x| x.is_finite())
-            .collect();
+        let it = intact_fractions(&runs);
         md.push_str(&format!(
             "| {} ({what}) | {g} | {} | {:.2} | {pos} / {neg} | {:.4} | {:.4} +- {:.4} | {} | {} |\n",
             l.to_uppercase(),
