@@ -296,7 +296,8 @@ fn a_tiny_cylinder_claim_runs_end_to_end() {
         progress: false,
         ..SweepConfig::default()
     };
-    let v = cylinder::claim_cylinder(&cfg, std::time::Instant::now()).expect("claim");
+    let base = cylinder::geometry(None).expect("base");
+    let v = cylinder::claim_cylinder(&cfg, base, std::time::Instant::now()).expect("claim");
     assert!(v.is_some());
     let dir = t.join("report/claim_cylinder");
     for f in [
@@ -331,11 +332,86 @@ fn a_tiny_cylinder_claim_runs_end_to_end() {
             gammas: Some(vec![1.0]),
             ..cfg.clone()
         },
+        base,
         std::time::Instant::now(),
     )
     .expect_err("--gammas")
     .to_string();
     assert!(e.starts_with("--gammas"), "{e}");
+    assert_eq!(summary["metrics"]["geometry"], "base");
+}
+
+/// The sensitivity geometries (pre-registered in report/cylinder/ASSUMPTIONS.md): each scene
+/// validates and differs from the base in the one dimension it names, and nothing else; an
+/// unknown name is refused with the list; a variant writes under `geometries/<name>/`.
+#[test]
+fn the_sensitivity_geometries_change_one_dimension_each() {
+    let base = cylinder_scene().validate("cylinder3d.toml").expect("valid");
+    let load = |name: &str| {
+        let p = Path::new(ROOT).join(format!("experiments/scenes/{name}.toml"));
+        Scene::from_file(&p)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .validate(&format!("{name}.toml"))
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let cone = |v: &granular_drift::scene::ValidScene| match v.surfaces()[1].shape {
+        Shape::Cone(k) => k,
+        _ => panic!("surfaces[1] is the cone"),
+    };
+    let bk = cone(&base);
+    for g in cylinder::GEOMETRIES {
+        let v = load(g.scene);
+        assert_eq!(v.grain_count(), Some(2600), "{}", g.name);
+        let k = cone(&v);
+        let slope = ((k.hi - k.lo) / (k.radius_hi - k.radius_lo))
+            .atan()
+            .to_degrees();
+        // the same cylinder, the same bottom disc, the same materials and driving
+        assert_eq!(
+            v.surfaces()[0].shape,
+            base.surfaces()[0].shape,
+            "{}",
+            g.name
+        );
+        assert_eq!((k.radius_lo, k.radius_hi), (bk.radius_lo, bk.radius_hi));
+        assert_eq!(v.surfaces()[1].motion, base.surfaces()[1].motion);
+        let want_slope = match g.name {
+            "slope10" => 10.0,
+            "slope30" => 30.0,
+            _ => 15.0,
+        };
+        assert!((slope - want_slope).abs() < 1e-4, "{}: {slope}", g.name);
+        if g.name == "nolid" {
+            assert!(v.walls().is_empty(), "nolid has no lid");
+        } else {
+            assert_eq!(v.walls().len(), 1, "{}", g.name);
+            assert!(
+                (v.walls()[0].position - k.hi - 0.04).abs() < 1e-12,
+                "{}",
+                g.name
+            );
+            assert_eq!(v.walls()[0].motion, base.walls()[0].motion);
+        }
+    }
+    assert_eq!(cylinder::GEOMETRIES[0].scene, cylinder::SCENE);
+    let e = cylinder::geometry(Some("cone_up"))
+        .expect_err("unknown")
+        .to_string();
+    assert!(e.contains("base, slope10, slope30, nolid"), "{e}");
+    let cfg = SweepConfig {
+        report: Some("R".into()),
+        ..SweepConfig::default()
+    };
+    let g = cylinder::geometry(Some("nolid")).expect("nolid");
+    assert_eq!(
+        cylinder::geometry_config(&cfg, g).report_dir("claim_cylinder"),
+        Path::new("R/geometries/nolid/claim_cylinder")
+    );
+    let b = cylinder::geometry(None).expect("base");
+    assert_eq!(
+        cylinder::geometry_config(&cfg, b).report_dir("claim_cylinder"),
+        Path::new("R/claim_cylinder")
+    );
 }
 
 /// The seam test on a poured packing (issue 15, item 4): `count` grains poured into the cell

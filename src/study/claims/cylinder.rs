@@ -38,6 +38,74 @@ use serde_json::json;
 /// The cylindrical cell's scene.
 pub const SCENE: &str = "cylinder3d";
 
+/// One geometry of the cell: the base ([`SCENE`]) or a sensitivity variant pre-registered in
+/// `report/cylinder/ASSUMPTIONS.md` ("Sensitivity runs that must be pre-registered with the
+/// claim") before any cylinder run. A variant changes one assumed dimension and nothing else;
+/// its verdicts are reported beside the base's, never in place of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Geometry {
+    /// The name `--geometry` takes.
+    pub name: &'static str,
+    /// Its scene in the scenes directory (without `.toml`).
+    pub scene: &'static str,
+    /// What it changes.
+    pub description: &'static str,
+}
+
+/// The geometries `claim_cylinder` can run: the base first. Of the variants pre-registered in
+/// ASSUMPTIONS.md, the three that are scene changes only are here (funnel slope 10 and 30
+/// degrees, no lid); the cone pointing up and the flat-wall `R_eff` need engine options that do
+/// not exist yet.
+pub const GEOMETRIES: &[Geometry] = &[
+    Geometry {
+        name: "base",
+        scene: SCENE,
+        description: "cylinder radius 55.3 mm, 15-degree funnel, lid 40 mm above the seam",
+    },
+    Geometry {
+        name: "slope10",
+        scene: "cylinder3d_slope10",
+        description: "the funnel at 10 degrees (height 9.40 mm), the lid kept 40 mm above the seam",
+    },
+    Geometry {
+        name: "slope30",
+        scene: "cylinder3d_slope30",
+        description:
+            "the funnel at 30 degrees (height 30.77 mm), the lid kept 40 mm above the seam",
+    },
+    Geometry {
+        name: "nolid",
+        scene: "cylinder3d_nolid",
+        description: "no lid: the cell open at the top",
+    },
+];
+
+/// The geometry of a `--geometry` name (`None`: the base), or an error listing the names.
+pub fn geometry(name: Option<&str>) -> Result<Geometry, StudyError> {
+    let name = name.unwrap_or(GEOMETRIES[0].name);
+    GEOMETRIES
+        .iter()
+        .find(|g| g.name == name)
+        .copied()
+        .ok_or_else(|| {
+            let names: Vec<&str> = GEOMETRIES.iter().map(|g| g.name).collect();
+            StudyError::invalid(
+                "--geometry",
+                format!("{name:?}: must be one of {}", names.join(", ")),
+            )
+        })
+}
+
+/// The configuration with the report directory of `g`: a variant writes under
+/// `<report root>/geometries/<name>/`, the base where every claim writes.
+pub fn geometry_config(cfg: &SweepConfig, g: Geometry) -> SweepConfig {
+    let mut c = cfg.clone();
+    if g.name != GEOMETRIES[0].name {
+        c.report = Some(cfg.report_root().join("geometries").join(g.name));
+    }
+    c
+}
+
 /// `Gamma` of the supplement's cylinder panels: 19.5 (`theta_z` of single grains) and 39.8
 /// (the grains' xy trajectories, a slow rigid-body rotation).
 pub const GAMMAS: [f64; 2] = [19.5, 39.8];
@@ -298,6 +366,7 @@ pub fn write_figures(
 /// after a shard slice.
 pub fn claim_cylinder(
     cfg: &SweepConfig,
+    geometry: Geometry,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
     const CLAIM: &str = "claim_cylinder";
@@ -307,12 +376,14 @@ pub fn claim_cylinder(
             "claim_cylinder runs at the supplement's Gamma 19.5 and 39.8",
         ));
     }
+    let cfg = &geometry_config(cfg, geometry);
     let plan = cfg.plan(&sizes())?;
-    let scene = cfg.scene(SCENE)?;
+    let scene = cfg.scene(geometry.scene)?;
     let members = members(&scene, &plan)?;
     eprintln!(
-        "{CLAIM}: {} runs (cylindrical cell, Gamma {:?}, {} seeds, {} s transient + {} s measured each)",
+        "{CLAIM}: {} runs (cylindrical cell, geometry {}, Gamma {:?}, {} seeds, {} s transient + {} s measured each)",
         members.len(),
+        geometry.name,
         plan.gammas,
         plan.seeds.len(),
         plan.timing.transient,
@@ -336,12 +407,19 @@ pub fn claim_cylinder(
                         persistently about z (Fig. 1i, 3d, supplement)",
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
             checks: checks(&results),
-            metrics: json!({"gammas": GAMMAS, "significance_k": SIGNIFICANCE_K}),
+            metrics: json!({"gammas": GAMMAS, "significance_k": SIGNIFICANCE_K,
+                "geometry": geometry.name, "geometry_description": geometry.description,
+                "scene": geometry.scene}),
             assumptions: vec![
                 "The cell's dimensions are not in the paper and its reference's supplement was not found: cylinder \
                  radius 55.3 mm, 15-degree funnel base truncated by a 2 mm flat disc, lid 40 mm above the seam, no \
                  blade, every wall frictional with the paper's PMMA coefficients (report/cylinder/ASSUMPTIONS.md)."
                     .into(),
+                format!(
+                    "Geometry `{}` (scene {}.toml): {}; the other pre-registered geometries run with --geometry \
+                     NAME and write <report>/geometries/NAME/claim_cylinder/.",
+                    geometry.name, geometry.scene, geometry.description
+                ),
                 "Walls follow LAMMPS 2021: R_eff with the cylinder's and the cone's curvature; a grain at the seam \
                  feels both the cylinder and the cone's exterior rim contact; the cone's wall velocity is the \
                  backward difference of its displacement."
