@@ -87,6 +87,34 @@ fn claim_status(dir: &Path, c: &PaperClaim) -> (String, String) {
     (verdict, note)
 }
 
+/// The directories under which a claim writes its runs on another choice than the default:
+/// `(directory under the report root, what a subdirectory names)`: `--reading NAME` of the
+/// ordered claims, `--geometry NAME` of `claim_cylinder`.
+const VARIANT_DIRS: &[(&str, &str)] = &[("readings", "reading"), ("geometries", "geometry")];
+
+/// The other choices a claim was run on: `(what, name, path relative to dir)` for every
+/// `<variant dir>/<name>/<binary>/summary.json` under `dir` ([`VARIANT_DIRS`]), sorted.
+fn other_variants(dir: &Path, binary: &str) -> Vec<(&'static str, String, String)> {
+    let mut out = Vec::new();
+    for &(sub, what) in VARIANT_DIRS {
+        let mut found: Vec<(&'static str, String, String)> = std::fs::read_dir(dir.join(sub))
+            .map(|r| {
+                r.filter_map(|e| e.ok())
+                    .filter(|e| e.path().join(binary).join("summary.json").exists())
+                    .map(|e| {
+                        let name = e.file_name().to_string_lossy().to_string();
+                        let rel = format!("{sub}/{name}/{binary}");
+                        (what, name, rel)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        found.sort();
+        out.extend(found);
+    }
+    out
+}
+
 fn read_json(p: &Path) -> Option<Value> {
     serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()
 }
@@ -128,6 +156,19 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
             "| `{}` | {} | {} | **{verdict}** | {note} |",
             c.binary, c.source, c.claim
         );
+        // the same claim on the other readings or geometries, each a row of its own
+        for (what, name, rel) in other_variants(dir, c.binary) {
+            let Some(s) = read_json(&dir.join(&rel).join("summary.json")) else {
+                continue;
+            };
+            let _ = writeln!(
+                md,
+                "| `{}` | {} | the same, on {what} `{name}` | **{}** | [{rel}/]({rel}/) |",
+                c.binary,
+                c.source,
+                s["verdict"].as_str().unwrap_or("?")
+            );
+        }
     }
     md.push_str("\nAn ordered claim's result depends on the reading of the paper's Fig. 1b-g and holds only while the layout does: see [explore_layouts/README.md](explore_layouts/README.md) and [packings/README.md](packings/README.md).\n\n");
     // claims
@@ -137,6 +178,17 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         .filter(|p| p.join("summary.json").exists())
         .collect();
     entries.sort();
+    // the claims run on other readings or geometries, after the defaults
+    let mut variants: Vec<PathBuf> = Vec::new();
+    for c in PAPER_CLAIMS {
+        variants.extend(
+            other_variants(dir, c.binary)
+                .into_iter()
+                .map(|(_, _, rel)| dir.join(rel)),
+        );
+    }
+    variants.sort();
+    entries.extend(variants);
     md.push_str("## Claims\n\n| claim | statement | verdict | checks | runs | sweep wall s |\n|---|---|---|---|---|---|\n");
     let mut details = String::new();
     for e in &entries {
@@ -146,7 +198,13 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         else {
             continue;
         };
-        let name = s["claim"].as_str().unwrap_or("?");
+        let claim = s["claim"].as_str().unwrap_or("?");
+        // the path relative to the report root (`claim_x`, or `readings/<reading>/claim_x`)
+        let name = e
+            .strip_prefix(dir)
+            .map(|r| r.to_string_lossy().replace('\\', "/"))
+            .unwrap_or_else(|_| claim.to_string());
+        let name = name.as_str();
         let checks = s["metrics"]["checks"]
             .as_array()
             .cloned()
@@ -304,7 +362,11 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
             .file_name()
             .map(|s| s.to_string_lossy().to_string())
             .unwrap_or_default();
-        if Some(label.as_str()) == quick_dir_name() {
+        // the quick default is left out; the claims on other readings and geometries are in the
+        // claims tables
+        if Some(label.as_str()) == quick_dir_name()
+            || VARIANT_DIRS.iter().any(|&(sub, _)| sub == label)
+        {
             continue;
         }
         let is_claim = read_json(&o.join("summary.json"))
@@ -382,6 +444,37 @@ mod tests {
             md.contains("**stale**: ran reading `no_such-reading`"),
             "{md}"
         );
+        // a run on another reading is a row of its own in both tables, linked to its directory
+        let other = serde_json::json!({"claim": "claim_mirror", "statement": "s", "verdict": "inconclusive",
+            "runs": 2, "wall_seconds": 1.0, "metrics": {"reading": "r1", "checks": []}});
+        crate::util::fs::write_json_atomic(
+            &dir.join("readings/r1/claim_mirror/summary.json"),
+            &other,
+        )
+        .expect("summary");
+        let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
+        assert!(
+            md.contains("the same, on reading `r1` | **inconclusive** | [readings/r1/claim_mirror/](readings/r1/claim_mirror/) |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| [readings/r1/claim_mirror](readings/r1/claim_mirror/) | s | **inconclusive** | 0/0 reproduced | 2 |"),
+            "{md}"
+        );
+        assert!(!md.contains("- `readings`"), "{md}");
+        let geo = serde_json::json!({"claim": "claim_cylinder", "statement": "c", "verdict": "reproduced",
+            "runs": 4, "wall_seconds": 1.0, "metrics": {"geometry": "g1", "checks": []}});
+        crate::util::fs::write_json_atomic(
+            &dir.join("geometries/g1/claim_cylinder/summary.json"),
+            &geo,
+        )
+        .expect("summary");
+        let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
+        assert!(
+            md.contains("the same, on geometry `g1` | **reproduced** | [geometries/g1/claim_cylinder/](geometries/g1/claim_cylinder/) |"),
+            "{md}"
+        );
+        assert!(!md.contains("- `geometries`"), "{md}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
