@@ -27,7 +27,8 @@ which candidates are admissible by a rule on survival alone: BL and BR intact ov
 the measured window at Gamma = 1.25 in more than half of the seeds.\n\n\
 Default (84 s wall, 158 CPU-s measured on 2 cores): Gamma = 0.7 and 1.25, 1 seed, 5 s measured (64 runs), \
 writes report/quick/explore_layouts/. --full: the four Gamma, 5 seeds, 20 s measured (the \
-rule's window; 640 runs, 17155 s of run time, about 2.4 h wall on 2 cores shared with other jobs), writes \
+rule's window; 640 runs: 17155 s of run time, about 2.4 h wall, on 2 cores shared with other jobs; on 2 idle \
+cores about 30 min, from the 5.5 s per run of claim_mirror --full's 870 runs of the same length), writes \
 report/explore_layouts/. Runs are kept in --runs-dir (resume, --shard k/n and --merge as for \
 the claims).\n\n\
 Writes summary.json, survival.csv, drift.csv, survival.png and README.md."
