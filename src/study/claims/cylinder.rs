@@ -287,6 +287,9 @@ pub fn members(scene: &crate::scene::Scene, plan: &Plan) -> Result<Vec<DemRun>, 
     harness::members(&[("cylinder".to_string(), scene.clone())], plan, |_| probes)
 }
 
+/// Points per smoothing window drawn in `fig3d.png` (plotting only).
+const PLOT_POINTS_PER_WINDOW: usize = 20;
+
 /// `fig3d.png` (smoothed `Omega_c` and `Z` of the first run at each `Gamma`) and
 /// `theta_z.png` (`theta_z` of [`PANEL_GRAINS`] grains of the first run at each `Gamma`).
 pub fn write_figures(
@@ -303,11 +306,16 @@ pub fn write_figures(
         if let Some(c) = &r.swirl {
             let w = ((super::contacts::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
             let t0 = 0.5 * w as f64 * c.interval;
+            // plotted every PLOT_POINTS_PER_WINDOW-th of the window: the running mean keeps a
+            // small ripple at the sampling's alias of the 200 Hz driving, which drawn at every
+            // sample looks like two lines; the smoothed series itself is not decimated elsewhere
+            let every = (w / PLOT_POINTS_PER_WINDOW).max(1);
             let sm = |x: &[f32]| -> Vec<(f64, f64)> {
                 let x: Vec<f64> = x.iter().map(|v| *v as f64).collect();
                 super::contacts::running_mean(&x, w)
                     .iter()
                     .enumerate()
+                    .step_by(every)
                     .map(|(i, y)| (t0 + i as f64 * c.interval, *y))
                     .collect()
             };
