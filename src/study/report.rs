@@ -170,7 +170,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
             );
         }
     }
-    md.push_str("\nAn ordered claim's result depends on the reading of the paper's Fig. 1b-g and holds only while the layout does: see [explore_layouts/README.md](explore_layouts/README.md) and [packings/README.md](packings/README.md).\n\n");
+    md.push_str("\nAn ordered claim's result depends on the reading of the paper's Fig. 1b-g and holds only while the layout does: see [explore_layouts/README.md](explore_layouts/README.md) and [packings/README.md](packings/README.md). The cylinder's result depends on the cell's dimensions, which the paper does not give: see the sensitivity table of [cylinder/ASSUMPTIONS.md](cylinder/ASSUMPTIONS.md).\n\n");
     // claims
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| StudyError::io("read", dir, e))?

@@ -306,9 +306,9 @@ pub fn write_figures(
         if let Some(c) = &r.swirl {
             let w = ((super::contacts::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
             let t0 = 0.5 * w as f64 * c.interval;
-            // plotted every PLOT_POINTS_PER_WINDOW-th of the window: the running mean keeps a
-            // small ripple at the sampling's alias of the 200 Hz driving, which drawn at every
-            // sample looks like two lines; the smoothed series itself is not decimated elsewhere
+            // drawn at PLOT_POINTS_PER_WINDOW points per smoothing window: the running mean
+            // keeps sample-to-sample jitter that, drawn at every sample, looks like two lines;
+            // the smoothed series the checks use is not decimated
             let every = (w / PLOT_POINTS_PER_WINDOW).max(1);
             let sm = |x: &[f32]| -> Vec<(f64, f64)> {
                 let x: Vec<f64> = x.iter().map(|v| *v as f64).collect();
@@ -419,13 +419,14 @@ pub fn claim_cylinder(
                 "geometry": geometry.name, "geometry_description": geometry.description,
                 "scene": geometry.scene}),
             assumptions: vec![
-                "The cell's dimensions are not in the paper and its reference's supplement was not found: cylinder \
-                 radius 55.3 mm, 15-degree funnel base truncated by a 2 mm flat disc, lid 40 mm above the seam, no \
+                "The base cell's dimensions are not in the paper and its reference's supplement was not found: \
+                 cylinder radius 55.3 mm, 15-degree funnel base truncated by a 2 mm flat disc, lid 40 mm above the seam, no \
                  blade, every wall frictional with the paper's PMMA coefficients (report/cylinder/ASSUMPTIONS.md)."
                     .into(),
                 format!(
-                    "Geometry `{}` (scene {}.toml): {}; the other pre-registered geometries run with --geometry \
-                     NAME and write <report>/geometries/NAME/claim_cylinder/.",
+                    "Geometry `{}` (scene {}.toml): {}; every other dimension is the base cell's; the other \
+                     pre-registered geometries run with --geometry NAME and write \
+                     <report>/geometries/NAME/claim_cylinder/.",
                     geometry.name, geometry.scene, geometry.description
                 ),
                 "Walls follow LAMMPS 2021: R_eff with the cylinder's and the cone's curvature; a grain at the seam \
