@@ -583,3 +583,29 @@ fn bl_holds_at_gamma_0_7() {
         .all(|s| s.translation == Some(0) && s.whole_sites == 0));
     assert_eq!(track.site_translations, 0);
 }
+
+/// Vibrated steps of the probe-digest test (0.3 s at the scenes' dt: BL breaks at Gamma 1.25
+/// within about 0.1 s, so the probe sees intact and broken snapshots).
+const DIGEST_TIME: f64 = 0.3;
+
+#[test]
+fn the_probe_leaves_the_state_digest_unchanged() {
+    use granular_drift::observe::structure::StructureProbe;
+    use granular_drift::observe::{self, Observer};
+    let (sp, mut plain, dt) = built("bl", 1.25);
+    let (_, mut probed, _) = built("bl", 1.25);
+    assert_eq!(plain.state.digest(), probed.state.digest(), "same build");
+    let steps = (DIGEST_TIME / dt).round() as u64;
+    let every = (SNAPSHOT_INTERVAL / dt).round() as u64;
+    let mut none: [&mut dyn Observer; 0] = [];
+    observe::drive(&mut plain, steps, &mut none).unwrap_or_else(|e| panic!("{e}"));
+    let mut probe = StructureProbe::start(&probed, sp, every).unwrap_or_else(|e| panic!("{e}"));
+    observe::drive(&mut probed, steps, &mut [&mut probe]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(plain.state.digest(), probed.state.digest());
+    let rec = probe.finish().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(rec.track.snapshots as u64, steps / every + 1);
+    assert!(
+        !rec.track.never_broke,
+        "the probe saw BL break at Gamma 1.25"
+    );
+}
