@@ -149,7 +149,12 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
          result, stated with its numbers and, as far as we know, its reason.\n\n",
     );
     md.push_str("## The paper's claims\n\n| binary | paper | claim | verdict | note |\n|---|---|---|---|---|\n");
-    for c in PAPER_CLAIMS {
+    // each claim's runs on other readings or geometries, found once for both tables
+    let variants: Vec<_> = PAPER_CLAIMS
+        .iter()
+        .map(|c| other_variants(dir, c.binary))
+        .collect();
+    for (c, others) in PAPER_CLAIMS.iter().zip(&variants) {
         let (verdict, note) = claim_status(dir, c);
         let _ = writeln!(
             md,
@@ -157,7 +162,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
             c.binary, c.source, c.claim
         );
         // the same claim on the other readings or geometries, each a row of its own
-        for (what, name, rel) in other_variants(dir, c.binary) {
+        for (what, name, rel) in others {
             let Some(s) = read_json(&dir.join(&rel).join("summary.json")) else {
                 continue;
             };
@@ -179,16 +184,13 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         .collect();
     entries.sort();
     // the claims run on other readings or geometries, after the defaults
-    let mut variants: Vec<PathBuf> = Vec::new();
-    for c in PAPER_CLAIMS {
-        variants.extend(
-            other_variants(dir, c.binary)
-                .into_iter()
-                .map(|(_, _, rel)| dir.join(rel)),
-        );
-    }
-    variants.sort();
-    entries.extend(variants);
+    let mut variant_dirs: Vec<PathBuf> = variants
+        .iter()
+        .flatten()
+        .map(|(_, _, rel)| dir.join(rel))
+        .collect();
+    variant_dirs.sort();
+    entries.extend(variant_dirs);
     md.push_str("## Claims\n\n| claim | statement | verdict | checks | runs | sweep wall s |\n|---|---|---|---|---|---|\n");
     let mut details = String::new();
     for e in &entries {
@@ -444,15 +446,18 @@ mod tests {
             md.contains("**stale**: ran reading `no_such-reading`"),
             "{md}"
         );
+        // a run on another reading or geometry: its summary written, the report regenerated
+        let with_variant = |rel: &str, summary: serde_json::Value| {
+            crate::util::fs::write_json_atomic(&dir.join(rel).join("summary.json"), &summary)
+                .expect("summary");
+            std::fs::read_to_string(write_report(&dir).expect("report")).expect("README")
+        };
         // a run on another reading is a row of its own in both tables, linked to its directory
-        let other = serde_json::json!({"claim": "claim_mirror", "statement": "s", "verdict": "inconclusive",
-            "runs": 2, "wall_seconds": 1.0, "metrics": {"reading": "r1", "checks": []}});
-        crate::util::fs::write_json_atomic(
-            &dir.join("readings/r1/claim_mirror/summary.json"),
-            &other,
-        )
-        .expect("summary");
-        let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
+        let md = with_variant(
+            "readings/r1/claim_mirror",
+            serde_json::json!({"claim": "claim_mirror", "statement": "s", "verdict": "inconclusive",
+                "runs": 2, "wall_seconds": 1.0, "metrics": {"reading": "r1", "checks": []}}),
+        );
         assert!(
             md.contains("the same, on reading `r1` | **inconclusive** | [readings/r1/claim_mirror/](readings/r1/claim_mirror/) |"),
             "{md}"
@@ -462,14 +467,11 @@ mod tests {
             "{md}"
         );
         assert!(!md.contains("- `readings`"), "{md}");
-        let geo = serde_json::json!({"claim": "claim_cylinder", "statement": "c", "verdict": "reproduced",
-            "runs": 4, "wall_seconds": 1.0, "metrics": {"geometry": "g1", "checks": []}});
-        crate::util::fs::write_json_atomic(
-            &dir.join("geometries/g1/claim_cylinder/summary.json"),
-            &geo,
-        )
-        .expect("summary");
-        let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
+        let md = with_variant(
+            "geometries/g1/claim_cylinder",
+            serde_json::json!({"claim": "claim_cylinder", "statement": "c", "verdict": "reproduced",
+                "runs": 4, "wall_seconds": 1.0, "metrics": {"geometry": "g1", "checks": []}}),
+        );
         assert!(
             md.contains("the same, on geometry `g1` | **reproduced** | [geometries/g1/claim_cylinder/](geometries/g1/claim_cylinder/) |"),
             "{md}"
