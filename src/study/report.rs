@@ -163,7 +163,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         );
         // the same claim on the other readings or geometries, each a row of its own
         for (what, name, rel) in others {
-            let Some(s) = read_json(&dir.join(&rel).join("summary.json")) else {
+            let Some(s) = read_json(&dir.join(rel).join("summary.json")) else {
                 continue;
             };
             let _ = writeln!(
