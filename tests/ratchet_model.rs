@@ -245,3 +245,36 @@ fn parameter_errors_name_file_field_value_and_range() {
             >= 81
     );
 }
+
+/// The bits of the Euler-Maruyama integrator with noise, pinned: a regression digest (blake3
+/// of every sample of x and x_u as IEEE bits, and the slip counts) of two realizations. Any
+/// change to the arithmetic or to the order of the Gaussian draws shows up here; a change
+/// that is meant to alter the bits must say so and update the snapshot.
+#[test]
+fn euler_with_noise_bits_are_pinned() {
+    let m = Model::new(ModelParams {
+        epsilon: 0.5,
+        a_x: 20.0,
+        noise_d: 0.05,
+        ..ModelParams::default()
+    });
+    let r = run(5.0, 1e-4, 0.025);
+    let mut lines = Vec::new();
+    for realization in 0..2 {
+        let out = run_euler(&m, &r, realization);
+        assert!(out.slips_total > 0, "the pinned run must slip");
+        let mut h = blake3::Hasher::new();
+        for v in out.x.iter().chain(&out.xu) {
+            h.update(&v.to_bits().to_le_bytes());
+        }
+        lines.push(format!(
+            "realization {realization}: samples {} slips {}/{} x_end {:e} digest {}",
+            out.x.len(),
+            out.slips_total,
+            out.slips_measured,
+            out.x[out.x.len() - 1],
+            h.finalize().to_hex()
+        ));
+    }
+    insta::assert_snapshot!("euler_with_noise_bits", lines.join("\n"));
+}
