@@ -1,4 +1,5 @@
-//! The grain-grain contact law on four touching pairs at once.
+//! The grain-grain contact law on four touching pairs at once, and the frictionless flat-wall
+//! law on four touching grains ([`wall_frictionless_x4`]).
 //!
 //! [`crate::model::contact::hertz_history`] (friction on, grain-grain) written lane by lane on
 //! `[f64; 4]`: every lane goes through exactly the operations of the scalar law in the same
@@ -43,8 +44,9 @@ macro_rules! lanes {
 /// [`crate::model::contact::hertz_history`]`::<true, false>` (friction, grain-grain) lane by
 /// lane, from the same inputs (`del`, `rsq`, `r`, `overlap`, `polyhertz`, `meff`, `vr`,
 /// `wsum`, the history): returns the force on grain i, `(del / r) x F_t` and the updated
-/// history. Same operations in the same order as the scalar law. (A flat-wall variant was
-/// measured and gained nothing: the wall loop's time is its touch pass, not its law.)
+/// history. Same operations in the same order as the scalar law. (A frictional flat-wall
+/// variant was measured and gained nothing: few grains touch the plates in one step; the
+/// frictionless side walls, which most grains touch, have [`wall_frictionless_x4`].)
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn law_x4(
@@ -151,25 +153,22 @@ pub fn law_x4(
     (f, tcross, shear)
 }
 
-/// What the batch reads of one touching pair.
-#[derive(Clone, Copy, Default)]
-pub struct PairIn {
-    /// `x_i`, `x_j + shift` (m).
-    pub xi: [f64; 3],
-    pub xj: [f64; 3],
-    /// `v_i`, `v_j` (m/s).
-    pub vi: [f64; 3],
-    pub vj: [f64; 3],
-    /// `w_i`, `w_j` (1/s).
-    pub wi: [f64; 3],
-    pub wj: [f64; 3],
-    /// `R_i`, `R_j` (m), `m_i`, `m_j` (kg).
-    pub radi: f64,
-    pub radj: f64,
-    pub mi: f64,
-    pub mj: f64,
-    /// The pair's tangential history (m).
-    pub shear: [f64; 3],
+/// What the batch reads of four touching pairs, lane `l` being pair `l`: per component
+/// `del = x_i - (x_j + shift)` (m), `v_i`, `v_j` (m/s), `w_i`, `w_j` (1/s) and the pair's
+/// tangential history (m); `R_i`, `R_j` (m), `m_eff = m_i m_j / (m_i + m_j)` (kg) and
+/// `min(R_i, R_j)` (m), the last two computed once per neighbour-list build with the same
+/// operations as the scalar path.
+pub struct PairsIn {
+    pub del: [L; 3],
+    pub vi: [L; 3],
+    pub vj: [L; 3],
+    pub wi: [L; 3],
+    pub wj: [L; 3],
+    pub shear: [L; 3],
+    pub radi: L,
+    pub radj: L,
+    pub meff: L,
+    pub rmin: L,
 }
 
 /// What the batch gives back for the four pairs (lane `l` is pair `l`).
@@ -180,9 +179,8 @@ pub struct PairsOut {
     pub tcross: [L; 3],
     /// The updated tangential history (m), per component.
     pub shear: [L; 3],
-    /// The overlap `R_i + R_j - r` (m) and `min(R_i, R_j)` (m).
+    /// The overlap `R_i + R_j - r` (m).
     pub overlap: L,
-    pub rmin: L,
 }
 
 /// The contact law of [`crate::model::contact::hertz_history`]`::<true, false>` as called by
@@ -190,43 +188,67 @@ pub struct PairsOut {
 /// `m_eff = m_i m_j / (m_i + m_j)`, `wsum = R_i w_i + R_j w_j`), on four touching pairs.
 /// Same operations, same order, lane by lane; see that function for the formulas and units.
 #[inline(always)]
-pub fn hertz_history_x4(c: &Coeffs, p: &[PairIn; LANES], dt: f64, update: bool) -> PairsOut {
-    let del: [L; 3] = [
-        lanes!(|l| p[l].xi[0] - p[l].xj[0]),
-        lanes!(|l| p[l].xi[1] - p[l].xj[1]),
-        lanes!(|l| p[l].xi[2] - p[l].xj[2]),
-    ];
+pub fn hertz_history_x4(c: &Coeffs, p: &PairsIn, dt: f64, update: bool) -> PairsOut {
+    let del = &p.del;
     let rsq: L = lanes!(|l| del[0][l] * del[0][l] + del[1][l] * del[1][l] + del[2][l] * del[2][l]);
-    let radi: L = lanes!(|l| p[l].radi);
-    let radj: L = lanes!(|l| p[l].radj);
+    let (radi, radj) = (&p.radi, &p.radj);
     let radsum: L = lanes!(|l| radi[l] + radj[l]);
     let r: L = lanes!(|l| rsq[l].sqrt());
     let overlap: L = lanes!(|l| radsum[l] - r[l]);
     let polyhertz: L = lanes!(|l| (overlap[l] * radi[l] * radj[l] / radsum[l]).sqrt());
-    let meff: L = lanes!(|l| p[l].mi * p[l].mj / (p[l].mi + p[l].mj));
     let vr: [L; 3] = [
-        lanes!(|l| p[l].vi[0] - p[l].vj[0]),
-        lanes!(|l| p[l].vi[1] - p[l].vj[1]),
-        lanes!(|l| p[l].vi[2] - p[l].vj[2]),
+        lanes!(|l| p.vi[0][l] - p.vj[0][l]),
+        lanes!(|l| p.vi[1][l] - p.vj[1][l]),
+        lanes!(|l| p.vi[2][l] - p.vj[2][l]),
     ];
     let wsum: [L; 3] = [
-        lanes!(|l| radi[l] * p[l].wi[0] + radj[l] * p[l].wj[0]),
-        lanes!(|l| radi[l] * p[l].wi[1] + radj[l] * p[l].wj[1]),
-        lanes!(|l| radi[l] * p[l].wi[2] + radj[l] * p[l].wj[2]),
-    ];
-    let shear_in: [L; 3] = [
-        lanes!(|l| p[l].shear[0]),
-        lanes!(|l| p[l].shear[1]),
-        lanes!(|l| p[l].shear[2]),
+        lanes!(|l| radi[l] * p.wi[0][l] + radj[l] * p.wj[0][l]),
+        lanes!(|l| radi[l] * p.wi[1][l] + radj[l] * p.wj[1][l]),
+        lanes!(|l| radi[l] * p.wi[2][l] + radj[l] * p.wj[2][l]),
     ];
     let (f, tcross, shear) = law_x4(
-        c, &del, &rsq, &r, &overlap, &polyhertz, &meff, &vr, &wsum, &shear_in, dt, update,
+        c, del, &rsq, &r, &overlap, &polyhertz, &p.meff, &vr, &wsum, &p.shear, dt, update,
     );
     PairsOut {
         f,
         tcross,
         shear,
         overlap,
-        rmin: lanes!(|l| radi[l].min(radj[l])),
     }
+}
+
+/// [`crate::model::contact::hertz_history`]`::<false, true>` (frictionless flat wall normal to
+/// axis `A`, as called by the engine's wall loop) on four touching grains: `del` is zero but
+/// for `del[A] = d` (grain minus wall along the axis, m), `R_eff = R` (m), `m_eff = m` (kg),
+/// the relative velocity is the grain's (m/s) minus the wall's `vw` along the axis. Returns
+/// the force on each grain (N) and the overlap `R - |d|` (m). Same operations, same order,
+/// lane by lane (the zero components included).
+#[inline(always)]
+pub fn wall_frictionless_x4<const A: usize>(
+    c: &Coeffs,
+    d: &L,
+    rad: &L,
+    meff: &L,
+    v: &[L; 3],
+    vw: f64,
+) -> ([L; 3], L) {
+    let rsq: L = lanes!(|l| d[l] * d[l]);
+    let r: L = lanes!(|l| rsq[l].sqrt());
+    let overlap: L = lanes!(|l| rad[l] - r[l]);
+    let polyhertz: L = lanes!(|l| (overlap[l] * rad[l]).sqrt());
+    let mut del: [L; 3] = [[0.0; LANES]; 3];
+    del[A] = *d;
+    let mut vr: [L; 3] = *v;
+    vr[A] = lanes!(|l| v[A][l] - vw);
+    let rinv: L = lanes!(|l| 1.0 / r[l]);
+    let rsqinv: L = lanes!(|l| 1.0 / rsq[l]);
+    let vnnr: L = lanes!(|l| vr[0][l] * del[0][l] + vr[1][l] * del[1][l] + vr[2][l] * del[2][l]);
+    let damp: L = lanes!(|l| meff[l] * c.gamma_n * vnnr[l] * rsqinv[l]);
+    let ccel: L = lanes!(|l| (c.kn * overlap[l] * rinv[l] - damp[l]) * polyhertz[l]);
+    let f: [L; 3] = [
+        lanes!(|l| del[0][l] * ccel[l]),
+        lanes!(|l| del[1][l] * ccel[l]),
+        lanes!(|l| del[2][l] * ccel[l]),
+    ];
+    (f, overlap)
 }

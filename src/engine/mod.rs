@@ -150,6 +150,8 @@ pub struct Simulation {
     touch_prev_key: Option<(u64, usize)>,
     /// `(R_i + R_j)^2` per listed pair, and the rebuild it belongs to.
     pair_cut: Vec<f64>,
+    /// [`pair_consts`] per listed pair, from the same rebuild.
+    pair_k: Vec<[f64; 4]>,
     pair_cut_rebuild: Option<u64>,
     /// The vector unit of the lane kernels.
     simd: Simd,
@@ -256,6 +258,7 @@ impl Simulation {
             touch_prev: Vec::new(),
             touch_prev_key: None,
             pair_cut: Vec::new(),
+            pair_k: Vec::new(),
             pair_cut_rebuild: None,
             simd: Simd::detect(),
             wall_cand: Vec::new(),
@@ -382,6 +385,25 @@ impl Simulation {
             self.half_kick_drift::<RF>();
             return true;
         }
+        #[cfg(target_arch = "x86_64")]
+        if self.simd == Simd::Avx2 {
+            // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
+            return unsafe { self.kick_drift_avx2::<RF, TWICE>() };
+        }
+        self.kick_drift_pass::<RF, TWICE>()
+    }
+
+    /// [`Self::kick_drift_pass`] compiled with AVX2 (four coordinates per register; no FMA, so
+    /// every value goes through the same operations).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn kick_drift_avx2<const RF: bool, const TWICE: bool>(&mut self) -> bool {
+        self.kick_drift_pass::<RF, TWICE>()
+    }
+
+    /// The pass of [`Self::kick_drift`] once the list matches the grains.
+    #[inline(always)]
+    fn kick_drift_pass<const RF: bool, const TWICE: bool>(&mut self) -> bool {
         let dt = self.dt;
         let s = &mut self.state;
         // per coordinate (the factor repeated for the three axes of a grain)
@@ -566,7 +588,8 @@ impl Simulation {
         }
     }
 
-    /// `(R_i + R_j)^2` of every listed pair, recomputed after each rebuild of the list.
+    /// `(R_i + R_j)^2` and [`pair_consts`] of every listed pair, recomputed after each
+    /// rebuild of the list.
     fn refresh_pair_cut(&mut self) {
         let nl = &self.nl;
         if self.pair_cut_rebuild == Some(nl.rebuilds) && self.pair_cut.len() == nl.pairs.len() {
@@ -578,6 +601,12 @@ impl Simulation {
             let radsum = r[i as usize] + r[j as usize];
             radsum * radsum
         }));
+        self.pair_k.clear();
+        if self.effects.pair_friction {
+            let m = &self.state.mass;
+            self.pair_k
+                .extend(nl.pairs.iter().map(|&pr| pair_consts(r, m, pr)));
+        }
         self.pair_cut_rebuild = Some(nl.rebuilds);
     }
 
@@ -619,9 +648,9 @@ impl Simulation {
             self.touch_buf.resize(np, 0);
         }
         let n = if PF && !tracked {
-            touch_pass::<true>(&geo, &mut nl.shear, &mut self.touch_buf)
+            touch_pass_dispatch::<true>(self.simd, &geo, &mut nl.shear, &mut self.touch_buf)
         } else {
-            touch_pass::<false>(&geo, &mut [], &mut self.touch_buf)
+            touch_pass_dispatch::<false>(self.simd, &geo, &mut [], &mut self.touch_buf)
         };
         let touching = &self.touch_buf[..n];
         if tracked {
@@ -649,6 +678,7 @@ impl Simulation {
             let done = lanes_phase2_dispatch(
                 self.simd,
                 &ctx,
+                &self.pair_k,
                 touching,
                 shear_all,
                 force,
@@ -693,6 +723,9 @@ impl Simulation {
     /// [`Self::pair_forces_direct`], so results are bit-identical whatever the thread count.
     fn pair_forces_threaded<const PF: bool>(&mut self, update: bool) {
         self.touch_prev_key = None;
+        if PF {
+            self.refresh_pair_cut();
+        }
         let c = self.grain_grain;
         let dt = self.dt;
         let frac = self.max_overlap_fraction;
@@ -726,11 +759,14 @@ impl Simulation {
             (a.0.max(b.0), v)
         };
         let buf_chunks = self.pair_buf.par_chunks_mut(chunk).enumerate();
+        let (simd, consts) = (self.simd, &self.pair_k[..]);
         let (max_ov, viol) = pool.install(|| {
             if PF {
                 buf_chunks
                     .zip(nl.shear.par_chunks_mut(chunk))
-                    .map(|((ci, buf), shear)| pair_chunk::<PF>(&ctx, ci * chunk, buf, shear))
+                    .map(|((ci, buf), shear)| {
+                        pair_chunk_lanes_dispatch(simd, &ctx, consts, ci * chunk, buf, shear)
+                    })
                     .reduce(|| (0.0, None), red)
             } else {
                 buf_chunks
@@ -897,26 +933,44 @@ impl Simulation {
         );
         let (force, torque) = (&mut s.force[..], &mut s.torque[..]);
         let history = &mut wall.history[..];
-        let mut n = 0usize;
-        for (&k, &rad2) in cand.iter().zip(&self.wall_cand_r2[w]) {
-            let d = pos[k as usize][a] - pw;
-            let rsq = d * d;
-            let touch = !(rsq > rad2);
-            out[n] = k;
-            n += touch as usize;
-            if WF {
-                // as in the pair touch pass: `h != [0.0; 3]` on the bits, masked when touching
-                let h = &mut history[k as usize];
-                let bits = (h[0].to_bits() | h[1].to_bits() | h[2].to_bits()) << 1;
-                let mask = std::hint::black_box((touch as u64).wrapping_sub(1));
-                if bits & mask != 0 {
-                    *h = [0.0; 3];
-                }
-            }
-        }
-        // phase 2: the contact law on the touching grains, in candidate order
+        let n = wall_touch_dispatch::<WF, AXIS>(
+            self.simd,
+            pos,
+            pw,
+            cand,
+            &self.wall_cand_r2[w],
+            history,
+            out,
+        );
+        // phase 2: the contact law on the touching grains, in candidate order; a frictionless
+        // wall without records four grains at a time through the lane kernel (each grain
+        // touches a wall once, so every grain still adds the same terms in the same order)
         let mut dummy = [0.0; 3];
-        for &k in &out[..n] {
+        let done = if !WF && !record {
+            let ctx = WallLanes {
+                c: &c,
+                pw,
+                vw,
+                sign: wall.sign,
+                frac,
+                pos,
+                vel,
+                radius,
+                mass,
+            };
+            let (done, bad) = wall_lanes_dispatch::<AXIS>(self.simd, &ctx, &out[..n], force);
+            if let Some((k, depth, rad)) = bad {
+                self.violation.get_or_insert_with(|| Violation {
+                    who: format!("grain {} and wall {}", s.id[k], wall.name),
+                    overlap: depth,
+                    fraction: depth / rad,
+                });
+            }
+            done
+        } else {
+            0
+        };
+        for &k in &out[done..n] {
             let k = k as usize;
             let d = pos[k][a] - pw;
             let rad = radius[k];
@@ -1006,6 +1060,7 @@ impl Simulation {
                 .sum::<usize>()
             + self.pair_buf.capacity() * std::mem::size_of::<PairOut>()
             + self.pair_cut.capacity() * 8
+            + self.pair_k.capacity() * 32
             + (self.touch_buf.capacity() + self.touch_prev.capacity()) * 4
             + self
                 .wall_cand
@@ -1028,6 +1083,180 @@ impl Simulation {
                 .map(|k| k.capacity() * 4)
                 .sum::<usize>()
     }
+}
+
+/// Phase 1 of a wall: the touch test (`rsq > R^2`: apart, `rsq = d^2` with `d` the grain
+/// minus the wall along `AXIS`) of every candidate, the touching ones compacted in candidate
+/// order into `out`; with `WF` the history of a grain not touching is zeroed (as in the pair
+/// touch pass). Returns their number.
+#[inline(always)]
+fn wall_touch_dispatch<const WF: bool, const AXIS: usize>(
+    simd: Simd,
+    pos: &[[f64; 3]],
+    pw: f64,
+    cand: &[u32],
+    cand_r2: &[f64],
+    history: &mut [[f64; 3]],
+    out: &mut [u32],
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 {
+        // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
+        return unsafe { wall_touch_avx2::<WF, AXIS>(pos, pw, cand, cand_r2, history, out) };
+    }
+    let _ = simd;
+    wall_touch::<WF, AXIS>(pos, pw, cand, cand_r2, history, out, 0, 0)
+}
+
+/// [`wall_touch_dispatch`] from candidate `first` on, `n` touching ones being already in `out`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn wall_touch<const WF: bool, const AXIS: usize>(
+    pos: &[[f64; 3]],
+    pw: f64,
+    cand: &[u32],
+    cand_r2: &[f64],
+    history: &mut [[f64; 3]],
+    out: &mut [u32],
+    first: usize,
+    mut n: usize,
+) -> usize {
+    for (&k, &rad2) in cand.iter().zip(cand_r2).skip(first) {
+        let d = pos[k as usize][AXIS] - pw;
+        let rsq = d * d;
+        let touch = !(rsq > rad2);
+        out[n] = k;
+        n += touch as usize;
+        if WF {
+            clear_if_apart(&mut history[k as usize], touch);
+        }
+    }
+    n
+}
+
+/// [`wall_touch`] four candidates at a time with AVX2 (the same subtraction, square and
+/// comparison lane by lane); the candidates left over go through [`wall_touch`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn wall_touch_avx2<const WF: bool, const AXIS: usize>(
+    pos: &[[f64; 3]],
+    pw: f64,
+    cand: &[u32],
+    cand_r2: &[f64],
+    history: &mut [[f64; 3]],
+    out: &mut [u32],
+) -> usize {
+    use std::arch::x86_64::*;
+    let nc = cand.len().min(cand_r2.len());
+    let out = &mut out[..nc];
+    let wall = _mm256_set1_pd(pw);
+    let mut n = 0usize;
+    let mut c = 0usize;
+    while c + 4 <= nc {
+        let k: &[u32; 4] = cand[c..c + 4].try_into().expect("four candidates");
+        let x = k.map(|k| pos[k as usize][AXIS]);
+        let d = _mm256_sub_pd(_mm256_set_pd(x[3], x[2], x[1], x[0]), wall);
+        let rsq = _mm256_mul_pd(d, d);
+        // `!(rsq > R^2)`: not greater, true when unordered
+        let touch = _mm256_cmp_pd::<_CMP_NGT_UQ>(rsq, _mm256_loadu_pd(cand_r2[c..c + 4].as_ptr()));
+        let bits = _mm256_movemask_pd(touch) as usize;
+        // `n <= c`, so the four next slots are inside the buffer
+        let o: &mut [u32; 4] = (&mut out[n..n + 4]).try_into().expect("four slots");
+        let mut m = 0usize;
+        for l in 0..4 {
+            let t = (bits >> l) & 1;
+            o[m & 3] = k[l];
+            m += t;
+            if WF {
+                clear_if_apart(&mut history[k[l] as usize], t != 0);
+            }
+        }
+        n += m;
+        c += 4;
+    }
+    wall_touch::<WF, AXIS>(pos, pw, cand, cand_r2, history, out, c, n)
+}
+
+/// What the frictionless wall lanes read: the law, the wall's position and velocity along its
+/// axis, its sign, the overlap limit and the grain arrays.
+struct WallLanes<'a> {
+    c: &'a Coeffs,
+    pw: f64,
+    vw: f64,
+    sign: f64,
+    frac: f64,
+    pos: &'a [[f64; 3]],
+    vel: &'a [[f64; 3]],
+    radius: &'a [f64],
+    mass: &'a [f64],
+}
+
+/// [`wall_lanes`] compiled for the vector unit found at run time (see
+/// [`lanes_phase2_dispatch`]).
+#[inline(always)]
+fn wall_lanes_dispatch<const AXIS: usize>(
+    simd: Simd,
+    x: &WallLanes,
+    touching: &[u32],
+    force: &mut [[f64; 3]],
+) -> (usize, Option<(usize, f64, f64)>) {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 {
+        // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
+        return unsafe { wall_lanes_avx2::<AXIS>(x, touching, force) };
+    }
+    let _ = simd;
+    wall_lanes::<AXIS>(x, touching, force)
+}
+
+/// [`wall_lanes`] with AVX2 enabled (no FMA).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn wall_lanes_avx2<const AXIS: usize>(
+    x: &WallLanes,
+    touching: &[u32],
+    force: &mut [[f64; 3]],
+) -> (usize, Option<(usize, f64, f64)>) {
+    wall_lanes::<AXIS>(x, touching, force)
+}
+
+/// Phase 2 of a frictionless wall without records on the touching grains in groups of
+/// [`lanes::LANES`] ([`lanes::wall_frictionless_x4`]), the forces added grain by grain in
+/// candidate order as the scalar loop does. Returns how many leading grains it handled and the
+/// first overlap violation `(grain, depth, R)` (the depth `R - sign d` beyond `frac R`).
+#[inline(always)]
+fn wall_lanes<const AXIS: usize>(
+    x: &WallLanes,
+    touching: &[u32],
+    force: &mut [[f64; 3]],
+) -> (usize, Option<(usize, f64, f64)>) {
+    use lanes::{wall_frictionless_x4, LANES};
+    let n = x.pos.len();
+    let (pos, vel, radius, mass) = (&x.pos[..n], &x.vel[..n], &x.radius[..n], &x.mass[..n]);
+    let force = &mut force[..n];
+    let chunks = touching.chunks_exact(LANES);
+    let done = touching.len() - chunks.remainder().len();
+    let mut bad = None;
+    for q in chunks {
+        let k: [usize; LANES] = [q[0] as usize, q[1] as usize, q[2] as usize, q[3] as usize];
+        let d = k.map(|k| pos[k][AXIS] - x.pw);
+        let rad = k.map(|k| radius[k]);
+        let meff = k.map(|k| mass[k]);
+        let v3 = k.map(|k| vel[k]);
+        let v = [v3.map(|v| v[0]), v3.map(|v| v[1]), v3.map(|v| v[2])];
+        let (f, _) = wall_frictionless_x4::<AXIS>(x.c, &d, &rad, &meff, &v, x.vw);
+        for l in 0..LANES {
+            let depth = rad[l] - x.sign * d[l];
+            if depth > x.frac * rad[l] && bad.is_none() {
+                bad = Some((k[l], depth, rad[l]));
+            }
+            let fk = &mut force[k[l]];
+            fk[0] += f[0][l];
+            fk[1] += f[1][l];
+            fk[2] += f[2][l];
+        }
+    }
+    (done, bad)
 }
 
 type ChunkRes = (f64, Option<(usize, f64, f64)>);
@@ -1077,13 +1306,42 @@ struct TouchGeom<'a> {
 /// the same order, to the front of `buf` (branch-free: each pair is stored at the next free
 /// slot, which advances only when it touches); returns their number. With `CHECK` the history
 /// of every pair not touching is zeroed (`shear` then has one entry per pair).
+#[inline(always)]
+fn touch_pass_dispatch<const CHECK: bool>(
+    simd: Simd,
+    g: &TouchGeom,
+    shear: &mut [[f64; 3]],
+    buf: &mut [u32],
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 {
+        // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
+        return unsafe { touch_pass_avx2::<CHECK>(g, shear, buf) };
+    }
+    let _ = simd;
+    touch_pass::<CHECK>(g, shear, buf, 0, 0)
+}
+
+/// [`touch_pass_dispatch`] on the pairs from `first` on, the first `n` touching ones being
+/// already in `buf`; returns the new count.
 #[inline(never)]
-fn touch_pass<const CHECK: bool>(g: &TouchGeom, shear: &mut [[f64; 3]], buf: &mut [u32]) -> usize {
+fn touch_pass<const CHECK: bool>(
+    g: &TouchGeom,
+    shear: &mut [[f64; 3]],
+    buf: &mut [u32],
+    first: usize,
+    mut n: usize,
+) -> usize {
     let np = g.pairs.len();
     let pos = g.pos;
     let out = &mut buf[..np];
-    let mut n = 0usize;
-    let geom = g.pairs.iter().zip(g.code).zip(g.cut).enumerate();
+    let geom = g
+        .pairs
+        .iter()
+        .zip(g.code)
+        .zip(g.cut)
+        .enumerate()
+        .skip(first);
     for (p, ((pr, &code), &cut)) in geom {
         let (xi, xj) = (pos[pr[0] as usize], pos[pr[1] as usize]);
         let sh = &g.table[code as usize & 31];
@@ -1098,18 +1356,94 @@ fn touch_pass<const CHECK: bool>(g: &TouchGeom, shear: &mut [[f64; 3]], buf: &mu
         out[n] = p as u32;
         n += touch as usize;
         if CHECK {
-            let s = &mut shear[p];
-            // `s != [0.0; 3]` on the bits (some component neither +0 nor -0, NaN included),
-            // masked out when touching: a single, rarely taken branch (the opaque mask keeps
-            // the compiler from splitting it into an unpredictable branch on `touch`)
-            let bits = (s[0].to_bits() | s[1].to_bits() | s[2].to_bits()) << 1;
-            let mask = std::hint::black_box((touch as u64).wrapping_sub(1));
-            if bits & mask != 0 {
-                *s = [0.0; 3];
-            }
+            clear_if_apart(&mut shear[p], touch);
         }
     }
     n
+}
+
+/// Zero a pair's history when it does not touch: `s != [0.0; 3]` on the bits (some component
+/// neither +0 nor -0, NaN included), masked out when touching: a single, rarely taken branch
+/// (the opaque mask keeps the compiler from splitting it into an unpredictable branch on
+/// `touch`).
+#[inline(always)]
+fn clear_if_apart(s: &mut [f64; 3], touch: bool) {
+    let bits = (s[0].to_bits() | s[1].to_bits() | s[2].to_bits()) << 1;
+    let mask = std::hint::black_box((touch as u64).wrapping_sub(1));
+    if bits & mask != 0 {
+        *s = [0.0; 3];
+    }
+}
+
+/// [`touch_pass`] four pairs at a time with AVX2: the same subtractions, additions,
+/// multiplications and comparison lane by lane (no FMA), so the same pairs in the same order;
+/// the pairs left over go through [`touch_pass`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn touch_pass_avx2<const CHECK: bool>(
+    g: &TouchGeom,
+    shear: &mut [[f64; 3]],
+    buf: &mut [u32],
+) -> usize {
+    use std::arch::x86_64::*;
+    let np = g.pairs.len();
+    let (pos, pairs, code, cut) = (g.pos, g.pairs, &g.code[..np], &g.cut[..np]);
+    let out = &mut buf[..np];
+    // the three components of four points as three vectors (x, y and z of points 0..4)
+    #[inline(always)]
+    unsafe fn gather3(a: [&[f64; 3]; 4]) -> [__m256d; 3] {
+        let xy: [__m128d; 4] = a.map(|v| _mm_loadu_pd(v.as_ptr()));
+        let x0y0x2y2 = _mm256_insertf128_pd(_mm256_castpd128_pd256(xy[0]), xy[2], 1);
+        let x1y1x3y3 = _mm256_insertf128_pd(_mm256_castpd128_pd256(xy[1]), xy[3], 1);
+        [
+            _mm256_unpacklo_pd(x0y0x2y2, x1y1x3y3),
+            _mm256_unpackhi_pd(x0y0x2y2, x1y1x3y3),
+            _mm256_set_pd(a[3][2], a[2][2], a[1][2], a[0][2]),
+        ]
+    }
+    let ng = pos.len();
+    let mut n = 0usize;
+    let mut p = 0usize;
+    while p + 4 <= np {
+        let pr: &[[u32; 2]; 4] = pairs[p..p + 4].try_into().expect("four pairs");
+        // all eight grain indices below the grain count, in one test (`max(k, n - 1) = n - 1`)
+        let idx = _mm256_loadu_si256(pr.as_ptr().cast());
+        let last = _mm256_set1_epi32(ng.wrapping_sub(1).min(u32::MAX as usize) as u32 as i32);
+        let ok = _mm256_cmpeq_epi32(_mm256_max_epu32(idx, last), last);
+        assert!(
+            ng > 0 && _mm256_movemask_epi8(ok) == -1,
+            "pair index beyond the grains"
+        );
+        // SAFETY: every index was just checked to be below `pos.len()`.
+        let at = |k: u32| unsafe { pos.get_unchecked(k as usize) };
+        let xi = gather3(pr.map(|q| at(q[0])));
+        let xj = gather3(pr.map(|q| at(q[1])));
+        let codes: &[u8; 4] = code[p..p + 4].try_into().expect("four codes");
+        let sh = gather3(codes.map(|c| &g.table[c as usize & 31]));
+        let d: [__m256d; 3] =
+            std::array::from_fn(|a| _mm256_sub_pd(xi[a], _mm256_add_pd(xj[a], sh[a])));
+        let rsq = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])),
+            _mm256_mul_pd(d[2], d[2]),
+        );
+        // `!(rsq >= cut)`: not greater or equal, true when unordered (a NaN distance)
+        let touch = _mm256_cmp_pd::<_CMP_NGE_UQ>(rsq, _mm256_loadu_pd(cut[p..p + 4].as_ptr()));
+        let bits = _mm256_movemask_pd(touch) as usize;
+        // `n <= p`, so the four next slots are inside the buffer
+        let o: &mut [u32; 4] = (&mut out[n..n + 4]).try_into().expect("four slots");
+        let mut k = 0usize;
+        for l in 0..4 {
+            let t = (bits >> l) & 1;
+            o[k & 3] = (p + l) as u32;
+            k += t;
+            if CHECK {
+                clear_if_apart(&mut shear[p + l], t != 0);
+            }
+        }
+        n += k;
+        p += 4;
+    }
+    touch_pass::<CHECK>(g, shear, buf, p, n)
 }
 
 /// The contact law on touching pair `p` with its `del` and `rsq` from [`pair_geometry`]: the
@@ -1198,6 +1532,94 @@ fn pair_chunk<const PF: bool>(
     (max_ov, viol)
 }
 
+/// [`pair_chunk`] with friction through the lane kernel ([`lanes_batches`]), compiled for the
+/// vector unit found at run time: the same results in the same buffer slots, the same
+/// histories, the same first violation and largest overlap of the chunk.
+#[inline(always)]
+fn pair_chunk_lanes_dispatch(
+    simd: Simd,
+    x: &PairCtx,
+    consts: &[[f64; 4]],
+    first: usize,
+    buf: &mut [PairOut],
+    shear: &mut [[f64; 3]],
+) -> ChunkRes {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 {
+        // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
+        return unsafe { pair_chunk_lanes_avx2(x, consts, first, buf, shear) };
+    }
+    let _ = simd;
+    pair_chunk_lanes(x, consts, first, buf, shear)
+}
+
+/// [`pair_chunk_lanes`] with AVX2 enabled (no FMA).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pair_chunk_lanes_avx2(
+    x: &PairCtx,
+    consts: &[[f64; 4]],
+    first: usize,
+    buf: &mut [PairOut],
+    shear: &mut [[f64; 3]],
+) -> ChunkRes {
+    pair_chunk_lanes(x, consts, first, buf, shear)
+}
+
+/// See [`pair_chunk_lanes_dispatch`]: blocks of up to 256 pairs, each a touch test in list
+/// order (a pair apart gets `touch = false` and a zero history, as in [`pair_eval`]), then
+/// the touching ones through the lanes and the few left over one by one.
+#[inline(always)]
+fn pair_chunk_lanes(
+    x: &PairCtx,
+    consts: &[[f64; 4]],
+    first: usize,
+    buf: &mut [PairOut],
+    shear: &mut [[f64; 3]],
+) -> ChunkRes {
+    const BLOCK: usize = 256;
+    let mut max_ov = 0.0f64;
+    let mut viol: Option<(usize, f64, f64)> = None;
+    let mut list = [0u32; BLOCK];
+    let shear = &mut shear[..buf.len()];
+    for start in (0..buf.len()).step_by(BLOCK) {
+        let end = (start + BLOCK).min(buf.len());
+        let mut m = 0usize;
+        for q in start..end {
+            let p = first + q;
+            let (_, rsq, radsum) = pair_geometry(x, p);
+            if rsq >= radsum * radsum {
+                let sh = &mut shear[q];
+                if *sh != [0.0; 3] {
+                    *sh = [0.0; 3];
+                }
+                buf[q].touch = false;
+            } else {
+                list[m] = p as u32;
+                m += 1;
+            }
+        }
+        let touching = &list[..m];
+        let mut note = |p: usize, f: [f64; 3], tc: [f64; 3], overlap: f64, rmin: f64| {
+            if overlap > x.frac * rmin && viol.is_none() {
+                viol = Some((p, overlap, overlap / rmin));
+            }
+            max_ov = max_ov.max(overlap / rmin);
+            buf[p - first] = PairOut { f, tc, touch: true };
+        };
+        let done = lanes_batches(x, consts, touching, shear, first, |p, _, o| {
+            note(p, o.f, o.tcross, o.overlap, o.rmin)
+        });
+        for &p in &touching[done..] {
+            let p = p as usize;
+            let (del, rsq, _) = pair_geometry(x, p);
+            let (o, overlap, rmin) = pair_contact::<true>(x, p, del, rsq, &mut shear[p - first]);
+            note(p, o.f, o.tcross, overlap, rmin);
+        }
+    }
+    (max_ov, viol)
+}
+
 /// One evaluated pair `p` of the single-thread path, scalar or lane: the overlap violation
 /// (the first in list order is kept) and the largest overlap noted, then the force `f` added to
 /// grain i and taken from grain j and, with friction, the torques `-R (del / r) x F_t` from
@@ -1257,6 +1679,7 @@ fn add_pair<const PF: bool>(
 fn lanes_phase2_dispatch(
     simd: Simd,
     ctx: &PairCtx,
+    consts: &[[f64; 4]],
     touching: &[u32],
     shear_all: &mut [[f64; 3]],
     force: &mut [[f64; 3]],
@@ -1271,13 +1694,13 @@ fn lanes_phase2_dispatch(
         // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
         return unsafe {
             lanes_phase2_avx2(
-                ctx, touching, shear_all, force, torque, record, max_ov, violation, ids,
+                ctx, consts, touching, shear_all, force, torque, record, max_ov, violation, ids,
             )
         };
     }
     let _ = simd;
     lanes_phase2(
-        ctx, touching, shear_all, force, torque, record, max_ov, violation, ids,
+        ctx, consts, touching, shear_all, force, torque, record, max_ov, violation, ids,
     )
 }
 
@@ -1288,6 +1711,7 @@ fn lanes_phase2_dispatch(
 #[allow(clippy::too_many_arguments)]
 unsafe fn lanes_phase2_avx2(
     ctx: &PairCtx,
+    consts: &[[f64; 4]],
     touching: &[u32],
     shear_all: &mut [[f64; 3]],
     force: &mut [[f64; 3]],
@@ -1298,7 +1722,7 @@ unsafe fn lanes_phase2_avx2(
     ids: &[u32],
 ) -> usize {
     lanes_phase2(
-        ctx, touching, shear_all, force, torque, record, max_ov, violation, ids,
+        ctx, consts, touching, shear_all, force, torque, record, max_ov, violation, ids,
     )
 }
 
@@ -1322,14 +1746,16 @@ impl Simd {
 }
 
 /// Phase 2 of the single-thread frictional pair path on the touching pairs in groups of
-/// [`lanes::LANES`] ([`lanes::hertz_history_x4`]): histories written back, overlap violations
-/// and the largest overlap noted, and the forces and torques added to the grains pair by pair
-/// in list order, exactly as the scalar loop does. Returns how many leading pairs it handled
-/// (a multiple of [`lanes::LANES`]); the caller does the rest.
+/// [`lanes::LANES`] ([`lanes_batches`]): histories written back, overlap violations and the
+/// largest overlap noted, and the forces and torques added to the grains pair by pair in list
+/// order, exactly as the scalar loop ([`add_pair`]) does. `consts` holds per listed pair
+/// `[R_i, R_j, m_eff, min(R_i, R_j)]` ([`pair_consts`]). Returns how many leading pairs it
+/// handled (a multiple of [`lanes::LANES`]); the caller does the rest.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn lanes_phase2(
     ctx: &PairCtx,
+    consts: &[[f64; 4]],
     touching: &[u32],
     shear_all: &mut [[f64; 3]],
     force: &mut [[f64; 3]],
@@ -1339,50 +1765,145 @@ fn lanes_phase2(
     violation: &mut Option<Violation>,
     ids: &[u32],
 ) -> usize {
-    use lanes::{hertz_history_x4, PairIn, LANES};
+    let n = ctx.pos.len();
+    let (force, torque) = (&mut force[..n], &mut torque[..n]);
+    lanes_batches(ctx, consts, touching, shear_all, 0, |_, [i, j], o| {
+        if o.overlap > ctx.frac * o.rmin {
+            note_violation(violation, ids, [i, j], o.overlap, o.rmin);
+        }
+        if record {
+            *max_ov = max_ov.max(o.overlap / o.rmin);
+        }
+        let f = o.f;
+        let fi = &mut force[i];
+        fi[0] += f[0];
+        fi[1] += f[1];
+        fi[2] += f[2];
+        let fj = &mut force[j];
+        fj[0] -= f[0];
+        fj[1] -= f[1];
+        fj[2] -= f[2];
+        let tc = o.tcross;
+        let (radi, radj) = (o.radi, o.radj);
+        let ti = &mut torque[i];
+        ti[0] -= radi * tc[0];
+        ti[1] -= radi * tc[1];
+        ti[2] -= radi * tc[2];
+        let tj = &mut torque[j];
+        tj[0] -= radj * tc[0];
+        tj[1] -= radj * tc[1];
+        tj[2] -= radj * tc[2];
+    })
+}
+
+/// One pair's result out of [`lanes_batches`].
+struct LaneOut {
+    /// Force on grain i, N, and `(del / r) x F_t`, N.
+    f: [f64; 3],
+    tcross: [f64; 3],
+    /// Overlap, m, and `min(R_i, R_j)`, `R_i`, `R_j`, m.
+    overlap: f64,
+    rmin: f64,
+    radi: f64,
+    radj: f64,
+}
+
+/// The frictional contact law ([`lanes::hertz_history_x4`]) on the touching pairs in groups of
+/// [`lanes::LANES`]: the updated histories written back (`shear[p - base]` is pair `p`'s), then
+/// `emit(p, [i, j], result)` called pair by pair in list order. Returns how many leading pairs
+/// it handled (a multiple of [`lanes::LANES`]).
+#[inline(always)]
+fn lanes_batches(
+    ctx: &PairCtx,
+    consts: &[[f64; 4]],
+    touching: &[u32],
+    shear: &mut [[f64; 3]],
+    base: usize,
+    mut emit: impl FnMut(usize, [usize; 2], &LaneOut),
+) -> usize {
+    use lanes::{hertz_history_x4, PairsIn, LANES};
+    // every per-grain array cut to the grain count and every per-pair one to the pair count,
+    // so that one bounds test per index covers all of them
+    let n = ctx.pos.len();
+    let (pos, vel, omega) = (&ctx.pos[..n], &ctx.vel[..n], &ctx.omega[..n]);
+    let np = ctx.pairs.len();
+    let (pairs, shifts, consts) = (&ctx.pairs[..np], &ctx.shifts[..np], &consts[..np]);
     let chunks = touching.chunks_exact(LANES);
     let done = touching.len() - chunks.remainder().len();
     for q in chunks {
-        let mut inp = [PairIn::default(); LANES];
-        for (l, x) in inp.iter_mut().enumerate() {
-            let p = q[l] as usize;
-            let [i, j] = ctx.pairs[p];
-            let (i, j) = (i as usize, j as usize);
-            let sh = ctx.shifts[p];
-            let (pi, pj) = (ctx.pos[i], ctx.pos[j]);
-            *x = PairIn {
-                xi: pi,
-                xj: [pj[0] + sh[0], pj[1] + sh[1], pj[2] + sh[2]],
-                vi: ctx.vel[i],
-                vj: ctx.vel[j],
-                wi: ctx.omega[i],
-                wj: ctx.omega[j],
-                radi: ctx.radius[i],
-                radj: ctx.radius[j],
-                mi: ctx.mass[i],
-                mj: ctx.mass[j],
-                shear: shear_all[p],
-            };
-        }
+        let p: [usize; LANES] = [q[0] as usize, q[1] as usize, q[2] as usize, q[3] as usize];
+        let ij: [[usize; 2]; LANES] = p.map(|p| {
+            let [i, j] = pairs[p];
+            [i as usize, j as usize]
+        });
+        // `x_i - (x_j + shift)`, as in `pair_geometry`
+        let del3: [[f64; 3]; LANES] = std::array::from_fn(|l| {
+            let (xi, xj, sh) = (pos[ij[l][0]], pos[ij[l][1]], shifts[p[l]]);
+            [
+                xi[0] - (xj[0] + sh[0]),
+                xi[1] - (xj[1] + sh[1]),
+                xi[2] - (xj[2] + sh[2]),
+            ]
+        });
+        let k: [[f64; 4]; LANES] = p.map(|p| consts[p]);
+        let comp = |a: &[[f64; 3]; LANES], c: usize| [a[0][c], a[1][c], a[2][c], a[3][c]];
+        let per3 = |a: [[f64; 3]; LANES]| [comp(&a, 0), comp(&a, 1), comp(&a, 2)];
+        let kc = |c: usize| [k[0][c], k[1][c], k[2][c], k[3][c]];
+        let inp = PairsIn {
+            del: per3(del3),
+            vi: per3(ij.map(|ij| vel[ij[0]])),
+            vj: per3(ij.map(|ij| vel[ij[1]])),
+            wi: per3(ij.map(|ij| omega[ij[0]])),
+            wj: per3(ij.map(|ij| omega[ij[1]])),
+            shear: per3(p.map(|p| shear[p - base])),
+            radi: kc(0),
+            radj: kc(1),
+            meff: kc(2),
+            rmin: kc(3),
+        };
         let o = hertz_history_x4(ctx.c, &inp, ctx.dt, ctx.update);
         for l in 0..LANES {
-            let p = q[l] as usize;
-            shear_all[p] = [o.shear[0][l], o.shear[1][l], o.shear[2][l]];
-            add_pair::<true>(
-                ctx,
-                p,
-                [o.f[0][l], o.f[1][l], o.f[2][l]],
-                [o.tcross[0][l], o.tcross[1][l], o.tcross[2][l]],
-                (o.overlap[l], o.rmin[l]),
-                force,
-                torque,
-                (record, &mut *max_ov),
-                violation,
-                ids,
-            );
+            shear[p[l] - base] = [o.shear[0][l], o.shear[1][l], o.shear[2][l]];
+        }
+        for l in 0..LANES {
+            let out = LaneOut {
+                f: [o.f[0][l], o.f[1][l], o.f[2][l]],
+                tcross: [o.tcross[0][l], o.tcross[1][l], o.tcross[2][l]],
+                overlap: o.overlap[l],
+                rmin: inp.rmin[l],
+                radi: inp.radi[l],
+                radj: inp.radj[l],
+            };
+            emit(p[l], ij[l], &out);
         }
     }
     done
+}
+
+/// The first overlap violation of a force evaluation (later ones are ignored).
+#[cold]
+#[inline(never)]
+fn note_violation(
+    violation: &mut Option<Violation>,
+    ids: &[u32],
+    [i, j]: [usize; 2],
+    overlap: f64,
+    rmin: f64,
+) {
+    violation.get_or_insert_with(|| Violation {
+        who: format!("grains {} and {}", ids[i], ids[j]),
+        overlap,
+        fraction: overlap / rmin,
+    });
+}
+
+/// Per listed pair `[R_i, R_j, m_eff, min(R_i, R_j)]` with `m_eff = m_i m_j / (m_i + m_j)`:
+/// the operations of [`pair_contact`], done once per list build.
+fn pair_consts(radius: &[f64], mass: &[f64], [i, j]: [u32; 2]) -> [f64; 4] {
+    let (i, j) = (i as usize, j as usize);
+    let (radi, radj) = (radius[i], radius[j]);
+    let (mi, mj) = (mass[i], mass[j]);
+    [radi, radj, mi * mj / (mi + mj), radi.min(radj)]
 }
 
 /// What a checkpoint holds beyond the grain state: the neighbour-list reference positions and
@@ -1543,7 +2064,7 @@ fn restore_surface_history(w: &mut SurfaceWall, h: Vec<[f64; 3]>) -> Result<(), 
 }
 
 /// Two angular half kicks with the same torques, one after the other (see [`rotate`]).
-#[inline]
+#[inline(always)]
 fn rotate_twice(omega: &mut [[f64; 3]], torque: &[[f64; 3]], dtirot: &[f64]) {
     for ((w, t), r) in omega.iter_mut().zip(torque).zip(dtirot) {
         w[0] += r * t[0];
@@ -1556,7 +2077,7 @@ fn rotate_twice(omega: &mut [[f64; 3]], torque: &[[f64; 3]], dtirot: &[f64]) {
 }
 
 /// Angular half kick `w += (dt/2) T / (0.4 m R^2)` (the factor is precomputed per grain).
-#[inline]
+#[inline(always)]
 fn rotate(omega: &mut [[f64; 3]], torque: &[[f64; 3]], dtirot: &[f64]) {
     for ((w, t), r) in omega.iter_mut().zip(torque).zip(dtirot) {
         w[0] += r * t[0];
