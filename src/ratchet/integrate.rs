@@ -109,6 +109,7 @@ fn euler_impl<const NOISE: bool>(model: &Model, run: &RunParams, realization: u6
     let mut slips_total = 0u64;
     let mut slips_measured = 0u64;
     let mut n: usize = 0;
+    let mut zs = [0.0f64; TRIG_RESYNC_STEPS];
     for j in 0..g.n_samples {
         let mut left = g.steps_per_sample;
         while left > 0 {
@@ -116,8 +117,18 @@ fn euler_impl<const NOISE: bool>(model: &Model, run: &RunParams, realization: u6
             let t = n as f64 * dt;
             let (mut s, mut c) = (model.omega * t).sin_cos();
             let mut new_slips = 0u64;
-            for _ in 0..chunk {
+            // the chunk's Gaussian numbers drawn first, in step order (the same draws from the
+            // same generator as one per step), so that the step loop below has no branch on
+            // the sampler
+            if NOISE {
+                for z in &mut zs[..chunk] {
+                    *z = StandardNormal.sample(&mut rng);
+                }
+            }
+            for &z in &zs[..chunk] {
                 let d = x - xu;
+                // K(dx) and the phase picked without branches (with noise the signs flip
+                // unpredictably); the values are those of the branches
                 let kk = if d > 0.0 {
                     kp
                 } else if d < 0.0 {
@@ -128,20 +139,16 @@ fn euler_impl<const NOISE: bool>(model: &Model, run: &RunParams, realization: u6
                 let fs = kk * d;
                 let mut xn = x + dt * (a * c - fs * ig);
                 if NOISE {
-                    let z: f64 = StandardNormal.sample(&mut rng);
                     xn += amp * z;
                 }
-                if slip {
-                    xu += dt * (fs * igu);
-                }
+                let slid = xu + dt * (fs * igu);
+                xu = if slip { slid } else { xu };
                 x = xn;
                 let dn = x - xu;
-                if dn > hp || dn < -hn {
-                    new_slips += u64::from(!slip);
-                    slip = true;
-                } else if dn.abs() < ls {
-                    slip = false;
-                }
+                let enter = (dn > hp) | (dn < -hn);
+                let leave = !enter & (dn.abs() < ls);
+                new_slips += u64::from(enter & !slip);
+                slip = enter | (slip & !leave);
                 let c2 = c * rc - s * rs;
                 s = s * rc + c * rs;
                 c = c2;
