@@ -1,4 +1,5 @@
-//! `bench_vs_lammps`: our engine against LAMMPS (`lmp`) on the same deck, single thread, runs
+//! `bench_vs_lammps`: our engine against LAMMPS (`lmp`) on the same deck (quasi2d_random, cubic3d
+//! and the 24-module quasi-2D packing of 1440 grains), single thread, runs
 //! interleaved in separate processes, and the throughput of an ensemble of independent
 //! quasi2d_random runs on 1 and 2 threads; writes `report/bench/vs_lammps.json`
 //! ([`granular_drift::study::bench::lammps`], where the method is described).
@@ -12,14 +13,14 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(
     name = "bench_vs_lammps",
-    about = "Our engine against LAMMPS on the same deck and steps (quasi2d_random, cubic3d), single thread, runs interleaved; and an ensemble of independent quasi2d_random runs on 1 vs 2 threads. Writes report/bench/vs_lammps.json"
+    about = "Our engine against LAMMPS on the same deck and steps (quasi2d_random, cubic3d, the 1440-grain 24-module quasi-2D packing), single thread, runs interleaved; and an ensemble of independent quasi2d_random runs on 1 vs 2 threads. Writes report/bench/vs_lammps.json"
 )]
 struct Cli {
     /// Runs per engine and scene, and per thread count of the ensemble (median reported; at
     /// least 3).
     #[arg(long, default_value_t = 5)]
     runs: usize,
-    /// Scale the simulated durations (1.0 = 2 s quasi2d_random, 0.2 s cubic3d, 2 s per
+    /// Scale the simulated durations (1.0 = 2 s quasi2d_random, 0.2 s cubic3d, 0.2 s of the 24-module packing, 2 s per
     /// ensemble member).
     #[arg(long, default_value_t = 1.0)]
     scale: f64,

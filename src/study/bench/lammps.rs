@@ -1,7 +1,8 @@
 //! `bench_vs_lammps`: our engine against LAMMPS (`lmp`) on the same deck, single thread, and the
 //! throughput of an ensemble of independent quasi2d_random runs on 1 and 2 threads.
 //!
-//! **Engine against LAMMPS.** For quasi2d_random and cubic3d the parent builds the scene once
+//! **Engine against LAMMPS.** For quasi2d_random, cubic3d and the 24-module quasi-2D packing
+//! (1440 grains, [`SCENE_MODULES`]) the parent builds the scene once
 //! (pour and settle, as `drift lammps` does), writes the LAMMPS deck of the settled state with
 //! the shared deck writer ([`crate::interop::lammps::deck`]) and the same state as a CSV file
 //! (every number printed so that it reads back to the same bits). Then it runs, alternately,
@@ -39,16 +40,23 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-/// Speed target of issue 5 on quasi2d_random: ours / LAMMPS.
-pub const TARGET_QUASI2D: f64 = 2.0;
-/// Speed target of issue 5 on cubic3d: ours / LAMMPS.
-pub const TARGET_CUBIC3D: f64 = 1.5;
-/// Target of the ensemble throughput ratio, 2 threads / 1 thread.
-pub const TARGET_ENSEMBLE: f64 = 1.8;
+/// Speed target of issue 17 on quasi2d_random: ours / LAMMPS.
+pub const TARGET_QUASI2D: f64 = 3.0;
+/// Speed target of issue 17 on cubic3d: ours / LAMMPS.
+pub const TARGET_CUBIC3D: f64 = 2.0;
+/// Speed target of issue 17 on the 24-module quasi-2D packing: ours / LAMMPS.
+pub const TARGET_MODULES: f64 = 3.0;
+/// Target of the ensemble throughput ratio (issue 17), 2 threads / 1 thread.
+pub const TARGET_ENSEMBLE: f64 = 1.9;
 /// Simulated seconds of quasi2d_random at `scale = 1`.
 pub const SECONDS_QUASI2D: f64 = 2.0;
 /// Simulated seconds of cubic3d at `scale = 1`.
 pub const SECONDS_CUBIC3D: f64 = 0.2;
+/// The 24-module quasi-2D packing (1440 grains, 24 x 32 mm period): the committed scene of
+/// [`crate::study::claims::scaling::scene_name`]`(24)` (the scenes of `claim_scaling`).
+pub const SCENE_MODULES: &str = "scaling/quasi2d_random_n24";
+/// Simulated seconds of the 24-module packing at `scale = 1`.
+pub const SECONDS_MODULES: f64 = 0.2;
 /// Simulated seconds of each ensemble member at `scale = 1`.
 pub const SECONDS_ENSEMBLE: f64 = 2.0;
 
@@ -556,6 +564,7 @@ pub fn run(exe: &Path, cfg: &Config) -> Result<Report, StudyError> {
     let plan = [
         ("quasi2d_random", SECONDS_QUASI2D, TARGET_QUASI2D),
         ("cubic3d", SECONDS_CUBIC3D, TARGET_CUBIC3D),
+        (SCENE_MODULES, SECONDS_MODULES, TARGET_MODULES),
     ];
     let mut scenes = Vec::new();
     for (name, secs, target) in plan {
