@@ -276,6 +276,14 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// Runs the lane kernels with the target's baseline vector unit (SSE2 on x86-64) even
+    /// where AVX2 was detected. Every kernel performs the same IEEE operations in the same
+    /// order whichever unit runs it, so the results are bit-identical; this exists so that the
+    /// tests can check exactly that on a machine with AVX2.
+    pub fn use_baseline_vector_unit(&mut self) {
+        self.simd = Simd::Baseline;
+    }
+
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.step as f64 * self.dt
@@ -592,7 +600,13 @@ impl Simulation {
     /// rebuild of the list.
     fn refresh_pair_cut(&mut self) {
         let nl = &self.nl;
-        if self.pair_cut_rebuild == Some(nl.rebuilds) && self.pair_cut.len() == nl.pairs.len() {
+        // the constants are kept only for frictional pairs; a friction switched on since the
+        // last refresh (a public field) must not find them missing
+        let consts_ok = !self.effects.pair_friction || self.pair_k.len() == nl.pairs.len();
+        if self.pair_cut_rebuild == Some(nl.rebuilds)
+            && self.pair_cut.len() == nl.pairs.len()
+            && consts_ok
+        {
             return;
         }
         let r = &self.state.radius;
