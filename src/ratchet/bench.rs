@@ -3,8 +3,9 @@
 //!
 //! Each measurement runs one trajectory of `t_total` seconds at step `dt` on one thread
 //! (caption parameters, `eps = 0.5`, `A_x = 20`), repeated `repeats` times; the median wall
-//! time ([`crate::util::stats::median`]) gives steps/s. The target of the issue is
-//! `>= 5e7` Euler–Maruyama steps/s per thread.
+//! time ([`crate::util::stats::median`]) gives steps/s. The target is `>= 1e8`
+//! Euler–Maruyama steps/s per thread with noise (the speed issue's second step; the first asked
+//! for 5e7).
 
 use super::params::{ModelParams, ParamError, RunParams};
 use super::{run_euler, run_euler_events, run_exact, Model};
@@ -12,8 +13,8 @@ use crate::study::experiment::{crate_version, Verdict};
 use crate::util::stats::median;
 use std::time::Instant;
 
-/// Target of the issue: Euler–Maruyama steps per second per thread.
-pub const TARGET_STEPS_PER_SECOND: f64 = 5e7;
+/// Target: Euler–Maruyama steps per second per thread (the worst case, with noise).
+pub const TARGET_STEPS_PER_SECOND: f64 = 1e8;
 
 /// The measured cases: integrator and noise intensity `D`.
 pub const CASES: [(&str, f64); 5] = [

@@ -606,7 +606,7 @@ impl Report {
     /// ensemble and the load averages.
     pub fn lines(&self) -> Vec<String> {
         let mut out = vec![format!(
-            "{:<16} {:>7} {:>8} {:>11} {:>11} {:>11} {:>11} {:>7} {:>7} {:>7}  target",
+            "{:<26} {:>7} {:>8} {:>11} {:>11} {:>11} {:>11} {:>7} {:>7} {:>7}  target",
             "scene",
             "grains",
             "steps",
@@ -620,7 +620,7 @@ impl Report {
         )];
         for s in &self.scenes {
             out.push(format!(
-                "{:<16} {:>7} {:>8} {:>10.3}s {:>10.3}s {:>10.3}s {:>10.3}s {:>6.2}x {:>6.2}x {:>6.2}x  >= {:.1}x {}",
+                "{:<26} {:>7} {:>8} {:>10.3}s {:>10.3}s {:>10.3}s {:>10.3}s {:>6.2}x {:>6.2}x {:>6.2}x  >= {:.1}x {}",
                 s.scene,
                 s.grains,
                 s.steps,
