@@ -1168,7 +1168,7 @@ unsafe fn wall_touch_avx2<const WF: bool, const AXIS: usize>(
     let mut c = 0usize;
     while c + 4 <= nc {
         let k: &[u32; 4] = cand[c..c + 4].try_into().expect("four candidates");
-        let x = k.map(|k| pos[k as usize][AXIS]);
+        let x = map4(*k, |k| pos[k as usize][AXIS]);
         let d = _mm256_sub_pd(_mm256_set_pd(x[3], x[2], x[1], x[0]), wall);
         let rsq = _mm256_mul_pd(d, d);
         // `!(rsq > R^2)`: not greater, true when unordered
@@ -1253,11 +1253,11 @@ fn wall_lanes<const AXIS: usize>(
     let mut bad = None;
     for q in chunks {
         let k: [usize; LANES] = [q[0] as usize, q[1] as usize, q[2] as usize, q[3] as usize];
-        let d = k.map(|k| pos[k][AXIS] - x.pw);
-        let rad = k.map(|k| radius[k]);
-        let meff = k.map(|k| mass[k]);
-        let v3 = k.map(|k| vel[k]);
-        let v = [v3.map(|v| v[0]), v3.map(|v| v[1]), v3.map(|v| v[2])];
+        let d = map4(k, |k| pos[k][AXIS] - x.pw);
+        let rad = map4(k, |k| radius[k]);
+        let meff = map4(k, |k| mass[k]);
+        let v3 = map4(k, |k| vel[k]);
+        let v = [map4(v3, |v| v[0]), map4(v3, |v| v[1]), map4(v3, |v| v[2])];
         let (f, _) = wall_frictionless_x4::<AXIS>(x.c, &d, &rad, &meff, &v, x.vw);
         for l in 0..LANES {
             let depth = rad[l] - x.sign * d[l];
@@ -1272,6 +1272,23 @@ fn wall_lanes<const AXIS: usize>(
     }
     (done, bad)
 }
+
+/// `a.map(f)` on four lanes, written out so that it always inlines into the lane kernels:
+/// the standard library's array `map` and `from_fn` were left as calls inside them (about 5 %
+/// of quasi2d_random's time under `perf`). The lanes are evaluated in order 0..4, as `map`
+/// does.
+#[inline(always)]
+fn map4<T: Copy, U>(a: [T; 4], mut f: impl FnMut(T) -> U) -> [U; 4] {
+    [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+}
+
+/// `std::array::from_fn(f)` on four lanes, written out (see [`map4`]).
+#[inline(always)]
+fn from_fn4<U>(mut f: impl FnMut(usize) -> U) -> [U; 4] {
+    [f(0), f(1), f(2), f(3)]
+}
+
+const _: () = assert!(lanes::LANES == 4, "map4 and from_fn4 assume four lanes");
 
 type ChunkRes = (f64, Option<(usize, f64, f64)>);
 
@@ -1406,7 +1423,7 @@ unsafe fn touch_pass_avx2<const CHECK: bool>(
     // the three components of four points as three vectors (x, y and z of points 0..4)
     #[inline(always)]
     unsafe fn gather3(a: [&[f64; 3]; 4]) -> [__m256d; 3] {
-        let xy: [__m128d; 4] = a.map(|v| _mm_loadu_pd(v.as_ptr()));
+        let xy: [__m128d; 4] = map4(a, |v| _mm_loadu_pd(v.as_ptr()));
         let x0y0x2y2 = _mm256_insertf128_pd(_mm256_castpd128_pd256(xy[0]), xy[2], 1);
         let x1y1x3y3 = _mm256_insertf128_pd(_mm256_castpd128_pd256(xy[1]), xy[3], 1);
         [
@@ -1430,12 +1447,12 @@ unsafe fn touch_pass_avx2<const CHECK: bool>(
         );
         // SAFETY: every index was just checked to be below `pos.len()`.
         let at = |k: u32| unsafe { pos.get_unchecked(k as usize) };
-        let xi = gather3(pr.map(|q| at(q[0])));
-        let xj = gather3(pr.map(|q| at(q[1])));
+        let xi = gather3(map4(*pr, |q| at(q[0])));
+        let xj = gather3(map4(*pr, |q| at(q[1])));
         let codes: &[u8; 4] = code[p..p + 4].try_into().expect("four codes");
-        let sh = gather3(codes.map(|c| &g.table[c as usize & 31]));
-        let d: [__m256d; 3] =
-            std::array::from_fn(|a| _mm256_sub_pd(xi[a], _mm256_add_pd(xj[a], sh[a])));
+        let sh = gather3(map4(*codes, |c| &g.table[c as usize & 31]));
+        let da = |a: usize| _mm256_sub_pd(xi[a], _mm256_add_pd(xj[a], sh[a]));
+        let d: [__m256d; 3] = [da(0), da(1), da(2)];
         let rsq = _mm256_add_pd(
             _mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])),
             _mm256_mul_pd(d[2], d[2]),
@@ -1846,12 +1863,12 @@ fn lanes_batches(
     let done = touching.len() - chunks.remainder().len();
     for q in chunks {
         let p: [usize; LANES] = [q[0] as usize, q[1] as usize, q[2] as usize, q[3] as usize];
-        let ij: [[usize; 2]; LANES] = p.map(|p| {
+        let ij: [[usize; 2]; LANES] = map4(p, |p| {
             let [i, j] = pairs[p];
             [i as usize, j as usize]
         });
         // `x_i - (x_j + shift)`, as in `pair_geometry`
-        let del3: [[f64; 3]; LANES] = std::array::from_fn(|l| {
+        let del3: [[f64; 3]; LANES] = from_fn4(|l| {
             let (xi, xj, sh) = (pos[ij[l][0]], pos[ij[l][1]], shifts[p[l]]);
             [
                 xi[0] - (xj[0] + sh[0]),
@@ -1859,17 +1876,17 @@ fn lanes_batches(
                 xi[2] - (xj[2] + sh[2]),
             ]
         });
-        let k: [[f64; 4]; LANES] = p.map(|p| consts[p]);
+        let k: [[f64; 4]; LANES] = map4(p, |p| consts[p]);
         let comp = |a: &[[f64; 3]; LANES], c: usize| [a[0][c], a[1][c], a[2][c], a[3][c]];
         let per3 = |a: [[f64; 3]; LANES]| [comp(&a, 0), comp(&a, 1), comp(&a, 2)];
         let kc = |c: usize| [k[0][c], k[1][c], k[2][c], k[3][c]];
         let inp = PairsIn {
             del: per3(del3),
-            vi: per3(ij.map(|ij| vel[ij[0]])),
-            vj: per3(ij.map(|ij| vel[ij[1]])),
-            wi: per3(ij.map(|ij| omega[ij[0]])),
-            wj: per3(ij.map(|ij| omega[ij[1]])),
-            shear: per3(p.map(|p| shear[p - base])),
+            vi: per3(map4(ij, |ij| vel[ij[0]])),
+            vj: per3(map4(ij, |ij| vel[ij[1]])),
+            wi: per3(map4(ij, |ij| omega[ij[0]])),
+            wj: per3(map4(ij, |ij| omega[ij[1]])),
+            shear: per3(map4(p, |p| shear[p - base])),
             radi: kc(0),
             radj: kc(1),
             meff: kc(2),
