@@ -1681,6 +1681,27 @@ fn add_pair<const PF: bool>(
     if record {
         *max_ov = max_ov.max(overlap / rmin);
     }
+    // the radii are read only for the torques (a frictionless run does not load them)
+    let rad = if PF {
+        (ctx.radius[i], ctx.radius[j])
+    } else {
+        (0.0, 0.0)
+    };
+    scatter_pair::<PF>(force, torque, [i, j], f, tcross, rad);
+}
+
+/// The force `f` added to grain i and taken from grain j and, with `PF` (friction), the
+/// torques `-R_i tcross` and `-R_j tcross` (`tcross = (del / r) x F_t`): the one place where
+/// a pair's result reaches the grains, for the scalar and the lane kernels alike.
+#[inline(always)]
+fn scatter_pair<const PF: bool>(
+    force: &mut [[f64; 3]],
+    torque: &mut [[f64; 3]],
+    [i, j]: [usize; 2],
+    f: [f64; 3],
+    tcross: [f64; 3],
+    (radi, radj): (f64, f64),
+) {
     let fi = &mut force[i];
     fi[0] += f[0];
     fi[1] += f[1];
@@ -1690,7 +1711,6 @@ fn add_pair<const PF: bool>(
     fj[1] -= f[1];
     fj[2] -= f[2];
     if PF {
-        let (radi, radj) = (ctx.radius[i], ctx.radius[j]);
         let ti = &mut torque[i];
         ti[0] -= radi * tcross[0];
         ti[1] -= radi * tcross[1];
@@ -1805,25 +1825,7 @@ fn lanes_phase2(
         if record {
             *max_ov = max_ov.max(o.overlap / o.rmin);
         }
-        let f = o.f;
-        let fi = &mut force[i];
-        fi[0] += f[0];
-        fi[1] += f[1];
-        fi[2] += f[2];
-        let fj = &mut force[j];
-        fj[0] -= f[0];
-        fj[1] -= f[1];
-        fj[2] -= f[2];
-        let tc = o.tcross;
-        let (radi, radj) = (o.radi, o.radj);
-        let ti = &mut torque[i];
-        ti[0] -= radi * tc[0];
-        ti[1] -= radi * tc[1];
-        ti[2] -= radi * tc[2];
-        let tj = &mut torque[j];
-        tj[0] -= radj * tc[0];
-        tj[1] -= radj * tc[1];
-        tj[2] -= radj * tc[2];
+        scatter_pair::<true>(force, torque, [i, j], o.f, o.tcross, (o.radi, o.radj));
     })
 }
 
