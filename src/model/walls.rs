@@ -17,6 +17,10 @@ pub struct Motion {
     pub omega: f64,
     /// Phase phi, rad.
     pub phase: f64,
+    /// `A cos(phi)`, m: the constant part of the position, computed once (the same product of
+    /// the same values, so the positions keep their bits); private, so that every motion is
+    /// made by [`Motion::vibrating`] or [`Motion::STATIC`] and it always matches.
+    rest: f64,
 }
 
 impl Motion {
@@ -25,6 +29,7 @@ impl Motion {
         amplitude: 0.0,
         omega: 0.0,
         phase: 0.0,
+        rest: 0.0,
     };
 
     /// Vibration at frequency `f` (Hz) and amplitude `a` (m); `w = 2 pi / (1/f)` in LAMMPS's
@@ -34,6 +39,7 @@ impl Motion {
             amplitude: a,
             omega: 2.0 * std::f64::consts::PI / (1.0 / f),
             phase,
+            rest: a * phase.cos(),
         }
     }
 
@@ -52,7 +58,7 @@ impl Motion {
         }
         let arg = self.omega * step as f64 * dt + self.phase;
         (
-            p0 + self.amplitude * self.phase.cos() - self.amplitude * arg.cos(),
+            p0 + self.rest - self.amplitude * arg.cos(),
             self.amplitude * self.omega * arg.sin(),
         )
     }
@@ -91,7 +97,7 @@ impl Wall {
     /// Lowest and highest position the plane reaches.
     pub fn range(&self) -> (f64, f64) {
         let m = &self.motion;
-        let c = self.p0 + m.amplitude * m.phase.cos();
+        let c = self.p0 + m.rest;
         (c - m.amplitude, c + m.amplitude)
     }
 }
