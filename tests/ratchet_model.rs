@@ -253,10 +253,8 @@ fn parameter_errors_name_file_field_value_and_range() {
 #[test]
 fn euler_with_noise_bits_are_pinned() {
     let m = Model::new(ModelParams {
-        epsilon: 0.5,
-        a_x: 20.0,
         noise_d: 0.05,
-        ..ModelParams::default()
+        ..model(0.5, 20.0).p
     });
     let r = run(5.0, 1e-4, 0.025);
     let mut lines = Vec::new();

@@ -102,34 +102,22 @@ fn a_pair_violation_among_many_contacts_names_the_pair_on_every_path() {
     // neighbour: the overlap exceeds the limit within a step or two, while dozens of other
     // pairs touch, so the pair goes through the four-lane kernels
     let (valid, mut st) = poured("quasi2d_random.toml");
+    let period = build::sim_config(&valid, &st, &opts()).geom.len()[0];
     let k = middle_grain(&st);
+    // the separation of j from k, the periodic x taken at its nearest image
+    let sep = |j: usize| {
+        let (pj, pk) = (st.pos[j], st.pos[k]);
+        let mut d = [pj[0] - pk[0], pj[1] - pk[1], pj[2] - pk[2]];
+        d[0] -= period * (d[0] / period).round();
+        d
+    };
+    let dist2 = |j: usize| sep(j).iter().map(|d| d * d).sum::<f64>();
     let j = (0..st.len())
         .filter(|&j| j != k)
-        .min_by(|&a, &b| {
-            let d = |j: usize| {
-                let mut s = 0.0;
-                for ax in 0..3 {
-                    let mut d = st.pos[j][ax] - st.pos[k][ax];
-                    if ax == 0 {
-                        let l = 0.032;
-                        d -= l * (d / l).round();
-                    }
-                    s += d * d;
-                }
-                s
-            };
-            d(a).total_cmp(&d(b))
-        })
+        .min_by(|&a, &b| dist2(a).total_cmp(&dist2(b)))
         .expect("a neighbour");
-    let mut dir = [0.0; 3];
-    for (ax, d) in dir.iter_mut().enumerate() {
-        let mut x = st.pos[j][ax] - st.pos[k][ax];
-        if ax == 0 {
-            x -= 0.032 * (x / 0.032).round();
-        }
-        *d = x;
-    }
-    let norm = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+    let dir = sep(j);
+    let norm = dist2(j).sqrt();
     st.vel[k] = dir.map(|d| 60.0 * d / norm);
     let (a, b) = (st.id[k].min(st.id[j]), st.id[k].max(st.id[j]));
     let reference = run(&valid, &st, 1, false, 200);

@@ -41,6 +41,30 @@ macro_rules! lanes {
     };
 }
 
+/// The normal part of [`crate::model::contact::hertz_history`] lane by lane, shared by the
+/// pair and the wall kernels: `1 / r`, `1 / rsq`, the normal relative velocity times `r`
+/// (`vnnr = vr . del`) and `ccel = (kn overlap / r - meff gamma_n vnnr / rsq) polyhertz`, the
+/// normal force being `del ccel` (N). Same operations in the same order as the scalar law.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn normal_x4(
+    c: &Coeffs,
+    del: &[L; 3],
+    rsq: &L,
+    r: &L,
+    overlap: &L,
+    polyhertz: &L,
+    meff: &L,
+    vr: &[L; 3],
+) -> (L, L, L, L) {
+    let rinv: L = lanes!(|l| 1.0 / r[l]);
+    let rsqinv: L = lanes!(|l| 1.0 / rsq[l]);
+    let vnnr: L = lanes!(|l| vr[0][l] * del[0][l] + vr[1][l] * del[1][l] + vr[2][l] * del[2][l]);
+    let damp: L = lanes!(|l| meff[l] * c.gamma_n * vnnr[l] * rsqinv[l]);
+    let ccel: L = lanes!(|l| (c.kn * overlap[l] * rinv[l] - damp[l]) * polyhertz[l]);
+    (rinv, rsqinv, vnnr, ccel)
+}
+
 /// [`crate::model::contact::hertz_history`]`::<true, false>` (friction, grain-grain) lane by
 /// lane, from the same inputs (`del`, `rsq`, `r`, `overlap`, `polyhertz`, `meff`, `vr`,
 /// `wsum`, the history): returns the force on grain i, `(del / r) x F_t` and the updated
@@ -63,11 +87,7 @@ pub fn law_x4(
     dt: f64,
     update: bool,
 ) -> ([L; 3], [L; 3], [L; 3]) {
-    let rinv: L = lanes!(|l| 1.0 / r[l]);
-    let rsqinv: L = lanes!(|l| 1.0 / rsq[l]);
-    let vnnr: L = lanes!(|l| vr[0][l] * del[0][l] + vr[1][l] * del[1][l] + vr[2][l] * del[2][l]);
-    let damp: L = lanes!(|l| meff[l] * c.gamma_n * vnnr[l] * rsqinv[l]);
-    let ccel: L = lanes!(|l| (c.kn * overlap[l] * rinv[l] - damp[l]) * polyhertz[l]);
+    let (rinv, rsqinv, vnnr, ccel) = normal_x4(c, del, rsq, r, overlap, polyhertz, meff, vr);
     let vn: [L; 3] = [
         lanes!(|l| del[0][l] * vnnr[l] * rsqinv[l]),
         lanes!(|l| del[1][l] * vnnr[l] * rsqinv[l]),
@@ -240,11 +260,7 @@ pub fn wall_frictionless_x4<const A: usize>(
     del[A] = *d;
     let mut vr: [L; 3] = *v;
     vr[A] = lanes!(|l| v[A][l] - vw);
-    let rinv: L = lanes!(|l| 1.0 / r[l]);
-    let rsqinv: L = lanes!(|l| 1.0 / rsq[l]);
-    let vnnr: L = lanes!(|l| vr[0][l] * del[0][l] + vr[1][l] * del[1][l] + vr[2][l] * del[2][l]);
-    let damp: L = lanes!(|l| meff[l] * c.gamma_n * vnnr[l] * rsqinv[l]);
-    let ccel: L = lanes!(|l| (c.kn * overlap[l] * rinv[l] - damp[l]) * polyhertz[l]);
+    let (_, _, _, ccel) = normal_x4(c, &del, &rsq, &r, &overlap, &polyhertz, meff, &vr);
     let f: [L; 3] = [
         lanes!(|l| del[0][l] * ccel[l]),
         lanes!(|l| del[1][l] * ccel[l]),
