@@ -305,6 +305,91 @@ fn drift_spread_removes_the_block_noise() {
     assert!((mean - 4.0).abs() < 0.4, "mean A^2 {mean}");
 }
 
+#[test]
+fn merged_block_errors_average_neighbouring_blocks() {
+    use granular_drift::util::stats;
+    let b = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+    assert_eq!(scaling::merged_block_se(&b, 1), stats::std_error(&b));
+    // merged pairs 1.5, 3.5, 5.5: standard deviation 2, three blocks
+    let two = scaling::merged_block_se(&b, 2);
+    assert!((two - 2.0 / 3f64.sqrt()).abs() < 1e-12, "{two}");
+    // a trailing part shorter than k is dropped
+    let seven = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 100.0];
+    assert_eq!(scaling::merged_block_se(&seven, 2), two);
+    // fewer than two merged blocks, or k = 0: no error
+    assert!(scaling::merged_block_se(&b, 4).is_nan());
+    assert!(scaling::merged_block_se(&b, 0).is_nan());
+}
+
+/// A random-packing run of `n` modules at `gamma` whose 2 s block velocities are `blocks`
+/// (drift and block error from them, as the drift observer gives).
+fn random_run(n: usize, gamma: f64, seed: u64, blocks: Vec<f64>) -> RunResult {
+    use granular_drift::util::stats;
+    let mut r = ordered_run(&scaling::label(n), seed, 0.0, 0.0, 0.0);
+    r.gamma = gamma;
+    r.grains = n * scaling::MODULE_GRAINS;
+    r.structure = None;
+    r.block = scaling::BLOCK;
+    r.measured = blocks.len() as f64 * scaling::BLOCK;
+    r.vx_mean = stats::mean(&blocks);
+    r.vx_se = stats::std_error(&blocks);
+    r.vx_blocks = blocks;
+    r
+}
+
+/// Runs of N = 1..24 at `gamma`, drift spread `N^-1/2` and AR(1) block noise of coefficient
+/// `phi` between successive 2 s blocks.
+fn correlated_runs(gamma: f64, phi: f64, rng: &mut Pcg64) -> Vec<RunResult> {
+    let mut out = Vec::new();
+    for &n in &scaling::FULL_MODULES {
+        for seed in 1..=10u64 {
+            let z: f64 = StandardNormal.sample(rng);
+            let drift = 1e-4 * (n as f64).powf(-0.5) * z;
+            let mut e = 0.0;
+            let blocks: Vec<f64> = (0..50)
+                .map(|_| {
+                    let w: f64 = StandardNormal.sample(rng);
+                    e = phi * e + (1.0 - phi * phi).sqrt() * 2e-5 * w;
+                    drift + e
+                })
+                .collect();
+            out.push(random_run(n, gamma, seed, blocks));
+        }
+    }
+    out
+}
+
+#[test]
+fn block_sensitivity_repeats_the_check_and_sees_correlated_blocks() {
+    let mut rng = Pcg64::seed_from_u64(11);
+    for (phi, ratio_lo, ratio_hi) in [(0.0, 0.8, 1.2), (0.8, 1.5, f64::INFINITY)] {
+        let res = correlated_runs(1.5, phi, &mut rng);
+        let rows = scaling::block_sensitivity(&res, &[], &[1.5]);
+        assert_eq!(rows.len(), scaling::SENSITIVITY_BLOCKS.len());
+        // the checks' own block length: the drift check itself, to the bit
+        let check = scaling::drift_exponent_check(&scaling::size_points(&res, &[]), 1.5);
+        assert_eq!(rows[0].merged, 1);
+        assert_eq!(rows[0].median_se_ratio, 1.0);
+        assert_eq!(rows[0].exponent.to_bits(), check.value.to_bits());
+        assert_eq!(rows[0].verdict, check.verdict);
+        // 10 s blocks: five merged; independent blocks keep their error, correlated ones do not
+        let long = rows.last().expect("rows");
+        assert_eq!(long.merged, 5);
+        assert!(
+            long.median_se_ratio > ratio_lo && long.median_se_ratio < ratio_hi,
+            "phi {phi}: median se ratio {}",
+            long.median_se_ratio
+        );
+        assert!(long.exponent.is_finite());
+    }
+    let table = scaling::block_sensitivity_table(&scaling::block_sensitivity(
+        &correlated_runs(1.5, 0.5, &mut rng),
+        &[],
+        &[1.5],
+    ));
+    assert_eq!(table.matches("| 1.5 |").count(), 3, "{table}");
+}
+
 // ---- verdicts on synthetic points ----
 
 /// Points `A = a0 N^b`, `D = d0 N^e` on the full module grid with the given errors.

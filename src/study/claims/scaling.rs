@@ -1092,6 +1092,123 @@ pub fn random_checks(points: &[SizePoint], gammas: &[f64]) -> Vec<Check> {
     out
 }
 
+// ---------------------------------------------------------------- block-length sensitivity
+
+/// Block lengths, s, with which the drift's noise correction is recomputed beside the checks'
+/// [`BLOCK`] ([`block_sensitivity`]): a run's block error `se_i` assumes that its blocks are
+/// independent, so if the fluctuations of `V_x^CM` stay correlated over more than one block
+/// the errors, and the noise `mean se_i^2` that `A` subtracts, come out too small. Fixed before
+/// the merge of the full sweep; the checks keep [`BLOCK`].
+pub const SENSITIVITY_BLOCKS: [f64; 3] = [BLOCK, 4.0, 10.0];
+
+/// The standard error of a run's drift from its block velocities merged `k` at a time
+/// (`blocks` of equal length, so a merged block's velocity is the mean of its `k`; a trailing
+/// part shorter than `k` is dropped): `std / sqrt(m)` over the `m` merged blocks, m/s. `k = 1`
+/// is the run's own block error. `NaN` for `k = 0` or fewer than two merged blocks.
+pub fn merged_block_se(blocks: &[f64], k: usize) -> f64 {
+    if k == 0 {
+        return f64::NAN;
+    }
+    let merged: Vec<f64> = blocks
+        .chunks_exact(k)
+        .map(|c| c.iter().sum::<f64>() / k as f64)
+        .collect();
+    if merged.len() < 2 {
+        return f64::NAN;
+    }
+    stats::std_error(&merged)
+}
+
+/// The drift exponent at one `Gamma` with the noise correction from blocks of `block` s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BlockSensitivity {
+    pub gamma: f64,
+    /// Nominal block length, s, and the blocks of the runs merged into one.
+    pub block: f64,
+    pub merged: usize,
+    /// Median over the runs of (block error with these blocks) / (the run's own block error).
+    pub median_se_ratio: f64,
+    /// The exponent of `A` (`NaN` without a fit), its interval and the verdict the drift
+    /// check would give with these errors.
+    pub exponent: f64,
+    pub ci_lo: f64,
+    pub ci_hi: f64,
+    pub points: usize,
+    pub verdict: Verdict,
+}
+
+/// [`drift_exponent_check`] redone with every run's block error taken from its block
+/// velocities merged to about `L` s ([`merged_block_se`]), for each `L` of
+/// [`SENSITIVITY_BLOCKS`] and each `Gamma` of `gammas`. The first length is the checks' own
+/// ([`BLOCK`], no merging), so its rows repeat the checks.
+pub fn block_sensitivity(
+    results: &[RunResult],
+    fits: &[RunFit],
+    gammas: &[f64],
+) -> Vec<BlockSensitivity> {
+    let mut out = Vec::new();
+    for &len in &SENSITIVITY_BLOCKS {
+        let mut ratios = Vec::new();
+        let mut merged_k = 0;
+        let rebl: Vec<RunResult> = results
+            .iter()
+            .map(|r| {
+                let k = ((len / r.block).round() as usize).max(1);
+                merged_k = k;
+                let mut r = r.clone();
+                let se = merged_block_se(&r.vx_blocks, k);
+                if r.vx_se > 0.0 && se.is_finite() {
+                    ratios.push(se / r.vx_se);
+                }
+                r.vx_se = se;
+                r
+            })
+            .collect();
+        let pts = size_points(&rebl, fits);
+        for &g in gammas {
+            let fit = exponent(&pts, g, Quantity::DriftRms);
+            out.push(BlockSensitivity {
+                gamma: g,
+                block: len,
+                merged: merged_k,
+                median_se_ratio: stats::median(&ratios),
+                exponent: fit.as_ref().map_or(f64::NAN, |f| f.exponent),
+                ci_lo: fit.as_ref().map_or(f64::NAN, |f| f.ci_lo),
+                ci_hi: fit.as_ref().map_or(f64::NAN, |f| f.ci_hi),
+                points: fit.as_ref().map_or(0, |f| f.points),
+                verdict: exponent_verdict(fit.as_ref(), DRIFT_EXPONENT),
+            });
+        }
+    }
+    out
+}
+
+/// The README section of [`block_sensitivity`].
+pub fn block_sensitivity_table(rows: &[BlockSensitivity]) -> String {
+    let mut s = format!(
+        "\n## Sensitivity of the drift checks to the block length\n\nA = sqrt(mean V_i^2 - mean se_i^2) subtracts \
+         the runs' block errors se_i, which take the blocks as independent. Below, every run's se_i is recomputed \
+         from its {BLOCK} s block velocities merged to longer blocks and the drift check redone (the first length \
+         is the checks' own). The checks keep {BLOCK} s; a verdict that changes along a column depends on this choice.\n\n\
+         | Gamma | block (s) | median se ratio | exponent of A | 95% interval | points | verdict |\n|---|---|---|---|---|---|---|\n"
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} ({} merged) | {:.2} | {:.3} | [{:.3}, {:.3}] | {} | {} |\n",
+            r.gamma,
+            r.block,
+            r.merged,
+            r.median_se_ratio,
+            r.exponent,
+            r.ci_lo,
+            r.ci_hi,
+            r.points,
+            r.verdict.as_str()
+        ));
+    }
+    s
+}
+
 // ---------------------------------------------------------------- ordered checks
 
 /// The drift of one ordered packing size: mean over realizations of the signed `<V_x^CM>`
@@ -1520,11 +1637,11 @@ pub fn write_fits_csv(path: &std::path::Path, fits: &[RunFit]) -> Result<(), Str
 /// Markdown tables: the points, the exponents of every quantity at every `Gamma`, and the cost.
 pub fn tables(points: &[SizePoint], gammas: &[f64], cost: &[SizeCost]) -> String {
     let mut s = String::from(
-        "## Points (over realizations)\n\n| N | Gamma | runs | grains | mean <Vx_cm> (mm/s) | <\\|V\\|> (mm/s) | A (mm/s) | sigma(ln A) | sigma^2(Vx_cm) (mm^2/s^2) | D (mm^2/s) | se(D) | fits | tau (ms) | D of mean spectrum (mm^2/s) | D/A^2 (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "## Points (over realizations)\n\n| N | Gamma | runs | grains | mean <Vx_cm> (mm/s) | <\\|V\\|> (mm/s) | A (mm/s) | sigma(ln A) | sigma^2(Vx_cm) (mm^2/s^2) | D (mm^2/s) | se(D) | fits (plateau) | tau (ms) | D of mean spectrum (mm^2/s) | D/A^2 (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for p in points {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.4} +- {:.4} | {:.4} | {:.4} | {:.2} | {:.4} | {:.4e} | {:.2e} | {} | {:.2} | {:.4e} | {:.3} |\n",
+            "| {} | {} | {} | {} | {:.4} +- {:.4} | {:.4} | {:.4} | {:.2} | {:.4} | {:.4e} | {:.2e} | {} ({}) | {:.2} | {:.4e} | {:.3} |\n",
             p.modules,
             p.gamma,
             p.runs,
@@ -1538,6 +1655,7 @@ pub fn tables(points: &[SizePoint], gammas: &[f64], cost: &[SizeCost]) -> String
             p.d_mean * 1e6,
             p.d_se * 1e6,
             p.d_runs,
+            p.d_plateau_runs,
             p.tau_mean * 1e3,
             p.d_of_mean_spectrum * 1e6,
             p.ratio
@@ -1708,6 +1826,9 @@ pub fn assumptions(
          the scatter exceeds the errors, the normal quantile otherwise.".into(),
         "Drift checks on the random packings use A, not <|V|> as the issue words it: the deviation is stated here \
          because <|V|> carries the noise floor sqrt(2/pi) se; both exponents are in the table.".into(),
+        format!("Block errors of the drift from {BLOCK} s blocks (taken as independent); the drift checks redone with \
+                 the blocks merged to {:?} s are in the section \"Sensitivity of the drift checks to the block length\".",
+                &SENSITIVITY_BLOCKS[1..]),
     ];
     match ordered {
         Some((r, gamma)) => a.extend([
@@ -2136,6 +2257,11 @@ pub fn claim_scaling(
     let mut m = metrics(&modules, &pts, &fits, &popts, &cost, settle);
     m["cpu_over_run_wall"] = json!(cpu_over_wall);
     let mut tables = tables(&pts, &plan.gammas, &cost);
+    if !modules.is_empty() {
+        let sens = block_sensitivity(results, &fits, &plan.gammas);
+        tables.push_str(&block_sensitivity_table(&sens));
+        m["block_sensitivity"] = json!(sens);
+    }
     let mut scenes_all = scenes.clone();
     if let Some(o) = &ordered {
         let opts = ordered_points(&o.families, ordered_results);
