@@ -1103,20 +1103,11 @@ pub const SENSITIVITY_BLOCKS: [f64; 3] = [BLOCK, 4.0, 10.0];
 
 /// The standard error of a run's drift from its block velocities merged `k` at a time
 /// (`blocks` of equal length, so a merged block's velocity is the mean of its `k`; a trailing
-/// part shorter than `k` is dropped): `std / sqrt(m)` over the `m` merged blocks, m/s. `k = 1`
-/// is the run's own block error. `NaN` for `k = 0` or fewer than two merged blocks.
+/// part shorter than `k` is dropped, [`stats::block_means`]): `std / sqrt(m)` over the `m`
+/// merged blocks, m/s. `k = 1` is the run's own block error. `NaN` for `k = 0` or fewer than
+/// two merged blocks.
 pub fn merged_block_se(blocks: &[f64], k: usize) -> f64 {
-    if k == 0 {
-        return f64::NAN;
-    }
-    let merged: Vec<f64> = blocks
-        .chunks_exact(k)
-        .map(|c| c.iter().sum::<f64>() / k as f64)
-        .collect();
-    if merged.len() < 2 {
-        return f64::NAN;
-    }
-    stats::std_error(&merged)
+    stats::std_error(&stats::block_means(blocks, k))
 }
 
 /// The drift exponent at one `Gamma` with the noise correction from blocks of `block` s.
@@ -1148,19 +1139,17 @@ pub fn block_sensitivity(
 ) -> Vec<BlockSensitivity> {
     let mut out = Vec::new();
     for &len in &SENSITIVITY_BLOCKS {
-        let mut ratios = Vec::new();
-        let mut merged_k = 0;
+        let merged_of = |r: &RunResult| ((len / r.block).round() as usize).max(1);
+        let ratios: Vec<f64> = results
+            .iter()
+            .map(|r| super::blocking_ratio(&r.vx_blocks, merged_of(r)))
+            .filter(|x| x.is_finite())
+            .collect();
         let rebl: Vec<RunResult> = results
             .iter()
             .map(|r| {
-                let k = ((len / r.block).round() as usize).max(1);
-                merged_k = k;
                 let mut r = r.clone();
-                let se = merged_block_se(&r.vx_blocks, k);
-                if r.vx_se > 0.0 && se.is_finite() {
-                    ratios.push(se / r.vx_se);
-                }
-                r.vx_se = se;
+                r.vx_se = merged_block_se(&r.vx_blocks, merged_of(&r));
                 r
             })
             .collect();
@@ -1170,7 +1159,7 @@ pub fn block_sensitivity(
             out.push(BlockSensitivity {
                 gamma: g,
                 block: len,
-                merged: merged_k,
+                merged: results.first().map_or(0, merged_of),
                 median_se_ratio: stats::median(&ratios),
                 exponent: fit.as_ref().map_or(f64::NAN, |f| f.exponent),
                 ci_lo: fit.as_ref().map_or(f64::NAN, |f| f.ci_lo),
