@@ -89,8 +89,13 @@ fn claim_status(dir: &Path, c: &PaperClaim) -> (String, String) {
 
 /// The directories under which a claim writes its runs on another choice than the default:
 /// `(directory under the report root, what a subdirectory names)`: `--reading NAME` of the
-/// ordered claims, `--geometry NAME` of `claim_cylinder`.
-const VARIANT_DIRS: &[(&str, &str)] = &[("readings", "reading"), ("geometries", "geometry")];
+/// ordered claims, `--geometry NAME` of `claim_cylinder`, `--ordered-gamma G` of
+/// `claim_scaling` (a candidate of its ordered-Gamma rule other than the rule's choice).
+const VARIANT_DIRS: &[(&str, &str)] = &[
+    ("readings", "reading"),
+    ("geometries", "geometry"),
+    ("ordered_gamma", "ordered Gamma"),
+];
 
 /// The other choices a claim was run on: `(what, name, path relative to dir)` for every
 /// `<variant dir>/<name>/<binary>/summary.json` under `dir` ([`VARIANT_DIRS`]), sorted.
@@ -477,6 +482,16 @@ mod tests {
             "{md}"
         );
         assert!(!md.contains("- `geometries`"), "{md}");
+        let md = with_variant(
+            "ordered_gamma/1.25/claim_scaling",
+            serde_json::json!({"claim": "claim_scaling", "statement": "z", "verdict": "inconclusive",
+                "runs": 3, "wall_seconds": 1.0, "metrics": {"checks": []}}),
+        );
+        assert!(
+            md.contains("the same, on ordered Gamma `1.25` | **inconclusive** | [ordered_gamma/1.25/claim_scaling/](ordered_gamma/1.25/claim_scaling/) |"),
+            "{md}"
+        );
+        assert!(!md.contains("- `ordered_gamma`"), "{md}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
