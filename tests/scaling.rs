@@ -1067,6 +1067,35 @@ fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
     assert!(cost
         .iter()
         .all(|c| c.runs == 3 && c.cpu_seconds_per_grain_second.is_nan()));
+    // with the runs' own CPU seconds (half their wall time) the CPU cost is theirs; one run
+    // without it leaves its packing to the invocation's ratio (here none: NaN)
+    let timing = Timing {
+        transient: 1.0,
+        measure: 5.0,
+        block: 1.0,
+        sample: ordered::SAMPLE_SECONDS,
+    };
+    let mut with_cpu: Vec<_> = results
+        .iter()
+        .cloned()
+        .map(|mut r| {
+            r.cpu_seconds = Some(0.5 * r.wall_seconds);
+            r
+        })
+        .collect();
+    let cost = scaling::ordered_costs(&runs, &with_cpu, &timing, Some(0.9));
+    for c in &cost {
+        let ratio = c.cpu_seconds_per_grain_second / c.seconds_per_grain_second;
+        assert!((ratio - 0.5).abs() < 1e-12, "{}: {ratio}", c.run);
+    }
+    let first = with_cpu
+        .iter()
+        .position(|r| r.label == runs[0].0)
+        .expect("a run of the first packing");
+    with_cpu[first].cpu_seconds = None;
+    let cost = scaling::ordered_costs(&runs, &with_cpu, &timing, None);
+    assert!(cost[0].cpu_seconds_per_grain_second.is_nan());
+    assert!(cost[1].cpu_seconds_per_grain_second.is_finite());
     let est = scaling::ordered_cost_estimate(&cost, &runs, 10, 1.0, 100.0);
     assert!(est.is_finite() && est > 0.0);
 }

@@ -1420,10 +1420,11 @@ pub struct SizeCost {
     pub mean_wall_seconds: f64,
     /// `mean_wall_seconds / (grains * simulated_seconds)`, s.
     pub seconds_per_grain_second: f64,
-    /// The same in CPU seconds: the wall cost times the invocation's CPU time over the sum of
-    /// its runs' wall times (`NaN` when the invocation did not run every member). On a machine
-    /// shared with other work the runs' wall times include waiting; their ratios do not, so this
-    /// apportions the measured CPU time to the runs.
+    /// The same in CPU seconds: the mean of the runs' own thread CPU seconds
+    /// ([`RunResult::cpu_seconds`]) when every run of the size has one; else the wall cost
+    /// times the invocation's CPU time over the sum of its runs' wall times (`NaN` when the
+    /// invocation did not run every member either). On a machine shared with other work the
+    /// runs' wall times include waiting; their CPU times do not.
     pub cpu_seconds_per_grain_second: f64,
 }
 
@@ -1434,6 +1435,13 @@ pub fn settle_seconds(scene: &Scene) -> f64 {
         ParticlesSpec::Hexagonal(h) => h.settle_time,
         _ => 0.0,
     }
+}
+
+/// The mean of the runs' thread CPU seconds, when every run has one (results stored before
+/// it was recorded have none).
+fn runs_cpu_seconds(sel: &[&RunResult]) -> Option<f64> {
+    let cpu: Option<Vec<f64>> = sel.iter().map(|r| r.cpu_seconds).collect();
+    cpu.filter(|c| !c.is_empty()).map(|c| stats::mean(&c))
 }
 
 /// Per `N`, the measured cost of the runs in `results` (`settle` s of settling each);
@@ -1468,8 +1476,9 @@ pub fn costs(
                 simulated_seconds: sim,
                 mean_wall_seconds: wall,
                 seconds_per_grain_second: wall / (grains as f64 * sim),
-                cpu_seconds_per_grain_second: cpu_over_wall
-                    .map_or(f64::NAN, |f| f * wall / (grains as f64 * sim)),
+                cpu_seconds_per_grain_second: runs_cpu_seconds(&sel)
+                    .or(cpu_over_wall.map(|f| f * wall))
+                    .map_or(f64::NAN, |cpu| cpu / (grains as f64 * sim)),
             }
         })
         .collect()
@@ -2794,7 +2803,10 @@ pub fn ordered_costs(
                 simulated_seconds: sim,
                 mean_wall_seconds: wall,
                 seconds_per_grain_second: per,
-                cpu_seconds_per_grain_second: cpu_over_wall.map_or(f64::NAN, |f| f * per),
+                cpu_seconds_per_grain_second: runs_cpu_seconds(&sel)
+                    .map(|cpu| cpu / (first.grains as f64 * sim))
+                    .or(cpu_over_wall.map(|f| f * per))
+                    .unwrap_or(f64::NAN),
             })
         })
         .collect()
