@@ -74,7 +74,12 @@ fn claim_status(dir: &Path, c: &PaperClaim) -> (String, String) {
         return (verdict, String::new());
     }
     let default = crate::study::claims::ordered::DEFAULT_READING;
-    let note = match s["metrics"]["reading"].as_str() {
+    // the ordered claims write their reading at `metrics.reading`; claim_scaling, whose
+    // ordered part is one of two, at `metrics.ordered.reading`
+    let reading = s["metrics"]["reading"]
+        .as_str()
+        .or_else(|| s["metrics"]["ordered"]["reading"].as_str());
+    let note = match reading {
         Some(r) if r == default => format!("reading `{r}`"),
         Some(r) => format!(
             "**stale**: ran reading `{r}`, the default is now `{default}`; rerun with `--full`"
@@ -451,6 +456,15 @@ mod tests {
             md.contains("**stale**: ran reading `no_such-reading`"),
             "{md}"
         );
+        // claim_scaling keeps its reading under metrics.ordered: current, not stale
+        let default = crate::study::claims::ordered::DEFAULT_READING;
+        let scaling = serde_json::json!({"claim": "claim_scaling", "statement": "s", "verdict": "inconclusive",
+            "runs": 1, "wall_seconds": 1.0, "metrics": {"ordered": {"reading": default}, "checks": []}});
+        crate::util::fs::write_json_atomic(&dir.join("claim_scaling/summary.json"), &scaling)
+            .expect("summary");
+        let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
+        assert!(md.contains(&format!("reading `{default}`")), "{md}");
+        assert_eq!(md.matches("**stale**").count(), 1, "{md}");
         // a run on another reading or geometry: its summary written, the report regenerated
         let with_variant = |rel: &str, summary: serde_json::Value| {
             crate::util::fs::write_json_atomic(&dir.join(rel).join("summary.json"), &summary)

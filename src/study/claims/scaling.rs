@@ -2952,7 +2952,7 @@ pub fn ordered_table(points: &[OrderedPoint], costs: &[OrderedCost], gamma: f64)
 
 /// Fig. 4d after the paper: `<V_x^CM>` against `N` per family, over the intact parts (left,
 /// the points the checks use; a family's missing points are the sizes whose structure did not
-/// hold) and over whole windows (right).
+/// hold, and its line breaks at them) and over whole windows (right).
 pub fn fig4d_panels(points: &[OrderedPoint]) -> Vec<crate::util::plot::Figure> {
     let series = |intact: bool| -> Vec<(String, Vec<SizeDrift>)> {
         let (rows, stack) = family_drifts(points, intact);
@@ -2960,17 +2960,25 @@ pub fn fig4d_panels(points: &[OrderedPoint]) -> Vec<crate::util::plot::Figure> {
             .map(|(c, v)| (format!("x, {}", c.name()), v))
             .chain(std::iter::once(("z stack".to_string(), stack)))
             .map(|(n, v)| {
-                (
-                    n,
-                    v.into_iter()
-                        .filter(|d| d.mean.is_finite() && d.se.is_finite())
-                        .collect(),
-                )
+                // a size without a point stays on the grid as NaN, so that its line breaks
+                // there instead of joining its neighbours across it
+                let v = v
+                    .into_iter()
+                    .map(|mut d| {
+                        if !(d.mean.is_finite() && d.se.is_finite()) {
+                            d.mean = f64::NAN;
+                        }
+                        d
+                    })
+                    .collect();
+                (n, v)
             })
             .collect()
     };
     let intact = series(true);
-    let none = intact.iter().all(|(_, v)| v.is_empty());
+    let none = intact
+        .iter()
+        .all(|(_, v)| v.iter().all(|d| d.mean.is_nan()));
     let mut a = fig4d(&intact);
     a.title = if none {
         "Intact parts of the windows (checks): no size kept its structure".into()
