@@ -1052,29 +1052,19 @@ fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
         scaling::ordered_checks(&wrows, &wstack)[3].verdict,
         Reproduced
     );
-    let cost = scaling::ordered_costs(
-        &runs,
-        &results,
-        &Timing {
-            transient: 1.0,
-            measure: 5.0,
-            block: 1.0,
-            sample: ordered::SAMPLE_SECONDS,
-        },
-        None,
-    );
-    assert_eq!(cost.len(), runs.len());
-    assert!(cost
-        .iter()
-        .all(|c| c.runs == 3 && c.cpu_seconds_per_grain_second.is_nan()));
-    // with the runs' own CPU seconds (half their wall time) the CPU cost is theirs; one run
-    // without it leaves its packing to the invocation's ratio (here none: NaN)
     let timing = Timing {
         transient: 1.0,
         measure: 5.0,
         block: 1.0,
         sample: ordered::SAMPLE_SECONDS,
     };
+    let cost = scaling::ordered_costs(&runs, &results, &timing, None);
+    assert_eq!(cost.len(), runs.len());
+    assert!(cost
+        .iter()
+        .all(|c| c.runs == 3 && c.cpu_seconds_per_grain_second.is_nan()));
+    // with the runs' own CPU seconds (half their wall time) the CPU cost is theirs; one run
+    // without it leaves its packing to the invocation's ratio (here none: NaN)
     let mut with_cpu: Vec<_> = results
         .iter()
         .cloned()
