@@ -21,7 +21,7 @@ use std::process::ExitCode;
 Random packings: N modules (N x 60 grains poured in an N x 32 mm period, the scenes \
 scaling/quasi2d_random_n<N>.toml), one pour seed per realization, at Gamma = 0.7, 1.5, 3. Per run: <Vx_cm> \
 with block errors, sigma^2(Vx_cm), the Welch spectrum of Vx_cm (interval means every 1.35 ms) and D = 2 pi L(0) \
-of a single Lorentzian fitted on [0.1, 40] Hz (2 pi x the plateau when the band holds no knee). Checks: the \
+of a single Lorentzian fitted on [0.1, 40] Hz (2 pi x the plateau when the fit leaves tau undetermined with the knee above the band). Checks: the \
 exponent of the drift spread against N is consistent with -1/2 and excludes 0 (each Gamma); at Gamma > 1 the \
 exponent of D is consistent with -1 and D/<V>^2 is flat.\n\n\
 Ordered packings: the BL module of the layout reading (--reading; default the ordered claims' reading) \

@@ -1025,6 +1025,23 @@ fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
     let p = pts.iter().find(|p| p.label == "ord_stack_n3").unwrap();
     assert!(p.intact.is_none(), "broken stacks have no intact point");
     assert_eq!(p.whole.n, 3);
+    assert_eq!(p.intact_runs, 0);
+    assert!(pts
+        .iter()
+        .filter(|p| p.run.starts_with("ord_x_"))
+        .all(|p| p.intact_runs == 3 && p.intact.as_ref().map(|q| q.n) == Some(3)));
+    // one stack run that held its structure is counted, though too few make no point
+    let mut one_held = results.clone();
+    let k = one_held
+        .iter()
+        .position(|r| r.label == p.run)
+        .expect("a run of the 3-stack");
+    one_held[k] = ordered_run(&p.run, 1, -0.1e-3, 0.05e-3, 5.0);
+    let q = scaling::ordered_points(&fams, &one_held)
+        .into_iter()
+        .find(|q| q.label == "ord_stack_n3")
+        .expect("the 3-stack");
+    assert_eq!((q.intact_runs, q.intact.is_none()), (1, true));
     let (rows, stack) = scaling::family_drifts(&pts, true);
     assert_eq!(stack.len(), 3);
     assert!(

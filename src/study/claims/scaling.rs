@@ -30,8 +30,8 @@
 //!   ([`LorentzModel::Continuous`]) is used and no correction is applied; multiples of
 //!   [`MASK_FREQ`] = 50 Hz are masked (+- 5 Hz: the driving's harmonics and its period-doubling
 //!   subharmonics, all outside this band). `D = 2 pi L(0)` is the paper's diffusivity of the
-//!   fast component (`lim <dx^2>/t`). When the band holds no knee (the knee above 40 Hz), `D`
-//!   is 2 pi times the plateau level ([`estimate_d`]).
+//!   fast component (`lim <dx^2>/t`). When the fit does not determine `tau` and its `tau` puts
+//!   the knee above 40 Hz, `D` is 2 pi times the plateau level ([`estimate_d`]).
 //!
 //! # Points and estimators
 //!
@@ -1047,7 +1047,7 @@ pub fn d_exponent_check(points: &[SizePoint], gamma: f64) -> Check {
         criterion: format!(
             "Gamma = {gamma}: weighted fit of ln D against ln N, D the mean over realizations of the runs' \
              D = 2 pi L(0) of a single Lorentzian fitted on [{FIT_F_MIN}, {FIT_F_MAX}] Hz (2 pi x the plateau \
-             level when the band shows no knee; at least {MIN_D_RUNS} runs with a D per N, at least \
+             level when the fit leaves tau undetermined below 1/(2 pi {FIT_F_MAX} Hz); at least {MIN_D_RUNS} runs with a D per N, at least \
              {MIN_FIT_POINTS} N); {}% interval: reproduced if it \
              contains {D_EXPONENT} and excludes 0, not_reproduced if it excludes {D_EXPONENT}, else \
              inconclusive; value = exponent",
@@ -1816,7 +1816,8 @@ pub fn assumptions(
         format!("Welch: Hann, 50 % overlap, mean removed, segments of {} samples, {LOG_BINS_PER_DECADE} log bins per \
                  decade; one Lorentzian fitted on [{FIT_F_MIN}, {FIT_F_MAX}] Hz (the paper's 0.1 Hz; the upper edge where \
                  the interval mean's sinc^2 loss stays below {} %), multiples of {MASK_FREQ} Hz masked; D = 2 pi L(0) = \
-                 lim <dx^2>/t; when the band shows no knee (tau < 1/(2 pi {FIT_F_MAX} Hz)) D = 2 pi x the plateau level.",
+                 lim <dx^2>/t; when the fit does not determine tau and its tau lies below 1/(2 pi {FIT_F_MAX} Hz) (the knee above \
+                 the band) D = 2 pi x the plateau level (a converged fit with a determined tau is kept, knee in the band or not).",
                 popts.segment_len, BOXCAR_TOLERANCE * 100.0),
         "D of a point: the mean over realizations of the runs' D (the paper's average plateau); error max(spread/sqrt(n), \
          pooled fit errors).".into(),
@@ -2627,6 +2628,10 @@ pub struct OrderedPoint {
     pub whole: super::Point,
     /// Over the intact parts (the checks decide on these).
     pub intact: Option<super::Point>,
+    /// Runs whose structure held for [`super::MIN_INTACT_SECONDS`] ([`super::intact_estimate`]),
+    /// also when they are too few for a point.
+    #[serde(default)]
+    pub intact_runs: usize,
     /// Mean over runs of the intact fraction of the measured window.
     pub intact_fraction: f64,
     /// Mean over the runs that counted it ([`counts_sliding`]) of the plate's `F_c` sliding
@@ -2667,6 +2672,10 @@ pub fn ordered_points(families: &[OrderedFamily], results: &[RunResult]) -> Vec<
                 run: f.run.clone(),
                 whole: super::Point::from_runs(&runs),
                 intact: super::intact_point(&runs),
+                intact_runs: runs
+                    .iter()
+                    .filter(|r| super::intact_estimate(r).is_some())
+                    .count(),
                 intact_fraction: if fr.is_empty() {
                     f64::NAN
                 } else {
@@ -2867,7 +2876,7 @@ pub fn write_ordered_csv(path: &std::path::Path, points: &[OrderedPoint]) -> Res
                 p.whole.n.to_string(),
                 p.whole.mean.to_string(),
                 p.whole.se.to_string(),
-                f(p.intact.as_ref().map(|q| q.n as f64)),
+                p.intact_runs.to_string(),
                 f(p.intact.as_ref().map(|q| q.mean)),
                 f(p.intact.as_ref().map(|q| q.se)),
                 p.intact_fraction.to_string(),
@@ -2928,7 +2937,7 @@ pub fn ordered_table(points: &[OrderedPoint], costs: &[OrderedCost], gamma: f64)
             p.whole.n,
             p.whole.mean * 1e3,
             p.whole.se * 1e3,
-            p.intact.as_ref().map_or(0, |q| q.n),
+            p.intact_runs,
             intact,
             p.intact_fraction,
             sliding
