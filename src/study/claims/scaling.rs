@@ -1437,11 +1437,21 @@ pub fn settle_seconds(scene: &Scene) -> f64 {
     }
 }
 
-/// The mean of the runs' thread CPU seconds, when every run has one (results stored before
-/// it was recorded have none).
-fn runs_cpu_seconds(sel: &[&RunResult]) -> Option<f64> {
+/// CPU seconds per grain and simulated second of the runs `sel` (mean wall seconds `wall`,
+/// `grain_seconds` = grains x simulated seconds of one run): the mean of the runs' thread CPU
+/// seconds when every run has one (results stored before it was recorded have none), else
+/// `cpu_over_wall x wall`, else `NaN`.
+fn cpu_per_grain_second(
+    sel: &[&RunResult],
+    cpu_over_wall: Option<f64>,
+    wall: f64,
+    grain_seconds: f64,
+) -> f64 {
     let cpu: Option<Vec<f64>> = sel.iter().map(|r| r.cpu_seconds).collect();
-    cpu.filter(|c| !c.is_empty()).map(|c| stats::mean(&c))
+    cpu.filter(|c| !c.is_empty())
+        .map(|c| stats::mean(&c))
+        .or(cpu_over_wall.map(|f| f * wall))
+        .map_or(f64::NAN, |cpu| cpu / grain_seconds)
 }
 
 /// Per `N`, the measured cost of the runs in `results` (`settle` s of settling each);
@@ -1476,9 +1486,12 @@ pub fn costs(
                 simulated_seconds: sim,
                 mean_wall_seconds: wall,
                 seconds_per_grain_second: wall / (grains as f64 * sim),
-                cpu_seconds_per_grain_second: runs_cpu_seconds(&sel)
-                    .or(cpu_over_wall.map(|f| f * wall))
-                    .map_or(f64::NAN, |cpu| cpu / (grains as f64 * sim)),
+                cpu_seconds_per_grain_second: cpu_per_grain_second(
+                    &sel,
+                    cpu_over_wall,
+                    wall,
+                    grains as f64 * sim,
+                ),
             }
         })
         .collect()
@@ -2812,10 +2825,12 @@ pub fn ordered_costs(
                 simulated_seconds: sim,
                 mean_wall_seconds: wall,
                 seconds_per_grain_second: per,
-                cpu_seconds_per_grain_second: runs_cpu_seconds(&sel)
-                    .map(|cpu| cpu / (first.grains as f64 * sim))
-                    .or(cpu_over_wall.map(|f| f * per))
-                    .unwrap_or(f64::NAN),
+                cpu_seconds_per_grain_second: cpu_per_grain_second(
+                    &sel,
+                    cpu_over_wall,
+                    wall,
+                    first.grains as f64 * sim,
+                ),
             })
         })
         .collect()
