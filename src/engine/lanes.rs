@@ -41,8 +41,8 @@ macro_rules! lanes {
     };
 }
 
-/// The normal part of [`crate::model::contact::hertz_history`] lane by lane, shared by the
-/// pair and the wall kernels: `1 / r`, `1 / rsq`, the normal relative velocity times `r`
+/// The normal part of [`crate::model::contact::hertz_history`] lane by lane, for the pair
+/// kernel: `1 / r`, `1 / rsq`, the normal relative velocity times `r`
 /// (`vnnr = vr . del`) and `ccel = (kn overlap / r - meff gamma_n vnnr / rsq) polyhertz`, the
 /// normal force being `del ccel` (N). Same operations in the same order as the scalar law.
 #[allow(clippy::too_many_arguments)]
@@ -240,31 +240,89 @@ pub fn hertz_history_x4(c: &Coeffs, p: &PairsIn, dt: f64, update: bool) -> Pairs
 /// [`crate::model::contact::hertz_history`]`::<false, true>` (frictionless flat wall normal to
 /// axis `A`, as called by the engine's wall loop) on four touching grains: `del` is zero but
 /// for `del[A] = d` (grain minus wall along the axis, m), `R_eff = R` (m), `m_eff = m` (kg),
-/// the relative velocity is the grain's (m/s) minus the wall's `vw` along the axis. Returns
-/// the force on each grain (N) and the overlap `R - |d|` (m). Same operations, same order,
-/// lane by lane (the zero components included).
+/// the relative velocity along the axis is the grain's `va` (m/s) minus the wall's `vw`.
+/// Returns the force on each grain along `A` (N; the other two components of the scalar law
+/// are `0 * ccel`, a signed zero) and the overlap `R - |d|` (m).
+///
+/// Same operations in the same order as the scalar law, lane by lane, but for the products
+/// with the zero components of `del`, which are left out: in the scalar
+/// `vnnr = (vr_0 del_0 + vr_1 del_1) + vr_2 del_2` they add a signed zero to `(va - vw) d`,
+/// which leaves it unchanged unless it is itself zero, when only the sign of that zero can
+/// differ; through `damp` that sign reaches `ccel` only when `ccel` is zero, and then only the
+/// sign of a zero force. A zero force, of either sign, added to a force sum leaves its bits
+/// unchanged: the sums start at +0 and are only ever added to or subtracted from, so they are
+/// never -0 (in round-to-nearest `a + b` is -0 only when both are -0). The velocities read are
+/// finite: a non-finite one makes its grain's position non-finite in the same drift, which
+/// stops the run at the rebuild check before any force is computed. `r` is
+/// [`wall_distance`], the scalar law's `sqrt(d^2)` without its square root.
 #[inline(always)]
-pub fn wall_frictionless_x4<const A: usize>(
-    c: &Coeffs,
-    d: &L,
-    rad: &L,
-    meff: &L,
-    v: &[L; 3],
-    vw: f64,
-) -> ([L; 3], L) {
+pub fn wall_frictionless_x4(c: &Coeffs, d: &L, rad: &L, meff: &L, va: &L, vw: f64) -> (L, L) {
     let rsq: L = lanes!(|l| d[l] * d[l]);
-    let r: L = lanes!(|l| rsq[l].sqrt());
+    let r: L = lanes!(|l| wall_distance(d[l]));
     let overlap: L = lanes!(|l| rad[l] - r[l]);
     let polyhertz: L = lanes!(|l| (overlap[l] * rad[l]).sqrt());
-    let mut del: [L; 3] = [[0.0; LANES]; 3];
-    del[A] = *d;
-    let mut vr: [L; 3] = *v;
-    vr[A] = lanes!(|l| v[A][l] - vw);
-    let (_, _, _, ccel) = normal_x4(c, &del, &rsq, &r, &overlap, &polyhertz, meff, &vr);
-    let f: [L; 3] = [
-        lanes!(|l| del[0][l] * ccel[l]),
-        lanes!(|l| del[1][l] * ccel[l]),
-        lanes!(|l| del[2][l] * ccel[l]),
-    ];
+    let rinv: L = lanes!(|l| 1.0 / r[l]);
+    let rsqinv: L = lanes!(|l| 1.0 / rsq[l]);
+    let vnnr: L = lanes!(|l| (va[l] - vw) * d[l]);
+    let damp: L = lanes!(|l| meff[l] * c.gamma_n * vnnr[l] * rsqinv[l]);
+    let ccel: L = lanes!(|l| (c.kn * overlap[l] * rinv[l] - damp[l]) * polyhertz[l]);
+    let f: L = lanes!(|l| d[l] * ccel[l]);
     (f, overlap)
+}
+
+/// The distance `r = sqrt(d^2)` (m) of a grain's centre from a flat wall, `d` being the grain
+/// minus the wall along the wall's axis, as `|d|`: in binary floating point with
+/// round-to-nearest, `sqrt(d * d)`, both operations rounded, is exactly `|d|` whenever `d * d`
+/// neither overflows nor underflows (S. Boldo, "Stupid is as stupid does: taking the square
+/// root of the square of a floating-point number", Electron. Notes Theor. Comput. Sci. 317,
+/// 2015), so this is the scalar law's distance bit for bit without a square root. For a grain
+/// touching a wall `|d| <= R`, far from overflow; `|d|` below `2^-511` (about 1.5e-154 m,
+/// where `d * d` stops being a normal number) would mean an overlap of all but the whole
+/// radius, beyond every allowed `run.max_overlap_fraction` (at most 0.5), so the run stops at
+/// that very step.
+#[inline(always)]
+pub fn wall_distance(d: f64) -> f64 {
+    d.abs()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Smallest `|d|` (m) whose square is a normal binary64 number, `2^-511`.
+    const WALL_DISTANCE_EXACT_FROM: f64 = f64::from_bits((1023 - 511) << 52);
+
+    /// `sqrt(d * d) == |d|` on random distances over the engine's scales and on the mantissas
+    /// next to 1, sqrt(2) and 2 (where a rounding would first show), down to the exactness
+    /// bound; below it the identity fails, so the test can tell the bound is needed.
+    #[test]
+    fn the_wall_distance_is_the_square_root_of_the_square() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let check = |d: f64| {
+            assert_eq!(
+                (d * d).sqrt().to_bits(),
+                wall_distance(d).to_bits(),
+                "d = {d:e}"
+            );
+        };
+        for _ in 0..1_000_000 {
+            let d: f64 = rng.gen_range(1e-9..1.0) * if rng.gen::<bool>() { 1.0 } else { -1.0 };
+            check(d);
+        }
+        for base in [1.0, std::f64::consts::SQRT_2, 2.0 - f64::EPSILON] {
+            let mut x = base;
+            for _ in 0..100_000 {
+                check(x * 1e-3);
+                check(x);
+                check(-x);
+                x = f64::from_bits(x.to_bits() + 1);
+            }
+        }
+        check(WALL_DISTANCE_EXACT_FROM);
+        check(0.0);
+        assert_eq!(WALL_DISTANCE_EXACT_FROM, 2f64.powi(-511));
+        let tiny = WALL_DISTANCE_EXACT_FROM / 3e10;
+        assert_ne!((tiny * tiny).sqrt(), wall_distance(tiny));
+    }
 }

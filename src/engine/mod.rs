@@ -916,6 +916,12 @@ impl Simulation {
         update: bool,
     ) -> WallForce {
         let record = self.needs.records();
+        if self.wall_cand[w].is_empty() {
+            // no grain can touch the wall before the next rebuild (the lid above a packing):
+            // nothing to compute, not even where the wall is
+            self.wall_contacts[w].clear();
+            return WallForce::default();
+        }
         let frac = self.max_overlap_fraction;
         let wall = &mut self.walls[w];
         let (pw, vw) = wall.position(step, dt);
@@ -989,7 +995,7 @@ impl Simulation {
             let d = pos[k][a] - pw;
             let rad = radius[k];
             let rsq = d * d;
-            let r = rsq.sqrt();
+            let r = lanes::wall_distance(d);
             let overlap = rad - r;
             let depth = rad - wall.sign * d;
             if depth > frac * rad {
@@ -1256,18 +1262,16 @@ fn wall_lanes<const AXIS: usize>(
         let d = map4(k, |k| pos[k][AXIS] - x.pw);
         let rad = map4(k, |k| radius[k]);
         let meff = map4(k, |k| mass[k]);
-        let v3 = map4(k, |k| vel[k]);
-        let v = [map4(v3, |v| v[0]), map4(v3, |v| v[1]), map4(v3, |v| v[2])];
-        let (f, _) = wall_frictionless_x4::<AXIS>(x.c, &d, &rad, &meff, &v, x.vw);
+        let va = map4(k, |k| vel[k][AXIS]);
+        let (f, _) = wall_frictionless_x4(x.c, &d, &rad, &meff, &va, x.vw);
         for l in 0..LANES {
             let depth = rad[l] - x.sign * d[l];
             if depth > x.frac * rad[l] && bad.is_none() {
                 bad = Some((k[l], depth, rad[l]));
             }
-            let fk = &mut force[k[l]];
-            fk[0] += f[0][l];
-            fk[1] += f[1][l];
-            fk[2] += f[2][l];
+            // the other two components are signed zeros, which leave a force sum's bits
+            // unchanged (see `wall_frictionless_x4`)
+            force[k[l]][AXIS] += f[l];
         }
     }
     (done, bad)
