@@ -144,6 +144,9 @@ pub struct Simulation {
     pair_buf: Vec<PairOut>,
     /// Touching pairs of the current step (single-thread path).
     touch_buf: Vec<u32>,
+    /// Per grain, the force and the torque of the frictional pair lanes, `[x, y, z, 0]` (N,
+    /// N m): one vector addition a grain and pair instead of three (single-thread path).
+    lane_force: Vec<LaneSum>,
     /// Pairs touching in the last single-thread evaluation, and the list (rebuild count,
     /// length) they refer to.
     touch_prev: Vec<u32>,
@@ -255,6 +258,7 @@ impl Simulation {
             violation: None,
             pair_buf: Vec::new(),
             touch_buf: Vec::new(),
+            lane_force: Vec::new(),
             touch_prev: Vec::new(),
             touch_prev_key: None,
             pair_cut: Vec::new(),
@@ -689,14 +693,24 @@ impl Simulation {
         let mut dummy = [0.0; 3];
         let shear_all = &mut nl.shear[..];
         let rest = if PF {
+            // the four-component sums when they pay (see `LANE_SUMS_MAX_GRAINS`), all zero
+            // between evaluations (`lanes_phase2` leaves them so)
+            let sums = if force.len() <= LANE_SUMS_MAX_GRAINS && touching.len() >= lanes::LANES {
+                if self.lane_force.len() != force.len() {
+                    self.lane_force.clear();
+                    self.lane_force.resize(force.len(), LaneSum::default());
+                }
+                Some(&mut self.lane_force[..])
+            } else {
+                None
+            };
             let done = lanes_phase2_dispatch(
                 self.simd,
                 &ctx,
                 &self.pair_k,
                 touching,
                 shear_all,
-                force,
-                torque,
+                (force, torque, sums),
                 record,
                 &mut max_ov,
                 &mut self.violation,
@@ -1082,6 +1096,7 @@ impl Simulation {
             + self.pair_cut.capacity() * 8
             + self.pair_k.capacity() * 32
             + (self.touch_buf.capacity() + self.touch_prev.capacity()) * 4
+            + self.lane_force.capacity() * 64
             + self
                 .wall_cand
                 .iter()
@@ -1695,8 +1710,9 @@ fn add_pair<const PF: bool>(
 }
 
 /// The force `f` added to grain i and taken from grain j and, with `PF` (friction), the
-/// torques `-R_i tcross` and `-R_j tcross` (`tcross = (del / r) x F_t`): the one place where
-/// a pair's result reaches the grains, for the scalar and the lane kernels alike.
+/// torques `-R_i tcross` and `-R_j tcross` (`tcross = (del / r) x F_t`): where a pair's
+/// result reaches the grains on the scalar paths; the single-thread lanes do the same
+/// operations on four-component sums ([`lanes_phase2`]).
 #[inline(always)]
 fn scatter_pair<const PF: bool>(
     force: &mut [[f64; 3]],
@@ -1737,8 +1753,7 @@ fn lanes_phase2_dispatch(
     consts: &[[f64; 4]],
     touching: &[u32],
     shear_all: &mut [[f64; 3]],
-    force: &mut [[f64; 3]],
-    torque: &mut [[f64; 3]],
+    sums: Sums,
     record: bool,
     max_ov: &mut f64,
     violation: &mut Option<Violation>,
@@ -1749,13 +1764,13 @@ fn lanes_phase2_dispatch(
         // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
         return unsafe {
             lanes_phase2_avx2(
-                ctx, consts, touching, shear_all, force, torque, record, max_ov, violation, ids,
+                ctx, consts, touching, shear_all, sums, record, max_ov, violation, ids,
             )
         };
     }
     let _ = simd;
     lanes_phase2(
-        ctx, consts, touching, shear_all, force, torque, record, max_ov, violation, ids,
+        ctx, consts, touching, shear_all, sums, record, max_ov, violation, ids,
     )
 }
 
@@ -1769,17 +1784,39 @@ unsafe fn lanes_phase2_avx2(
     consts: &[[f64; 4]],
     touching: &[u32],
     shear_all: &mut [[f64; 3]],
-    force: &mut [[f64; 3]],
-    torque: &mut [[f64; 3]],
+    sums: Sums,
     record: bool,
     max_ov: &mut f64,
     violation: &mut Option<Violation>,
     ids: &[u32],
 ) -> usize {
     lanes_phase2(
-        ctx, consts, touching, shear_all, force, torque, record, max_ov, violation, ids,
+        ctx, consts, touching, shear_all, sums, record, max_ov, violation, ids,
     )
 }
+
+/// What the frictional pair lanes add to: the grains' forces and torques, both zero on entry
+/// when there are four-component sums (one of each per grain, zero on entry and on return).
+type Sums<'a> = (
+    &'a mut [[f64; 3]],
+    &'a mut [[f64; 3]],
+    Option<&'a mut [LaneSum]>,
+);
+
+/// The pair lanes sum into [`LaneSum`]s up to this many grains (their sums, 64 bytes a grain,
+/// then fit in 128 KiB) and straight into the grains' forces and torques above it: a
+/// performance choice, the bits being the same either way. Measured on 2026-12-24
+/// (`bench_engine --child SCENE,no_observables,T`, alternating runs, medians): with the sums,
+/// the 60-grain quasi2d_random 1.03x and the 60-grain ordered BL packing 1.09x faster, the
+/// 1440-grain 24-module packing 1.06x faster, the 2600-grain cubic3d 1.03x slower (the pass
+/// that hands the sums to the grains costs more there than the vector additions save).
+const LANE_SUMS_MAX_GRAINS: usize = 2048;
+
+/// One grain's `[force, torque]` sums of the pair lanes, `[x, y, z, 0]` each (N, N m), on one
+/// 64-byte cache line.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct LaneSum([[f64; 4]; 2]);
 
 /// The vector unit the lane kernels are compiled for, found once per simulation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1802,8 +1839,13 @@ impl Simd {
 
 /// Phase 2 of the single-thread frictional pair path on the touching pairs in groups of
 /// [`lanes::LANES`] ([`lanes_batches`]): histories written back, overlap violations and the
-/// largest overlap noted, and the forces and torques added to the grains pair by pair in list
-/// order, exactly as the scalar loop ([`add_pair`]) does. `consts` holds per listed pair
+/// largest overlap noted, and the forces and torques added pair by pair in list order, exactly
+/// as the scalar loop ([`add_pair`]) does; with four-component sums ([`Sums`]) to one
+/// `[x, y, z, 0]` sum of each per grain (one vector addition instead of three scalar ones),
+/// which then becomes the grain's force and torque: those are zero on entry and the lanes'
+/// terms come first, so each grain sums the same
+/// terms in the same order (`0 + a = a` for every sum `a`, a force sum never being -0). The
+/// four-component sums are zero again on return. `consts` holds per listed pair
 /// `[R_i, R_j, m_eff, min(R_i, R_j)]` ([`pair_consts`]). Returns how many leading pairs it
 /// handled (a multiple of [`lanes::LANES`]); the caller does the rest.
 #[allow(clippy::too_many_arguments)]
@@ -1813,24 +1855,61 @@ fn lanes_phase2(
     consts: &[[f64; 4]],
     touching: &[u32],
     shear_all: &mut [[f64; 3]],
-    force: &mut [[f64; 3]],
-    torque: &mut [[f64; 3]],
+    sums: Sums,
     record: bool,
     max_ov: &mut f64,
     violation: &mut Option<Violation>,
     ids: &[u32],
 ) -> usize {
     let n = ctx.pos.len();
+    let (force, torque, acc) = sums;
     let (force, torque) = (&mut force[..n], &mut torque[..n]);
-    lanes_batches(ctx, consts, touching, shear_all, 0, |_, [i, j], o| {
+    let Some(acc) = acc else {
+        return lanes_batches(ctx, consts, touching, shear_all, 0, |_, [i, j], o| {
+            if o.overlap > ctx.frac * o.rmin {
+                note_violation(violation, ids, [i, j], o.overlap, o.rmin);
+            }
+            if record {
+                *max_ov = max_ov.max(o.overlap / o.rmin);
+            }
+            scatter_pair::<true>(force, torque, [i, j], o.f, o.tcross, (o.radi, o.radj));
+        });
+    };
+    let acc = &mut acc[..n];
+    let done = lanes_batches(ctx, consts, touching, shear_all, 0, |_, [i, j], o| {
         if o.overlap > ctx.frac * o.rmin {
             note_violation(violation, ids, [i, j], o.overlap, o.rmin);
         }
         if record {
             *max_ov = max_ov.max(o.overlap / o.rmin);
         }
-        scatter_pair::<true>(force, torque, [i, j], o.f, o.tcross, (o.radi, o.radj));
-    })
+        // `scatter_pair` on four-component sums: the same operations on x, y and z
+        let f = [o.f[0], o.f[1], o.f[2], 0.0];
+        let tc = [o.tcross[0], o.tcross[1], o.tcross[2], 0.0];
+        let ai = &mut acc[i].0;
+        for c in 0..4 {
+            ai[0][c] += f[c];
+        }
+        for c in 0..4 {
+            ai[1][c] -= o.radi * tc[c];
+        }
+        let aj = &mut acc[j].0;
+        for c in 0..4 {
+            aj[0][c] -= f[c];
+        }
+        for c in 0..4 {
+            aj[1][c] -= o.radj * tc[c];
+        }
+    });
+    // the sums to the grains (every grain's force and torque are still zero here: the lanes
+    // come first), and back to zero for the next evaluation
+    for ((f, t), a) in force.iter_mut().zip(torque.iter_mut()).zip(acc.iter_mut()) {
+        let s = &a.0;
+        *f = [s[0][0], s[0][1], s[0][2]];
+        *t = [s[1][0], s[1][1], s[1][2]];
+        *a = LaneSum::default();
+    }
+    done
 }
 
 /// One pair's result out of [`lanes_batches`].
