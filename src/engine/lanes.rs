@@ -270,6 +270,49 @@ pub fn wall_frictionless_x4(c: &Coeffs, d: &L, rad: &L, meff: &L, va: &L, vw: f6
     (f, overlap)
 }
 
+/// [`wall_frictionless_x4`] written with AVX2 intrinsics, one register a quantity: the same
+/// IEEE operations in the same order on each lane (`|d|` by clearing the sign bit, as
+/// `f64::abs` does; no FMA), so the same bits. Left to itself the compiler turned the lane code
+/// of [`wall_frictionless_x4`] into scalar code (four scalar square roots and eight scalar
+/// divisions a batch, `perf annotate`).
+///
+/// # Safety
+/// The processor must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub unsafe fn wall_frictionless_avx2(
+    c: &Coeffs,
+    d: &L,
+    rad: &L,
+    meff: &L,
+    va: &L,
+    vw: f64,
+) -> (L, L) {
+    use std::arch::x86_64::*;
+    let ld = |a: &L| _mm256_loadu_pd(a.as_ptr());
+    let (d, rad, meff, va) = (ld(d), ld(rad), ld(meff), ld(va));
+    let rsq = _mm256_mul_pd(d, d);
+    let sign_off = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let r = _mm256_and_pd(d, sign_off);
+    let overlap = _mm256_sub_pd(rad, r);
+    let polyhertz = _mm256_sqrt_pd(_mm256_mul_pd(overlap, rad));
+    let one = _mm256_set1_pd(1.0);
+    let rinv = _mm256_div_pd(one, r);
+    let rsqinv = _mm256_div_pd(one, rsq);
+    let vnnr = _mm256_mul_pd(_mm256_sub_pd(va, _mm256_set1_pd(vw)), d);
+    let damp = _mm256_mul_pd(
+        _mm256_mul_pd(_mm256_mul_pd(meff, _mm256_set1_pd(c.gamma_n)), vnnr),
+        rsqinv,
+    );
+    let spring = _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(c.kn), overlap), rinv);
+    let ccel = _mm256_mul_pd(_mm256_sub_pd(spring, damp), polyhertz);
+    let f = _mm256_mul_pd(d, ccel);
+    let mut out = ([0.0; LANES], [0.0; LANES]);
+    _mm256_storeu_pd(out.0.as_mut_ptr(), f);
+    _mm256_storeu_pd(out.1.as_mut_ptr(), overlap);
+    out
+}
+
 /// The distance `r = sqrt(d^2)` (m) of a grain's centre from a flat wall, `d` being the grain
 /// minus the wall along the wall's axis, as `|d|`: in binary floating point with
 /// round-to-nearest, `sqrt(d * d)`, both operations rounded, is exactly `|d|` whenever `d * d`
@@ -324,5 +367,53 @@ mod tests {
         assert_eq!(WALL_DISTANCE_EXACT_FROM, 2f64.powi(-511));
         let tiny = WALL_DISTANCE_EXACT_FROM / 3e10;
         assert_ne!((tiny * tiny).sqrt(), wall_distance(tiny));
+    }
+
+    /// The AVX2 wall kernel gives the lane code's bits, on random contacts of the engine's
+    /// scales (both signs of `d`, grains moving either way) and on contacts just touching.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_wall_kernel_matches_the_lane_code_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let c = Coeffs {
+            kn: 61.7e6,
+            kt: 0.0,
+            gamma_n: 1.2e7,
+            gamma_t: 0.0,
+            mu: 0.0,
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let lanes4 = |f: &mut dyn FnMut() -> f64| [f(), f(), f(), f()];
+        for case in 0..200_000 {
+            let rad = lanes4(&mut || rng.gen_range(1.0e-3..3.0e-3));
+            let frac = lanes4(&mut || rng.gen_range(0.0..1.0));
+            let sign = lanes4(&mut || if rng.gen::<bool>() { 1.0 } else { -1.0 });
+            let d: L = lanes!(|l| sign[l] * rad[l] * (1.0 - 1e-3 * frac[l]));
+            let d = if case % 7 == 0 {
+                lanes!(|l| sign[l] * rad[l])
+            } else {
+                d
+            };
+            let meff = lanes4(&mut || rng.gen_range(1e-4..5e-4));
+            let va = lanes4(&mut || rng.gen_range(-0.5..0.5));
+            let vw = rng.gen_range(-0.5..0.5);
+            let want = wall_frictionless_x4(&c, &d, &rad, &meff, &va, vw);
+            // SAFETY: AVX2 was detected above.
+            let got = unsafe { wall_frictionless_avx2(&c, &d, &rad, &meff, &va, vw) };
+            for l in 0..LANES {
+                assert_eq!(
+                    got.0[l].to_bits(),
+                    want.0[l].to_bits(),
+                    "force, case {case}"
+                );
+                assert_eq!(
+                    got.1[l].to_bits(),
+                    want.1[l].to_bits(),
+                    "overlap, case {case}"
+                );
+            }
+        }
     }
 }

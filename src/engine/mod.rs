@@ -1241,7 +1241,7 @@ fn wall_lanes_dispatch<const AXIS: usize>(
         return unsafe { wall_lanes_avx2::<AXIS>(x, touching, force) };
     }
     let _ = simd;
-    wall_lanes::<AXIS>(x, touching, force)
+    wall_lanes::<AXIS>(x, touching, force, lanes::wall_frictionless_x4)
 }
 
 /// [`wall_lanes`] with AVX2 enabled (no FMA).
@@ -1252,20 +1252,25 @@ unsafe fn wall_lanes_avx2<const AXIS: usize>(
     touching: &[u32],
     force: &mut [[f64; 3]],
 ) -> (usize, Option<(usize, f64, f64)>) {
-    wall_lanes::<AXIS>(x, touching, force)
+    wall_lanes::<AXIS>(x, touching, force, |c, d, rad, meff, va, vw| {
+        // SAFETY: this function is only called when the processor reports AVX2.
+        unsafe { lanes::wall_frictionless_avx2(c, d, rad, meff, va, vw) }
+    })
 }
 
 /// Phase 2 of a frictionless wall without records on the touching grains in groups of
-/// [`lanes::LANES`] ([`lanes::wall_frictionless_x4`]), the forces added grain by grain in
-/// candidate order as the scalar loop does. Returns how many leading grains it handled and the
-/// first overlap violation `(grain, depth, R)` (the depth `R - sign d` beyond `frac R`).
+/// [`lanes::LANES`] through `law` ([`lanes::wall_frictionless_x4`] or its AVX2 form, the same
+/// bits), the forces added grain by grain in candidate order as the scalar loop does. Returns
+/// how many leading grains it handled and the first overlap violation `(grain, depth, R)` (the
+/// depth `R - sign d` beyond `frac R`).
 #[inline(always)]
 fn wall_lanes<const AXIS: usize>(
     x: &WallLanes,
     touching: &[u32],
     force: &mut [[f64; 3]],
+    law: impl Fn(&Coeffs, &[f64; 4], &[f64; 4], &[f64; 4], &[f64; 4], f64) -> ([f64; 4], [f64; 4]),
 ) -> (usize, Option<(usize, f64, f64)>) {
-    use lanes::{wall_frictionless_x4, LANES};
+    use lanes::LANES;
     let n = x.pos.len();
     let (pos, vel, radius, mass) = (&x.pos[..n], &x.vel[..n], &x.radius[..n], &x.mass[..n]);
     let force = &mut force[..n];
@@ -1278,7 +1283,7 @@ fn wall_lanes<const AXIS: usize>(
         let rad = map4(k, |k| radius[k]);
         let meff = map4(k, |k| mass[k]);
         let va = map4(k, |k| vel[k][AXIS]);
-        let (f, _) = wall_frictionless_x4(x.c, &d, &rad, &meff, &va, x.vw);
+        let (f, _) = law(x.c, &d, &rad, &meff, &va, x.vw);
         for l in 0..LANES {
             let depth = rad[l] - x.sign * d[l];
             if depth > x.frac * rad[l] && bad.is_none() {
