@@ -27,7 +27,7 @@ reading (--reading, default the layout exploration's selection) at Gamma = 0.7, 
 1.25, five velocity seeds, 1 s transient and 10 s measured per run; the checks decide on the \
 parts of the windows where the layout is intact. BL's exact mirror pairs (run.mirror_x) at Gamma 0.7 are run beside. --full: the paper's grid 0.6-3.0 with \
 the zoom 0.8-1.05 in steps of 0.025 (10 seeds there), 20 s measured: 870 runs, measured \
-at 4776 s of run time and 41 min wall on 2 idle cores (reading plate_mirror-settle), up to \
+at 4037 s of run time and 34 min wall on 2 idle cores (reading eight_columns-settle, 2026-12-24), up to \
 about 5 times more on a loaded machine; a job array in experiments/slurm/claim_ordered.sh. The runs are shared with \
 claim_symmetry. Interrupted sweeps resume from the finished runs in --runs-dir; --shard k/n and \
 --merge split a sweep over a job array.\n\n\

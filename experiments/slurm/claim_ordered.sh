@@ -6,10 +6,10 @@
 # thread each); claim_mirror adds its exact mirror pairs (BL at Gamma 0.7, seeds 1-10, and the
 # runs of their mirrored initial states: 15 more runs, the other 5 are the sweep's own). The
 # shards run claim_mirror, whose slice covers both. Members are dealt to shards round-robin.
-# Cost: 5.5 s of one idle core per run (the whole sweep for reading plate_mirror-settle: 4776 s
-# of run time, 41 min wall on 2 idle cores), up to 27 s on a loaded one (the layout
+# Cost: 4.6 s of one idle core per run (the whole sweep for reading eight_columns-settle: 4037 s
+# of run time, 34 min wall on 2 idle cores, 2026-12-24), up to 27 s on a loaded one (the layout
 # exploration's runs of the same length: report/explore_layouts/summary.json, 17155 s for 640
-# runs), so 1.3-6.6 CPU hours in all, 4-20 min per shard; the 1 h limit below leaves a factor
+# runs), so 1.1-6.6 CPU hours in all, 4-20 min per shard; the 1 h limit below leaves a factor
 # of three over the worst case.
 #
 # Usage, from the repository root on the cluster's login node (RUNS_DIR on the filesystem the

@@ -1812,7 +1812,7 @@ type Sums<'a> = (
 /// then fit in 128 KiB) and straight into the grains' forces and torques above it: a
 /// performance choice, the bits being the same either way. Measured on 2026-12-24
 /// (`bench_engine --child SCENE,no_observables,T`, alternating runs, medians): with the sums,
-/// the 60-grain quasi2d_random 1.03x and the 60-grain ordered BL packing 1.09x faster, the
+/// the 60-grain quasi2d_random 1.01-1.04x and the 60-grain ordered BL packing 1.09x faster, the
 /// 1440-grain 24-module packing 1.06x faster, the 2600-grain cubic3d 1.03x slower (the pass
 /// that hands the sums to the grains costs more there than the vector additions save).
 const LANE_SUMS_MAX_GRAINS: usize = 2048;
@@ -1848,9 +1848,9 @@ impl Simd {
 /// as the scalar loop ([`add_pair`]) does; with four-component sums ([`Sums`]) to one
 /// `[x, y, z, 0]` sum of each per grain (one vector addition instead of three scalar ones),
 /// which then becomes the grain's force and torque: those are zero on entry and the lanes'
-/// terms come first, so each grain sums the same
-/// terms in the same order (`0 + a = a` for every sum `a`, a force sum never being -0). The
-/// four-component sums are zero again on return. `consts` holds per listed pair
+/// terms come first, so each grain sums the same terms in the same order (`0 + a = a` for
+/// every sum `a`, a force sum never being -0). The four-component sums are zero again on
+/// return. `consts` holds per listed pair
 /// `[R_i, R_j, m_eff, min(R_i, R_j)]` ([`pair_consts`]). Returns how many leading pairs it
 /// handled (a multiple of [`lanes::LANES`]); the caller does the rest.
 #[allow(clippy::too_many_arguments)]
