@@ -1869,6 +1869,9 @@ fn lanes_phase2(
     let n = ctx.pos.len();
     let (force, torque, acc) = sums;
     let (force, torque) = (&mut force[..n], &mut torque[..n]);
+    // the violation and overlap bookkeeping is written out in both closures: one closure for
+    // it, called from both, measured 1.035x slower on the ordered BL packing (9 alternating
+    // `bench_engine --child quasi2d_ordered_bl,no_observables,2` runs)
     let Some(acc) = acc else {
         return lanes_batches(ctx, consts, touching, shear_all, 0, |_, [i, j], o| {
             if o.overlap > ctx.frac * o.rmin {
