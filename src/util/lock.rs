@@ -5,7 +5,9 @@
 //!
 //! A lock whose holder is gone is stale and is taken over: on the same host when the holder's
 //! process no longer exists (`/proc/<pid>`), on any host when its heartbeat is older than
-//! [`STALE_AFTER`]. The take-over itself is serialized by a second `create_new` file
+//! [`STALE_AFTER`]. A lock file that is empty, not a holder's record or unreadable names no
+//! holder: it is live while young (a holder may be writing it right now) and stale once its
+//! modification time is older than [`STALE_AFTER`], like a silent heartbeat. The take-over itself is serialized by a second `create_new` file
 //! (`<lock>.takeover`) and removes the lock only if it still holds the content judged stale, so
 //! that two processes that both find a stale lock never both win.
 
@@ -44,7 +46,73 @@ pub struct Holder {
 
 impl std::fmt::Display for Holder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.pid == 0 && self.host == UNKNOWN_HOST {
+            return write!(
+                f,
+                "an unnamed holder: the lock file {}; it is taken over once it is older than {} s",
+                self.nonce,
+                STALE_AFTER.as_secs()
+            );
+        }
         write!(f, "process {} on host {}", self.pid, self.host)
+    }
+}
+
+/// The host of a [`Holder`] read from a lock file that names none.
+const UNKNOWN_HOST: &str = "?";
+
+impl Holder {
+    /// The holder of a lock file that names none (`why` says what the file holds).
+    fn unnamed(why: &str) -> Holder {
+        Holder {
+            pid: 0,
+            host: UNKNOWN_HOST.into(),
+            started_unix: 0,
+            nonce: why.into(),
+        }
+    }
+}
+
+/// A lock file as read: its text, or, when it cannot be read, its length and modification
+/// time (so that a take-over removes only the file that was judged).
+#[derive(Debug, Clone, PartialEq)]
+enum Seen {
+    /// The content (lossy UTF-8).
+    Text(String),
+    /// An unreadable file's length and modification time.
+    Unreadable(u64, Option<SystemTime>),
+}
+
+impl Seen {
+    /// The holder the file names, if any.
+    fn holder(&self) -> Option<Holder> {
+        match self {
+            Seen::Text(t) => serde_json::from_str(t).ok(),
+            Seen::Unreadable(..) => None,
+        }
+    }
+
+    /// What a file that names no holder holds, for messages.
+    fn describe(&self) -> String {
+        match self {
+            Seen::Text(t) if t.trim().is_empty() => {
+                "is empty (being written now, or left by a process killed while writing it)".into()
+            }
+            Seen::Text(_) => "does not hold a holder's record".into(),
+            Seen::Unreadable(..) => "cannot be read".into(),
+        }
+    }
+}
+
+/// Read the lock file `path`: None when it does not exist.
+fn look(path: &Path) -> Option<Seen> {
+    match std::fs::read(path) {
+        Ok(b) => Some(Seen::Text(String::from_utf8_lossy(&b).into_owned())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(_) => {
+            let m = std::fs::metadata(path).ok()?;
+            Some(Seen::Unreadable(m.len(), m.modified().ok()))
+        }
     }
 }
 
@@ -146,7 +214,7 @@ fn io_err(path: &Path, e: std::io::Error) -> std::io::Error {
 }
 
 /// Remove the stale lock `path` if it still holds `seen`, serialized by `<path>.takeover`.
-fn take_over(path: &Path, seen: &str) -> std::io::Result<()> {
+fn take_over(path: &Path, seen: &Seen) -> std::io::Result<()> {
     let marker = path.with_extension("lock.takeover");
     match std::fs::OpenOptions::new()
         .write(true)
@@ -154,8 +222,7 @@ fn take_over(path: &Path, seen: &str) -> std::io::Result<()> {
         .open(&marker)
     {
         Ok(_) => {
-            let still = std::fs::read_to_string(path).ok();
-            if still.as_deref() == Some(seen) {
+            if look(path).as_ref() == Some(seen) {
                 let _ = std::fs::remove_file(path);
             }
             let _ = std::fs::remove_file(&marker);
@@ -179,14 +246,13 @@ fn take_over(path: &Path, seen: &str) -> std::io::Result<()> {
 /// Remove the lock file `path` if it exists and its holder is gone (a holder killed after its
 /// work was finished but before it released the lock); returns whether it was removed.
 pub fn clear_if_stale(path: &Path) -> bool {
-    let Ok(text) = std::fs::read_to_string(path) else {
+    let Some(seen) = look(path) else {
         return false;
     };
-    let holder: Option<Holder> = serde_json::from_str(&text).ok();
-    if stale_reason(path, holder.as_ref()).is_none() {
+    if stale_reason(path, seen.holder().as_ref()).is_none() {
         return false;
     }
-    take_over(path, &text).is_ok() && !path.exists()
+    take_over(path, &seen).is_ok() && !path.exists()
 }
 
 /// Try to claim the work guarded by the lock file `path`: create it (with `create_new`), or
@@ -235,23 +301,23 @@ pub fn try_claim(path: &Path, mut on_stale: impl FnMut(&str)) -> std::io::Result
                 }));
             }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let Ok(text) = std::fs::read_to_string(path) else {
+                let Some(seen) = look(path) else {
                     continue; // released meanwhile: try again
                 };
-                let holder: Option<Holder> = serde_json::from_str(&text).ok();
+                let holder = seen.holder();
                 match stale_reason(path, holder.as_ref()) {
                     Some(why) => {
+                        let why = match &holder {
+                            Some(_) => why,
+                            None => format!("the lock file {}; {why}", seen.describe()),
+                        };
                         on_stale(&why);
-                        take_over(path, &text)?;
+                        take_over(path, &seen)?;
                     }
                     None => {
                         // a lock being written right now has no content yet: a live holder
-                        last = Some(holder.unwrap_or(Holder {
-                            pid: 0,
-                            host: "?".into(),
-                            started_unix: 0,
-                            nonce: String::new(),
-                        }));
+                        // until it is older than STALE_AFTER
+                        last = Some(holder.unwrap_or_else(|| Holder::unnamed(&seen.describe())));
                         break;
                     }
                 }
@@ -262,11 +328,8 @@ pub fn try_claim(path: &Path, mut on_stale: impl FnMut(&str)) -> std::io::Result
     match last {
         Some(h) => Ok(Attempt::Busy(h)),
         // four rounds of released or taken-over locks: report as busy and try again later
-        None => Ok(Attempt::Busy(read_holder(path).unwrap_or(Holder {
-            pid: 0,
-            host: "?".into(),
-            started_unix: 0,
-            nonce: String::new(),
+        None => Ok(Attempt::Busy(read_holder(path).unwrap_or_else(|| {
+            Holder::unnamed("changed hands four times while it was read")
         }))),
     }
 }
@@ -337,6 +400,56 @@ mod tests {
         assert!(matches!(a, Attempt::Claimed(_)), "{a:?}");
         assert!(why.contains("no heartbeat"), "{why}");
         drop(a);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    /// Age the lock file `p` by more than [`STALE_AFTER`].
+    fn age(p: &Path) {
+        let f = std::fs::OpenOptions::new().write(true).open(p).unwrap();
+        f.set_modified(SystemTime::now() - STALE_AFTER - Duration::from_secs(5))
+            .unwrap();
+    }
+
+    #[test]
+    fn an_empty_or_unreadable_lock_is_live_while_young_and_stale_after_the_usual_age() {
+        let d = tmp("unnamed");
+        let p = d.join("run.lock");
+        for (content, what) in [
+            (&b""[..], "is empty"),
+            (&b"{\"pid\": 3"[..], "does not hold a holder's record"),
+            (&[0xffu8, 0x00, 0xfe][..], "does not hold a holder's record"),
+        ] {
+            std::fs::write(&p, content).unwrap();
+            match try_claim(&p, |_| {}).unwrap() {
+                Attempt::Busy(h) => {
+                    let s = h.to_string();
+                    assert!(s.contains(what) && s.contains("200 s"), "{s}");
+                }
+                Attempt::Claimed(_) => panic!("a young unnamed lock was taken"),
+            }
+            age(&p);
+            let mut why = String::new();
+            let a = try_claim(&p, |w| why = w.to_string()).unwrap();
+            assert!(matches!(a, Attempt::Claimed(_)), "{a:?}");
+            assert!(why.contains(what) && why.contains("no heartbeat"), "{why}");
+            drop(a);
+            assert!(!p.exists());
+        }
+        // unreadable (no read permission; root reads anyway, so only where it is refused)
+        std::fs::write(&p, b"x").unwrap();
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o000)).unwrap();
+        if std::fs::read(&p).is_err() {
+            assert!(matches!(try_claim(&p, |_| {}).unwrap(), Attempt::Busy(_)));
+            std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o644)).unwrap();
+            age(&p);
+            std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o000)).unwrap();
+            let mut why = String::new();
+            let a = try_claim(&p, |w| why = w.to_string()).unwrap();
+            assert!(matches!(a, Attempt::Claimed(_)), "{a:?}");
+            assert!(why.contains("cannot be read"), "{why}");
+        }
+        let _ = std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o644));
         std::fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod error;
 pub mod fs;
+pub mod limits;
 pub mod lock;
 pub mod markdown;
 pub mod plot;
