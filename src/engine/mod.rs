@@ -506,23 +506,67 @@ impl Simulation {
         }
     }
 
-    fn check_finite(&self) -> Result<(), RunError> {
+    /// Refuse a state that is not finite: any position, velocity, angular velocity, force or
+    /// torque; any grain's translational (`m |v|^2 / 2`) or rotational (`0.2 m R^2 |w|^2`)
+    /// kinetic energy (a finite but huge velocity overflows there: 1e155 m/s); and the sums of
+    /// both over the grains, which the time series reports. The error names the grain, the step
+    /// and the quantity. Runs at every neighbour-list rebuild (a state blowing up moves its
+    /// grains past the skin, so a rebuild follows within the step), at the start, and when the
+    /// runner writes an output or a checkpoint.
+    pub fn check_finite(&self) -> Result<(), RunError> {
         let s = &self.state;
+        let bad = |k: usize, what: String| RunError::NonFinite {
+            grain: s.id[k],
+            step: self.step,
+            time: self.time(),
+            what,
+            checkpoint: String::new(),
+        };
+        let norm2 = |v: [f64; 3]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        let (mut ke, mut re) = (0.0f64, 0.0f64);
         for k in 0..s.len() {
             for (what, v) in [
                 ("position", s.pos[k]),
                 ("velocity", s.vel[k]),
                 ("angular velocity", s.omega[k]),
+                ("force", s.force[k]),
+                ("torque", s.torque[k]),
             ] {
                 if !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()) {
-                    return Err(RunError::NonFinite {
-                        grain: s.id[k],
-                        step: self.step,
-                        time: self.time(),
-                        what: format!("{what} = {:?}", v),
-                        checkpoint: String::new(),
-                    });
+                    return Err(bad(k, format!("{what} = {v:?}")));
                 }
+            }
+            let m = s.mass[k];
+            let e = 0.5 * m * norm2(s.vel[k]);
+            if !e.is_finite() {
+                return Err(bad(
+                    k,
+                    format!(
+                        "kinetic energy m |v|^2 / 2 = {e:?} J (velocity = {:?} m/s)",
+                        s.vel[k]
+                    ),
+                ));
+            }
+            let r = s.radius[k];
+            let w = 0.2 * m * r * r * norm2(s.omega[k]);
+            if !w.is_finite() {
+                return Err(bad(
+                    k,
+                    format!(
+                        "rotational energy 0.2 m R^2 |w|^2 = {w:?} J (angular velocity = {:?} rad/s)",
+                        s.omega[k]
+                    ),
+                ));
+            }
+            ke += e;
+            re += w;
+            if !(ke.is_finite() && re.is_finite()) {
+                return Err(bad(
+                    k,
+                    format!(
+                        "the kinetic energies summed up to this grain overflow: translational {ke:?} J, rotational {re:?} J"
+                    ),
+                ));
             }
         }
         Ok(())
