@@ -9,6 +9,22 @@ use granular_drift::ratchet::IntegratorKind;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// Largest `--a-count` and `--realizations`: a thousand times the defaults (81 values of A_x, 4
+/// realizations); every (point, realization) is a run of the model and its result is held in
+/// memory, so an unbounded count aborts on allocation instead of being refused.
+const MAX_COUNT: usize = 100_000;
+
+/// Largest `--threads` (the DEM binaries' bound).
+const MAX_THREADS: usize = 1024;
+
+/// A count in `[lo, hi]`, or the error clap prints after the option and the value.
+fn count_in(s: &str, lo: usize, hi: usize) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!("must be a whole number in {lo}..={hi}")),
+    }
+}
+
 #[derive(Parser, Debug)]
 #[command(
     about = "Stick-slip ratchet model: sweep A_x, eps, D, F* and decide the supplement's claims",
@@ -34,8 +50,8 @@ struct Args {
     /// SNR sampling interval h (s).
     #[arg(long)]
     sample_dt: Option<f64>,
-    /// Noise realizations per point with D > 0.
-    #[arg(long)]
+    /// Noise realizations per point with D > 0 (1..=100000).
+    #[arg(long, value_parser = |s: &str| count_in(s, 1, MAX_COUNT))]
     realizations: Option<usize>,
     /// Base seed.
     #[arg(long)]
@@ -43,8 +59,8 @@ struct Args {
     /// Integrator.
     #[arg(long, value_enum)]
     integrator: Option<Integrator>,
-    /// Number of A_x values.
-    #[arg(long)]
+    /// Number of A_x values (1..=100000).
+    #[arg(long, value_parser = |s: &str| count_in(s, 1, MAX_COUNT))]
     a_count: Option<usize>,
     /// Largest A_x.
     #[arg(long)]
@@ -61,8 +77,8 @@ struct Args {
     /// Output directory.
     #[arg(long, default_value = DEFAULT_OUT)]
     out_dir: PathBuf,
-    /// Rayon threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    /// Rayon threads (0: all cores; at most 1024).
+    #[arg(long, default_value_t = 0, value_parser = |s: &str| count_in(s, 0, MAX_THREADS))]
     threads: usize,
 }
 

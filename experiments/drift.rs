@@ -1,8 +1,8 @@
 //! `drift`: the general command-line tool of granular-drift.
 //!
-//! * `drift check <scene>`: validate a scene and print what will run.
-//! * `drift run <scene> [--out DIR] [--seed S] [--time T | --steps N] [--threads N] [--force] [--overwrite]`
-//! * `drift resume <checkpoint> [--steps N]`
+//! * `drift check <scene> [--max-memory SIZE]`: validate a scene and print what will run.
+//! * `drift run <scene> [--out DIR] [--seed S] [--time T | --steps N] [--threads N] [--force] [--overwrite] [--ignore-free-space] [--max-memory SIZE]`
+//! * `drift resume <checkpoint> [--steps N] [--ignore-free-space] [--max-memory SIZE]`
 //! * `drift lammps <scene> [--out DIR] [--steps N] [--every K]`
 //! * `drift liggghts <scene> [--out DIR] [--steps N] [--every K]`
 //! * `drift crosscheck <scene> [--steps N] [--every K] [--out DIR] [--stats] [--stats-steps M] [--liggghts]`
@@ -19,6 +19,7 @@ use granular_drift::build::{BuildProgress, BuildStage, ProgressFn};
 use granular_drift::interop::crosscheck_report::crosscheck;
 use granular_drift::study::tool::{self, RunCommand};
 use granular_drift::util::error::RunError;
+use granular_drift::util::limits::set_memory_limit;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -41,7 +42,8 @@ fn main() -> ExitCode {
 
 fn real_main(cli: Cli) -> Result<(), RunError> {
     match cli.cmd {
-        Cmd::Check { scene } => {
+        Cmd::Check { scene, max_memory } => {
+            set_memory_limit(max_memory);
             let r = tool::check(&scene)?;
             for l in &r.lines {
                 println!("{l}");
@@ -60,8 +62,11 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
             threads,
             force,
             overwrite,
+            ignore_free_space,
+            max_memory,
             quiet,
         } => {
+            set_memory_limit(max_memory);
             let cancel = install_ctrlc();
             let sum = tool::run(&RunCommand {
                 scene,
@@ -72,6 +77,7 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
                 threads,
                 force,
                 overwrite,
+                ignore_free_space,
                 progress: !quiet,
                 cancel: Some(cancel),
                 build_progress: (!quiet).then(build_progress_bar),
@@ -111,10 +117,13 @@ fn real_main(cli: Cli) -> Result<(), RunError> {
         Cmd::Resume {
             checkpoint,
             steps,
+            ignore_free_space,
+            max_memory,
             quiet,
         } => {
+            set_memory_limit(max_memory);
             let stop = install_ctrlc();
-            let sum = tool::resume(&checkpoint, steps, !quiet, Some(stop))?;
+            let sum = tool::resume(&checkpoint, steps, !quiet, ignore_free_space, Some(stop))?;
             tool::summary_lines(&sum)
                 .iter()
                 .for_each(|l| println!("{l}"));

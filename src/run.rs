@@ -17,13 +17,20 @@
 //!
 //! `drift run` refuses an output directory that is not empty unless told to overwrite (then it
 //! removes the files above before it builds); both checks come before the build, so that a long
-//! pour or settle is not lost to an unusable directory.
+//! pour or settle is not lost to an unusable directory. So does the projection of the outputs'
+//! sizes ([`project_outputs`], every number at its longest): a run whose outputs would exceed the
+//! free space of the directory's file system is refused before the build when the grain count
+//! is known, and in any case before the first step, unless [`FreeSpace::Ignore`]
+//! (`--ignore-free-space`). No output or checkpoint is written of a state that is not finite
+//! (the run stops with an error naming the grain, the step and the quantity; the last good
+//! checkpoint stays), and a checkpoint whose write fails leaves no temporary file.
 
 use crate::build::{build_valid, sim_config, BuildOptions};
 use crate::engine::{EngineSnapshot, Needs, Simulation};
 use crate::observe::TimeSeries;
 use crate::scene::{Scene, ValidScene};
 use crate::util::error::RunError;
+use crate::util::fs::human_bytes;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
@@ -99,6 +106,155 @@ pub struct RunSummary {
     pub threads: usize,
     pub neighbor_rebuilds: u64,
     pub final_state_digest: String,
+}
+
+/// Whether a run refuses outputs larger than the free space of their file system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FreeSpace {
+    /// Refuse, before the first step (the default).
+    #[default]
+    Check,
+    /// Run anyway (`drift run --ignore-free-space`).
+    Ignore,
+}
+
+/// The longest `{:e}` form of an f64 (`-2.2250738585072014e-308`), bytes.
+const LONGEST_NUMBER: u64 = 24;
+
+/// Checkpoint bytes per grain at most, for a projection before the state exists: the state
+/// (id, radius, mass, position, velocity, angular velocity, force, torque, image: 152 B), the
+/// neighbour list's reference position (24 B) and six touching pairs' histories (32 B each); a
+/// frictional wall adds 24 B, a curved wall 72 B. Measured checkpoints hold 224 B (3D FCC, 12
+/// neighbours) and 281 B (quasi-2D lattice, four walls) per grain.
+const CHECKPOINT_BYTES_PER_GRAIN: u64 = 152 + 24 + 6 * 32;
+
+/// The projected size of every output of a run, at most (each number printed at its longest).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputProjection {
+    /// Per output file: its name, the bytes the run adds to it, how they were counted.
+    pub files: Vec<(String, u64, String)>,
+    /// Bytes the run needs on the file system at its peak: every addition, and the checkpoint
+    /// twice (the new one is written beside the old before it replaces it).
+    pub peak: u64,
+}
+
+impl OutputProjection {
+    /// One line per file, then the peak, for `drift check` and `drift run`.
+    pub fn lines(&self) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .files
+            .iter()
+            .map(|(name, b, how)| format!("{name}: at most {} ({how})", human_bytes(*b)))
+            .collect();
+        out.push(format!(
+            "in all: at most {} on the file system at the peak (the checkpoint counted twice: a new one is written beside the old)",
+            human_bytes(self.peak)
+        ));
+        out
+    }
+}
+
+/// The projection of the outputs of `scene` with `grains` grains from step `from` (a new run:
+/// 0, whose state is written too) to step `to`, with checkpoints of `checkpoint` bytes
+/// (None: [`CHECKPOINT_BYTES_PER_GRAIN`] per grain and the scene's text).
+pub fn project_outputs(
+    scene: &ValidScene,
+    grains: usize,
+    from: u64,
+    to: u64,
+    checkpoint: Option<u64>,
+) -> OutputProjection {
+    let o = scene.output();
+    let n = grains as u64;
+    let step_digits = to.max(1).to_string().len() as u64;
+    // the samples at multiples of `every` in (from, to], and step 0 of a new run
+    let samples = |every: u64| -> u64 {
+        let later = (to / every).saturating_sub(from / every);
+        later + u64::from(from == 0)
+    };
+    let mut files = Vec::new();
+    let mut peak = 0u64;
+    if let (false, Some(every)) = (o.observables.is_empty(), o.sample_every) {
+        let rows = samples(every);
+        let header = if from == 0 {
+            crate::observe::TimeSeries::new(&o.observables)
+                .header()
+                .len() as u64
+        } else {
+            0
+        };
+        let cols = o.observables.len() as u64;
+        // step, time and the columns, each number at its longest, commas and the newline
+        let row = step_digits + 2 + LONGEST_NUMBER * (1 + cols) + cols;
+        let b = header.saturating_add(rows.saturating_mul(row));
+        files.push((
+            "timeseries.csv".into(),
+            b,
+            format!("{rows} rows of at most {row} bytes"),
+        ));
+        peak = peak.saturating_add(b);
+    }
+    if let Some(every) = o.dump_every {
+        let frames = samples(every);
+        let id_digits = n.max(1).to_string().len() as u64;
+        // the header lines of `write_dump` and one line per grain (id, type, ten numbers)
+        let head =
+            15 + step_digits + 1 + 22 + id_digits + 1 + 26 + 3 * (2 * LONGEST_NUMBER + 2) + 51;
+        let line = id_digits + 3 + 10 * LONGEST_NUMBER + 9 + 1;
+        let frame = head.saturating_add(n.saturating_mul(line));
+        let b = frames.saturating_mul(frame);
+        files.push((
+            "dump.lammpstrj".into(),
+            b,
+            format!("{frames} frames of {grains} grains, at most {frame} bytes each"),
+        ));
+        peak = peak.saturating_add(b);
+    }
+    let per_grain = CHECKPOINT_BYTES_PER_GRAIN
+        + 24 * scene.walls().len() as u64
+        + 72 * scene.surfaces().len() as u64;
+    let formula = n
+        .saturating_mul(per_grain)
+        .saturating_add(2 * scene.to_toml().len() as u64 + 1024);
+    let ck = checkpoint.map_or(formula, |c| c.max(formula));
+    files.push((
+        "checkpoint.bin".into(),
+        ck,
+        format!("the state of {grains} grains, replaced at each checkpoint"),
+    ));
+    peak = peak.saturating_add(ck.saturating_mul(2));
+    files.push(("meta.json".into(), 4096, "the run's summary".into()));
+    peak = peak.saturating_add(4096);
+    OutputProjection { files, peak }
+}
+
+/// Refuse `projection` when it exceeds the free space of the file system of `dir` (unless
+/// `free` is [`FreeSpace::Ignore`]); returns the free bytes (None when they cannot be read).
+fn check_free_space(
+    dir: &Path,
+    projection: &OutputProjection,
+    free: FreeSpace,
+) -> Result<Option<u64>, RunError> {
+    let avail = crate::util::limits::free_space(dir).ok();
+    if let (Some(a), FreeSpace::Check) = (avail, free) {
+        if projection.peak > a {
+            let parts: Vec<String> = projection
+                .files
+                .iter()
+                .map(|(n, b, _)| format!("{n} {}", human_bytes(*b)))
+                .collect();
+            return Err(RunError::Io {
+                file: dir.display().to_string(),
+                message: format!(
+                    "the run's outputs would need up to {} ({}; the checkpoint twice while it is replaced), more than the {} free on this file system: raise output.sample_interval or output.dump_interval, shorten the run, free space or choose another --out (or pass --ignore-free-space to run anyway); nothing was run",
+                    human_bytes(projection.peak),
+                    parts.join(", "),
+                    human_bytes(a)
+                ),
+            });
+        }
+    }
+    Ok(avail)
 }
 
 /// Write `bytes` to `path` atomically ([`crate::util::fs::write_atomic`]), as a [`RunError`].
@@ -319,6 +475,11 @@ pub struct Runner {
     resumed_from: Option<PathBuf>,
     /// The run's id (the key of its checkpoints).
     pub run_id: String,
+    /// The projected size of the outputs from the start (or the checkpoint) to the end step.
+    pub projection: OutputProjection,
+    /// Free bytes of the output directory's file system when the run was set up (None when
+    /// they cannot be read).
+    pub free_bytes: Option<u64>,
     /// The output directory's lock, held while this runner exists.
     _lock: crate::util::lock::Claim,
 }
@@ -383,8 +544,10 @@ fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<crate::util::lock::Cla
         }
     }
     let probe = dir.join(format!(".drift-write-test.{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| RunError::io(dir, format!("not writable: {e}")))?;
+    let written = std::fs::write(&probe, b"");
+    // removed whether or not the write went through (a failed write may leave the file)
     let _ = std::fs::remove_file(&probe);
+    written.map_err(|e| RunError::io(dir, format!("not writable: {e}")))?;
     Ok(lock)
 }
 
@@ -415,13 +578,38 @@ impl Runner {
         self.opts.build.cancel = Some(flag);
     }
 
-    /// Validate a scene, build its simulation and open its outputs.
+    /// Validate a scene, build its simulation and open its outputs ([`Runner::create`] with
+    /// the free space checked).
     pub fn new(scene: Scene, scene_file: &str, opts: RunOptions) -> Result<Runner, RunError> {
+        Runner::create(scene, scene_file, opts, FreeSpace::Check)
+    }
+
+    /// Validate a scene, claim and check the output directory, project the size of the
+    /// outputs and (unless `free` says otherwise) refuse them when they exceed the free space
+    /// of its file system, before the build when the grain count is known without it and in
+    /// any case before the first step; then build the simulation and open its outputs.
+    pub fn create(
+        scene: Scene,
+        scene_file: &str,
+        opts: RunOptions,
+        free: FreeSpace,
+    ) -> Result<Runner, RunError> {
         let scene = scene.validate(scene_file)?;
         let lock = prepare_out_dir(&opts.out_dir, opts.overwrite)?;
-        let sim = build_valid(&scene, &opts.build)?;
-        let outputs = Outputs::open(&scene, &opts.out_dir, None)?;
         let end_step = scene.steps();
+        if let Some(n) = scene.grain_count() {
+            // before a long pour or settle is spent on a run that cannot be written
+            check_free_space(
+                &opts.out_dir,
+                &project_outputs(&scene, n, 0, end_step, None),
+                free,
+            )?;
+        }
+        let sim = build_valid(&scene, &opts.build)?;
+        let ck = bincode::serialized_size(&sim.snapshot()).ok();
+        let projection = project_outputs(&scene, sim.state.len(), 0, end_step, ck);
+        let free_bytes = check_free_space(&opts.out_dir, &projection, free)?;
+        let outputs = Outputs::open(&scene, &opts.out_dir, None)?;
         let run_id = new_run_id(&scene.hash());
         let mut r = Runner {
             scene,
@@ -433,6 +621,8 @@ impl Runner {
             wall_before: 0.0,
             resumed_from: None,
             run_id,
+            projection,
+            free_bytes,
             _lock: lock,
         };
         r.outputs.on_step(&r.sim)?;
@@ -440,15 +630,34 @@ impl Runner {
     }
 
     /// Continue from a checkpoint file; `extra_steps` runs that many steps more than the
-    /// checkpoint's step instead of up to its planned end.
+    /// checkpoint's step instead of up to its planned end ([`Runner::resume_with`] with the
+    /// free space checked).
     pub fn resume(
         path: &Path,
         extra_steps: Option<u64>,
         progress: bool,
     ) -> Result<Runner, RunError> {
+        Runner::resume_with(path, extra_steps, progress, FreeSpace::Check)
+    }
+
+    /// [`Runner::resume`], refusing (unless `free` says otherwise) outputs that would exceed
+    /// the free space of the checkpoint directory's file system. Only a regular file no larger
+    /// than the memory limit is read as a checkpoint.
+    pub fn resume_with(
+        path: &Path,
+        extra_steps: Option<u64>,
+        progress: bool,
+        free: FreeSpace,
+    ) -> Result<Runner, RunError> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path)
-            .map_err(|e| RunError::io(path, format!("cannot read the checkpoint: {e}")))?;
+        let limit = crate::util::limits::memory_limit();
+        let bytes =
+            crate::util::fs::read_regular(path, limit.bytes, "checkpoint").map_err(|e| {
+                RunError::io(
+                    path,
+                    format!("cannot read the checkpoint: {e} (the memory limit {limit})"),
+                )
+            })?;
         let bad = |message: String| RunError::Checkpoint {
             file: file.clone(),
             message,
@@ -531,6 +740,7 @@ impl Runner {
             base_dir: ck.base_dir.clone(),
             ..BuildOptions::default()
         };
+        crate::build::check_threads(&file, ck.threads)?;
         let cfg = sim_config(&scene, &ck.engine.state, &bopts);
         let sim = Simulation::restore(ck.engine.clone(), cfg).map_err(|e| match e {
             RunError::Checkpoint { message, .. } => RunError::Checkpoint {
@@ -539,6 +749,14 @@ impl Runner {
             },
             e => e,
         })?;
+        let projection = project_outputs(
+            &scene,
+            sim.state.len(),
+            ck.engine.step,
+            end_step,
+            Some(bytes.len() as u64),
+        );
+        let free_bytes = check_free_space(&dir, &projection, free)?;
         let outputs = Outputs::open(&scene, &dir, Some(&ck))?;
         Ok(Runner {
             scene,
@@ -555,6 +773,8 @@ impl Runner {
             wall_before: ck.wall_seconds,
             resumed_from: Some(path.to_path_buf()),
             run_id: ck.run_id,
+            projection,
+            free_bytes,
             _lock: lock,
         })
     }
@@ -634,6 +854,9 @@ impl Runner {
             } else {
                 self.sim.run(next - s)
             };
+            // no output or checkpoint of a state that is not finite (the engine checks at its
+            // neighbour-list rebuilds; this covers the steps since the last one)
+            let stepped = stepped.and_then(|()| self.sim.check_finite());
             if let Err(e) = stepped {
                 bar.abandon();
                 let _ = self.outputs.flush();

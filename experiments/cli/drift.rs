@@ -2,8 +2,78 @@
 //! options, and their conversion to the library's plain configurations.
 
 use clap::{Parser, Subcommand};
+use granular_drift::build::MAX_THREADS;
 use granular_drift::interop::crosscheck_report::CrosscheckConfig;
+use granular_drift::scene::MAX_STEPS;
 use std::path::PathBuf;
+
+/// Largest number of one-ulp controls of `drift crosscheck` (each is a run of the horizon).
+const MAX_CONTROLS: usize = 1000;
+
+/// Largest number of blocks of `drift crosscheck --stats`.
+const MAX_BLOCKS: usize = 100_000;
+
+/// A count in `[lo, hi]`, or the error clap prints after the option and the value.
+fn count_in<T>(s: &str, lo: T, hi: T, what: &str) -> Result<T, String>
+where
+    T: std::str::FromStr + PartialOrd + std::fmt::Display + Copy,
+{
+    let v: T = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("not a whole number; must be in {lo}..={hi} ({what})"))?;
+    if v < lo || v > hi {
+        return Err(format!("must be in {lo}..={hi} ({what})"));
+    }
+    Ok(v)
+}
+
+/// `--threads`: 0..=MAX_THREADS.
+fn threads(s: &str) -> Result<usize, String> {
+    count_in(
+        s,
+        0,
+        MAX_THREADS,
+        "threads inside one simulation; 0 means 1",
+    )
+}
+
+/// A step count in 0..=MAX_STEPS.
+fn steps0(s: &str) -> Result<u64, String> {
+    count_in(s, 0, MAX_STEPS, "steps")
+}
+
+/// A step count in 1..=MAX_STEPS.
+fn steps1(s: &str) -> Result<u64, String> {
+    count_in(s, 1, MAX_STEPS, "steps")
+}
+
+/// `--controls`: 0..=MAX_CONTROLS.
+fn controls(s: &str) -> Result<usize, String> {
+    count_in(s, 0, MAX_CONTROLS, "one-ulp control runs")
+}
+
+/// `--blocks`: 2..=MAX_BLOCKS.
+fn blocks(s: &str) -> Result<usize, String> {
+    count_in(s, 2, MAX_BLOCKS, "blocks of the block averages")
+}
+
+/// `--time`: a finite number of seconds >= 0.
+fn seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| "not a number; must be a finite time >= 0 s".to_string())?;
+    if !(v >= 0.0 && v.is_finite()) {
+        return Err("must be a finite time >= 0 s".into());
+    }
+    Ok(v)
+}
+
+/// `--max-memory`: a size such as 4G (see `granular_drift::util::limits::parse_size`).
+fn size(s: &str) -> Result<u64, String> {
+    granular_drift::util::limits::parse_size(s)
+}
 
 #[derive(Parser)]
 #[command(
@@ -28,6 +98,10 @@ pub enum Cmd {
     Check {
         /// Scene file (TOML).
         scene: PathBuf,
+        /// Memory limit the expected memory is compared with, e.g. 4G or 512Mi [default: the
+        /// machine's available memory, the control group's and `ulimit -v`'s limits].
+        #[arg(long, value_parser = size, value_name = "SIZE")]
+        max_memory: Option<u64>,
     },
     /// Run a scene: writes timeseries.csv, dump.lammpstrj (if asked), checkpoint.bin and
     /// meta.json into the output directory, and prints the final-state digest last.
@@ -41,13 +115,13 @@ pub enum Cmd {
         #[arg(long)]
         seed: Option<u64>,
         /// Override the duration, in simulated seconds.
-        #[arg(long, conflicts_with = "steps")]
+        #[arg(long, conflicts_with = "steps", value_parser = seconds)]
         time: Option<f64>,
-        /// Override the duration, in steps.
-        #[arg(long)]
+        /// Override the duration, in steps (at most 1e11).
+        #[arg(long, value_parser = steps0)]
         steps: Option<u64>,
-        /// Threads inside the simulation (results are identical for any value).
-        #[arg(long, default_value_t = 1)]
+        /// Threads inside the simulation, 0..=1024 (results are identical for any value).
+        #[arg(long, default_value_t = 1, value_parser = threads)]
         threads: usize,
         /// Run even if dt exceeds the stability estimate.
         #[arg(long)]
@@ -56,6 +130,15 @@ pub enum Cmd {
         /// timeseries.csv and dump.lammpstrj); without it a non-empty directory is refused.
         #[arg(long)]
         overwrite: bool,
+        /// Run even when the projected outputs exceed the free space of the output
+        /// directory's file system (otherwise refused before the first step).
+        #[arg(long)]
+        ignore_free_space: bool,
+        /// Memory limit the expected memory is compared with before anything large is
+        /// allocated, e.g. 4G or 512Mi [default: the machine's available memory, the control
+        /// group's and `ulimit -v`'s limits].
+        #[arg(long, value_parser = size, value_name = "SIZE")]
+        max_memory: Option<u64>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -68,11 +151,11 @@ pub enum Cmd {
         /// Output directory for in.lammps and data.lmp.
         #[arg(long, default_value = "lammps")]
         out: PathBuf,
-        /// Steps to run (default: the scene's duration).
-        #[arg(long)]
+        /// Steps to run (default: the scene's duration; at most 1e11).
+        #[arg(long, value_parser = steps0)]
         steps: Option<u64>,
-        /// Dump interval in steps (0: no dump).
-        #[arg(long, default_value_t = 0)]
+        /// Dump interval in steps (0: no dump; at most 1e11).
+        #[arg(long, default_value_t = 0, value_parser = steps0)]
         every: u64,
         /// Build even if dt exceeds the stability estimate.
         #[arg(long)]
@@ -89,11 +172,11 @@ pub enum Cmd {
         /// Output directory.
         #[arg(long, default_value = "liggghts")]
         out: PathBuf,
-        /// Steps to run (default: the scene's duration).
-        #[arg(long)]
+        /// Steps to run (default: the scene's duration; at most 1e11).
+        #[arg(long, value_parser = steps0)]
         steps: Option<u64>,
-        /// Dump and centre-of-mass interval in steps (0: neither).
-        #[arg(long, default_value_t = 0)]
+        /// Dump and centre-of-mass interval in steps (0: neither; at most 1e11).
+        #[arg(long, default_value_t = 0, value_parser = steps0)]
         every: u64,
         /// Build even if dt exceeds the stability estimate.
         #[arg(long)]
@@ -108,9 +191,16 @@ pub enum Cmd {
     Resume {
         /// checkpoint.bin written by `drift run`.
         checkpoint: PathBuf,
-        /// Run this many more steps instead of up to the planned end.
+        /// Run this many more steps instead of up to the planned end (at most 1e11).
         #[arg(long)]
         steps: Option<u64>,
+        /// Run even when the projected outputs exceed the free space of the checkpoint
+        /// directory's file system.
+        #[arg(long)]
+        ignore_free_space: bool,
+        /// Memory limit (as for `drift run`), e.g. 4G; a checkpoint larger than it is not read.
+        #[arg(long, value_parser = size, value_name = "SIZE")]
+        max_memory: Option<u64>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -122,11 +212,11 @@ pub enum Cmd {
 pub struct CrosscheckArgs {
     /// Scene file (TOML).
     pub scene: PathBuf,
-    /// Trajectory horizon in steps.
-    #[arg(long, default_value_t = 20000)]
+    /// Trajectory horizon in steps (1..=1e11).
+    #[arg(long, default_value_t = 20000, value_parser = steps1)]
     pub steps: u64,
-    /// Compare every K steps.
-    #[arg(long, default_value_t = 10)]
+    /// Compare every K steps (1..=1e11).
+    #[arg(long, default_value_t = 10, value_parser = steps1)]
     pub every: u64,
     /// Output directory (LAMMPS runs in its `lammps_trajectory` and `lammps_stats`
     /// subdirectories, removed afterwards unless --keep-lammps).
@@ -135,14 +225,15 @@ pub struct CrosscheckArgs {
     /// Also compare statistics over a long run (the scene's duration unless --stats-steps).
     #[arg(long)]
     pub stats: bool,
-    /// Length of the statistics run, in steps.
-    #[arg(long)]
+    /// Length of the statistics run, in steps (1..=1e11).
+    #[arg(long, value_parser = steps1)]
     pub stats_steps: Option<u64>,
-    /// Sampling interval of the statistics, in steps (default: the scene's sample interval).
-    #[arg(long)]
+    /// Sampling interval of the statistics, in steps (default: the scene's sample interval;
+    /// 1..=1e11).
+    #[arg(long, value_parser = steps1)]
     pub stats_every: Option<u64>,
-    /// Number of blocks of the block-averaged standard errors.
-    #[arg(long, default_value_t = 20)]
+    /// Number of blocks of the block-averaged standard errors (2..=100000).
+    #[arg(long, default_value_t = 20, value_parser = blocks)]
     pub blocks: usize,
     /// With --stats, also run LIGGGHTS (Debian's `liggghts`) from the same state and report its
     /// variance of Vx_cm and mean kinetic energy beside ours (reported, not bounded: its
@@ -150,8 +241,8 @@ pub struct CrosscheckArgs {
     #[arg(long)]
     pub liggghts: bool,
     /// Further one-ulp controls, each perturbing another grain (evenly spaced indices), to show
-    /// the spread of the self-divergence horizon.
-    #[arg(long, default_value_t = 8)]
+    /// the spread of the self-divergence horizon (0..=1000).
+    #[arg(long, default_value_t = 8, value_parser = controls)]
     pub controls: usize,
     /// Keep LAMMPS's working directories (deck, data, dump, statistics, log) in the output
     /// directory instead of removing them after a successful comparison.

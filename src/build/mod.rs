@@ -19,7 +19,7 @@
 mod csv;
 mod pack;
 
-pub use csv::read_csv;
+pub use csv::{read_csv, read_csv_capped, MAX_CSV_BYTES, MAX_CSV_LINE};
 pub use pack::{POUR_CHUNK_GRAINS, POUR_STREAM, SETTLE_CHUNK_STEPS};
 
 use crate::engine::{SimConfig, Simulation};
@@ -79,6 +79,23 @@ pub struct BuildProgress {
 /// grains in between).
 pub type ProgressFn = Arc<dyn Fn(BuildProgress) + Send + Sync>;
 
+/// Largest number of threads inside one simulation (the claims' sweeps have the same bound):
+/// more would spend the run creating threads, far beyond any machine's cores.
+pub const MAX_THREADS: usize = 1024;
+
+/// Refuse a thread count above [`MAX_THREADS`] (`file` names the scene).
+pub fn check_threads(file: &str, threads: usize) -> Result<(), SceneError> {
+    if threads > MAX_THREADS {
+        return Err(SceneError::invalid(
+            file,
+            "--threads",
+            threads,
+            format!("must be in 0..={MAX_THREADS} (threads inside one simulation; 0 means 1)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Options that come from the caller rather than the scene.
 #[derive(Clone, Default)]
 pub struct BuildOptions {
@@ -122,8 +139,8 @@ pub struct SceneInfo {
     pub dt_stability: f64,
     /// Steps of the run.
     pub steps: u64,
-    /// Expected memory of the simulation, bytes.
-    pub expected_bytes: usize,
+    /// Expected peak memory of a run, bytes ([`expected_memory`]).
+    pub expected_bytes: u64,
 }
 
 /// The engine's walls. `settling` makes every wall static and drops the walls whose normal
@@ -146,7 +163,8 @@ pub fn default_skin(rmin: f64) -> f64 {
 }
 
 /// Stability estimate of the scene's time step (see [`stability_dt`]) over every contact law in
-/// use and every radius present, s.
+/// use and every radius present, s. NaN when any law's estimate is not a number (a law whose
+/// products overflow), which every comparison treats as refused.
 pub fn stability_estimate(scene: &ValidScene, radii: &[f64]) -> f64 {
     let rho = scene.density();
     let f = scene.max_overlap_fraction();
@@ -160,17 +178,33 @@ pub fn stability_estimate(scene: &ValidScene, radii: &[f64]) -> f64 {
             let (ma, mb) = (sphere_mass(ra, rho), sphere_mass(rb, rho));
             let reff = ra * rb / (ra + rb);
             let meff = ma * mb / (ma + mb);
-            best = best.min(stability_dt(&gg, reff, meff, f * ra.min(rb)));
+            best = lower(best, stability_dt(&gg, reff, meff, f * ra.min(rb)));
         }
         for w in scene.walls() {
-            best = best.min(stability_dt(&w.coeffs, ra, sphere_mass(ra, rho), f * ra));
+            best = lower(
+                best,
+                stability_dt(&w.coeffs, ra, sphere_mass(ra, rho), f * ra),
+            );
         }
         for s in scene.surfaces() {
             let reff = effective_radius(ra, stiffest_curvature(&s.shape));
-            best = best.min(stability_dt(&s.coeffs, reff, sphere_mass(ra, rho), f * ra));
+            best = lower(
+                best,
+                stability_dt(&s.coeffs, reff, sphere_mass(ra, rho), f * ra),
+            );
         }
     }
     best
+}
+
+/// The smaller of two estimates, NaN if either is (`f64::min` would drop a NaN and let an
+/// estimate that could not be computed pass).
+fn lower(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.min(b)
+    }
 }
 
 /// The curvature `rwall` of a curved wall (LAMMPS's convention, m) whose contact is the
@@ -305,10 +339,26 @@ pub fn scene_info(scene: &ValidScene, opts: &BuildOptions) -> Result<SceneInfo, 
         t_ray,
         dt_stability: stability_estimate(scene, &radii),
         steps: scene.steps(),
-        // state ~180 B, pair list with history ~8 pairs x 56 B, wall history 24 B per wall
-        expected_bytes: grains
-            * (180 + 8 * 56 + 24 * scene.walls().len() + 64 * scene.surfaces().len()),
+        expected_bytes: expected_memory(scene, grains, &radii),
     })
+}
+
+/// The expected peak memory of a run of `scene` with `grains` grains of radii `radii`, bytes
+/// ([`crate::scene::memory::expected_bytes`]).
+pub fn expected_memory(scene: &ValidScene, grains: usize, radii: &[f64]) -> u64 {
+    let rmax = radii.iter().cloned().fold(0.0, f64::max);
+    let g = scene.geom();
+    let cells = if rmax > 0.0 {
+        crate::scene::memory::box_cells(g.lo, g.hi, rmax)
+    } else {
+        1.0
+    };
+    crate::scene::memory::expected_bytes(
+        grains as u64,
+        scene.walls().len(),
+        scene.surfaces().len(),
+        cells,
+    )
 }
 
 fn rel_path(base: &Option<std::path::PathBuf>, p: &Path) -> std::path::PathBuf {
@@ -325,7 +375,14 @@ fn read_scene_csv(
     path: &Path,
     opts: &BuildOptions,
 ) -> Result<State, SceneError> {
-    let st = read_csv(&rel_path(&opts.base_dir, path), scene.density()).map_err(|e| match e {
+    // the grains this scene may hold in the memory limit, so that the reading stops there
+    let (cap, why) = crate::scene::memory::grain_cap(
+        crate::scene::MAX_GRAINS,
+        scene.walls().len(),
+        scene.surfaces().len(),
+    );
+    let full = rel_path(&opts.base_dir, path);
+    let st = read_csv_capped(&full, scene.density(), cap, &why).map_err(|e| match e {
         SceneError::Io { file: f, message } => SceneError::invalid(
             scene.file(),
             "particles.path",
@@ -466,6 +523,7 @@ pub fn build(scene: &Scene, file: &str, opts: &BuildOptions) -> Result<Simulatio
 
 /// Check the time step, build the initial state and the simulation of a valid scene.
 pub fn build_valid(scene: &ValidScene, opts: &BuildOptions) -> Result<Simulation, RunError> {
+    check_threads(scene.file(), opts.threads)?;
     check_dt(scene, &scene.radii(), opts.force)?;
     let st = initial_state(scene, opts)?;
     check_dt(scene, &st.radius, opts.force)?;
@@ -498,7 +556,7 @@ pub fn check_dt(scene: &ValidScene, radii: &[f64], force: bool) -> Result<(), Sc
         return Ok(());
     }
     let est = stability_estimate(scene, radii);
-    if scene.dt() > est && !force {
+    if !(scene.dt() <= est) && !force {
         return Err(SceneError::invalid(
             scene.file(),
             "run.dt",

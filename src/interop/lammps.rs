@@ -7,8 +7,10 @@
 //! yes` rebuild rule as the engine, and writes a full-precision dump of unwrapped positions and
 //! velocities. The data file holds the exact initial state (diameters, densities, positions,
 //! velocities, angular velocities) with every number printed so that it reads back to the same
-//! bits. Anything the deck cannot express is refused with a message, never dropped.
+//! bits. Anything the deck cannot express is refused with a message, never dropped; so is a
+//! deck that would define one ID twice ([`super::ids`]).
 
+use super::ids::sanitize;
 use crate::build::default_skin;
 use crate::model::neighbor::clamp_skin;
 use crate::model::state::State;
@@ -269,6 +271,7 @@ pub fn deck_with(
     }
     data.push_str("\nAtoms # sphere\n\n");
     write_atoms_and_velocities(&mut data, state, rho);
+    super::ids::check_unique(&input, &id_origins(scene), file, "LAMMPS")?;
     Ok(Deck { input, data })
 }
 
@@ -405,10 +408,25 @@ pub fn write_atoms_and_velocities(data: &mut String, state: &State, rho: f64) {
     }
 }
 
-fn sanitize(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
+/// The IDs a LAMMPS deck makes from scene names, with the scene items they come from
+/// ([`super::ids::check_unique`]).
+pub fn id_origins(scene: &ValidScene) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = scene
+        .walls()
+        .iter()
+        .map(|w| {
+            (
+                format!("wall_{}", sanitize(&w.name)),
+                format!("walls[{}] (`{}`)", w.index, w.name),
+            )
+        })
+        .collect();
+    for s in scene.surfaces() {
+        let what = format!("surfaces[{}] (`{}`)", s.index, s.name);
+        out.push((format!("surf_{}", sanitize(&s.name)), what.clone()));
+        out.push((format!("surf_{}_dz", sanitize(&s.name)), what));
+    }
+    out
 }
 
 /// One frame of a LAMMPS custom dump: step and, per atom id (sorted), the columns after `id`.

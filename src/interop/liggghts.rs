@@ -35,6 +35,7 @@
 //! periodic axis, an unknown wall normal or contact law, a vibrating wall whose mesh would
 //! have no extent.
 
+use super::ids::sanitize;
 use crate::build::default_skin;
 use crate::model::neighbor::clamp_skin;
 use crate::model::state::State;
@@ -73,12 +74,6 @@ pub struct LiggghtsDeck {
 /// Shortest text that reads back to the same f64 (Rust's `{:e}` is round-trip exact).
 fn num(x: f64) -> String {
     format!("{x:e}")
-}
-
-fn sanitize(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
 }
 
 /// Whether the LIGGGHTS binary can be started (`liggghts -h` prints its banner; it exits with
@@ -424,6 +419,14 @@ pub fn deck(
     }
     data.push_str("\nAtoms\n\n");
     crate::interop::lammps::write_atoms_and_velocities(&mut data, state, scene.density());
+    let mut origins = Vec::new();
+    for w in scene.walls() {
+        let what = format!("walls[{}] (`{}`)", w.index, w.name);
+        for prefix in ["wall", "mesh", "move"] {
+            origins.push((format!("{prefix}_{}", sanitize(&w.name)), what.clone()));
+        }
+    }
+    super::ids::check_unique(&input, &origins, file, "LIGGGHTS")?;
     Ok(LiggghtsDeck {
         input,
         data,

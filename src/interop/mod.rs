@@ -3,5 +3,6 @@
 
 pub mod crosscheck;
 pub mod crosscheck_report;
+pub mod ids;
 pub mod lammps;
 pub mod liggghts;

@@ -221,7 +221,11 @@ pub fn hertz_contact_time(kn: f64, reff: f64, meff: f64, v: f64) -> f64 {
 /// stiffness `k_t' = kt sqrt(R_eff delta)` acting on the rolling-coupled mass
 /// `m_eff / 3.5` (for solid spheres, `1/m_t = (1 + R^2/I)(1/m_i + 1/m_j)` with `I = 0.4 m R^2`).
 /// Velocity Verlet on a damped oscillator with frequency `w` and damping ratio `z` is stable for
-/// `dt < 2 (sqrt(1 + z^2) - z) / w`; the estimate is the smaller of the two modes.
+/// `dt < 2 (sqrt(1 + z^2) - z) / w`; the estimate is the smaller of the two modes. The bound is
+/// evaluated as `2 / (hypot(z, 1) + z) / w`, the same value without the cancellation of
+/// `sqrt(1 + z^2) - z` at large `z` or the overflow of `z^2` (which made a heavily damped law,
+/// `gamma_n = 1e300`, look stable): it goes to `1 / (w z) = m / damp` as `z` grows, and to 0
+/// when the law overflows double precision.
 pub fn stability_dt(c: &Coeffs, reff: f64, meff: f64, delta: f64) -> f64 {
     let a = (reff * delta).sqrt();
     let crit = |k: f64, m: f64, damp: f64| {
@@ -230,7 +234,7 @@ pub fn stability_dt(c: &Coeffs, reff: f64, meff: f64, delta: f64) -> f64 {
         }
         let w = (k / m).sqrt();
         let z = damp / (2.0 * m * w);
-        2.0 * ((1.0 + z * z).sqrt() - z) / w
+        2.0 / (z.hypot(1.0) + z) / w
     };
     let normal = crit(1.5 * c.kn * a, meff, meff * c.gamma_n * a);
     let mt = meff / 3.5;

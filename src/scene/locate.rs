@@ -539,8 +539,74 @@ pub(crate) const BUILDERS: [(&str, VariantPass); 4] = [
     ("hexagonal", focus::<HexagonalSpec>),
 ];
 
-/// The variant struct of each wall motion `kind` that has fields ([`super::MotionSpec`]).
-pub(crate) const MOTIONS: [(&str, VariantPass); 1] = [("vibrating", focus::<VibratingSpec>)];
+/// The fields of a tagged variant that has none (`kind = "static"`): the tag alone.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoFields {}
+
+/// The variant struct of each wall motion `kind` ([`super::MotionSpec`]; `static` has no
+/// fields).
+pub(crate) const MOTIONS: [(&str, VariantPass); 2] = [
+    ("static", focus::<NoFields>),
+    ("vibrating", focus::<VibratingSpec>),
+];
+
+/// The tags of [`MOTIONS`] whose serde variant is a unit variant. Serde lets a unit variant of
+/// an internally tagged enum ignore every other key of its table, where a struct variant
+/// refuses them (`deny_unknown_fields`); [`unused_fields`] gives these the same rule.
+const UNIT_MOTIONS: [&str; 1] = ["static"];
+
+/// The one rule of every tagged table (`[particles]` by `builder`, each `motion` by `kind`): it
+/// holds its tag and the fields of its variant, nothing else. Struct variants get it from
+/// serde; for the unit variants ([`UNIT_MOTIONS`]) this second look deserializes the table
+/// alone as a struct without fields. Returns the error of the first table with a key its
+/// variant does not use, naming the key (its span is the key's).
+fn unused_fields(text: &str, file: &str, doc: &toml::Table) -> Option<SceneError> {
+    for list in ["walls", "surfaces"] {
+        let Some(items) = doc.get(list).and_then(|v| v.as_array()) else {
+            continue;
+        };
+        for (k, item) in items.iter().enumerate() {
+            let Some(motion) = item.get("motion").and_then(|m| m.as_table()) else {
+                continue;
+            };
+            let Some(kind) = motion.get("kind").and_then(|t| t.as_str()) else {
+                continue;
+            };
+            // cheap look first: only a table with another key is deserialized again
+            if !UNIT_MOTIONS.contains(&kind) || motion.len() == 1 {
+                continue;
+            }
+            let path = [
+                Seg::Key(list.to_string()),
+                Seg::Index(k),
+                Seg::Key("motion".into()),
+            ];
+            let (_, pass) = MOTIONS.iter().find(|(name, _)| *name == kind)?;
+            let e = pass(text, &path, "kind")?;
+            return Some(match schema_error(text, file, &e) {
+                SceneError::Parse {
+                    line,
+                    column,
+                    message,
+                    ..
+                } => SceneError::Parse {
+                    file: file.to_string(),
+                    line,
+                    column,
+                    message: message.replace(
+                        ", there are no fields",
+                        &format!(
+                            ": kind = {kind:?} takes no other field (only `kind = \"vibrating\"` has `gamma` or `amplitude`, `frequency` and `phase`)"
+                        ),
+                    ),
+                },
+                other => other,
+            });
+        }
+    }
+    None
+}
 
 /// For an error at `path` inside `[particles]` or a wall's `motion`: the error of the variant
 /// struct its tag names, deserialized alone at that table (None when the tag is missing or
@@ -715,12 +781,14 @@ impl<'de, K: DeserializeSeed<'de>> DeserializeSeed<'de> for KeyOrTag<'_, K> {
 }
 
 impl Scene {
-    /// Read and parse a scene file (no validation).
+    /// Read and parse a scene file (no validation): only a regular file of at most
+    /// [`super::MAX_SCENE_BYTES`] ([`crate::util::fs::read_regular`]).
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            file: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = crate::util::fs::read_regular_string(path, super::MAX_SCENE_BYTES, "scene file")
+            .map_err(|e| SceneError::Io {
+                file: path.display().to_string(),
+                message: e.to_string(),
+            })?;
         Scene::from_toml_str(&text, &path.display().to_string())
     }
 
@@ -728,9 +796,14 @@ impl Scene {
     /// column; unknown, missing and mistyped fields are named by their full path
     /// (`walls[1].motion.gama`).
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scene, SceneError> {
-        if let Err(e) = text.parse::<toml::Table>() {
-            return Err(syntax_error(text, file, &e));
+        let doc = match text.parse::<toml::Table>() {
+            Ok(doc) => doc,
+            Err(e) => return Err(syntax_error(text, file, &e)),
+        };
+        let scene = toml::from_str::<Scene>(text).map_err(|e| schema_error(text, file, &e))?;
+        match unused_fields(text, file, &doc) {
+            Some(e) => Err(e),
+            None => Ok(scene),
         }
-        toml::from_str::<Scene>(text).map_err(|e| schema_error(text, file, &e))
     }
 }

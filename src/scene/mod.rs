@@ -20,8 +20,9 @@
 //!
 //! The layer's files: `format` (the serde types), `validate` (one check per table and
 //! the limits: [`MAX_STEPS`], [`MAX_SEED`], [`MIN_STEPS_PER_PERIOD`], ...), `valid` (the
-//! [`ValidScene`]), `locate` (naming the field of a TOML error), [`start`] (the start checks) and
-//! [`lattice`] (the hexagonal builder resolved).
+//! [`ValidScene`]), `locate` (naming the field of a TOML error), [`start`] (the start checks),
+//! [`lattice`] (the hexagonal builder resolved) and [`memory`] (the expected memory against the
+//! process's limit).
 //!
 //! ```toml
 //! name = "example"
@@ -67,10 +68,12 @@
 
 pub mod columns;
 pub mod lattice;
+pub mod memory;
 pub mod start;
 
 mod format;
 mod locate;
+mod sweep;
 mod valid;
 mod validate;
 
@@ -90,6 +93,11 @@ pub use validate::{
 
 use crate::util::error::SceneError;
 use std::path::Path;
+
+/// Largest scene file read, bytes: 64 MiB, about 700000 grains listed inline (larger packings
+/// belong in a CSV file, [`CsvSpec`]), so that a scene's text and its parsed tables stay far
+/// inside memory.
+pub const MAX_SCENE_BYTES: u64 = 64 << 20;
 
 /// Axis index from a letter.
 pub fn axis_index(c: char) -> Option<usize> {

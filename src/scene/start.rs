@@ -4,7 +4,7 @@
 //! ([`check_speeds`]). Used by validation (for the explicit `list` and the lattice builders) and
 //! by the builders for the states they make (CSV, pour, settled lattice).
 
-use super::valid::{Particles, ValidScene, ValidWall};
+use super::valid::{Particles, ValidScene, ValidSurface, ValidWall};
 use super::{num, AXES};
 use crate::model::neighbor::BoxGeom;
 use crate::model::state::State;
@@ -172,6 +172,28 @@ pub fn check_start(scene: &ValidScene, st: &State) -> Result<(), SceneError> {
             });
         }
     }
+    // the packing fits where the moving walls come closest
+    let fraction = super::sweep::closest_fraction(&d, scene.walls(), scene.surfaces());
+    if fraction < 1.0 {
+        let solid: f64 = st
+            .radius
+            .iter()
+            .map(|r| super::validate::sphere_volume(*r))
+            .sum();
+        let (lo, hi) = scene.between_walls();
+        let space = super::validate::container_volume(lo, hi, scene.surfaces()) * fraction;
+        if !(solid <= super::DENSEST_PACKING * space) {
+            return Err(SceneError::invalid(
+                file,
+                "particles",
+                format!("{} grains, solid volume {solid:.4e} m^3", st.len()),
+                format!(
+                    "the grains do not fit where the moving walls come closest: the space between them is then {space:.4e} m^3 ({fraction:.4} of it at rest) and at most {} of it can be solid (densest sphere packing); lower the amplitude or gamma",
+                    super::DENSEST_PACKING
+                ),
+            ));
+        }
+    }
     Ok(())
 }
 
@@ -228,9 +250,17 @@ fn sig4(x: f64) -> f64 {
 
 /// Checks that depend on the largest grain radius `rmax` (known before building except for
 /// CSV sources): every periodic length holds two largest diameters, facing walls leave room
-/// for one, and the box is not absurdly large for its grains ([`super::MAX_BOX_CELLS`]).
+/// for one, also at the closest approach of the walls and cone faces that move
+/// ([`super::sweep`]), and the box is not absurdly large for its grains
+/// ([`super::MAX_BOX_CELLS`]).
 pub fn check_grain_size(scene: &ValidScene, rmax: f64) -> Result<(), SceneError> {
-    grain_size(scene.file(), &scene.geom(), scene.walls(), rmax)
+    grain_size(
+        scene.file(),
+        &scene.geom(),
+        scene.walls(),
+        scene.surfaces(),
+        rmax,
+    )
 }
 
 /// [`check_grain_size`] on the parts of a scene being validated.
@@ -238,6 +268,7 @@ pub(super) fn grain_size(
     file: &str,
     d: &BoxGeom,
     walls: &[ValidWall],
+    surfaces: &[ValidSurface],
     rmax: f64,
 ) -> Result<(), SceneError> {
     for a in 0..3 {
@@ -296,6 +327,8 @@ pub(super) fn grain_size(
             }
         }
     }
+    // the walls that move leave room for a grain at their closest approach
+    super::sweep::check_room(file, d, walls, surfaces, rmax, START_OVERLAP_TOLERANCE)?;
     Ok(())
 }
 

@@ -59,7 +59,7 @@ pub const MAX_LATTICE_SIDE: usize = 100_000;
 /// Relative tolerance for "is a multiple of dt".
 pub(crate) const MULTIPLE_TOL: f64 = 1e-9;
 
-fn sphere_volume(r: f64) -> f64 {
+pub(super) fn sphere_volume(r: f64) -> f64 {
     4.0 / 3.0 * std::f64::consts::PI * r * r * r
 }
 
@@ -105,6 +105,55 @@ impl Check<'_> {
         allowed: &str,
     ) -> Result<T, SceneError> {
         Err(SceneError::invalid(self.file, field, value, allowed))
+    }
+
+    /// Names are unique per kind: `names[k]` (of `table[k]`) must not repeat an earlier name.
+    /// A name identifies its wall in messages, in the observables of the bottom plate and in
+    /// the LAMMPS and LIGGGHTS decks (`fix wall_<name>`: a second fix of the same ID silently
+    /// replaces the first in LAMMPS).
+    fn unique_name(
+        &self,
+        table: &str,
+        what: &str,
+        names: &[&str],
+        k: usize,
+    ) -> Result<(), SceneError> {
+        if let Some(j) = names[..k].iter().position(|n| *n == names[k]) {
+            return self.inv(
+                &format!("{table}[{k}].name"),
+                format!("{:?}", names[k]),
+                &format!(
+                    "is already the name of {table}[{j}]: every {what} needs its own name (names identify the {what}s in messages and in the LAMMPS and LIGGGHTS decks)"
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// The expected memory of `grains` grains of largest radius `rmax` against the process's
+    /// limit ([`super::memory`]), before they are made; `field` and `value` name the count.
+    fn memory(
+        &self,
+        field: &str,
+        value: String,
+        grains: usize,
+        geom: &BoxGeom,
+        rmax: f64,
+    ) -> Result<(), SceneError> {
+        let cells = if rmax > 0.0 && rmax.is_finite() {
+            super::memory::box_cells(geom.lo, geom.hi, rmax)
+        } else {
+            1.0
+        };
+        super::memory::check(
+            self.file,
+            field,
+            value,
+            grains as u64,
+            self.scene.walls.len(),
+            self.scene.surfaces.len(),
+            cells,
+        )
     }
 
     /// A seed in `[0, MAX_SEED]`.
@@ -289,8 +338,10 @@ impl Check<'_> {
     /// `[[walls]]`: normals, positions, contact laws and motions, resolved.
     fn walls(&self, geom: &BoxGeom, dt: f64) -> Result<Vec<ValidWall>, SceneError> {
         let mut out = Vec::with_capacity(self.scene.walls.len());
+        let names: Vec<&str> = self.scene.walls.iter().map(|w| w.name.as_str()).collect();
         for (k, w) in self.scene.walls.iter().enumerate() {
             let f = |x: &str| format!("walls[{k}].{x}");
+            self.unique_name("walls", "wall", &names, k)?;
             let Some((axis, sign)) = parse_normal(&w.normal) else {
                 return self.inv(
                     &f("normal"),
@@ -433,8 +484,15 @@ impl Check<'_> {
         rmax: Option<f64>,
     ) -> Result<Vec<ValidSurface>, SceneError> {
         let mut out = Vec::with_capacity(self.scene.surfaces.len());
+        let names: Vec<&str> = self
+            .scene
+            .surfaces
+            .iter()
+            .map(|w| w.name.as_str())
+            .collect();
         for (k, w) in self.scene.surfaces.iter().enumerate() {
             let f = |x: &str| format!("surfaces[{k}].{x}");
+            self.unique_name("surfaces", "curved wall", &names, k)?;
             for a in 0..2 {
                 if geom.periodic[a] {
                     return self.inv(
@@ -667,7 +725,7 @@ impl Check<'_> {
         dt: f64,
     ) -> Result<Particles, SceneError> {
         match &self.scene.particles {
-            ParticlesSpec::List(l) => self.list(l, density),
+            ParticlesSpec::List(l) => self.list(l, geom, density),
             ParticlesSpec::Csv(c) => {
                 if c.path.as_os_str().is_empty() {
                     return self.inv(
@@ -684,10 +742,25 @@ impl Check<'_> {
     }
 
     /// The `list` builder: every grain's radius and vectors, as the state at step 0.
-    fn list(&self, l: &ListSpec, density: f64) -> Result<Particles, SceneError> {
+    fn list(&self, l: &ListSpec, geom: &BoxGeom, density: f64) -> Result<Particles, SceneError> {
         if l.grains.is_empty() {
             return self.inv("particles.grains", "[]", "needs at least one grain");
         }
+        if l.grains.len() > MAX_GRAINS {
+            return self.inv(
+                "particles.grains",
+                format!("{} grains", l.grains.len()),
+                &format!("at most {MAX_GRAINS} grains are supported"),
+            );
+        }
+        let rmax = l.grains.iter().map(|g| g.radius).fold(0.0, f64::max);
+        self.memory(
+            "particles.grains",
+            format!("{} grains", l.grains.len()),
+            l.grains.len(),
+            geom,
+            rmax,
+        )?;
         let mut st = State::default();
         for (k, gr) in l.grains.iter().enumerate() {
             if !(gr.radius > 0.0 && gr.radius.is_finite()) {
@@ -764,6 +837,14 @@ impl Check<'_> {
                 );
             }
         }
+        let rmax = p.species.iter().map(|s| s.radius).fold(0.0, f64::max);
+        self.memory(
+            "particles.species",
+            format!("{} species, {total} grains", p.species.len()),
+            total,
+            geom,
+            rmax,
+        )?;
         let settle = self.settle(p.settle_time, dt)?;
         if !(p.fill_fraction > 0.0 && p.fill_fraction <= 0.4) {
             return self.inv(
@@ -838,6 +919,19 @@ impl Check<'_> {
                 ),
             );
         }
+        // ... also where the moving walls come closest
+        let fraction = super::sweep::closest_fraction(geom, walls, surfaces);
+        if !(solid <= DENSEST_PACKING * space * fraction) {
+            return self.inv(
+                "particles.species",
+                format!("{} grains, solid volume {:.4e} m^3", total, solid),
+                &format!(
+                    "the grains do not fit where the moving walls come closest: {:.4} of the space between the walls at rest ({space:.4e} m^3) is left then, {:.4e} m^3, and at most {DENSEST_PACKING} of it can be solid (densest sphere packing); lower the amplitude or the grain count",
+                    fraction,
+                    space * fraction
+                ),
+            );
+        }
         let seed = p.pour_seed.unwrap_or(self.scene.run.seed);
         self.seed("particles.pour_seed", seed)?;
         Ok(Particles::Poured(Pour {
@@ -889,6 +983,14 @@ impl Check<'_> {
                 ),
             );
         }
+        // before the lattice's state is made
+        self.memory(
+            "particles.rows",
+            format!("{rows} (x {columns} columns)"),
+            rows * columns,
+            geom,
+            radius,
+        )?;
         let layout = match &h.layout {
             None => None,
             Some(name) => match Layout::from_name(name) {
@@ -1087,6 +1189,21 @@ impl Check<'_> {
                 ),
             );
         }
+        // the lattice rides on the floor: it must fit where the floor and the ceiling (or the
+        // domain's top) come closest
+        if let Some((_, moving)) = super::sweep::tightest(geom, walls, &[], 2) {
+            let height = top - spec.lattice.floor;
+            if !(height <= moving) {
+                return self.inv(
+                    "particles.rows",
+                    rows,
+                    &format!(
+                        "the lattice is {height:.4e} m tall (2R + (rows - 1) sqrt(3) R) but the moving walls leave {} m between the floor and the ceiling at their closest approach: lower the amplitude or gamma, or the rows",
+                        num(moving)
+                    ),
+                );
+            }
+        }
         let state = spec.state(density);
         Ok(Particles::Lattice(LatticeStart {
             spec,
@@ -1182,7 +1299,7 @@ impl Scene {
             ));
         }
         if let Some(rmax) = self.max_radius() {
-            super::start::grain_size(file, &geom, &walls, rmax)?;
+            super::start::grain_size(file, &geom, &walls, &surfaces, rmax)?;
         }
         let output = check.output(dt)?;
         let toml = self.to_toml().map_err(|e| match e {

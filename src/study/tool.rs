@@ -6,9 +6,11 @@
 //! `stop` of [`resume`]).
 
 use crate::build::{scene_info, BuildOptions, ProgressFn};
-use crate::run::{RunOptions, RunSummary, Runner};
+use crate::run::{project_outputs, FreeSpace, RunOptions, RunSummary, Runner};
 use crate::scene::{load_scene, Scene};
 use crate::util::error::{RunError, SceneError};
+use crate::util::fs::human_bytes;
+use crate::util::limits::memory_limit;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -52,26 +54,45 @@ pub fn check(scene: &Path) -> Result<CheckReport, RunError> {
     } else {
         "ABOVE: refused unless --force"
     };
-    lines.push(format!(
-        "dt / stability estimate: {:.4} ({verdict}; estimate {:.4e} s)",
-        i.dt / i.dt_stability,
-        i.dt_stability
-    ));
+    lines.push(if i.dt_stability > 0.0 && i.dt_stability.is_finite() {
+        let ratio = i.dt / i.dt_stability;
+        format!(
+            "dt / stability estimate: {} ({verdict}; estimate {:.4e} s)",
+            if ratio < 1e4 {
+                format!("{ratio:.4}")
+            } else {
+                format!("{ratio:.4e}")
+            },
+            i.dt_stability
+        )
+    } else {
+        format!(
+            "dt / stability estimate: n/a ({verdict}; the estimate is {:e} s: a contact law overflows double precision)",
+            i.dt_stability
+        )
+    });
     lines.push("active effects:".into());
     for e in &i.effects {
         lines.push(format!("  - {e}"));
     }
     let b = i.expected_bytes;
     lines.push(format!(
-        "expected memory: {:.1} kB ({} B per grain)",
-        b as f64 / 1024.0,
-        b / i.grains.max(1)
+        "expected memory: {} ({} B per grain; limit {})",
+        human_bytes(b),
+        b / (i.grains.max(1) as u64),
+        memory_limit()
     ));
-    let refused = (s.dt() > i.dt_stability).then(|| {
+    lines.extend(
+        project_outputs(&s, i.grains, 0, i.steps, None)
+            .lines()
+            .into_iter()
+            .map(|l| format!("outputs, {l}")),
+    );
+    let refused = (!(s.dt() <= i.dt_stability)).then(|| {
         SceneError::invalid(
             &scene.display().to_string(),
             "run.dt",
-            s.dt(),
+            crate::scene::num(s.dt()),
             format!(
                 "must be <= the stability estimate {:.4e} s (pass --force to `drift run` to run anyway)",
                 i.dt_stability
@@ -100,6 +121,9 @@ pub struct RunCommand {
     pub force: bool,
     /// Replace a previous run in `out` (otherwise a non-empty `out` is refused).
     pub overwrite: bool,
+    /// Run even when the projected outputs exceed the free space of the output directory's
+    /// file system.
+    pub ignore_free_space: bool,
     /// Progress bar.
     pub progress: bool,
     /// Set (by the program's Ctrl-C handler) to stop the pour or the settling; nothing is
@@ -144,29 +168,60 @@ pub fn run(cmd: &RunCommand) -> Result<RunSummary, RunError> {
         overwrite: cmd.overwrite,
     };
     eprintln!("building {} ...", cmd.scene.display());
-    let mut r = Runner::new(s, &file, opts)?;
+    let mut r = Runner::create(s, &file, opts, free_space(cmd.ignore_free_space))?;
     eprintln!(
         "running {} grains for {} steps into {}",
         r.sim.state.len(),
         r.end_step,
         cmd.out.display()
     );
+    print_projection(&r);
     r.run()
 }
 
-/// `drift resume`: continue from `checkpoint`, `steps` more steps or up to the planned end;
-/// stops with a checkpoint when `stop` is set.
+fn free_space(ignore: bool) -> FreeSpace {
+    if ignore {
+        FreeSpace::Ignore
+    } else {
+        FreeSpace::Check
+    }
+}
+
+/// The projected outputs and the free space, on stderr, before the first step.
+fn print_projection(r: &Runner) {
+    for l in r.projection.lines() {
+        eprintln!("  {l}");
+    }
+    match r.free_bytes {
+        Some(b) => eprintln!(
+            "  free on the output's file system: {}{}",
+            human_bytes(b),
+            if r.projection.peak > b {
+                " (LESS than the outputs need: running anyway, as --ignore-free-space asks)"
+            } else {
+                ""
+            }
+        ),
+        None => eprintln!("  free on the output's file system: unknown (cannot be read)"),
+    }
+}
+
+/// `drift resume`: continue from `checkpoint`, `steps` more steps or up to the planned end
+/// (refused when the outputs would exceed the free space, unless `ignore_free_space`); stops
+/// with a checkpoint when `stop` is set.
 pub fn resume(
     checkpoint: &Path,
     steps: Option<u64>,
     progress: bool,
+    ignore_free_space: bool,
     stop: Option<std::sync::Arc<AtomicBool>>,
 ) -> Result<RunSummary, RunError> {
-    let mut r = Runner::resume(checkpoint, steps, progress)?;
+    let mut r = Runner::resume_with(checkpoint, steps, progress, free_space(ignore_free_space))?;
     if let Some(flag) = stop {
         r.stop_on(flag);
     }
     eprintln!("resuming at step {} up to step {}", r.sim.step, r.end_step);
+    print_projection(&r);
     r.run()
 }
 
