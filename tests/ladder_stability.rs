@@ -1,6 +1,7 @@
 //! Validation ladder, hard cases that must stay numerically stable: Gamma = 20 shaking, a
 //! 500-grain column at rest, dt = 0.5 t_ray, a refused dt, grazing frictional impacts and a
-//! 10 m/s head-on impact.
+//! 10 m/s head-on impact; and a stability estimate that holds for damping far beyond any
+//! physical law instead of overflowing into "ok".
 
 mod common;
 
@@ -364,4 +365,49 @@ fn ten_metres_per_second_head_on_stays_finite() {
             imp.peak_overlap
         );
     }
+}
+
+#[test]
+fn the_stability_estimate_falls_with_damping_and_never_overflows_into_ok() {
+    // Velocity Verlet on a damped oscillator is stable for dt < 2 (sqrt(1 + z^2) - z) / w,
+    // which tends to 1 / (w z) = 2 m / c as the damping ratio z grows (c = m_eff gamma_n a).
+    // The cancellation of sqrt(1 + z^2) - z made it 0 at gamma_n = 1e12 and the overflow of
+    // z^2 made it infinite (a scene that looked stable) at gamma_n = 1e300.
+    let r = 2e-3;
+    let (reff, meff) = (0.5 * r, 0.5 * mass(r));
+    let delta = 0.1 * r;
+    let a = (reff * delta).sqrt();
+    let mut last = f64::INFINITY;
+    for gn in [0.0, 3.1e4, 1e8, 1e12, 1e50, 1e150, 1e200, 1e300, f64::MAX] {
+        let law = granular_drift::model::contact::Coeffs {
+            gamma_n: gn,
+            ..GRAIN_GRAIN
+        };
+        let dt = stability_dt(&law, reff, meff, delta);
+        println!("gamma_n = {gn:e}: stability estimate {dt:e} s");
+        assert!(dt.is_finite() && dt >= 0.0, "gamma_n = {gn:e}: {dt}");
+        assert!(dt <= last, "gamma_n = {gn:e}: {dt:e} above {last:e}");
+        if (1e50..1e300).contains(&gn) {
+            // the tangential mode (gamma_t unchanged) is slower: the normal asymptote holds
+            let asymptote = 2.0 * meff / (meff * gn * a);
+            assert!(
+                ((dt - asymptote) / asymptote).abs() < 1e-9,
+                "gamma_n = {gn:e}: {dt:e} vs {asymptote:e}"
+            );
+        }
+        last = dt;
+    }
+    // the scene with gamma_n = 1e300 is refused at the paper's time step, also by check_dt
+    let mut scene = Scene::from_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/base.toml"),
+    )
+    .expect("base");
+    scene.contacts.get_mut("grain_grain").expect("law").gamma_n = 1e300;
+    let valid = scene.validate("base.toml").expect("valid");
+    let est = build::stability_estimate(&valid, &scene.radii());
+    assert!(est < 1e-290, "{est:e}");
+    let e = build::check_dt(&valid, &scene.radii(), false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be <= the stability estimate"), "{e}");
 }

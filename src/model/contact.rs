@@ -224,7 +224,7 @@ pub fn hertz_contact_time(kn: f64, reff: f64, meff: f64, v: f64) -> f64 {
 /// `dt < 2 (sqrt(1 + z^2) - z) / w`; the estimate is the smaller of the two modes. The bound is
 /// evaluated as `2 / (hypot(z, 1) + z) / w`, the same value without the cancellation of
 /// `sqrt(1 + z^2) - z` at large `z` or the overflow of `z^2` (which made a heavily damped law,
-/// `gamma_n = 1e300`, look stable): it goes to `1 / (w z) = m / damp` as `z` grows, and to 0
+/// `gamma_n = 1e300`, look stable): it goes to `1 / (w z) = 2 m / damp` as `z` grows, and to 0
 /// when the law overflows double precision.
 pub fn stability_dt(c: &Coeffs, reff: f64, meff: f64, delta: f64) -> f64 {
     let a = (reff * delta).sqrt();
