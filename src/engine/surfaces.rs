@@ -25,8 +25,14 @@ impl Simulation {
         let half = 0.5 * self.nl.skin;
         let (step, dt) = (self.step, self.dt);
         let s = &self.state;
-        self.surf_cand.resize(self.surfaces.len(), Vec::new());
-        for (w, cand) in self.surfaces.iter_mut().zip(self.surf_cand.iter_mut()) {
+        self.wall_cache
+            .surf_cand
+            .resize(self.surfaces.len(), Vec::new());
+        for (w, cand) in self
+            .surfaces
+            .iter_mut()
+            .zip(self.wall_cache.surf_cand.iter_mut())
+        {
             cand.clear();
             for k in 0..s.len() {
                 let (x, r) = (s.pos[k], s.radius[k]);
@@ -59,8 +65,8 @@ impl Simulation {
             } else {
                 self.surface_loop::<false>(w, update)
             };
-            if self.needs.records() {
-                self.surface_forces[w] = wf;
+            if self.records.needs.records() {
+                self.records.surface_forces[w] = wf;
             }
         }
     }
@@ -69,8 +75,8 @@ impl Simulation {
     /// in the geometry's order (cone: exterior, or side then `lo` then `hi`).
     fn surface_loop<const WF: bool>(&mut self, w: usize, update: bool) -> WallForce {
         let (step, dt) = (self.step, self.dt);
-        let record = self.needs.records();
-        let keep = self.needs.contains(Needs::WALL_CONTACTS);
+        let record = self.records.needs.records();
+        let keep = self.records.needs.contains(Needs::WALL_CONTACTS);
         let frac = self.max_overlap_fraction;
         let wall = &mut self.surfaces[w];
         let dz = wall.displacement(step, dt);
@@ -78,14 +84,14 @@ impl Simulation {
         let law = wall.coeffs;
         let shape = wall.shape;
         let s = &mut self.state;
-        let contacts = &mut self.surface_contacts[w];
+        let contacts = &mut self.records.surface_contacts[w];
         if record {
             contacts.clear();
         }
         let mut tot = WallForce::default();
-        let mut max_ov = self.max_overlap;
+        let mut max_ov = self.records.max_overlap;
         let mut dummy = [0.0; 3];
-        for &k in &self.surf_cand[w] {
+        for &k in &self.wall_cache.surf_cand[w] {
             let k = k as usize;
             let (x, rad) = (s.pos[k], s.radius[k]);
             let one = |cn: &SurfaceContact, shear: &mut [f64; 3], s: &mut State| {
@@ -187,7 +193,7 @@ impl Simulation {
             }
         }
         if record {
-            self.max_overlap = max_ov;
+            self.records.max_overlap = max_ov;
         }
         tot
     }

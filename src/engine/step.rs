@@ -1,0 +1,293 @@
+//! The stepping loop: velocity Verlet in LAMMPS's order (the module docs of
+//! [`crate::engine`]), dispatched once per [`Simulation::run`] to a loop monomorphised over the
+//! effects, and the force evaluation's order (pairs, planes, curved walls, gravity).
+
+use super::{Simd, Simulation};
+use crate::util::error::RunError;
+
+impl Simulation {
+    /// Advance `n` steps.
+    pub fn run(&mut self, n: u64) -> Result<(), RunError> {
+        let e = self.effects;
+        match (e.pair_friction, e.rotation, e.gravity) {
+            (true, _, true) => self.advance::<true, true, true>(n),
+            (true, _, false) => self.advance::<true, true, false>(n),
+            (false, true, true) => self.advance::<false, true, true>(n),
+            (false, true, false) => self.advance::<false, true, false>(n),
+            (false, false, true) => self.advance::<false, false, true>(n),
+            (false, false, false) => self.advance::<false, false, false>(n),
+        }
+    }
+
+    pub(super) fn advance<const PF: bool, const RF: bool, const G: bool>(
+        &mut self,
+        n: u64,
+    ) -> Result<(), RunError> {
+        if n == 0 {
+            return Ok(());
+        }
+        self.step += 1;
+        let mut far = self.kick_drift::<RF, false>();
+        let mut left = n;
+        loop {
+            if far {
+                self.check_finite()?;
+                self.wrap();
+                let geom = self.geom;
+                self.nl.rebuild(&self.state.pos, &geom, true);
+                self.rebuild_wall_candidates();
+            }
+            self.compute_forces::<PF, RF, G>(true);
+            if self.violation.is_some() {
+                self.check_violation()?;
+            }
+            left -= 1;
+            if left == 0 {
+                self.half_kick::<RF>();
+                return Ok(());
+            }
+            // the closing half kick of this step and the opening one of the next in one pass
+            // (both with these forces, applied one after the other as two separate steps would)
+            self.step += 1;
+            far = self.kick_drift::<RF, true>();
+        }
+    }
+
+    /// Half kick and drift of one step, with (`TWICE`) the closing half kick of the previous
+    /// step first; returns whether the list needs a rebuild ([`NeighborList::needs_rebuild`](crate::model::neighbor::NeighborList::needs_rebuild),
+    /// evaluated on the drifted positions in the same pass).
+    #[inline]
+    pub(super) fn kick_drift<const RF: bool, const TWICE: bool>(&mut self) -> bool {
+        let n = self.state.len();
+        if self.nl.xref.len() != n {
+            if TWICE {
+                self.half_kick::<RF>();
+            }
+            self.half_kick_drift::<RF>();
+            return true;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.exec.simd == Simd::Avx2 {
+            // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
+            return unsafe { self.kick_drift_avx2::<RF, TWICE>() };
+        }
+        self.kick_drift_pass::<RF, TWICE>()
+    }
+
+    /// The pass of [`Self::kick_drift`] once the list matches the grains.
+    #[inline(always)]
+    pub(super) fn kick_drift_pass<const RF: bool, const TWICE: bool>(&mut self) -> bool {
+        let dt = self.dt;
+        let s = &mut self.state;
+        // per coordinate (the factor repeated for the three axes of a grain)
+        let vel = s.vel.as_flattened_mut();
+        let pos = s.pos.as_flattened_mut();
+        for (((v, x), f), m) in vel
+            .iter_mut()
+            .zip(pos.iter_mut())
+            .zip(s.force.as_flattened())
+            .zip(&self.kick.dtfm3)
+        {
+            if TWICE {
+                *v += m * f;
+            }
+            *v += m * f;
+            *x += dt * *v;
+        }
+        let trig = 0.25 * self.nl.skin * self.nl.skin;
+        let mut far = false;
+        for (x, q) in s.pos.iter().zip(&self.nl.xref) {
+            let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            far |= !(d2 <= trig);
+        }
+        if RF {
+            if TWICE {
+                rotate_twice(&mut s.omega, &s.torque, &self.kick.dtirot);
+            } else {
+                rotate(&mut s.omega, &s.torque, &self.kick.dtirot);
+            }
+        }
+        far
+    }
+
+    #[inline]
+    pub(super) fn half_kick_drift<const RF: bool>(&mut self) {
+        let dt = self.dt;
+        let s = &mut self.state;
+        let vel = s.vel.as_flattened_mut();
+        let pos = s.pos.as_flattened_mut();
+        for (((v, x), f), m) in vel
+            .iter_mut()
+            .zip(pos.iter_mut())
+            .zip(s.force.as_flattened())
+            .zip(&self.kick.dtfm3)
+        {
+            *v += m * f;
+            *x += dt * *v;
+        }
+        if RF {
+            rotate(&mut s.omega, &s.torque, &self.kick.dtirot);
+        }
+    }
+
+    #[inline]
+    pub(super) fn half_kick<const RF: bool>(&mut self) {
+        let s = &mut self.state;
+        let vel = s.vel.as_flattened_mut();
+        for ((v, f), m) in vel
+            .iter_mut()
+            .zip(s.force.as_flattened())
+            .zip(&self.kick.dtfm3)
+        {
+            *v += m * f;
+        }
+        if RF {
+            rotate(&mut s.omega, &s.torque, &self.kick.dtirot);
+        }
+    }
+
+    /// Wrap periodic coordinates into `[lo, hi)` and count the images (LAMMPS `Domain::pbc`).
+    pub(super) fn wrap(&mut self) {
+        let g = self.geom;
+        let l = g.len();
+        let s = &mut self.state;
+        for k in 0..s.pos.len() {
+            for a in 0..3 {
+                if !g.periodic[a] {
+                    continue;
+                }
+                let x = &mut s.pos[k][a];
+                if *x < g.lo[a] {
+                    *x += l[a];
+                    s.image[k][a] -= 1;
+                }
+                if *x >= g.hi[a] {
+                    *x -= l[a];
+                    *x = x.max(g.lo[a]);
+                    s.image[k][a] += 1;
+                }
+            }
+        }
+    }
+
+    pub(super) fn check_finite(&self) -> Result<(), RunError> {
+        let s = &self.state;
+        for k in 0..s.len() {
+            for (what, v) in [
+                ("position", s.pos[k]),
+                ("velocity", s.vel[k]),
+                ("angular velocity", s.omega[k]),
+            ] {
+                if !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()) {
+                    return Err(RunError::NonFinite {
+                        grain: s.id[k],
+                        step: self.step,
+                        time: self.time(),
+                        what: format!("{what} = {:?}", v),
+                        checkpoint: String::new(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub(super) fn check_violation(&mut self) -> Result<(), RunError> {
+        if let Some(v) = self.violation.take() {
+            return Err(RunError::Overlap {
+                who: v.who,
+                step: self.step,
+                time: self.time(),
+                overlap: v.overlap,
+                fraction: v.fraction,
+                limit: self.max_overlap_fraction,
+                checkpoint: String::new(),
+            });
+        }
+        Ok(())
+    }
+
+    pub(super) fn compute_forces_dispatch(&mut self, update: bool) {
+        let e = self.effects;
+        match (e.pair_friction, e.rotation, e.gravity) {
+            (true, _, true) => self.compute_forces::<true, true, true>(update),
+            (true, _, false) => self.compute_forces::<true, true, false>(update),
+            (false, true, true) => self.compute_forces::<false, true, true>(update),
+            (false, true, false) => self.compute_forces::<false, true, false>(update),
+            (false, false, true) => self.compute_forces::<false, false, true>(update),
+            (false, false, false) => self.compute_forces::<false, false, false>(update),
+        }
+    }
+
+    pub(super) fn compute_forces<const PF: bool, const RF: bool, const G: bool>(
+        &mut self,
+        update: bool,
+    ) {
+        {
+            let s = &mut self.state;
+            for f in s.force.iter_mut() {
+                *f = [0.0; 3];
+            }
+            if RF {
+                for t in s.torque.iter_mut() {
+                    *t = [0.0; 3];
+                }
+            }
+        }
+        if self.records.needs.records() {
+            self.records.max_overlap = 0.0;
+        }
+        if self.exec.pool.is_some() {
+            self.pair_forces_threaded::<PF>(update);
+        } else {
+            self.pair_forces_direct::<PF>(update);
+        }
+        self.wall_forces_all(update);
+        if !self.surfaces.is_empty() {
+            self.surface_forces_all(update);
+        }
+        if G {
+            // the weight `m g` per coordinate, recomputed when gravity changes
+            let g = self.gravity;
+            let n = self.state.len();
+            if self.kick.weight_g != Some(g) || self.kick.weight.len() != 3 * n {
+                self.kick.weight.clear();
+                self.kick.weight.extend(
+                    self.state
+                        .mass
+                        .iter()
+                        .flat_map(|&m| [m * g[0], m * g[1], m * g[2]]),
+                );
+                self.kick.weight_g = Some(g);
+            }
+            let force = self.state.force.as_flattened_mut();
+            for (f, w) in force.iter_mut().zip(&self.kick.weight) {
+                *f += w;
+            }
+        }
+    }
+}
+
+/// Two angular half kicks with the same torques, one after the other (see [`rotate`]).
+#[inline(always)]
+pub(super) fn rotate_twice(omega: &mut [[f64; 3]], torque: &[[f64; 3]], dtirot: &[f64]) {
+    for ((w, t), r) in omega.iter_mut().zip(torque).zip(dtirot) {
+        w[0] += r * t[0];
+        w[1] += r * t[1];
+        w[2] += r * t[2];
+        w[0] += r * t[0];
+        w[1] += r * t[1];
+        w[2] += r * t[2];
+    }
+}
+
+/// Angular half kick `w += (dt/2) T / (0.4 m R^2)` (the factor is precomputed per grain).
+#[inline(always)]
+pub(super) fn rotate(omega: &mut [[f64; 3]], torque: &[[f64; 3]], dtirot: &[f64]) {
+    for ((w, t), r) in omega.iter_mut().zip(torque).zip(dtirot) {
+        w[0] += r * t[0];
+        w[1] += r * t[1];
+        w[2] += r * t[2];
+    }
+}
