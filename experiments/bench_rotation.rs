@@ -7,7 +7,7 @@
 use clap::Parser;
 use granular_drift::observe::rotation::RotationOptions;
 use granular_drift::scene::Scene;
-use granular_drift::study::claims::{DemRun, Probes, Timing, SAMPLE_SECONDS};
+use granular_drift::study::claims::run::{DemRun, Probes, Timing, SAMPLE_SECONDS};
 use granular_drift::util::stats;
 use std::path::PathBuf;
 use std::process::{Command, ExitCode};

@@ -7,7 +7,8 @@ mod common;
 use common::TempDir;
 use granular_drift::scene::{ParticlesSpec, Scene};
 use granular_drift::study::claims::{
-    fluid, harness, ordered, points, DemRun, GrainStats, Point, Probes, RunResult, Timing,
+    fluid, harness, ordered,
+    run::{points, DemRun, GrainStats, Point, Probes, RunResult, Timing},
 };
 use granular_drift::study::experiment::{Check, Verdict};
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
@@ -563,12 +564,12 @@ fn gammas_pm_follow_the_papers_definition() {
         .iter()
         .map(|&v| [if v > 0.0 { -2.0 * v } else { -0.5 * v }, v, 1.0])
         .collect();
-    let (gp, gm) = granular_drift::study::claims::gammas_pm(&samples);
+    let (gp, gm) = granular_drift::study::claims::run::gammas_pm(&samples);
     assert!(
         (gp - 2.0).abs() < 1e-12 && (gm - 0.5).abs() < 1e-12,
         "{gp} {gm}"
     );
-    assert!(granular_drift::study::claims::gammas_pm(&samples[..2])
+    assert!(granular_drift::study::claims::run::gammas_pm(&samples[..2])
         .1
         .is_nan());
 }
@@ -616,7 +617,7 @@ fn a_broken_layout_run_stores_and_reloads_with_its_nan_intact_drift() {
     let st = r.structure.as_ref().expect("structure record");
     assert!(!st.record.track.never_broke, "TL broke at Gamma 1.25");
     assert!(st.intact.vx_mean.is_nan() && st.intact.intact_time == 0.0);
-    assert!(granular_drift::study::claims::intact_estimate(r).is_none());
+    assert!(granular_drift::study::claims::run::intact_estimate(r).is_none());
     let (again, s2) = run_members(std::slice::from_ref(&m), &opts).expect("sweep");
     assert_eq!(
         (s2.ran, s2.reused),

@@ -7,7 +7,7 @@ use granular_drift::model::lattice::mirrored_x;
 use granular_drift::observe::structure::{IntactDrift, StructureRecord, StructureTrack};
 use granular_drift::scene::{ParticlesSpec, Scene};
 use granular_drift::study::claims::mirror_pairs::{divergence, pairs_reverse, Divergence};
-use granular_drift::study::claims::{RunResult, StructureSummary};
+use granular_drift::study::claims::run::{RunResult, StructureSummary};
 use granular_drift::study::experiment::Verdict;
 use std::path::Path;
 
@@ -199,7 +199,7 @@ fn the_pair_originals_are_the_sweeps_own_runs() {
 #[test]
 fn a_mirrored_run_is_intact_against_the_mirrored_layout() {
     use granular_drift::observe::structure::match_state;
-    use granular_drift::study::claims::structure_spec;
+    use granular_drift::study::claims::run::structure_spec;
     let mut twin = bl_scene();
     twin.run.mirror_x = true;
     let vb = twin.validate("bl").expect("valid");

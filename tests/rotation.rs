@@ -7,7 +7,7 @@ use granular_drift::observe::drift::CmDrift;
 use granular_drift::observe::rotation::{RotationOptions, RotationTracker};
 use granular_drift::observe::{self, Observer};
 use granular_drift::scene::{GrainSpec, ListSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene};
-use granular_drift::study::claims::{DemRun, Probes, Timing};
+use granular_drift::study::claims::run::{DemRun, Probes, Timing};
 use std::path::Path;
 
 fn scene(name: &str) -> Scene {
@@ -142,7 +142,7 @@ fn a_claim_run_carries_angles_only_when_asked() {
         (rb.vx_mean, rb.vx_blocks.clone(), rb.vx_var)
     );
     // the stored form round-trips
-    let back: granular_drift::study::claims::RunResult =
+    let back: granular_drift::study::claims::run::RunResult =
         serde_json::from_str(&serde_json::to_string(&rb).expect("json")).expect("parse");
     assert_eq!(back.rotations, rb.rotations);
     // a trace stride keeps grains 0, 7, 14, ... of the same angles, and is part of the key
@@ -181,7 +181,7 @@ fn a_claim_run_carries_angles_only_when_asked() {
     );
     assert_eq!(sc.trace_of(3, 1), None);
     assert_eq!(sc.trace_of(63, 1), None, "past the last grain");
-    let back: granular_drift::study::claims::RunResult =
+    let back: granular_drift::study::claims::run::RunResult =
         serde_json::from_str(&serde_json::to_string(&rc).expect("json")).expect("parse");
     assert_eq!(back.rotations, rc.rotations);
 }

@@ -8,7 +8,8 @@ use common::TempDir;
 use granular_drift::observe::rotation::RotationRecord;
 use granular_drift::study::claims::harness::SweepConfig;
 use granular_drift::study::claims::rotations::{self as rot, *};
-use granular_drift::study::claims::{Point, RunResult};
+use granular_drift::study::claims::rules::{decide_persistence, persistent, persistent_fraction};
+use granular_drift::study::claims::run::{Point, RunResult};
 use granular_drift::study::experiment::Verdict;
 use std::path::{Path, PathBuf};
 

@@ -16,7 +16,10 @@ use granular_drift::scene::{load_scene, ParticlesSpec, Scene};
 use granular_drift::study::claims::scaling::{
     self, drift_spread, fit_options, psd_options, SizeDrift, SizePoint,
 };
-use granular_drift::study::claims::{harness, ordered, Probes, RunResult, Timing};
+use granular_drift::study::claims::{
+    harness, ordered,
+    run::{Probes, RunResult, Timing},
+};
 use granular_drift::study::experiment::Verdict::{Inconclusive, NotReproduced, Reproduced};
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use granular_drift::util::spectra::{fit_lorentzian, lorentzian, psd, Spectrum};
@@ -951,7 +954,7 @@ fn every_reading_builds_its_ordered_families_from_the_candidate_module_scene() {
 /// window (the intact part drifting at `mean +- se` too).
 fn ordered_run(label: &str, seed: u64, mean: f64, se: f64, intact: f64) -> RunResult {
     use granular_drift::observe::structure::{IntactDrift, StructureRecord, StructureTrack};
-    use granular_drift::study::claims::StructureSummary;
+    use granular_drift::study::claims::run::StructureSummary;
     let nan_if_none = |x: f64| if intact > 0.0 { x } else { f64::NAN };
     RunResult {
         label: label.into(),
@@ -1184,9 +1187,9 @@ fn slurm_script_matches_the_binary() {
 /// key text of that time written out here), and so do the random runs.
 #[test]
 fn only_the_stacks_keys_change_with_the_sliding_count() {
-    use granular_drift::study::claims::{RESULT_FORMAT, STRUCTURE_FORMAT};
+    use granular_drift::study::claims::run::{RESULT_FORMAT, STRUCTURE_FORMAT};
     use granular_drift::study::experiment::crate_version;
-    let old_key = |m: &granular_drift::study::claims::DemRun, probes_text: &str| {
+    let old_key = |m: &granular_drift::study::claims::run::DemRun, probes_text: &str| {
         let mut h = blake3::Hasher::new();
         h.update(m.scene.to_toml().unwrap().as_bytes());
         h.update(

@@ -18,12 +18,15 @@ use granular_drift::scene::{
     load_scene, GrainSpec, HexagonalSpec, ListSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene,
 };
 use granular_drift::study::claims::harness::SweepConfig;
+use granular_drift::study::claims::rules::{self, decide_binomial};
 use granular_drift::study::claims::sliding::SceneChoice;
 use granular_drift::study::claims::sliding::{
-    self as claim, decide_binomial, decide_fraction, decide_stick_slip, Family, SlidingResult,
-    SlidingRun,
+    self as claim, decide_fraction, decide_stick_slip, Family, SlidingResult, SlidingRun,
 };
-use granular_drift::study::claims::{ordered, structure_spec, Timing};
+use granular_drift::study::claims::{
+    ordered,
+    run::{structure_spec, Timing},
+};
 use granular_drift::study::experiment::Verdict::{self, Inconclusive, NotReproduced, Reproduced};
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use std::path::Path;
@@ -630,7 +633,7 @@ fn the_asymmetry_checks_reach_every_verdict() {
     assert_eq!(decide_binomial(5, 10).0, NotReproduced);
     assert_eq!(decide_binomial(3, 3).0, Inconclusive);
     assert_eq!(decide_binomial(0, 0).0, Inconclusive);
-    let (lo, hi) = claim::wilson(10, 10, 2.0);
+    let (lo, hi) = rules::wilson(10, 10, 2.0);
     assert!(
         (lo - 5.0 / 7.0).abs() < 1e-12 && (hi - 1.0).abs() < 1e-12,
         "{lo} {hi}"

@@ -466,7 +466,7 @@ fn built(key: &str, gamma: f64) -> (StructureSpec, granular_drift::engine::Simul
     let rel = format!("experiments/scenes/quasi2d_ordered_{key}.toml");
     let mut scene =
         Scene::from_file(&Path::new(MANIFEST).join(&rel)).unwrap_or_else(|e| panic!("{e}"));
-    granular_drift::study::claims::set_gamma(&mut scene, gamma);
+    granular_drift::study::claims::run::set_gamma(&mut scene, gamma);
     let valid = scene.validate(key).unwrap_or_else(|e| panic!("{e}"));
     let ls = valid.lattice().expect("a hexagonal scene");
     let sp = StructureSpec::with_default_tolerance(ls.lattice, &ls.vacancies)

@@ -4,7 +4,7 @@
 //! `V_x^CM(t)`, sampled together every `every` steps from the step the recorder was started at.
 //!
 //! Cost: one cell-list build of the packing (`O(N)`) per sample, on the sampled steps only, and
-//! nothing unless a run asks for it ([`crate::study::claims::Probes::contacts_every`]); it reads
+//! nothing unless a run asks for it ([`crate::study::claims::run::Probes::contacts_every`]); it reads
 //! the state and never writes it. Memory: two `f32` per sample.
 
 use super::{Frame, Observer};
@@ -77,5 +77,5 @@ impl Observer for ContactRecorder {
 }
 
 /// Version of [`ContactRecord`]'s meaning; part of the key of the members with
-/// [`crate::study::claims::Probes::contacts_every`] only.
+/// [`crate::study::claims::run::Probes::contacts_every`] only.
 pub const CONTACTS_FORMAT: u32 = 1;

@@ -25,7 +25,7 @@
 //! # Cost
 //!
 //! Nothing unless asked: the tracker exists only in runs that request it
-//! ([`crate::study::claims::Probes::rotations`]). When it runs it needs no engine data
+//! ([`crate::study::claims::run::Probes::rotations`]). When it runs it needs no engine data
 //! ([`Needs::NONE`]) but makes [`super::drive`] advance the engine one step at a time; the
 //! measured cost of that is stated with the probe (`experiments/bench_rotation.rs`). It reads
 //! `omega` only and never writes the state, so the motion is bit-identical with and without it
@@ -322,7 +322,7 @@ impl RotationRecord {
 }
 
 /// Version of [`RotationRecord`]'s meaning; part of the key of the members with
-/// [`crate::study::claims::Probes::rotations`] only.
+/// [`crate::study::claims::run::Probes::rotations`] only.
 pub const ROTATION_FORMAT: u32 = 1;
 
 /// What a run asks of the rotation probe.

@@ -15,7 +15,7 @@
 //! ([`super::coordination`], neighbour margin `delta`) every `every` steps, for the co-variation
 //! of Fig. 3d. Cost: `O(N)` for `Omega_c` and one cell-list build for `Z` per sample, on the
 //! sampled steps only, and nothing unless a run asks for it
-//! ([`crate::study::claims::Probes::swirl_every`]); it reads the state and never writes it.
+//! ([`crate::study::claims::run::Probes::swirl_every`]); it reads the state and never writes it.
 //! Memory: two `f32` per sample.
 
 use super::{Frame, Observer};
@@ -102,5 +102,5 @@ impl Observer for SwirlRecorder {
 }
 
 /// Version of [`SwirlRecord`]'s meaning; part of the key of the members with
-/// [`crate::study::claims::Probes::swirl_every`] only.
+/// [`crate::study::claims::run::Probes::swirl_every`] only.
 pub const SWIRL_FORMAT: u32 = 1;

@@ -7,7 +7,7 @@
 //!
 //! * `delta = COORDINATION_DELTA_FRACTION R_min` = 0.1 x 1.5 mm = 0.15 mm (the paper: `0 <
 //!   delta << R_i + R_j`, no value; [`crate::observe::COORDINATION_DELTA_FRACTION`]);
-//! * both series sampled every [`SAMPLE_STEPS`] steps (1.35 ms) and smoothed with a centred
+//! * both series sampled every [`COVARIATION_SAMPLE_STEPS`] steps (1.35 ms) and smoothed with a centred
 //!   running mean of [`SMOOTH_SECONDS`] (50 vibration periods);
 //! * changes over non-overlapping lags of [`LAG_SECONDS`]: `dZ_k = Z_s(t_k + L) - Z_s(t_k)`,
 //!   `dV_k` likewise;
@@ -21,7 +21,11 @@
 //!   [`TOP_FRACTION`] of the run's changes.
 
 use super::harness::{self, Finish, Plan, Sizes, SweepConfig};
-use super::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS, SIGNIFICANCE_K};
+use super::rules::{
+    analyse, decide_covariation, running_mean, Covariation, COVARIATION_SAMPLE_STEPS, LAG_SECONDS,
+    MIN_EXCESS, SIGNIFICANCE_K, SMOOTH_SECONDS, SURROGATE_SHIFT_SECONDS, TOP_FRACTION,
+};
+use super::run::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::contacts::ContactRecord;
 use crate::scene::Scene;
 use crate::study::error::StudyError;
@@ -29,24 +33,6 @@ use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{Figure, Series};
 use crate::util::stats;
 use serde_json::json;
-
-/// `Z` and `V^CM` are sampled every this many steps (the claims' sampling of `V_x^CM`).
-pub const SAMPLE_STEPS: u64 = 100;
-
-/// Width of the centred running mean, s.
-pub const SMOOTH_SECONDS: f64 = 0.5;
-
-/// Lag of the changes, s (one smoothing width: consecutive changes barely overlap).
-pub const LAG_SECONDS: f64 = SMOOTH_SECONDS;
-
-/// Step of the surrogates' circular shifts, s (two smoothing widths).
-pub const SURROGATE_SHIFT_SECONDS: f64 = 1.0;
-
-/// The co-variation's smallest excess over the surrogate that counts as "change together".
-pub const MIN_EXCESS: f64 = 0.1;
-
-/// The largest changes of `V`: this top fraction of `|dV|`.
-pub const TOP_FRACTION: f64 = 0.1;
 
 /// "Smaller than 1 %".
 pub const SMALL_CHANGE: f64 = 0.01;
@@ -81,154 +67,11 @@ pub fn sizes() -> Sizes {
     }
 }
 
-/// Centred running mean of width `w` samples (odd widths centre exactly; the ends, where the
-/// window does not fit, are dropped): `x.len() - w + 1` values.
-pub fn running_mean(x: &[f64], w: usize) -> Vec<f64> {
-    let w = w.max(1);
-    if x.len() < w {
-        return Vec::new();
-    }
-    let mut out = Vec::with_capacity(x.len() - w + 1);
-    let mut s: f64 = x[..w].iter().sum();
-    out.push(s / w as f64);
-    for k in w..x.len() {
-        s += x[k] - x[k - w];
-        out.push(s / w as f64);
-    }
-    out
-}
-
-/// Changes over non-overlapping lags of `lag` samples: `x[k + lag] - x[k]`, `k = 0, lag, ...`.
-pub fn changes(x: &[f64], lag: usize) -> Vec<f64> {
-    let lag = lag.max(1);
-    (0..)
-        .map(|j| j * lag)
-        .take_while(|k| k + lag < x.len())
-        .map(|k| x[k + lag] - x[k])
-        .collect()
-}
-
-/// The co-variation `pearson(|dZ|, |dV|)` of two raw series (smoothed over `w` samples, changes
-/// over `lag` samples); `NaN` with fewer than three changes.
-pub fn covariation(z: &[f64], v: &[f64], w: usize, lag: usize) -> f64 {
-    let dz: Vec<f64> = changes(&running_mean(z, w), lag)
-        .iter()
-        .map(|x| x.abs())
-        .collect();
-    let dv: Vec<f64> = changes(&running_mean(v, w), lag)
-        .iter()
-        .map(|x| x.abs())
-        .collect();
-    let n = dz.len().min(dv.len());
-    if n < 3 {
-        return f64::NAN;
-    }
-    stats::pearson(&dz[..n], &dv[..n])
-}
-
-/// One run's co-variation against its surrogates.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Covariation {
-    /// `C` of the run.
-    pub c: f64,
-    /// Mean over the surrogates.
-    pub surrogate_mean: f64,
-    /// Standard deviation over the surrogates.
-    pub surrogate_sd: f64,
-    /// Surrogates.
-    pub surrogates: usize,
-    /// `C - surrogate_mean`.
-    pub excess: f64,
-    /// Median `|dZ| / <Z>` over the top [`TOP_FRACTION`] of `|dV|`.
-    pub small_change: f64,
-    /// Relative standard deviation of the smoothed `Z` over the window.
-    pub z_relative_sd: f64,
-}
-
-/// [`Covariation`] of raw series sampled every `dt` seconds (constants of the module).
-pub fn analyse(z: &[f64], v: &[f64], dt: f64) -> Covariation {
-    let w = ((SMOOTH_SECONDS / dt).round() as usize).max(1);
-    let lag = ((LAG_SECONDS / dt).round() as usize).max(1);
-    let shift = ((SURROGATE_SHIFT_SECONDS / dt).round() as usize).max(1);
-    let n = z.len().min(v.len());
-    let c = covariation(&z[..n], &v[..n], w, lag);
-    let mut cs = Vec::new();
-    let mut s = shift;
-    while s + shift <= n {
-        let vs: Vec<f64> = (0..n).map(|i| v[(i + s) % n]).collect();
-        let x = covariation(&z[..n], &vs, w, lag);
-        if x.is_finite() {
-            cs.push(x);
-        }
-        s += shift;
-    }
-    let (m, sd) = if cs.len() >= 2 {
-        (stats::mean(&cs), stats::std_dev(&cs))
-    } else {
-        (f64::NAN, f64::NAN)
-    };
-    let zs = running_mean(&z[..n], w);
-    let zmean = stats::mean(&zs);
-    let dz = changes(&zs, lag);
-    let dv = changes(&running_mean(&v[..n], w), lag);
-    let k = dz.len().min(dv.len());
-    let mut idx: Vec<usize> = (0..k).collect();
-    idx.sort_by(|a, b| dv[*b].abs().total_cmp(&dv[*a].abs()));
-    let top = ((k as f64 * TOP_FRACTION).ceil() as usize).clamp(1, k.max(1));
-    let rel: Vec<f64> = idx
-        .iter()
-        .take(top.min(k))
-        .map(|&i| dz[i].abs() / zmean)
-        .collect();
-    Covariation {
-        c,
-        surrogate_mean: m,
-        surrogate_sd: sd,
-        surrogates: cs.len(),
-        excess: c - m,
-        small_change: if rel.is_empty() {
-            f64::NAN
-        } else {
-            stats::median(&rel)
-        },
-        z_relative_sd: if zs.len() >= 2 {
-            stats::std_dev(&zs) / zmean
-        } else {
-            f64::NAN
-        },
-    }
-}
-
 /// [`analyse`] of a run's record (`V_x^CM`).
 pub fn analyse_record(rec: &ContactRecord) -> Covariation {
     let z: Vec<f64> = rec.z.iter().map(|x| *x as f64).collect();
     let v: Vec<f64> = rec.vx.iter().map(|x| *x as f64).collect();
     analyse(&z, &v, rec.interval)
-}
-
-/// The co-variation check's core on the runs' `(excess, surrogate sd)`: combined over runs
-/// (`se = max(spread / sqrt(n), pooled)`). Reproduced when `e > SIGNIFICANCE_K se` and `e >
-/// MIN_EXCESS`; not reproduced when `e + SIGNIFICANCE_K se < MIN_EXCESS`; otherwise, or without
-/// runs, inconclusive.
-pub fn decide_covariation(runs: &[(f64, f64)]) -> (Verdict, f64, f64) {
-    let ok: Vec<(f64, f64)> = runs
-        .iter()
-        .cloned()
-        .filter(|(e, s)| e.is_finite() && s.is_finite())
-        .collect();
-    let (e, se) = super::sliding::combine(&ok);
-    if ok.is_empty() || !e.is_finite() || !se.is_finite() {
-        return (Verdict::Inconclusive, e, se);
-    }
-    let k = SIGNIFICANCE_K;
-    let v = if e > k * se && e > MIN_EXCESS {
-        Verdict::Reproduced
-    } else if e + k * se < MIN_EXCESS {
-        Verdict::NotReproduced
-    } else {
-        Verdict::Inconclusive
-    };
-    (v, e, se)
 }
 
 /// The "smaller than 1 %" core: the median over runs of their [`Covariation::small_change`];
@@ -281,7 +124,7 @@ pub fn checks_at(results: &[RunResult], gamma: f64) -> Vec<Check> {
                 "Z(t) and V_x^CM(t), smoothed, often change together [random packings, Gamma {gamma}]"
             ),
             criterion: format!(
-                "Z with delta = 0.1 R_min, sampled every {SAMPLE_STEPS} steps, running mean {SMOOTH_SECONDS} s, \
+                "Z with delta = 0.1 R_min, sampled every {COVARIATION_SAMPLE_STEPS} steps, running mean {SMOOTH_SECONDS} s, \
                  changes over {LAG_SECONDS} s lags; C = pearson(|dZ|, |dV|); surrogates: V shifted circularly by \
                  multiples of {SURROGATE_SHIFT_SECONDS} s; per run e = C - mean(C_surr) +- sd(C_surr), combined \
                  over runs (se = max(spread/sqrt(n), pooled)); reproduced if e > {SIGNIFICANCE_K} se and e > \
@@ -316,7 +159,7 @@ pub fn checks(results: &[RunResult], gammas: &[f64]) -> Vec<Check> {
 /// The members: the random packing at every `Gamma` and seed with the contact recorder.
 pub fn members(scene: &Scene, plan: &Plan) -> Result<Vec<DemRun>, StudyError> {
     let probes = Probes {
-        contacts_every: Some(SAMPLE_STEPS),
+        contacts_every: Some(COVARIATION_SAMPLE_STEPS),
         ..Default::default()
     };
     harness::members(&[("random".to_string(), scene.clone())], plan, |_| probes)

@@ -17,10 +17,10 @@
 //! * Fig. 3c: the co-variation of [`super::contacts`] with `|V_xy^CM|` in place of `V_x^CM`.
 
 use super::harness::{self, Finish, Plan, Sizes, SweepConfig};
-use super::rotations::{decide_persistence, persistent_fraction};
-use super::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
+use super::rules::{decide_persistence, persistent_fraction};
+use super::run::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::contacts::ContactRecord;
-use crate::observe::rotation::{RotationOptions, RotationRecord};
+use crate::observe::rotation::RotationOptions;
 use crate::study::error::StudyError;
 use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{palette, Figure, Series};
@@ -85,13 +85,13 @@ pub fn drift_xy(rec: &ContactRecord, block_seconds: f64) -> [f64; 5] {
 }
 
 /// `theta_xy^CM(t)` (Fig. 3c): the orientation `atan2(V_y, V_x)` of the centre of mass's
-/// velocity smoothed by the running mean of `w` samples ([`super::contacts::running_mean`]),
+/// velocity smoothed by the running mean of `w` samples ([`super::rules::running_mean`]),
 /// unwrapped (no step larger than pi between samples), rad; `vx.len() - w + 1` values centred
 /// like the running mean.
 pub fn orientation(vx: &[f64], vy: &[f64], w: usize) -> Vec<f64> {
     let (sx, sy) = (
-        super::contacts::running_mean(vx, w),
-        super::contacts::running_mean(vy, w),
+        super::rules::running_mean(vx, w),
+        super::rules::running_mean(vy, w),
     );
     let mut out: Vec<f64> = Vec::with_capacity(sx.len());
     for (a, b) in sx.iter().zip(&sy) {
@@ -105,11 +105,11 @@ pub fn orientation(vx: &[f64], vy: &[f64], w: usize) -> Vec<f64> {
 }
 
 /// The co-variation of `Z(t)` with `theta_xy^CM(t)` ([`orientation`] over
-/// [`super::contacts::SMOOTH_SECONDS`]): `Z` is trimmed to the orientation's centres, then the
-/// rule of claim_contacts ([`super::contacts::analyse`]) smooths both again with the same width,
+/// [`super::rules::SMOOTH_SECONDS`]): `Z` is trimmed to the orientation's centres, then the
+/// rule of claim_contacts ([`super::rules::analyse`]) smooths both again with the same width,
 /// so the orientation is smoothed twice and `Z` once, with their centres aligned.
-pub fn orientation_covariation(rec: &ContactRecord) -> super::contacts::Covariation {
-    let w = ((super::contacts::SMOOTH_SECONDS / rec.interval).round() as usize).max(1);
+pub fn orientation_covariation(rec: &ContactRecord) -> super::rules::Covariation {
+    let w = ((super::rules::SMOOTH_SECONDS / rec.interval).round() as usize).max(1);
     let vx: Vec<f64> = rec.vx.iter().map(|x| *x as f64).collect();
     let vy: Vec<f64> = rec.vy.iter().map(|x| *x as f64).collect();
     let theta = orientation(&vx, &vy, w);
@@ -121,7 +121,7 @@ pub fn orientation_covariation(rec: &ContactRecord) -> super::contacts::Covariat
         .take(theta.len())
         .map(|x| *x as f64)
         .collect();
-    super::contacts::analyse(&z, &theta, rec.interval)
+    super::rules::analyse(&z, &theta, rec.interval)
 }
 
 /// The drift check's core on the runs' `chi2`: reproduced when at least half of them exceed
@@ -143,16 +143,6 @@ pub fn decide_drift(chi2: &[f64]) -> (Verdict, f64) {
     (v, f)
 }
 
-/// Per grain `(Omega, se)` about `axis` of a record.
-pub fn rates(rec: &RotationRecord, axis: usize) -> Vec<(f64, f64)> {
-    (0..rec.grains())
-        .map(|k| {
-            let r = rec.rate(k, axis);
-            (r.rate, r.se)
-        })
-        .collect()
-}
-
 /// The checks of the claim.
 pub fn checks(results: &[RunResult]) -> Vec<Check> {
     let drifts: Vec<(u64, [f64; 5])> = results
@@ -164,14 +154,14 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
         results
             .iter()
             .filter_map(|r| r.rotations.as_ref())
-            .map(|rec| persistent_fraction(&rates(rec, axis)))
+            .map(|rec| persistent_fraction(&super::rules::rates(rec, axis)))
             .collect()
     };
     let (fx, fy) = (frac(0), frac(1));
     let (vx, mx) = decide_persistence(&fx, true);
     let (vy, my) = decide_persistence(&fy, true);
     let rv = Verdict::combine([vx, vy]);
-    let cov: Vec<(u64, super::contacts::Covariation)> = results
+    let cov: Vec<(u64, super::rules::Covariation)> = results
         .iter()
         .filter_map(|r| {
             r.contacts.as_ref().map(|c| {
@@ -181,16 +171,16 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
                         .zip(&c.vy)
                         .map(|(a, b)| ((*a as f64).powi(2) + (*b as f64).powi(2)).sqrt())
                         .collect();
-                (r.seed, super::contacts::analyse(&z, &v, c.interval))
+                (r.seed, super::rules::analyse(&z, &v, c.interval))
             })
         })
         .collect();
-    let (cv, ce, cse) = super::contacts::decide_covariation(
+    let (cv, ce, cse) = super::rules::decide_covariation(
         &cov.iter()
             .map(|c| (c.1.excess, c.1.surrogate_sd))
             .collect::<Vec<_>>(),
     );
-    let ocov: Vec<(u64, super::contacts::Covariation)> = results
+    let ocov: Vec<(u64, super::rules::Covariation)> = results
         .iter()
         .filter_map(|r| {
             r.contacts
@@ -198,7 +188,7 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
                 .map(|c| (r.seed, orientation_covariation(c)))
         })
         .collect();
-    let (ov, oe, ose) = super::contacts::decide_covariation(
+    let (ov, oe, ose) = super::rules::decide_covariation(
         &ocov
             .iter()
             .map(|c| (c.1.excess, c.1.surrogate_sd))
@@ -225,10 +215,10 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
                 "the rule of claim_rotations per axis (|Omega| > {} se and >= {} rad/s; median persistent fraction m over \
                  runs: persistent if m >= {}, not if m <= {}); reproduced if both axes persistent, not_reproduced if either \
                  is not, else inconclusive; value = the smaller m",
-                super::rotations::PERSIST_K,
-                super::rotations::MIN_PERSISTENT_RATE,
-                super::rotations::PERSISTENT_FRACTION,
-                super::rotations::NOT_PERSISTENT_FRACTION
+                super::rules::PERSIST_K,
+                super::rules::MIN_PERSISTENT_RATE,
+                super::rules::PERSISTENT_FRACTION,
+                super::rules::NOT_PERSISTENT_FRACTION
             ),
             verdict: rv,
             value: mx.min(my),
@@ -264,7 +254,7 @@ pub fn members(scene: &crate::scene::Scene, plan: &Plan) -> Result<Vec<DemRun>, 
             trace_every: Some(super::rotations::TRACE_SECONDS),
             trace_stride: None,
         }),
-        contacts_every: Some(super::contacts::SAMPLE_STEPS),
+        contacts_every: Some(super::rules::COVARIATION_SAMPLE_STEPS),
         ..Default::default()
     };
     harness::members(&[("cubic".to_string(), scene.clone())], plan, |_| probes)
@@ -303,10 +293,10 @@ pub fn write_figures(
         .map_err(StudyError::from)?;
     let mut c3 = Vec::new();
     if let Some(c) = &r.contacts {
-        let w = ((super::contacts::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
+        let w = ((super::rules::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
         let t0 = 0.5 * w as f64 * c.interval;
         let sm = |x: Vec<f64>, scale: f64| -> Vec<(f64, f64)> {
-            super::contacts::running_mean(&x, w)
+            super::rules::running_mean(&x, w)
                 .iter()
                 .enumerate()
                 .map(|(i, y)| (t0 + i as f64 * c.interval, y * scale))

@@ -7,7 +7,7 @@
 //!
 //! # Measures and decision rules (fixed before any run)
 //!
-//! Every run measures `Omega_c` and `Z` every [`super::contacts::SAMPLE_STEPS`] steps (`Z` with
+//! Every run measures `Omega_c` and `Z` every [`super::rules::COVARIATION_SAMPLE_STEPS`] steps (`Z` with
 //! the neighbour margin [`crate::observe::COORDINATION_DELTA_FRACTION`] of the radius) and
 //! every grain's angles every step ([`crate::observe::rotation`]), at both `Gamma` of
 //! [`GAMMAS`].
@@ -26,8 +26,9 @@
 //! Overall: not reproduced if any check is, else inconclusive if any is, else reproduced.
 
 use super::harness::{self, Finish, Plan, Sizes, SweepConfig};
-use super::rotations::{decide_persistence, persistent_fraction};
-use super::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS, SIGNIFICANCE_K};
+use super::rules::SIGNIFICANCE_K;
+use super::rules::{decide_persistence, persistent_fraction};
+use super::run::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::rotation::RotationOptions;
 use crate::observe::swirl::SwirlRecord;
 use crate::study::error::StudyError;
@@ -181,11 +182,11 @@ pub fn decide_rotation(runs: &[(f64, f64)]) -> (Verdict, f64) {
     (v, f)
 }
 
-/// The co-variation of one run's `Z` and `Omega_c` ([`super::contacts::analyse`]).
-pub fn covariation_of(rec: &SwirlRecord) -> super::contacts::Covariation {
+/// The co-variation of one run's `Z` and `Omega_c` ([`super::rules::analyse`]).
+pub fn covariation_of(rec: &SwirlRecord) -> super::rules::Covariation {
     let z: Vec<f64> = rec.z.iter().map(|x| *x as f64).collect();
     let w: Vec<f64> = rec.omega_c.iter().map(|x| *x as f64).collect();
-    super::contacts::analyse(&z, &w, rec.interval)
+    super::rules::analyse(&z, &w, rec.interval)
 }
 
 /// The `theta_z` check at `gamma`.
@@ -197,7 +198,7 @@ fn theta_z_check(results: &[RunResult], gamma: f64) -> Check {
             r.rotations.as_ref().map(|rec| {
                 (
                     r.seed,
-                    persistent_fraction(&super::cubic::rates(rec, AXIS_Z)),
+                    persistent_fraction(&super::rules::rates(rec, AXIS_Z)),
                 )
             })
         })
@@ -211,10 +212,10 @@ fn theta_z_check(results: &[RunResult], gamma: f64) -> Check {
         criterion: format!(
             "the rule of claim_rotations about z (|Omega_z| > {} se and >= {} rad/s; median persistent fraction m over \
              the runs at this Gamma: reproduced if m >= {}, not_reproduced if m <= {}, else inconclusive); value = m",
-            super::rotations::PERSIST_K,
-            super::rotations::MIN_PERSISTENT_RATE,
-            super::rotations::PERSISTENT_FRACTION,
-            super::rotations::NOT_PERSISTENT_FRACTION
+            super::rules::PERSIST_K,
+            super::rules::MIN_PERSISTENT_RATE,
+            super::rules::PERSISTENT_FRACTION,
+            super::rules::NOT_PERSISTENT_FRACTION
         ),
         verdict: v,
         value: m,
@@ -229,11 +230,11 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
         .filter_map(|r| r.swirl.as_ref().map(|s| (r, rotation_of(s, r.block))))
         .collect();
     let (rv, rf) = decide_rotation(&rot.iter().map(|x| x.1).collect::<Vec<_>>());
-    let cov: Vec<(&RunResult, super::contacts::Covariation)> = results
+    let cov: Vec<(&RunResult, super::rules::Covariation)> = results
         .iter()
         .filter_map(|r| r.swirl.as_ref().map(|s| (r, covariation_of(s))))
         .collect();
-    let (cv, ce, cse) = super::contacts::decide_covariation(
+    let (cv, ce, cse) = super::rules::decide_covariation(
         &cov.iter()
             .map(|c| (c.1.excess, c.1.surrogate_sd))
             .collect::<Vec<_>>(),
@@ -248,7 +249,7 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
                 "per run Omega_c = N^-1 sum_i (x_i v_yi - y_i v_xi)/(x_i^2 + y_i^2) sampled every {} steps, window mean \
                  with block errors; rotates if |Omega_c| > {SIGNIFICANCE_K} se; reproduced if at least half of the runs \
                  rotate, not_reproduced if none, else inconclusive; value = fraction rotating",
-                super::contacts::SAMPLE_STEPS
+                super::rules::COVARIATION_SAMPLE_STEPS
             ),
             verdict: rv,
             value: rf,
@@ -281,7 +282,7 @@ pub fn members(scene: &crate::scene::Scene, plan: &Plan) -> Result<Vec<DemRun>, 
             trace_every: Some(TRACE_SECONDS),
             trace_stride: Some(TRACE_STRIDE),
         }),
-        swirl_every: Some(super::contacts::SAMPLE_STEPS),
+        swirl_every: Some(super::rules::COVARIATION_SAMPLE_STEPS),
         ..Default::default()
     };
     harness::members(&[("cylinder".to_string(), scene.clone())], plan, |_| probes)
@@ -304,7 +305,7 @@ pub fn write_figures(
     let mut th = Vec::new();
     for r in &firsts {
         if let Some(c) = &r.swirl {
-            let w = ((super::contacts::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
+            let w = ((super::rules::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
             let t0 = 0.5 * w as f64 * c.interval;
             // drawn at PLOT_POINTS_PER_WINDOW points per smoothing window: the running mean
             // keeps sample-to-sample jitter that, drawn at every sample, looks like two lines;
@@ -312,7 +313,7 @@ pub fn write_figures(
             let every = (w / PLOT_POINTS_PER_WINDOW).max(1);
             let sm = |x: &[f32]| -> Vec<(f64, f64)> {
                 let x: Vec<f64> = x.iter().map(|v| *v as f64).collect();
-                super::contacts::running_mean(&x, w)
+                super::rules::running_mean(&x, w)
                     .iter()
                     .enumerate()
                     .step_by(every)

@@ -4,13 +4,14 @@
 //!
 //! Every threshold is a named constant here, fixed before any run.
 
-use super::{Point, RunResult, NULL_FAIL_K, SIGNIFICANCE_K};
+use super::rules::{NULL_FAIL_K, SIGNIFICANCE_K};
+use super::run::{Point, RunResult};
 use crate::study::experiment::{Check, Verdict};
 use serde_json::json;
 
 /// "Low Gamma" where the packing keeps its structure: `Gamma <= COHERENT_GAMMA_MAX`.
 pub const COHERENT_GAMMA_MAX: f64 = 1.0;
-/// Coherence ([`super::GrainStats::coherence`], RMS deviation of the grains' displacements
+/// Coherence ([`super::run::GrainStats::coherence`], RMS deviation of the grains' displacements
 /// from the centre of mass's, in units of the smallest radius) at or below which the grains
 /// follow the centre of mass: they stay within half a small radius of the rigid drift.
 pub const COHERENT_PASS: f64 = 0.5;
@@ -150,7 +151,7 @@ pub const TRACE_SECONDS: f64 = 0.1;
 /// 3 pour seeds (one packing each), 1 s transient, 20 s measured in 1 s blocks. Full: 13
 /// values 0.5-16, 10 pour seeds, 40 s measured.
 pub fn sizes() -> super::harness::Sizes {
-    let timing = super::Timing {
+    let timing = super::run::Timing {
         transient: 1.0,
         measure: 20.0,
         block: 1.0,
@@ -164,7 +165,7 @@ pub fn sizes() -> super::harness::Sizes {
             0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0,
         ],
         full_seeds: 10,
-        full_timing: super::Timing {
+        full_timing: super::run::Timing {
             measure: 40.0,
             ..timing
         },
@@ -174,8 +175,8 @@ pub fn sizes() -> super::harness::Sizes {
 /// What every run of the random packings measures (part of its key): the grains, the trace for
 /// Fig. 2a, and the plate at [`super::ordered::PLATE_GAMMA`]. Shared with `claim_robustness`,
 /// whose base runs are these.
-pub fn probes(gamma: f64) -> super::Probes {
-    super::Probes {
+pub fn probes(gamma: f64) -> super::run::Probes {
+    super::run::Probes {
         grains: true,
         trace_every: Some(TRACE_SECONDS),
         plate: gamma == super::ordered::PLATE_GAMMA,
@@ -365,7 +366,7 @@ pub fn claim_fluidization(
     else {
         return Ok(None);
     };
-    let pts = super::points(&results);
+    let pts = super::run::points(&results);
     let checks = vec![
         coherent_motion(&results),
         variance_set_by_driving(&pts),

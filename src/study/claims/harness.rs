@@ -13,7 +13,7 @@
 //! never overwrites the committed full-size results of [`REPORT_ROOT`]`/<claim>/`, which only
 //! `--full` (the paper's size) writes.
 
-use super::{DemRun, Point, Probes, RunResult, Timing};
+use super::run::{DemRun, Point, Probes, RunResult, Timing};
 use crate::scene::{num, Scene};
 use crate::study::error::StudyError;
 use crate::study::experiment::{Check, ClaimReport, Verdict};
@@ -285,8 +285,25 @@ pub fn members(
     Ok(out)
 }
 
+/// A stored result whose wall-clock and CPU times (which differ from run to run) can be
+/// cleared, so that a re-run compares with it bit for bit (`--verify`).
+pub trait Timed {
+    /// The result with its times zeroed (or dropped).
+    fn without_times(&self) -> Self;
+}
+
+impl Timed for RunResult {
+    fn without_times(&self) -> Self {
+        RunResult {
+            wall_seconds: 0.0,
+            cpu_seconds: None,
+            ..self.clone()
+        }
+    }
+}
+
 /// What [`run`] did.
-pub enum Outcome {
+pub enum Outcome<T = RunResult> {
     /// A `--shard` slice finished; nothing to decide yet.
     Shard {
         /// Members run now.
@@ -299,7 +316,7 @@ pub enum Outcome {
     /// All results are available, in member order.
     Complete {
         /// One result per member, in member order.
-        results: Vec<RunResult>,
+        results: Vec<T>,
         /// Members run now.
         ran: usize,
         /// Members whose result was already stored.
@@ -307,10 +324,21 @@ pub enum Outcome {
     },
 }
 
-impl Outcome {
+/// The results of a complete sweep, in member order, and what ran.
+#[derive(Debug, Clone)]
+pub struct Complete<T = RunResult> {
+    /// One result per member, in member order.
+    pub results: Vec<T>,
+    /// Members run by this invocation.
+    pub ran: usize,
+    /// Members whose result was already stored.
+    pub reused: usize,
+}
+
+impl<T> Outcome<T> {
     /// The results of a complete sweep as `(results, ran, reused)`; after a `--shard` slice,
     /// `None`, having printed `<claim>: shard done: ...` (what every claim binary says then).
-    pub fn into_complete(self, claim: &str) -> Option<(Vec<RunResult>, usize, usize)> {
+    pub fn into_complete(self, claim: &str) -> Option<(Vec<T>, usize, usize)> {
         match self {
             Outcome::Shard {
                 ran,
@@ -332,8 +360,14 @@ impl Outcome {
     }
 }
 
-/// Re-run `n` members spread evenly over `members` and compare with `results` (same order).
-pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usize, StudyError> {
+/// Re-run `n` members spread evenly over `members` and compare with `results` (same order),
+/// as the JSON they are stored as (so that NaN, stored as null, equals NaN), times aside
+/// ([`Timed`]); the error names every member that differs.
+pub fn verify<M>(members: &[M], results: &[M::Output], n: usize) -> Result<usize, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
     let n = n.min(members.len());
     let picks: Vec<usize> = (0..n).map(|k| k * members.len() / n.max(1)).collect();
     let checked: Vec<Result<bool, StudyError>> = {
@@ -341,22 +375,17 @@ pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usi
         picks
             .par_iter()
             .map(|&i| {
-                let again = members[i].execute().map_err(StudyError::Claim)?;
+                let again = members[i].run().map_err(StudyError::Claim)?;
                 let stored = &results[i];
-                let again = RunResult {
-                    wall_seconds: stored.wall_seconds,
-                    cpu_seconds: stored.cpu_seconds,
-                    ..again
-                };
-                // compared as the JSON they are stored as, so that NaN (null) equals NaN
-                Ok(serde_json::to_string(&again).ok() == serde_json::to_string(stored).ok())
+                Ok(serde_json::to_string(&again.without_times()).ok()
+                    == serde_json::to_string(&stored.without_times()).ok())
             })
             .collect()
     };
     let mut differ = Vec::new();
     for (r, &i) in checked.into_iter().zip(&picks) {
         if !r? {
-            differ.push(members[i].key().to_string());
+            differ.push(members[i].key());
         }
     }
     if differ.is_empty() {
@@ -368,7 +397,15 @@ pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usi
 
 /// Run (or merge) the sweep in `<runs-dir>/<family_dir>`; with `verify > 0`, re-run that many
 /// of the finished members and compare.
-pub fn run(members: &[DemRun], cfg: &SweepConfig, family_dir: &str) -> Result<Outcome, StudyError> {
+pub fn run<M>(
+    members: &[M],
+    cfg: &SweepConfig,
+    family_dir: &str,
+) -> Result<Outcome<M::Output>, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
     let out = run_sweep(members, cfg, family_dir)?;
     if let (Outcome::Complete { results, .. }, true) = (&out, cfg.verify > 0) {
         let n = verify(members, results, cfg.verify)?;
@@ -377,11 +414,35 @@ pub fn run(members: &[DemRun], cfg: &SweepConfig, family_dir: &str) -> Result<Ou
     Ok(out)
 }
 
-fn run_sweep(
-    members: &[DemRun],
+/// [`run`] for a claim: prints `<claim>: <n> runs (<what>)` first, then runs (or merges, and
+/// verifies) the sweep in `<runs-dir>/<family_dir>`; `None` after a `--shard` slice (having
+/// said so).
+pub fn complete<M>(
+    claim: &str,
+    members: &[M],
     cfg: &SweepConfig,
     family_dir: &str,
-) -> Result<Outcome, StudyError> {
+    what: &str,
+) -> Result<Option<Complete<M::Output>>, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
+    eprintln!("{claim}: {} runs ({what})", members.len());
+    Ok(run(members, cfg, family_dir)?
+        .into_complete(claim)
+        .map(|(results, ran, reused)| Complete {
+            results,
+            ran,
+            reused,
+        }))
+}
+
+fn run_sweep<M: sweep::Member>(
+    members: &[M],
+    cfg: &SweepConfig,
+    family_dir: &str,
+) -> Result<Outcome<M::Output>, StudyError> {
     let dir = cfg.runs_dir.join(family_dir);
     if cfg.merge {
         let all = sweep::merge(members, &dir)?;
@@ -690,7 +751,7 @@ pub fn finish(cfg: &SweepConfig, f: Finish) -> Result<Verdict, StudyError> {
         "runs_this_invocation": f.ran,
         "runs_reused": f.reused,
         "run_seconds_total": run_seconds,
-        "blocking_ratio_by_gamma": super::blocking_by_gamma(f.results),
+        "blocking_ratio_by_gamma": super::run::blocking_by_gamma(f.results),
         "blocking_ratio_note": "per Gamma, median over runs of se(blocks 4x longer) / se(blocks as run): \
             about 1 when the blocks outlast the correlation time of Vx_cm, above 1 when the block \
             errors understate the uncertainty",

@@ -20,7 +20,7 @@
 //! rule alone would pick. The fallback now uses the selection score, which also counts the
 //! lower Gamma of the grid; the admission rule itself is unchanged.
 
-use super::{Point, RunResult};
+use super::run::{Point, RunResult};
 use crate::model::lattice::{Layout, Reading};
 use crate::scene::{ParticlesSpec, Scene};
 use crate::study::error::StudyError;
@@ -379,13 +379,13 @@ pub struct DriftRow {
     /// The point over the whole measured windows.
     pub whole: Point,
     /// The point over the intact parts (`None` when too few runs keep the structure long
-    /// enough, see [`super::intact_point`]).
+    /// enough, see [`super::run::intact_point`]).
     pub intact: Option<Point>,
 }
 
 /// The drift table of every family and Gamma, whole windows and intact parts.
 pub fn drifts(results: &[RunResult]) -> Vec<DriftRow> {
-    let whole = super::points(results);
+    let whole = super::run::points(results);
     whole
         .into_iter()
         .map(|p| {
@@ -396,7 +396,7 @@ pub fn drifts(results: &[RunResult]) -> Vec<DriftRow> {
             DriftRow {
                 family: p.label.clone(),
                 gamma: p.gamma,
-                intact: super::intact_point(&runs),
+                intact: super::run::intact_point(&runs),
                 whole: p,
             }
         })
@@ -407,11 +407,11 @@ pub fn drifts(results: &[RunResult]) -> Vec<DriftRow> {
 /// full: five seeds, 20 s measured (the windows of the admission rule), both with a 1 s
 /// transient, 1 s blocks and the survival grid.
 pub fn sizes() -> super::harness::Sizes {
-    let timing = super::Timing {
+    let timing = super::run::Timing {
         transient: 1.0,
         measure: 5.0,
         block: 1.0,
-        sample: super::SAMPLE_SECONDS,
+        sample: super::run::SAMPLE_SECONDS,
     };
     super::harness::Sizes {
         // the quick default: the lowest Gamma and the rule's, one seed (64 runs, a few minutes)
@@ -420,7 +420,7 @@ pub fn sizes() -> super::harness::Sizes {
         timing,
         full_gammas: SURVIVAL_GAMMAS.to_vec(),
         full_seeds: 5,
-        full_timing: super::Timing {
+        full_timing: super::run::Timing {
             measure: 20.0,
             ..timing
         },
@@ -460,7 +460,7 @@ pub fn run(cfg: &super::harness::SweepConfig) -> Result<Option<Exploration>, Stu
     for (f, s) in &fams {
         s.validate(f)?;
     }
-    let members = harness::members(&fams, &plan, |_| super::Probes {
+    let members = harness::members(&fams, &plan, |_| super::run::Probes {
         structure: true,
         ..Default::default()
     })?;

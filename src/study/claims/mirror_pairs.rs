@@ -13,7 +13,8 @@
 //! near 1, the pair is still one realization and its mirror at the scale of the drift (not two
 //! independent realizations).
 
-use super::{intact_estimate, RunResult, SIGNIFICANCE_K};
+use super::rules::SIGNIFICANCE_K;
+use super::run::{intact_estimate, RunResult};
 use crate::build::{build_valid, BuildOptions};
 use crate::scene::Scene;
 use crate::study::error::StudyError;

@@ -6,7 +6,8 @@
 //! Every threshold is a named constant here, fixed before any run. Layout labels are the
 //! [`crate::model::lattice::Layout`] keys: `fc`, `sd`, `bl`, `br`, `tl`, `tr`.
 
-use super::{find, Point, NULL_FAIL_K, SIGNIFICANCE_K};
+use super::rules::{NULL_FAIL_K, SIGNIFICANCE_K};
+use super::run::{find, Point};
 use crate::study::error::StudyError;
 use crate::study::experiment::{Check, Verdict};
 use serde_json::json;
@@ -294,7 +295,7 @@ pub fn scene_name(layout: &str) -> String {
 /// The `Gamma` at which the plate's forces are recorded (paper Fig. 3e-h: `Gamma = 0.7`).
 pub const PLATE_GAMMA: f64 = 0.7;
 
-pub use super::SAMPLE_SECONDS;
+pub use super::run::SAMPLE_SECONDS;
 
 /// The step of the full sweep's grid inside [`ZOOM`] (Fig. 2d's window), where the sign of the
 /// drift is said to change several times.
@@ -318,7 +319,7 @@ pub fn full_zoom_gammas() -> Vec<f64> {
 /// 0.6-3.0 with the zoom 0.8-1.05 in steps of [`FULL_ZOOM_STEP`] ([`FULL_ZOOM_SEEDS`] seeds
 /// there, 5 elsewhere), 20 s measured.
 pub fn sizes() -> super::harness::Sizes {
-    let timing = super::Timing {
+    let timing = super::run::Timing {
         transient: 1.0,
         measure: 10.0,
         block: 1.0,
@@ -334,7 +335,7 @@ pub fn sizes() -> super::harness::Sizes {
             .chain([1.25, 1.5, 2.0, 2.5, 3.0])
             .collect(),
         full_seeds: 5,
-        full_timing: super::Timing {
+        full_timing: super::run::Timing {
             measure: 20.0,
             ..timing
         },
@@ -378,11 +379,11 @@ pub struct Sweep {
     /// The layouts' scenes.
     pub scenes: Vec<(String, crate::scene::Scene)>,
     /// Every run, in member order.
-    pub results: Vec<super::RunResult>,
+    pub results: Vec<super::run::RunResult>,
     /// Points over the whole measured windows.
     pub points: Vec<Point>,
     /// Points over the intact parts of the windows (only where the structure held,
-    /// [`super::intact_point`]): the ones the checks decide on.
+    /// [`super::run::intact_point`]): the ones the checks decide on.
     pub intact: Vec<Point>,
     /// Runs run now and reused.
     pub ran: usize,
@@ -396,7 +397,7 @@ pub fn members(
     scenes: &[(String, crate::scene::Scene)],
     plan: &super::harness::Plan,
     zoom_seeds: Option<usize>,
-) -> Result<Vec<super::DemRun>, StudyError> {
+) -> Result<Vec<super::run::DemRun>, StudyError> {
     let mut out = Vec::new();
     let first = plan.seeds.first().copied().unwrap_or(1);
     for (label, scene) in scenes {
@@ -407,14 +408,14 @@ pub fn members(
                 }
                 _ => plan.seeds.clone(),
             };
-            let probes = super::Probes {
+            let probes = super::run::Probes {
                 plate: g == PLATE_GAMMA,
                 structure: true,
                 ..Default::default()
             };
             for s in seeds {
                 out.push(
-                    super::DemRun::new(label, scene, g, s, plan.timing, probes)
+                    super::run::DemRun::new(label, scene, g, s, plan.timing, probes)
                         .map_err(StudyError::Claim)?,
                 );
             }
@@ -484,8 +485,8 @@ pub fn run_sweep(
     };
     Ok(Some(Sweep {
         reading,
-        points: super::points(&results),
-        intact: super::intact_points(&results),
+        points: super::run::points(&results),
+        intact: super::run::intact_points(&results),
         plan,
         scenes,
         results,
@@ -610,8 +611,8 @@ pub fn binomial_two_sided(k: u64, n: u64) -> f64 {
 }
 
 /// Each run's own drift over the intact part of its window when it counts, else `None`.
-fn run_intact_z(r: &super::RunResult) -> Option<(f64, f64)> {
-    super::intact_estimate(r)
+fn run_intact_z(r: &super::run::RunResult) -> Option<(f64, f64)> {
+    super::run::intact_estimate(r)
 }
 
 /// FC and SD run by run: the runs that drift significantly on their own (over the intact part
@@ -621,7 +622,7 @@ fn run_intact_z(r: &super::RunResult) -> Option<(f64, f64)> {
 /// layout with at least [`BALANCE_MIN_RUNS`] such runs has `p >= BALANCE_PASS_P` (and at least
 /// one layout has that many), not reproduced when some layout has `p < BALANCE_FAIL_P`,
 /// otherwise inconclusive. Value: the smallest p.
-pub fn symmetric_directions_balanced(results: &[super::RunResult]) -> Check {
+pub fn symmetric_directions_balanced(results: &[super::run::RunResult]) -> Check {
     let mut rows = Vec::new();
     let mut pmin = f64::NAN;
     let mut tested = 0usize;
@@ -730,8 +731,8 @@ pub fn whole_window_checks(points: &[Point], claim: &str) -> Vec<(String, Verdic
 }
 
 /// Per layout and `Gamma`: runs, runs whose structure held long enough to count
-/// ([`super::intact_estimate`]), and the median intact fraction of the windows.
-pub fn survival_rows(results: &[super::RunResult]) -> Vec<(String, f64, usize, usize, f64)> {
+/// ([`super::run::intact_estimate`]), and the median intact fraction of the windows.
+pub fn survival_rows(results: &[super::run::RunResult]) -> Vec<(String, f64, usize, usize, f64)> {
     let mut keys: Vec<(String, u64)> = Vec::new();
     for r in results {
         let k = (r.label.clone(), r.gamma.to_bits());
@@ -741,7 +742,7 @@ pub fn survival_rows(results: &[super::RunResult]) -> Vec<(String, f64, usize, u
     }
     keys.into_iter()
         .map(|(l, g)| {
-            let runs: Vec<&super::RunResult> = results
+            let runs: Vec<&super::run::RunResult> = results
                 .iter()
                 .filter(|r| r.label == l && r.gamma.to_bits() == g)
                 .collect();
@@ -755,7 +756,7 @@ pub fn survival_rows(results: &[super::RunResult]) -> Vec<(String, f64, usize, u
                 f64::from_bits(g),
                 runs.len(),
                 runs.iter()
-                    .filter(|r| super::intact_estimate(r).is_some())
+                    .filter(|r| super::run::intact_estimate(r).is_some())
                     .count(),
                 if fr.is_empty() {
                     f64::NAN
@@ -779,8 +780,8 @@ pub fn tables(sw: &Sweep, claim: &str) -> String {
          median intact fraction of the window |\n|---|---|---|---|---|\n",
         sw.reading.name(),
         sw.reading.reading.description(),
-        super::MIN_INTACT_SECONDS,
-        super::MIN_INTACT_RUNS
+        super::rules::MIN_INTACT_SECONDS,
+        super::rules::MIN_INTACT_RUNS
     );
     for (l, g, n, k, f) in survival_rows(&sw.results) {
         md.push_str(&format!(
@@ -965,9 +966,9 @@ pub const MIRROR_PAIR_LAYOUT: &str = "bl";
 /// What the exact-mirror sweep found.
 pub struct MirrorPairs {
     /// The runs of [`MIRROR_PAIR_LAYOUT`] at [`PLATE_GAMMA`], in seed order.
-    pub originals: Vec<super::RunResult>,
+    pub originals: Vec<super::run::RunResult>,
     /// The runs of the exact mirrors of their initial states, in seed order.
-    pub mirrored: Vec<super::RunResult>,
+    pub mirrored: Vec<super::run::RunResult>,
     /// The divergence of the first seed's pair over the transient.
     pub divergence: super::mirror_pairs::Divergence,
 }
@@ -981,7 +982,7 @@ pub fn mirror_pair_members(
     cfg: &super::harness::SweepConfig,
     plan: &super::harness::Plan,
     scenes: &[(String, crate::scene::Scene)],
-) -> Result<Vec<super::DemRun>, StudyError> {
+) -> Result<Vec<super::run::DemRun>, StudyError> {
     if !plan.gammas.contains(&PLATE_GAMMA) {
         return Ok(Vec::new());
     }
@@ -990,7 +991,7 @@ pub fn mirror_pair_members(
     };
     let mut twin = scene.clone();
     twin.run.mirror_x = true;
-    let probes = super::Probes {
+    let probes = super::run::Probes {
         plate: true,
         structure: true,
         ..Default::default()
@@ -1003,7 +1004,7 @@ pub fn mirror_pair_members(
     ] {
         for &s in &seeds {
             members.push(
-                super::DemRun::new(&label, sc, PLATE_GAMMA, s, plan.timing, probes)
+                super::run::DemRun::new(&label, sc, PLATE_GAMMA, s, plan.timing, probes)
                     .map_err(StudyError::Claim)?,
             );
         }

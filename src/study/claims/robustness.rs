@@ -8,7 +8,7 @@
 //!   without the settle for the ordered ones), the settle doubled, the measured window doubled,
 //!   and another reading of the ordered layouts. A variant acts on a claim's family scene and
 //!   windows by pure functions ([`Variant::apply`], [`Variant::candidate`]) before the member is
-//!   made, so the member's key (the hash of its scene and windows, [`super::member_key`]) is the
+//!   made, so the member's key (the hash of its scene and windows, [`super::run::member_key`]) is the
 //!   variant's own: results of different variants never mix, and [`Variant::Base`] is the
 //!   identity, whose keys are exactly those of the claims' own runs (their stored results are
 //!   reused).
@@ -18,7 +18,7 @@
 //!   itself inconclusive, or some variant no longer decides; those are named).
 
 use super::layouts::{Candidate, Preparation};
-use super::{DemRun, RunResult, Timing};
+use super::run::{DemRun, RunResult, Timing};
 use crate::model::lattice::Reading;
 use crate::scene::{ParticlesSpec, Scene};
 use crate::study::error::StudyError;
@@ -56,7 +56,7 @@ pub fn inserted_seeds(scene: &Scene, seeds: &[u64]) -> Result<Vec<u64>, String> 
             for k in 0..=INSERT_MAX_REDRAWS {
                 let s = seed + k * INSERT_RESEED_STRIDE;
                 let mut trial = scene.clone();
-                super::set_seed(&mut trial, s);
+                super::run::set_seed(&mut trial, s);
                 let valid = trial
                     .validate("claim_robustness inserted variant")
                     .map_err(|e| e.to_string())?;
@@ -420,7 +420,8 @@ impl KeyCheck {
 
     /// The pass and fail thresholds of the check's value (for the figure).
     pub fn thresholds(self) -> [f64; 2] {
-        use super::{fluid, ordered, NULL_FAIL_K, SIGNIFICANCE_K};
+        use super::rules::{NULL_FAIL_K, SIGNIFICANCE_K};
+        use super::{fluid, ordered};
         match self {
             KeyCheck::Coherent => [fluid::COHERENT_PASS, fluid::COHERENT_FAIL],
             KeyCheck::Variance => [fluid::SPREAD_RATIO_PASS, fluid::SPREAD_RATIO_FAIL],
@@ -436,11 +437,15 @@ impl KeyCheck {
         use super::{fluid, ordered};
         match self {
             KeyCheck::Coherent => fluid::coherent_motion(runs),
-            KeyCheck::Variance => fluid::variance_set_by_driving(&super::points(runs)),
+            KeyCheck::Variance => fluid::variance_set_by_driving(&super::run::points(runs)),
             KeyCheck::Fluidized => fluid::drift_vanishes_when_fluidized(runs),
-            KeyCheck::SymmetricNoDrift => ordered::symmetric_no_drift(&super::intact_points(runs)),
-            KeyCheck::AsymmetricDrift => ordered::asymmetric_drift(&super::intact_points(runs)),
-            KeyCheck::ZMirror => ordered::z_mirror_reverses(&super::intact_points(runs)),
+            KeyCheck::SymmetricNoDrift => {
+                ordered::symmetric_no_drift(&super::run::intact_points(runs))
+            }
+            KeyCheck::AsymmetricDrift => {
+                ordered::asymmetric_drift(&super::run::intact_points(runs))
+            }
+            KeyCheck::ZMirror => ordered::z_mirror_reverses(&super::run::intact_points(runs)),
         }
     }
 
@@ -462,7 +467,7 @@ impl KeyCheck {
                         .join(", ")
                 )
             }
-            KeyCheck::Variance => super::points(runs)
+            KeyCheck::Variance => super::run::points(runs)
                 .iter()
                 .filter(|p| p.gamma <= super::fluid::DRIFT_GAMMA_MAX)
                 .map(|p| {
@@ -482,7 +487,10 @@ impl KeyCheck {
                     .iter()
                     .filter(|r| r.gamma > super::fluid::FLUID_GAMMA_MIN)
                     .collect();
-                let over = sel.iter().filter(|r| r.z() > super::SIGNIFICANCE_K).count();
+                let over = sel
+                    .iter()
+                    .filter(|r| r.z() > super::rules::SIGNIFICANCE_K)
+                    .count();
                 let worst = sel.iter().max_by(|a, b| a.z().total_cmp(&b.z()));
                 format!(
                     "{over}/{} runs beyond 3 se{}",
@@ -497,7 +505,7 @@ impl KeyCheck {
                 )
             }
             KeyCheck::SymmetricNoDrift | KeyCheck::AsymmetricDrift | KeyCheck::ZMirror => {
-                let pts = super::intact_points(runs);
+                let pts = super::run::intact_points(runs);
                 if pts.is_empty() {
                     return "no intact point (the layouts broke)".into();
                 }
@@ -1435,7 +1443,10 @@ fn figure(path: &std::path::Path, out: &Outcome) -> Result<(), StudyError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::claims::{fluid, layouts, ordered, DemRun, Probes};
+    use crate::study::claims::{
+        fluid, layouts, ordered,
+        run::{DemRun, Probes},
+    };
 
     fn scene(name: &str) -> Scene {
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -1564,7 +1575,7 @@ mod tests {
         // seed 6 jams (grain 58 finds no room); its redraw 1006 inserts; the others are kept
         let jams = |s: u64| {
             let mut t = ins.clone();
-            super::super::set_seed(&mut t, s);
+            super::super::run::set_seed(&mut t, s);
             let v = t.validate("t").expect("valid");
             crate::build::pour_insertion(&v).expect("poured").is_err()
         };

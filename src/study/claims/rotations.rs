@@ -41,9 +41,12 @@
 //! ([`bottom_rolling`]).
 
 use super::harness::{self, Finish, Plan, Sizes, SweepConfig};
-use super::{
-    DemRun, Point, Probes, RunResult, Timing, NULL_FAIL_K, SAMPLE_SECONDS, SIGNIFICANCE_K,
+use super::rules::{
+    combine, decide_persistence, persistent, persistent_fraction, rates, INTACT_WINDOW_FRACTION,
+    MIN_PERSISTENT_RATE, NOT_PERSISTENT_FRACTION, NULL_FAIL_K, PERSISTENT_FRACTION, PERSIST_K,
+    SIGNIFICANCE_K,
 };
+use super::run::{DemRun, Point, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::rotation::{RotationOptions, RotationRecord};
 use crate::scene::{MotionSpec, Scene, WallSpec};
 use crate::study::error::StudyError;
@@ -60,21 +63,6 @@ pub const DRIFT_GAMMA: f64 = 0.7;
 
 /// `Gamma` of the hard-x-wall random packing (SM Fig. 2Dl a).
 pub const HARD_WALL_GAMMA: f64 = 0.85;
-
-/// A grain is persistent when `|Omega| > PERSIST_K se` (the project's 3 standard errors).
-pub const PERSIST_K: f64 = SIGNIFICANCE_K;
-
-/// ... and `|Omega| >=` this, rad/s: below, a grain turns less than 6 degrees in 10 s, not an
-/// evident rotation on the paper's theta panels whatever its block error.
-pub const MIN_PERSISTENT_RATE: f64 = 0.01;
-
-/// A family is persistent ("almost all the grains") when its median persistent fraction is at
-/// least this.
-pub const PERSISTENT_FRACTION: f64 = 0.5;
-
-/// A family is not persistent ("no evident long memory") when its median persistent fraction
-/// is at most this; between the two thresholds, inconclusive.
-pub const NOT_PERSISTENT_FRACTION: f64 = 0.2;
 
 /// The bottom layer: grains starting less than this many smallest radii above the lowest one
 /// (hexagonal rows are `sqrt(3) R` apart).
@@ -107,9 +95,6 @@ pub const MIN_PERSISTENT_BOTTOM: usize = 2;
 
 /// Panel c and d checks need at least this many qualifying runs to decide.
 pub const MIN_DECIDING_RUNS: usize = 2;
-
-/// An ordered run's window counts as intact from this intact fraction on (as `claim_sliding`).
-pub const INTACT_WINDOW_FRACTION: f64 = super::sliding::INTACT_WINDOW_FRACTION;
 
 /// The random packings' scene.
 pub const RANDOM_SCENE: &str = "quasi2d_random";
@@ -200,51 +185,9 @@ pub fn hard_x_walls(base: &Scene) -> Result<Scene, String> {
     Ok(s)
 }
 
-/// One grain's rate about y and whether it is persistent.
-pub fn persistent(rate: f64, se: f64) -> bool {
-    rate.is_finite() && rate.abs() >= MIN_PERSISTENT_RATE && rate.abs() > PERSIST_K * se
-}
-
 /// Per grain `(Omega_y, se)` of a record.
 pub fn rates_y(rec: &RotationRecord) -> Vec<(f64, f64)> {
-    (0..rec.grains())
-        .map(|k| {
-            let r = rec.rate(k, AXIS_Y);
-            (r.rate, r.se)
-        })
-        .collect()
-}
-
-/// Persistent fraction of a set of grain rates.
-pub fn persistent_fraction(rates: &[(f64, f64)]) -> f64 {
-    if rates.is_empty() {
-        return f64::NAN;
-    }
-    rates.iter().filter(|(r, s)| persistent(*r, *s)).count() as f64 / rates.len() as f64
-}
-
-/// The verdict on "persistent" from the runs' persistent fractions (`expect_persistent`:
-/// the claim is that the family is persistent; otherwise that it is not): the median fraction
-/// against [`PERSISTENT_FRACTION`] and [`NOT_PERSISTENT_FRACTION`]. Returns the verdict and the
-/// median.
-pub fn decide_persistence(fractions: &[f64], expect_persistent: bool) -> (Verdict, f64) {
-    let f: Vec<f64> = fractions
-        .iter()
-        .cloned()
-        .filter(|x| x.is_finite())
-        .collect();
-    if f.is_empty() {
-        return (Verdict::Inconclusive, f64::NAN);
-    }
-    let m = stats::median(&f);
-    let yes = m >= PERSISTENT_FRACTION;
-    let no = m <= NOT_PERSISTENT_FRACTION;
-    let v = match (expect_persistent, yes, no) {
-        (true, true, _) | (false, _, true) => Verdict::Reproduced,
-        (true, _, true) | (false, true, _) => Verdict::NotReproduced,
-        _ => Verdict::Inconclusive,
-    };
-    (v, m)
+    rates(rec, AXIS_Y)
 }
 
 /// The verdict on "no collective drift" of a point: reproduced when `|mean| <= SIGNIFICANCE_K
@@ -452,7 +395,7 @@ pub fn decide_rolling(ratios: &[(f64, f64)]) -> (Verdict, f64, f64) {
         .cloned()
         .filter(|(r, s)| r.is_finite() && s.is_finite())
         .collect();
-    let (r, se) = super::sliding::combine(&ok);
+    let (r, se) = combine(&ok);
     if ok.is_empty() || !r.is_finite() || !se.is_finite() {
         return (Verdict::Inconclusive, r, se);
     }

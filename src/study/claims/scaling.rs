@@ -55,7 +55,7 @@
 //!   A point with `A^2 <= 0` (no drift resolved) is left out of the fits and listed.
 //! * **`D`.** Mean over realizations of the runs' fitted `D` (the paper's "average values of the
 //!   plateau"); standard error `max(std/sqrt(n), sqrt(sum d_err_i^2)/n)` as for the drift
-//!   ([`super::Point`]). The fit of the realization-averaged spectrum is reported beside it.
+//!   ([`super::run::Point`]). The fit of the realization-averaged spectrum is reported beside it.
 //! * **`D/<V>^2 = D / A^2`**, s: the time after which the drift shows, `sigma(ln) =
 //!   sqrt(sigma(ln D)^2 + 4 sigma(ln A)^2)`.
 //!
@@ -82,7 +82,7 @@
 //! and [`stack_sliding`] decides the paper's "for packings higher than N = 5 the sliding
 //! condition is never satisfied" on these per-`N` fractions ([`stack_fractions`]).
 
-use super::{RunResult, Timing};
+use super::run::{RunResult, Timing};
 use crate::model::lattice::Site;
 use crate::model::modules::ModulePacking;
 use crate::scene::{ParticlesSpec, Scene};
@@ -1142,7 +1142,7 @@ pub fn block_sensitivity(
         let merged_of = |r: &RunResult| ((len / r.block).round() as usize).max(1);
         let ratios: Vec<f64> = results
             .iter()
-            .map(|r| super::blocking_ratio(&r.vx_blocks, merged_of(r)))
+            .map(|r| super::run::blocking_ratio(&r.vx_blocks, merged_of(r)))
             .filter(|x| x.is_finite())
             .collect();
         let rebl: Vec<RunResult> = results
@@ -1220,7 +1220,7 @@ fn ratio_quantile() -> f64 {
 /// [`CONFIDENCE`] interval from first-order error propagation; `None` unless the reference
 /// drift is significant (`|V| > SIGNIFICANCE_K se`).
 pub fn drift_ratio(reference: &SizeDrift, largest: &SizeDrift) -> Option<(f64, f64, f64)> {
-    if !(reference.mean.abs() > super::SIGNIFICANCE_K * reference.se) {
+    if !(reference.mean.abs() > super::rules::SIGNIFICANCE_K * reference.se) {
         return None;
     }
     let r = largest.mean / reference.mean;
@@ -1258,7 +1258,7 @@ pub fn ordered_decreasing(name: &str, statement: &str, drifts: &[SizeDrift]) -> 
              {DECREASE_RATIO_MAX}, not_reproduced if it lies at or above {DECREASE_RATIO_MAX}, else \
              inconclusive; value = r",
             CONFIDENCE * 100.0,
-            super::SIGNIFICANCE_K
+            super::rules::SIGNIFICANCE_K
         ),
         verdict,
         value: ratio.map_or(f64::NAN, |r| r.0),
@@ -1292,7 +1292,7 @@ pub fn ordered_levels_off(
              |<V>(single module)| > {} se; reproduced if the interval lies at or above {LEVEL_RATIO_MIN}, \
              not_reproduced if it lies below {LEVEL_RATIO_MIN}, else inconclusive; value = r",
             CONFIDENCE * 100.0,
-            super::SIGNIFICANCE_K
+            super::rules::SIGNIFICANCE_K
         ),
         verdict,
         value: ratio.map_or(f64::NAN, |r| r.0),
@@ -1368,8 +1368,8 @@ pub fn counts_sliding(run: &str) -> bool {
 
 /// The probes of an ordered packing's runs: the structure probe, and for the stacks
 /// ([`counts_sliding`]) the sliding count every [`STACK_SLIDING_EVERY_STEPS`] steps.
-pub fn ordered_probes(run: &str) -> super::Probes {
-    super::Probes {
+pub fn ordered_probes(run: &str) -> super::run::Probes {
+    super::run::Probes {
         structure: true,
         sliding_every: counts_sliding(run).then_some(STACK_SLIDING_EVERY_STEPS),
         ..Default::default()
@@ -1381,7 +1381,7 @@ pub fn ordered_probes(run: &str) -> super::Probes {
 pub fn ordered_members(
     runs: &[(String, Scene)],
     plan: &super::harness::Plan,
-) -> Result<Vec<super::DemRun>, crate::study::error::StudyError> {
+) -> Result<Vec<super::run::DemRun>, crate::study::error::StudyError> {
     let mut out = Vec::new();
     for run in runs {
         let probes = ordered_probes(&run.0);
@@ -2205,7 +2205,7 @@ pub fn claim_scaling(
         });
     }
     let popts = psd_options(plan.timing.measure, plan.timing.sample);
-    let mut members = harness::members(&scenes, &plan, |_| super::Probes {
+    let mut members = harness::members(&scenes, &plan, |_| super::run::Probes {
         spectrum: Some(popts),
         ..Default::default()
     })?;
@@ -2455,7 +2455,7 @@ pub fn ordered_gamma_rule(
 /// paper's 1.25. `--gammas` does not change it (it sets the random packings' grid).
 pub const ORDERED_GAMMA: f64 = 0.7;
 /// Measured time per ordered run of the quick default, s (the ordered claims' block of 1 s;
-/// the fewest blocks whose intact part can count are [`super::MIN_INTACT_SECONDS`]).
+/// the fewest blocks whose intact part can count are [`super::rules::MIN_INTACT_SECONDS`]).
 pub const ORDERED_DEFAULT_MEASURE: f64 = 5.0;
 /// Block length of the ordered runs, s (the ordered claims').
 pub const ORDERED_BLOCK: f64 = 1.0;
@@ -2624,8 +2624,8 @@ pub fn ordered_runs(families: &[OrderedFamily]) -> Vec<(String, Scene)> {
 }
 
 /// The drift of one ordered family at one `N`, over whole windows and over the intact parts
-/// of the windows ([`super::intact_point`]: `None` when fewer than
-/// [`super::MIN_INTACT_RUNS`] runs kept the structure for [`super::MIN_INTACT_SECONDS`]).
+/// of the windows ([`super::run::intact_point`]: `None` when fewer than
+/// [`super::rules::MIN_INTACT_RUNS`] runs kept the structure for [`super::rules::MIN_INTACT_SECONDS`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OrderedPoint {
     /// The family label (`ord_c1n_n4`).
@@ -2638,10 +2638,10 @@ pub struct OrderedPoint {
     /// The runs' label ([`packing_label`]).
     pub run: String,
     /// Over the whole measured windows.
-    pub whole: super::Point,
+    pub whole: super::run::Point,
     /// Over the intact parts (the checks decide on these).
-    pub intact: Option<super::Point>,
-    /// Runs whose structure held for [`super::MIN_INTACT_SECONDS`] ([`super::intact_estimate`]),
+    pub intact: Option<super::run::Point>,
+    /// Runs whose structure held for [`super::rules::MIN_INTACT_SECONDS`] ([`super::run::intact_estimate`]),
     /// also when they are too few for a point.
     #[serde(default)]
     pub intact_runs: usize,
@@ -2683,11 +2683,11 @@ pub fn ordered_points(families: &[OrderedFamily], results: &[RunResult]) -> Vec<
                 grains: f.packing.grains(),
                 concentration: f.packing.concentration(),
                 run: f.run.clone(),
-                whole: super::Point::from_runs(&runs),
-                intact: super::intact_point(&runs),
+                whole: super::run::Point::from_runs(&runs),
+                intact: super::run::intact_point(&runs),
                 intact_runs: runs
                     .iter()
-                    .filter(|r| super::intact_estimate(r).is_some())
+                    .filter(|r| super::run::intact_estimate(r).is_some())
                     .count(),
                 intact_fraction: if fr.is_empty() {
                     f64::NAN

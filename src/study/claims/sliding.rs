@@ -23,7 +23,13 @@
 
 use super::harness::{self, Plan, SweepConfig};
 use super::layouts::Candidate;
-use super::{member_key, member_scene, structure_spec, RunResult, Timing, SIGNIFICANCE_K};
+use super::rules::{
+    combine, decide_binomial, FRACTION_PASS, INTACT_WINDOW_FRACTION, SIGNIFICANCE_K, WILSON_Z,
+};
+use super::run::{
+    member_key, member_scene, steps, structure_spec, RunResult, Timing, Windows,
+    SLIDING_RESULT_FORMAT,
+};
 use crate::build::{build_valid, BuildOptions};
 use crate::model::lattice::Layout;
 use crate::observe::sliding::{
@@ -39,10 +45,6 @@ use crate::util::stats;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-
-/// Version of [`SlidingResult`]'s meaning (and of the analysis constants of
-/// [`crate::observe::sliding`]); part of every member key.
-pub const SLIDING_FORMAT: u32 = 1;
 
 /// The paper's `Gamma` of Fig. 4a-c (BL).
 pub const PAPER_GAMMA: f64 = 1.25;
@@ -74,16 +76,6 @@ pub const MOST_FRACTION: f64 = 0.5;
 pub const MIN_RELATIVE_EFFECT: f64 = 0.1;
 /// A run enters the stick-slip check with at least this many sliding ends.
 pub const MIN_EVENTS: usize = 10;
-/// Binomial checks: reproduced when the fraction is at least this and its Wilson interval lies
-/// above one half; not reproduced when the interval lies below it. The paper states "the
-/// drift occurs towards lower friction" without exceptions; 0.8 allows one run in five.
-pub const FRACTION_PASS: f64 = 0.8;
-/// The Wilson score interval's `z` (about 95 %).
-pub const WILSON_Z: f64 = 2.0;
-/// An ordered run's analysed window counts as *intact* when the structure probe finds the
-/// layout intact over at least this fraction of it (the example rule of the structure issue).
-pub const INTACT_WINDOW_FRACTION: f64 = 0.8;
-
 /// Ordered (lattice) or random (poured) packing: decides the layer rule.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -182,30 +174,7 @@ impl SlidingResult {
             family,
             gamma,
             seed,
-            drift: RunResult {
-                label: label.into(),
-                gamma,
-                seed,
-                grains: 0,
-                measured: 1.0,
-                block: 1.0,
-                vx_mean,
-                vx_se,
-                vx_blocks: Vec::new(),
-                vx_var: 0.0,
-                vx_var_se: 0.0,
-                grain_stats: None,
-                trace: None,
-                plate: None,
-                structure: None,
-                spectrum: None,
-                sliding: None,
-                rotations: None,
-                contacts: None,
-                swirl: None,
-                wall_seconds: 0.0,
-                cpu_seconds: None,
-            },
+            drift: RunResult::synthetic(label, gamma, seed, vx_mean, vx_se, 1.0, 1.0),
             analysis,
             structure: None,
             excerpt: Excerpt {
@@ -227,10 +196,6 @@ impl SlidingResult {
             wall_seconds: 0.0,
         }
     }
-}
-
-fn steps(interval: f64, dt: f64) -> u64 {
-    (interval / dt).round().max(1.0) as u64
 }
 
 /// One sweep member: a scene at one `Gamma` with one seed, its plate recorded densely.
@@ -285,7 +250,7 @@ impl SlidingRun {
             seed,
             &scene,
             &format!(
-                "sliding{SLIDING_FORMAT}|{family:?}|{timing:?}|{DENSE_EVERY_STEPS}|{}|{}|{}",
+                "sliding{SLIDING_RESULT_FORMAT}|{family:?}|{timing:?}|{DENSE_EVERY_STEPS}|{}|{}|{}",
                 sliding::SLIDING_EPS,
                 FIGURE_SECONDS,
                 crate::study::experiment::crate_version()
@@ -319,15 +284,17 @@ impl SlidingRun {
         let mut sim =
             build_valid(&valid, &BuildOptions::default()).map_err(|e| err(e.to_string()))?;
         let dt = sim.dt;
-        let t = self.timing;
-        let sample_steps = steps(t.sample, dt);
-        let block_samples = steps(t.block, dt * sample_steps as f64);
-        let block_steps = block_samples * sample_steps;
-        let n_blocks = ((t.measure / (block_steps as f64 * dt)).round() as u64).max(2);
+        let Windows {
+            sample_steps,
+            block_samples,
+            block_steps,
+            n_blocks,
+            ..
+        } = Windows::new(self.timing, dt);
         let every = DENSE_EVERY_STEPS;
         // the dense record starts one sample before the measured window, so that its
         // increments cover the window exactly
-        let transient_steps = steps(t.transient, dt).max(every);
+        let transient_steps = steps(self.timing.transient, dt).max(every);
         let bottom = observe::bottom_wall(&sim).ok_or_else(|| {
             err("the sliding claim needs a bottom plate (a wall facing against gravity)".into())
         })?;
@@ -465,17 +432,8 @@ impl SlidingRun {
                 vx_blocks: d.vx_blocks,
                 vx_var: d.vx_var,
                 vx_var_se: d.vx_var_se,
-                grain_stats: None,
-                trace: None,
-                plate: None,
-                structure: None,
-                spectrum: None,
-                sliding: None,
-                rotations: None,
-                contacts: None,
-                swirl: None,
                 wall_seconds: started.elapsed().as_secs_f64(),
-                cpu_seconds: None,
+                ..RunResult::default()
             },
             analysis,
             structure,
@@ -485,6 +443,16 @@ impl SlidingRun {
             detail,
             wall_seconds: started.elapsed().as_secs_f64(),
         })
+    }
+}
+
+impl harness::Timed for SlidingResult {
+    fn without_times(&self) -> Self {
+        SlidingResult {
+            wall_seconds: 0.0,
+            drift: self.drift.without_times(),
+            ..self.clone()
+        }
     }
 }
 
@@ -523,29 +491,6 @@ pub fn members(
         }
     }
     Ok(out)
-}
-
-/// Mean and standard error of per-run values `(value, se)`: over two or more runs
-/// `se = max(std / sqrt(n), sqrt(sum se_i^2) / n)` (as [`super::Point`]), over one run its own
-/// error. `(NaN, NaN)` for none.
-pub fn combine(values: &[(f64, f64)]) -> (f64, f64) {
-    let v: Vec<f64> = values.iter().map(|x| x.0).collect();
-    let n = v.len();
-    if n == 0 {
-        return (f64::NAN, f64::NAN);
-    }
-    let pooled = values.iter().map(|x| x.1 * x.1).sum::<f64>().sqrt() / n as f64;
-    let se = if n >= 2 {
-        let s = stats::std_error(&v);
-        if pooled.is_finite() {
-            s.max(pooled)
-        } else {
-            s
-        }
-    } else {
-        pooled
-    };
-    (stats::mean(&v), se)
 }
 
 /// The core of [`sliding_carries_displacement`]: per-run sliding fractions `(f, se)` of the
@@ -593,41 +538,6 @@ pub fn decide_stick_slip(rise: &[(f64, f64)], drop: &[(f64, f64)]) -> (Verdict, 
         Verdict::Inconclusive
     };
     (v, nums)
-}
-
-/// Wilson score interval of `k` successes in `n` trials at `z` standard errors; `(0, 1)` for
-/// `n = 0`.
-pub fn wilson(k: usize, n: usize, z: f64) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let nf = n as f64;
-    let p = k as f64 / nf;
-    let z2 = z * z;
-    let den = 1.0 + z2 / nf;
-    let centre = (p + z2 / (2.0 * nf)) / den;
-    let half = z * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt() / den;
-    ((centre - half).max(0.0), (centre + half).min(1.0))
-}
-
-/// The core of the binomial checks: `k` of `n` agree. Reproduced when `k / n >=
-/// FRACTION_PASS` and the Wilson interval ([`WILSON_Z`]) lies above one half; not reproduced
-/// when the interval lies below [`FRACTION_PASS`]; otherwise (or `n = 0`) inconclusive.
-/// Returns the verdict, the fraction and the interval.
-pub fn decide_binomial(k: usize, n: usize) -> (Verdict, f64, (f64, f64)) {
-    let ci = wilson(k, n, WILSON_Z);
-    if n == 0 {
-        return (Verdict::Inconclusive, f64::NAN, ci);
-    }
-    let p = k as f64 / n as f64;
-    let v = if p >= FRACTION_PASS && ci.0 > 0.5 {
-        Verdict::Reproduced
-    } else if ci.1 < FRACTION_PASS {
-        Verdict::NotReproduced
-    } else {
-        Verdict::Inconclusive
-    };
-    (v, p, ci)
 }
 
 fn group(results: &[SlidingResult], family: Family, gamma: f64) -> Vec<&SlidingResult> {
@@ -1473,7 +1383,8 @@ pub fn mirror_pair(cfg: &SweepConfig, reading: Candidate) -> Result<[FamilySpec;
     ])
 }
 
-/// Run (resume, or merge) the sweep in `<runs-dir>/sliding`; `None` after a `--shard` slice.
+/// Run (resume, merge, or verify) the sweep in `<runs-dir>/sliding` through
+/// [`harness::complete`]; `None` after a `--shard` slice.
 /// The ordered families (BL and BR of `reading`) run at the plan's `Gamma` (`--gammas`
 /// overrides them), the random one at `choice.random_gammas`.
 pub fn run_sweep(
@@ -1482,7 +1393,6 @@ pub fn run_sweep(
     reading: Candidate,
     choice: &SceneChoice,
 ) -> Result<Option<Sweep>, StudyError> {
-    use crate::study::sweep::{self, Shard, SweepOptions};
     let p = cfg.plan(&sizes())?;
     if choice.skip_ordered && choice.skip_random {
         return Err(StudyError::invalid(
@@ -1526,9 +1436,8 @@ pub fn run_sweep(
     all_g.sort_by(f64::total_cmp);
     all_g.dedup();
     let plan = Plan { gammas: all_g, ..p };
-    eprintln!(
-        "{claim}: {} runs ({}{} seeds, {} s transient + {} s measured each, plate recorded every {} steps)",
-        members.len(),
+    let what = format!(
+        "{}{} seeds, {} s transient + {} s measured each, plate recorded every {} steps",
         if choice.skip_ordered {
             String::new()
         } else {
@@ -1539,78 +1448,18 @@ pub fn run_sweep(
         plan.timing.measure,
         DENSE_EVERY_STEPS
     );
-    let dir = cfg.runs_dir.join("sliding");
-    if cfg.merge {
-        let all = sweep::merge(&members, &dir)?;
-        let n = all.len();
-        return Ok(Some(Sweep {
-            reading,
-            plan,
-            families,
-            members,
-            results: all.into_iter().map(|d| d.2).collect(),
-            ran: 0,
-            reused: n,
-        }));
-    }
-    let shard = cfg.shard.unwrap_or(Shard::ALL);
-    let opts = SweepOptions {
-        dir,
-        shard,
-        threads: cfg.worker_threads(),
-        progress: cfg.progress,
-    };
-    let (done, st) = sweep::run_members(&members, &opts)?;
-    if shard != Shard::ALL {
-        println!(
-            "{claim}: shard done: {} runs ({} run now, {} already done); run with --merge once every shard has finished",
-            st.members, st.ran, st.reused
-        );
+    let Some(done) = harness::complete(claim, &members, cfg, "sliding", &what)? else {
         return Ok(None);
-    }
+    };
     Ok(Some(Sweep {
         reading,
         plan,
         families,
         members,
-        results: done.into_iter().map(|d| d.2).collect(),
-        ran: st.ran,
-        reused: st.reused,
+        results: done.results,
+        ran: done.ran,
+        reused: done.reused,
     }))
-}
-
-/// Re-run `n` members spread evenly over the sweep and compare them with the stored results
-/// as the JSON they are stored as (so that NaN, stored as null, equals NaN), wall times aside;
-/// the error names every member that differs.
-pub fn verify(sweep: &Sweep, n: usize) -> Result<usize, StudyError> {
-    use rayon::prelude::*;
-    let m = &sweep.members;
-    let n = n.min(m.len());
-    let picks: Vec<usize> = (0..n).map(|k| k * m.len() / n.max(1)).collect();
-    let strip = |r: &SlidingResult| {
-        let mut r = r.clone();
-        r.wall_seconds = 0.0;
-        r.drift.wall_seconds = 0.0;
-        serde_json::to_string(&r).ok()
-    };
-    let checked: Vec<Result<bool, StudyError>> = picks
-        .par_iter()
-        .map(|&i| {
-            let again = m[i].execute().map_err(StudyError::Claim)?;
-            Ok(strip(&again) == strip(&sweep.results[i]))
-        })
-        .collect();
-    let mut differ = Vec::new();
-    for (r, &i) in checked.into_iter().zip(&picks) {
-        if !r? {
-            differ.push(m[i].key().to_string());
-        }
-    }
-    if differ.is_empty() {
-        Ok(n)
-    } else {
-        Err(StudyError::Verify { differ, checked: n })
-    }
 }
 
 /// Decide, write the figures, `runs.csv`, `summary.json` and the README into
@@ -1709,10 +1558,6 @@ pub fn claim_sliding(
     let Some(sweep) = run_sweep(CLAIM, &rcfg, reading, choice)? else {
         return Ok(None);
     };
-    if rcfg.verify > 0 {
-        let n = verify(&sweep, rcfg.verify)?;
-        eprintln!("--verify: {n} re-run members match their stored results bit for bit");
-    }
     // the other mode's report directory, for its timing (only where the default roots apply)
     let other = cfg.report.is_none().then(|| {
         let flipped = SweepConfig {
