@@ -5,7 +5,7 @@
 
 use clap::Parser;
 use granular_drift::study::accuracy::{self, AccuracyConfig};
-use granular_drift::study::experiment::command_line;
+use granular_drift::verdict::command_line;
 use std::path::PathBuf;
 
 #[derive(Parser)]

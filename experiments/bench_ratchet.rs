@@ -3,8 +3,8 @@
 
 use clap::Parser;
 use granular_drift::ratchet::bench::{self, TARGET_STEPS_PER_SECOND};
-use granular_drift::study::experiment::Verdict;
 use granular_drift::util::fs::write_json_atomic;
+use granular_drift::verdict::Verdict;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

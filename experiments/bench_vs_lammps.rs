@@ -6,7 +6,7 @@
 
 use clap::Parser;
 use granular_drift::study::bench::lammps::{self, Config};
-use granular_drift::study::experiment::command_line;
+use granular_drift::verdict::command_line;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -9,7 +9,7 @@ mod cli;
 use clap::Parser;
 use granular_drift::study::claims::layouts;
 use granular_drift::study::error::StudyError;
-use granular_drift::study::experiment::Verdict;
+use granular_drift::verdict::Verdict;
 use std::process::ExitCode;
 use std::time::Instant;
 

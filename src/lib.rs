@@ -9,14 +9,14 @@
 //! | layer | module | what it holds |
 //! |---|---|---|
 //! | 0 | [`util`] | durable atomic files, sealed (checksummed) files, claim locks, statistics, spectra, plotting, error types |
-//! | 1 | [`model`] | particle state, contact laws, walls, neighbour list, lattice geometry |
-//! | 2 | [`engine`] | the stepper (LAMMPS `nve/sphere` order), pair and wall passes, snapshots |
-//! | 3 | [`scene`] | the TOML scene format, its validation, the lattice and start checks |
-//! | 4 | [`build`] | scene to simulation: pour, settle, lattices, CSV, dt checks |
-//! | 5 | [`observe`] | observables and probes, each computed only when asked for |
-//! | 6 | [`run`], [`interop`] | one scene run with outputs and checkpoints; LAMMPS / LIGGGHTS decks and the cross-check |
-//! | 7 | [`study`] | verdicts, sweeps, the claim harness and the claims |
-//! | 8 | [`ratchet`] | the stick-slip ratchet model (independent of the DEM) |
+//! | 1 | [`verdict`] | verdicts, checks, `summary.json` and the claims' shared README writer (the DEM claims and the ratchet alike) |
+//! | 2 | [`model`], [`ratchet`] | the DEM's physics (particle state, contact laws, walls, neighbour list, lattice geometry); the stick-slip ratchet model, independent of the DEM, with its claims |
+//! | 3 | [`engine`] | the stepper (LAMMPS `nve/sphere` order), pair and wall passes, snapshots |
+//! | 4 | [`scene`] | the TOML scene format, its validation, the lattice and start checks |
+//! | 5 | [`build`] | scene to simulation: pour, settle, lattices, CSV, dt checks |
+//! | 6 | [`observe`] | observables and probes, each computed only when asked for |
+//! | 7 | [`run`], [`interop`] | one scene run with outputs and checkpoints; LAMMPS / LIGGGHTS decks and the cross-check |
+//! | 8 | [`study`] | sweeps, the claim harness, the DEM claims, the robustness study, benchmarks and the report |
 //!
 //! The binaries of `experiments/` sit on top: they parse the command line, call the library and
 //! set the exit code.
@@ -43,7 +43,10 @@
 
 pub mod util;
 
+pub mod verdict;
+
 pub mod model;
+pub mod ratchet;
 
 pub mod engine;
 
@@ -57,5 +60,3 @@ pub mod interop;
 pub mod run;
 
 pub mod study;
-
-pub mod ratchet;

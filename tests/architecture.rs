@@ -9,15 +9,16 @@ use std::path::{Path, PathBuf};
 /// and may not import each other.
 const LAYERS: &[(&str, u32)] = &[
     ("util", 0),
-    ("model", 1),
-    ("engine", 2),
-    ("scene", 3),
-    ("build", 4),
-    ("observe", 5),
-    ("run", 6),
-    ("interop", 6),
-    ("study", 7),
-    ("ratchet", 8),
+    ("verdict", 1),
+    ("model", 2),
+    ("ratchet", 2),
+    ("engine", 3),
+    ("scene", 4),
+    ("build", 5),
+    ("observe", 6),
+    ("run", 7),
+    ("interop", 7),
+    ("study", 8),
 ];
 
 fn rank(m: &str) -> Option<u32> {

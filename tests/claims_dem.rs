@@ -10,8 +10,8 @@ use granular_drift::study::claims::{
     fluid, harness, ordered,
     run::{points, DemRun, GrainStats, Point, Probes, RunResult, Timing},
 };
-use granular_drift::study::experiment::{Check, Verdict};
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
+use granular_drift::verdict::{Check, Verdict};
 use std::path::{Path, PathBuf};
 
 use Verdict::{Inconclusive, NotReproduced, Reproduced};

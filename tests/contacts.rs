@@ -13,7 +13,7 @@ use granular_drift::scene::{ParticlesSpec, PouredSpec, Scene};
 use granular_drift::study::claims::contacts::{self as con, *};
 use granular_drift::study::claims::harness::SweepConfig;
 use granular_drift::study::claims::rules::{analyse, changes, decide_covariation, running_mean};
-use granular_drift::study::experiment::Verdict;
+use granular_drift::verdict::Verdict;
 use std::path::{Path, PathBuf};
 
 fn scenes_dir() -> PathBuf {

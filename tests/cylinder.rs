@@ -12,7 +12,7 @@ use granular_drift::observe::swirl::collective_rotation;
 use granular_drift::scene::{MotionSpec, Scene};
 use granular_drift::study::claims::cylinder;
 use granular_drift::study::claims::harness::SweepConfig;
-use granular_drift::study::experiment::Verdict;
+use granular_drift::verdict::Verdict;
 use std::path::Path;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");

@@ -8,7 +8,7 @@ use granular_drift::observe::structure::{IntactDrift, StructureRecord, Structure
 use granular_drift::scene::{ParticlesSpec, Scene};
 use granular_drift::study::claims::mirror_pairs::{divergence, pairs_reverse, Divergence};
 use granular_drift::study::claims::run::{RunResult, StructureSummary};
-use granular_drift::study::experiment::Verdict;
+use granular_drift::verdict::Verdict;
 use std::path::Path;
 
 fn bl_scene() -> Scene {

@@ -3,7 +3,7 @@
 use granular_drift::ratchet::claims::{evaluate, Criteria};
 use granular_drift::ratchet::sweep::{run_sweep, SweepSpec};
 use granular_drift::ratchet::{IntegratorKind, ModelParams, PointResult, RunParams};
-use granular_drift::study::experiment::Verdict;
+use granular_drift::verdict::Verdict;
 
 /// A synthetic drift curve: zero below A = 12, then sign changes at A = 20 and A = 30.
 fn g(a: f64) -> f64 {

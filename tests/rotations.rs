@@ -10,7 +10,7 @@ use granular_drift::study::claims::harness::SweepConfig;
 use granular_drift::study::claims::rotations::{self as rot, *};
 use granular_drift::study::claims::rules::{decide_persistence, persistent, persistent_fraction};
 use granular_drift::study::claims::run::{Point, RunResult};
-use granular_drift::study::experiment::Verdict;
+use granular_drift::verdict::Verdict;
 use std::path::{Path, PathBuf};
 
 fn scenes_dir() -> PathBuf {

@@ -20,9 +20,9 @@ use granular_drift::study::claims::{
     harness, ordered,
     run::{Probes, RunResult, Timing},
 };
-use granular_drift::study::experiment::Verdict::{Inconclusive, NotReproduced, Reproduced};
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use granular_drift::util::spectra::{fit_lorentzian, lorentzian, psd, Spectrum};
+use granular_drift::verdict::Verdict::{Inconclusive, NotReproduced, Reproduced};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
@@ -1188,7 +1188,7 @@ fn slurm_script_matches_the_binary() {
 #[test]
 fn only_the_stacks_keys_change_with_the_sliding_count() {
     use granular_drift::study::claims::run::{RESULT_FORMAT, STRUCTURE_FORMAT};
-    use granular_drift::study::experiment::crate_version;
+    use granular_drift::verdict::crate_version;
     let old_key = |m: &granular_drift::study::claims::run::DemRun, probes_text: &str| {
         let mut h = blake3::Hasher::new();
         h.update(m.scene.to_toml().unwrap().as_bytes());

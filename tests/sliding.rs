@@ -27,8 +27,8 @@ use granular_drift::study::claims::{
     ordered,
     run::{structure_spec, Timing},
 };
-use granular_drift::study::experiment::Verdict::{self, Inconclusive, NotReproduced, Reproduced};
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
+use granular_drift::verdict::Verdict::{self, Inconclusive, NotReproduced, Reproduced};
 use std::path::Path;
 
 fn scene(name: &str, settle: f64) -> Scene {

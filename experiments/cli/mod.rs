@@ -5,8 +5,8 @@
 
 use granular_drift::study::claims::harness::{SweepConfig, RUNS_DIR, SCENES_DIR};
 use granular_drift::study::error::StudyError;
-use granular_drift::study::experiment::Verdict;
 use granular_drift::study::sweep::Shard;
+use granular_drift::verdict::Verdict;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;

@@ -13,9 +13,9 @@ use super::params::{ModelParams, ParamError, RunParams};
 use super::report::{ClaimError, DEFAULT_PARAMS};
 use super::sweep::ClaimFile;
 use super::{run_euler, run_euler_events, run_exact, Model};
-use crate::study::experiment::crate_version;
 use crate::util::fs::{write_csv_atomic, write_json_atomic};
 use crate::util::plot::{palette, save_png, Figure, Series};
+use crate::verdict::crate_version;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -9,8 +9,8 @@
 
 use super::params::{ModelParams, ParamError, RunParams};
 use super::{run_euler, run_euler_events, run_exact, Model};
-use crate::study::experiment::{crate_version, Verdict};
 use crate::util::stats::median;
+use crate::verdict::{crate_version, Verdict};
 use std::time::Instant;
 
 /// Target: Euler–Maruyama steps per second per thread (the worst case, with noise).

@@ -21,8 +21,8 @@
 use super::model::Model;
 use super::observe::PointResult;
 use super::params::ModelParams;
-use crate::study::experiment::{Check, Verdict};
 use crate::util::stats;
+use crate::verdict::{Check, Verdict};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 

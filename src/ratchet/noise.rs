@@ -365,10 +365,7 @@ impl NoiseReport {
 /// Write `ratchet_noise.json` (the whole report), `ratchet_noise.csv` (every curve point) and
 /// `ratchet_noise.png` (SNR curves of the first `eps` on the claim's grid and across the onset,
 /// and the distances against `D`) into `dir`.
-pub fn write(
-    dir: &std::path::Path,
-    r: &NoiseReport,
-) -> Result<(), crate::study::error::StudyError> {
+pub fn write(dir: &std::path::Path, r: &NoiseReport) -> Result<(), super::report::ClaimError> {
     use crate::util::plot::{palette, save_panels_png, Figure, Series};
     crate::util::fs::write_json_atomic(&dir.join("ratchet_noise.json"), r)?;
     let mut rows = Vec::new();

@@ -2,7 +2,7 @@
 //! the command line's overrides ([`load`]), runs the sweep in parallel (bit-identical for any
 //! thread count), decides every statement with [`super::claims::evaluate`], and writes
 //! `drift.csv`, `points.csv`, the figures, and `summary.json` with the generated `README.md`
-//! through the claims' shared writer ([`crate::study::experiment::ClaimReport`]).
+//! through the claims' shared writer ([`crate::verdict::ClaimReport`]).
 
 use super::claims::{evaluate, Criteria};
 use super::integrate::PCG_STATE_MIX;
@@ -10,11 +10,10 @@ use super::observe::PointResult;
 use super::params::{IntegratorKind, ModelParams, ParamError, RunParams};
 use super::sweep::{integrate, job_count, point_params, resolve_integrator, run_sweep, ClaimFile};
 use super::{Model, SweepSpec};
-use crate::study::error::StudyError;
-use crate::study::experiment::{hash_bytes, ClaimReport, Verdict};
 use crate::util::fs::write_csv_atomic;
 use crate::util::plot::{palette, save_panels_png, save_png, Figure, Series};
 use crate::util::progress::{Display, Progress};
+use crate::verdict::{hash_bytes, ClaimReport, Verdict};
 use std::path::Path;
 use std::time::Instant;
 
@@ -31,24 +30,15 @@ pub enum ClaimError {
     /// A parameter is out of range or the parameter file is unreadable.
     #[error(transparent)]
     Params(#[from] ParamError),
-    /// An output could not be written.
+    /// An output file could not be written.
     #[error(transparent)]
-    Study(#[from] StudyError),
+    Fs(#[from] crate::util::fs::FsError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] crate::util::plot::PlotError),
     /// The parameters could not be serialized for their hash.
     #[error("cannot serialize the parameters: {0}")]
     Toml(#[from] toml::ser::Error),
-}
-
-impl From<crate::util::fs::FsError> for ClaimError {
-    fn from(e: crate::util::fs::FsError) -> Self {
-        ClaimError::Study(e.into())
-    }
-}
-
-impl From<crate::util::plot::PlotError> for ClaimError {
-    fn from(e: crate::util::plot::PlotError) -> Self {
-        ClaimError::Study(e.into())
-    }
 }
 
 /// Values that replace the parameter file's (each `None` keeps the file's).

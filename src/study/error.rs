@@ -158,6 +158,18 @@ impl StudyError {
     }
 }
 
+impl From<crate::ratchet::report::ClaimError> for StudyError {
+    /// The ratchet's output errors keep their kind; the others become [`StudyError::Claim`].
+    fn from(e: crate::ratchet::report::ClaimError) -> Self {
+        use crate::ratchet::report::ClaimError;
+        match e {
+            ClaimError::Fs(e) => StudyError::Fs(e),
+            ClaimError::Plot(e) => StudyError::Plot(e),
+            other => StudyError::Claim(other.to_string()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

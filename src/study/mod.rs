@@ -1,6 +1,5 @@
-//! Verdicts, sweeps and the claims: everything that turns runs into the paper's answers.
+//! Sweeps and the claims: everything that turns runs into the paper's answers.
 //!
-//! - [`experiment`]: verdicts, checks, `summary.json` and the claims' shared README writer.
 //! - [`sweep`]: parallel, resumable, shardable sweeps of independent runs.
 //! - [`claims`]: the DEM claims (harness, decision rules, figures).
 //! - [`impact`]: measured binary impacts (restitution, contact time).
@@ -15,7 +14,6 @@ pub mod accuracy;
 pub mod bench;
 pub mod claims;
 pub mod error;
-pub mod experiment;
 pub mod impact;
 pub mod packings;
 pub mod report;

@@ -29,9 +29,9 @@ use super::run::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::contacts::ContactRecord;
 use crate::scene::Scene;
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{Figure, Series};
 use crate::util::stats;
+use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 /// "Smaller than 1 %".

@@ -22,9 +22,9 @@ use super::run::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::contacts::ContactRecord;
 use crate::observe::rotation::RotationOptions;
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{palette, Figure, Series};
 use crate::util::stats;
+use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 /// The cubic cell's scene.

@@ -32,8 +32,8 @@ use super::run::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::rotation::RotationOptions;
 use crate::observe::swirl::SwirlRecord;
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{palette, Figure, Series};
+use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 /// The cylindrical cell's scene.

@@ -6,7 +6,7 @@
 
 use super::rules::{NULL_FAIL_K, SIGNIFICANCE_K};
 use super::run::{Point, RunResult};
-use crate::study::experiment::{Check, Verdict};
+use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 /// "Low Gamma" where the packing keeps its structure: `Gamma <= COHERENT_GAMMA_MAX`.

@@ -16,9 +16,9 @@
 use super::run::{DemRun, Point, Probes, RunResult, Timing};
 use crate::scene::{num, Scene};
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, ClaimReport, Verdict};
 use crate::study::sweep::{self, Shard, SweepOptions};
 use crate::util::plot::{save_png, Figure, Series};
+use crate::verdict::{Check, ClaimReport, Verdict};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 

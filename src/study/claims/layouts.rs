@@ -519,7 +519,7 @@ pub fn write_outputs(
         "runs_reused": e.reused,
         "run_seconds_total": e.results.iter().map(|r| r.wall_seconds).sum::<f64>(),
         "wall_seconds": wall_seconds,
-        "version": crate::study::experiment::crate_version(),
+        "version": crate::verdict::crate_version(),
         "scene_hashes": e.families.iter().map(|(f, s)| format!("{f}:{}", s.hash().unwrap_or_default())).collect::<Vec<_>>(),
     });
     write_json_atomic(&dir.join("summary.json"), &summary)?;

@@ -18,7 +18,7 @@ use super::run::{intact_estimate, RunResult};
 use crate::build::{build_valid, BuildOptions};
 use crate::scene::Scene;
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
+use crate::verdict::{Check, Verdict};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 

@@ -9,7 +9,7 @@
 use super::rules::{NULL_FAIL_K, SIGNIFICANCE_K};
 use super::run::{find, Point};
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
+use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 /// The mirror-symmetric layouts (no drift expected).

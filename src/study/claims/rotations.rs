@@ -50,9 +50,9 @@ use super::run::{DemRun, Point, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::rotation::{RotationOptions, RotationRecord};
 use crate::scene::{MotionSpec, Scene, WallSpec};
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{palette, Figure, Series};
 use crate::util::stats;
+use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 /// The rotation axis of the quasi-2D panels: y (normal to the side walls; the disks' axis).

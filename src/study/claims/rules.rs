@@ -15,8 +15,8 @@
 //!   ([`INTACT_WINDOW_FRACTION`], [`MIN_INTACT_SECONDS`], [`MIN_INTACT_RUNS`]).
 
 use crate::observe::rotation::RotationRecord;
-use crate::study::experiment::Verdict;
 use crate::util::stats;
+use crate::verdict::Verdict;
 
 // ---------------------------------------------------------------- significance
 

@@ -86,12 +86,12 @@ use super::run::{RunResult, Timing};
 use crate::model::lattice::Site;
 use crate::model::modules::ModulePacking;
 use crate::scene::{ParticlesSpec, Scene};
-use crate::study::experiment::{Check, Verdict};
 use crate::util::spectra::{
     fit_lorentzian, lorentzian, FitOptions, LorentzFit, LorentzModel, MeanRemoval, PsdOptions,
     Spectrum, Window, DEFAULT_MASK_HALF_WIDTH, DEFAULT_MAX_ITER,
 };
 use crate::util::stats;
+use crate::verdict::{Check, Verdict};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};

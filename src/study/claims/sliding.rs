@@ -39,9 +39,9 @@ use crate::observe::sliding::{
 use crate::observe::{self, drift::CmDrift, structure, Observer};
 use crate::scene::Scene;
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{save_panels_png, Figure, Series};
 use crate::util::stats;
+use crate::verdict::{Check, Verdict};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -253,7 +253,7 @@ impl SlidingRun {
                 "sliding{SLIDING_RESULT_FORMAT}|{family:?}|{timing:?}|{DENSE_EVERY_STEPS}|{}|{}|{}",
                 sliding::SLIDING_EPS,
                 FIGURE_SECONDS,
-                crate::study::experiment::crate_version()
+                crate::verdict::crate_version()
             ),
         )?;
         Ok(SlidingRun {

@@ -325,7 +325,7 @@ impl DemRun {
             &format!(
                 "{RESULT_FORMAT}|{timing:?}|{}|{}{}{}",
                 probes.key_text(),
-                crate::study::experiment::crate_version(),
+                crate::verdict::crate_version(),
                 if probes.plate {
                     format!("|plate{PLATE_FORMAT}")
                 } else {

@@ -1,4 +1,5 @@
-//! The experiment harness shared by every `claim_*` binary.
+//! The verdict types shared by every `claim_*` binary, the DEM claims and the ratchet alike
+//! (bottom layer: they know only `util`).
 //!
 //! A claim binary runs its sweep, decides one [`Check`] per statement with a criterion that is
 //! written in code *before* the run, combines them into an overall [`Verdict`], prints a table
@@ -214,7 +215,7 @@ pub const DISCUSSION_FILE: &str = "discussion.md";
 /// What every claim writes when it has decided: `summary.json`, the generated `README.md`
 /// (title, command, statement, overall verdict, the verdict table, the claim's own body, then
 /// the hand-written [`DISCUSSION_FILE`] of the same directory if there is one) and the verdict
-/// table on stdout. Both the DEM claims (through [`crate::study::claims::harness::finish`]) and
+/// table on stdout. Both the DEM claims (through `study::claims::harness::finish`) and
 /// `claim_ratchet` end with [`ClaimReport::write`].
 #[derive(Debug, Clone)]
 pub struct ClaimReport {
