@@ -6,28 +6,10 @@
 mod cli;
 
 use clap::Parser;
-use granular_drift::study::claims::cylinder;
+use granular_drift::study::claims::{cylinder, CYLINDER};
 
 #[derive(Parser)]
-#[command(
-    name = "claim_cylinder",
-    about = "Paper Fig. 1i, 3d and the supplement's cylinder panels: in the 2600-grain cylinder with a conical base \
-(f = 200 Hz, Gamma 19.5 and 39.8) the collective motion is a rotation Omega_c about the axis, which changes with Z(t), \
-and single grains rotate persistently about z",
-    long_about = "The 2600-grain cell of experiments/scenes/cylinder3d.toml (cylinder radius 55.3 mm, 15-degree funnel \
-base, lid 40 mm above the seam: assumed dimensions, report/cylinder/ASSUMPTIONS.md), f = 200 Hz, Gamma 19.5 and 39.8. \
-Checks, fixed before any run: a run rotates when |Omega_c| > 3 block errors, reproduced when at least half of the runs \
-do; Omega_c and Z(t) change together by the rule of claim_contacts; theta_z persistent at each Gamma by the rule of \
-claim_rotations.\n\n\
-Default: 1 pour seed per Gamma (2 runs), 1 s transient and 6 s measured (short: few blocks and few changes, so its \
-verdicts carry little weight; the full size is the test). Measured: 145 s wall, 280 s of run time for the 2 runs \
-on the 2 shared cores at load ~7 (216 s wall, 399 s of run time with a build beside), i.e. 19-27 s of run time per \
-simulated second. --full: 5 seeds per Gamma (10 runs), 30 s measured: measured at 2849 CPU-s (257-297 CPU-s per run), \
-0.4 h on 2 cores (report/claim_cylinder/); the theta_z traces keep the 40 grains drawn, so a stored full run \
-is about 13 MB, mostly its per-block angles. --gammas is refused.\n\n\
-Writes summary.json, runs.csv, fig3d.png, theta_z.png and README.md into report/quick/claim_cylinder/ (quick default) \
-or report/claim_cylinder/ (--full); --report DIR writes DIR/claim_cylinder/."
-)]
+#[command(name = "claim_cylinder")]
 struct Cli {
     #[command(flatten)]
     sweep: cli::SweepArgs,
@@ -40,7 +22,7 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    let cli: Cli = cli::parse(&CYLINDER, &cylinder::help());
     let geometry = match cylinder::geometry(cli.geometry.as_deref()) {
         Ok(g) => g,
         Err(e) => {
@@ -48,7 +30,7 @@ fn main() -> std::process::ExitCode {
             return std::process::ExitCode::from(2);
         }
     };
-    cli::run_claim("claim_cylinder", &cli.sweep, |cfg, started| {
+    cli::run_claim(CYLINDER.binary, &cli.sweep, |cfg, started| {
         cylinder::claim_cylinder(cfg, geometry, started)
     })
 }

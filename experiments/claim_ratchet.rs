@@ -3,21 +3,15 @@
 //! `granular_drift::ratchet::claims`, and writes `report/claim_ratchet/{summary.json,
 //! drift.csv, points.csv, README.md, *.png}` ([`granular_drift::ratchet::report`]).
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches, Parser};
 use granular_drift::ratchet::report::{self, Overrides, DEFAULT_OUT};
 use granular_drift::ratchet::IntegratorKind;
+use granular_drift::study::claims::RATCHET;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(
-    about = "Stick-slip ratchet model: sweep A_x, eps, D, F* and decide the supplement's claims",
-    long_about = "Runs the stick-slip ratchet model of the supplement (Eqs. modeltot) over a grid of \
-driving amplitudes A_x, asymmetries eps, noise intensities D and thresholds F*, in parallel \
-(rayon; results are bit-identical for any thread count), and writes report/claim_ratchet/. \
-Parameters come from a TOML file ([model], [run], [sweep] tables; default \
-experiments/scenes/ratchet_default.toml, caption values if absent); flags override it."
-)]
+#[command(name = "claim_ratchet")]
 struct Args {
     /// Parameter file (TOML with [model], [run], [sweep]).
     #[arg(long)]
@@ -92,7 +86,13 @@ impl From<Integrator> for IntegratorKind {
 
 fn main() -> ExitCode {
     let started = std::time::Instant::now();
-    let a = Args::parse();
+    let cmd = Args::command().about(RATCHET.about()).long_about(format!(
+        "Paper {}: {}\n\n{}",
+        RATCHET.source,
+        RATCHET.statement,
+        report::help()
+    ));
+    let a = Args::from_arg_matches_mut(&mut cmd.get_matches()).unwrap_or_else(|e| e.exit());
     let fail = |e: &dyn std::fmt::Display| {
         eprintln!("error: {e}");
         ExitCode::from(2)

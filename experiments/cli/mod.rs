@@ -1,9 +1,9 @@
-//! Command-line options shared by the DEM claim binaries (`claim_symmetry`, `claim_mirror`,
-//! `claim_fluidization`, `claim_sliding`, `explore_layouts`), included by each with
-//! `#[path = "cli/mod.rs"] mod cli;`. The library sees only the plain [`SweepConfig`] these
-//! options fill.
+//! Command-line options shared by the DEM claim binaries (every `claim_*` but `claim_ratchet`,
+//! and `explore_layouts`), included by each with `#[path = "cli/mod.rs"] mod cli;`, and their
+//! `--help` ([`parse`]). The library sees only the plain [`SweepConfig`] these options fill.
 
 use granular_drift::study::claims::harness::{SweepConfig, RUNS_DIR, SCENES_DIR};
+use granular_drift::study::claims::Claim;
 use granular_drift::study::error::StudyError;
 use granular_drift::study::sweep::Shard;
 use granular_drift::verdict::Verdict;
@@ -109,4 +109,17 @@ pub fn run_claim(
             ExitCode::from(2)
         }
     }
+}
+
+/// Parse the command line of `claim`'s binary, its `--help` made from the registry of claims
+/// ([`Claim::about`], [`Claim::long_about`] with `body`, which the claim's module writes from
+/// its constants): no help text is typed in a binary.
+// explore_layouts, not a claim, includes this module and keeps its own help
+#[allow(dead_code)]
+pub fn parse<T: clap::Parser>(claim: &Claim, body: &str) -> T {
+    let cmd = T::command()
+        .about(claim.about())
+        .long_about(claim.long_about(body));
+    let mut m = cmd.get_matches();
+    T::from_arg_matches_mut(&mut m).unwrap_or_else(|e| e.exit())
 }

@@ -21,8 +21,20 @@ use std::time::Instant;
 pub const CLAIM: &str = "claim_ratchet";
 /// The parameter file read when none is given (the caption values of the supplement's Fig. 4).
 pub const DEFAULT_PARAMS: &str = "experiments/scenes/ratchet_default.toml";
+/// The claim's statement (the registry of claims, `study::claims::RATCHET`, refers to it).
+pub const STATEMENT: &str = "Supplement, stick-slip ratchet model (Fig. 4e and text): above an amplitude threshold related to F* there is a net drift; F* = 0 and F* >> A_x give none; eps = 0 gives none; eps -> -eps reflects the drift curve; the drift changes sign as A_x grows at fixed eps; with D = 1e-3 the SNR curve stays close to the deterministic one.";
 /// The output directory when none is given.
 pub const DEFAULT_OUT: &str = "report/claim_ratchet";
+
+/// `claim_ratchet --help` after the statement: what it runs and where it reads and writes.
+pub fn help() -> String {
+    format!(
+        "Runs the stick-slip ratchet model of the supplement (Eqs. modeltot) over a grid of driving amplitudes \
+         A_x, asymmetries eps, noise intensities D and thresholds F*, in parallel (rayon; results are bit-identical \
+         for any thread count), and writes {DEFAULT_OUT}/ (--out-dir). Parameters come from a TOML file ([model], \
+         [run], [sweep] tables; default {DEFAULT_PARAMS}, caption values if absent); flags override it."
+    )
+}
 
 /// Errors of `claim_ratchet`.
 #[derive(Debug, thiserror::Error)]
@@ -470,7 +482,7 @@ pub fn run_claim(
         claim: CLAIM.into(),
         title: Some(format!("{CLAIM}: the stick-slip ratchet model")),
         command: format!("cargo run --release --bin {CLAIM}"),
-        statement: "Supplement, stick-slip ratchet model (Fig. 4e and text): above an amplitude threshold related to F* there is a net drift; F* = 0 and F* >> A_x give none; eps = 0 gives none; eps -> -eps reflects the drift curve; the drift changes sign as A_x grows at fixed eps; with D = 1e-3 the SNR curve stays close to the deterministic one.".into(),
+        statement: STATEMENT.into(),
         criterion: "Overall: not_reproduced if any check is not_reproduced, else inconclusive if any is inconclusive, else reproduced. Per-check rules in metrics.checks[].criterion; thresholds in metrics.criteria, fixed before the first run.".into(),
         metrics: serde_json::json!({
             "criteria": criteria,

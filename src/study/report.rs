@@ -4,6 +4,7 @@
 //! it only reads results).
 
 use crate::study::claims::harness::QUICK_REPORT_ROOT;
+use crate::study::claims::{Claim, CLAIMS};
 use crate::study::error::StudyError;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -24,42 +25,8 @@ pub const PROJECT_ASSUMPTIONS: &[&str] = &[
     "Neighbour-list skin 0.4 R_min by default: a numerical choice that affects rebuild timing (and hence rounding), not the physics.",
 ];
 
-/// One claim of the paper and where the suite tests it.
-#[derive(Debug, Clone, Copy)]
-pub struct PaperClaim {
-    /// The experiment binary (and the report directory `report/<binary>/`).
-    pub binary: &'static str,
-    /// Where in the paper.
-    pub source: &'static str,
-    /// The claim in short.
-    pub claim: &'static str,
-    /// Whether the claim runs on the ordered layouts (then its result depends on the reading).
-    pub ordered: bool,
-    /// Whether the binary exists; `false`: the issue that builds it.
-    pub built: Result<(), &'static str>,
-}
-
-/// Every claim of the paper and its supplement, tested or not: the report lists each with its
-/// status, so that an untested claim is visible as such.
-pub const PAPER_CLAIMS: &[PaperClaim] = &[
-    PaperClaim { binary: "claim_fluidization", source: "Fig. 2a-b", claim: "random packings: coherent drift at low Gamma, variance set by the driving, no drift once fluidized", ordered: false, built: Ok(()) },
-    PaperClaim { binary: "claim_symmetry", source: "Fig. 2c", claim: "FC and SD never drift, every asymmetric layout does; the drift vanishes near Gamma 3", ordered: true, built: Ok(()) },
-    PaperClaim { binary: "claim_mirror", source: "Fig. 2c-d", claim: "the z-mirror reverses the drift; the x-reflection changes its magnitude; sign changes in 0.8 <= Gamma <= 1.05", ordered: true, built: Ok(()) },
-    PaperClaim { binary: "claim_sliding", source: "Fig. 3e-h, 4a-c", claim: "the drift happens while the bottom layer slides (F_c ~ 0); stick-slip of the two lowest layers; drift towards lower plate friction", ordered: true, built: Ok(()) },
-    PaperClaim { binary: "claim_scaling", source: "Fig. 4d-e, SM size figure", claim: "random drift ~ N^-1/2, D ~ 1/N above Gamma 1, D/<V>^2 flat; ordered rows with c = 1/N weaken, finite c levels off, stacks suppress", ordered: true, built: Ok(()) },
-    PaperClaim { binary: "claim_ratchet", source: "SM Fig. 4", claim: "the stick-slip ratchet model: threshold, symmetry and sign changes of the drift", ordered: false, built: Ok(()) },
-    PaperClaim { binary: "claim_contacts", source: "Fig. 3a-b", claim: "the drift changes together with the coordination number Z(t) of the contact network (changes < 1 %): the collective motion is sensitive to small deformations of the network", ordered: false, built: Ok(()) },
-    PaperClaim { binary: "claim_rotations", source: "SM theta panels", claim: "persistent single-grain rotations in every setup, beside the collective drift; none evident in FC; in SD only in the single-grain dynamics; TL/TR distributions roughly specular", ordered: true, built: Ok(()) },
-    PaperClaim { binary: "claim_cubic", source: "Fig. 1h, 3c, SM cubic panels", claim: "collective drifts in the 3D cubic cell, with the same correlation between V_xy^CM and Z(t)", ordered: false, built: Ok(()) },
-    PaperClaim { binary: "claim_robustness", source: "all DEM claims (issue 13)", claim: "key verdicts of claim_fluidization, claim_symmetry and claim_mirror kept under the choices the paper does not fix (stiffness x10/x100, dt/2, preparation, settle, window, reading); the ratchet's noise sensitivity beside", ordered: true, built: Ok(()) },
-    PaperClaim { binary: "claim_cylinder", source: "Fig. 1i, 3d, SM cylinder panels", claim: "in the 3D cone-base cylinder the collective motion is a rotation about the axis (Omega_c), correlated with Z(t)", ordered: false, built: Ok(()) },
-];
-
 /// The status of one paper claim in `dir`: `(verdict, note)`.
-fn claim_status(dir: &Path, c: &PaperClaim) -> (String, String) {
-    if let Err(issue) = c.built {
-        return ("not tested".into(), format!("no binary yet ({issue})"));
-    }
+fn claim_status(dir: &Path, c: &Claim) -> (String, String) {
     let Some(s) = read_json(&dir.join(c.binary).join("summary.json")) else {
         return (
             "not run".into(),
@@ -160,16 +127,16 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
     );
     md.push_str("## The paper's claims\n\n| binary | paper | claim | verdict | note |\n|---|---|---|---|---|\n");
     // each claim's runs on other readings or geometries, found once for both tables
-    let variants: Vec<_> = PAPER_CLAIMS
+    let variants: Vec<_> = CLAIMS
         .iter()
         .map(|c| other_variants(dir, c.binary))
         .collect();
-    for (c, others) in PAPER_CLAIMS.iter().zip(&variants) {
+    for (c, others) in CLAIMS.iter().zip(&variants) {
         let (verdict, note) = claim_status(dir, c);
         let _ = writeln!(
             md,
             "| `{}` | {} | {} | **{verdict}** | {note} |",
-            c.binary, c.source, c.claim
+            c.binary, c.source, c.title
         );
         // the same claim on the other readings or geometries, each a row of its own
         for (what, name, rel) in others {
@@ -426,25 +393,10 @@ mod tests {
         assert!(md.contains("- `c`: **reproduced** (value 0.5000): k"));
         assert!(md.contains("- `packings`: [packings/](packings/)"));
         assert!(!md.contains("quick"), "{md}");
-        // every paper claim is listed, the untested ones as such, a missing result as not run
-        for c in PAPER_CLAIMS {
+        // every claim of the registry is listed, a missing result as not run
+        for c in CLAIMS {
             assert!(md.contains(&format!("| `{}` |", c.binary)), "{}", c.binary);
         }
-        // every claim has its binary now: the untested status on a made-up one
-        let untested = PaperClaim {
-            binary: "claim_y",
-            source: "s",
-            claim: "c",
-            ordered: false,
-            built: Err("issue 99"),
-        };
-        assert_eq!(
-            claim_status(&dir, &untested),
-            (
-                "not tested".to_string(),
-                "no binary yet (issue 99)".to_string()
-            )
-        );
         assert!(md.contains("**not run** | no committed full-size result"));
         // an ordered claim from another reading is flagged stale
         let stale = serde_json::json!({"claim": "claim_mirror", "statement": "s", "verdict": "reproduced",

@@ -236,59 +236,64 @@ pub fn tables(results: &[RunResult]) -> String {
     md
 }
 
+/// `claim_contacts --help`: the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    format!(
+        "{}\n\n{} The default measured 38 s wall and 20 CPU-s for its 6 runs on 2 shared cores at load \
+         ~9; --full was not run by us. {}",
+        harness::checks_help(&checks(&[], &sizes().gammas)),
+        sizes().help("pour seeds"),
+        harness::resume_help(super::CONTACTS.runs_dir())
+    )
+}
+
 /// `claim_contacts`: run the sweep (or a shard), decide [`checks`], write the report. `None`
 /// after a shard slice.
 pub fn claim_contacts(
     cfg: &SweepConfig,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
-    const CLAIM: &str = "claim_contacts";
+    let claim = &super::CONTACTS;
     let plan = cfg.plan(&sizes())?;
-    let scene = cfg.scene(RANDOM_SCENE)?;
-    let members = members(&scene, &plan)?;
-    eprintln!(
-        "{CLAIM}: {} runs (random packings: {} Gamma x {} seeds, {} s transient + {} s measured each)",
-        members.len(),
+    let scenes = vec![("random".to_string(), cfg.scene(RANDOM_SCENE)?)];
+    let members = members(&scenes[0].1, &plan)?;
+    let what = format!(
+        "random packings: {} Gamma x {} seeds, {} s transient + {} s measured each",
         plan.gammas.len(),
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some((results, ran, reused)) =
-        harness::run(&members, cfg, "contacts")?.into_complete(CLAIM)
+    let Some(done) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
-    let dir = cfg.report_dir(CLAIM);
-    harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
-    let figures = write_figures(&dir, &results, &plan.gammas)?;
-    let checks = checks(&results, &plan.gammas);
-    let scenes = vec![("random".to_string(), scene)];
+    let dir = cfg.report_dir(claim.binary);
+    harness::write_runs_csv(&dir.join("runs.csv"), &done.results)?;
+    let delta = crate::observe::COORDINATION_DELTA_FRACTION;
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "in random packings the coordination number Z(t) of the contact network and V_x^CM(t), smoothed \
-                        with a running average, often change together; such changes of Z can be smaller than 1 % (Fig. 3a-b)",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
-            checks,
-            metrics: json!({"delta_fraction_of_rmin": crate::observe::COORDINATION_DELTA_FRACTION,
+            checks: checks(&done.results, &plan.gammas),
+            metrics: json!({"delta_fraction_of_rmin": delta,
                 "smooth_seconds": SMOOTH_SECONDS, "lag_seconds": LAG_SECONDS,
                 "surrogate_shift_seconds": SURROGATE_SHIFT_SECONDS}),
             assumptions: vec![
-                format!("delta = {} R_min = 0.15 mm (the paper gives 0 < delta << R_i + R_j and no value).", crate::observe::COORDINATION_DELTA_FRACTION),
+                format!("delta = {delta} R_min = 0.15 mm (the paper gives 0 < delta << R_i + R_j and no value)."),
                 format!("Running mean {SMOOTH_SECONDS} s (50 vibration periods), changes over {LAG_SECONDS} s, surrogates shifted by multiples of {SURROGATE_SHIFT_SECONDS} s: fixed before the runs; the paper gives no widths."),
                 format!("Gamma {GAMMAS:?}: our random packings drift intermittently there; the paper's Fig. 3a-b Gamma is not given."),
                 "Not done here: the cubic cell's |V_xy| and theta_xy (Fig. 3c, claim_cubic).".into(),
             ],
-            results: &results,
+            results: &done.results,
             plan: &plan,
             scenes: &scenes,
             started,
-            ran,
-            reused,
-            figures,
-            tables: tables(&results),
+            ran: done.ran,
+            reused: done.reused,
+            figures: write_figures(&dir, &done.results, &plan.gammas)?,
+            tables: tables(&done.results),
         },
     )
     .map(Some)

@@ -334,13 +334,26 @@ pub fn write_figures(
     ])
 }
 
+/// `claim_cubic --help`: the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    format!(
+        "{}\n\n{} The default's short windows allow few blocks and few changes, so its verdicts carry little \
+         weight; the full size is the test. Measured: the default 149 s wall and 98 CPU-s for its 2 runs on 2 \
+         shared cores at load ~7, --full 1161 s of run time (report/claim_cubic/). --gammas is refused: the cell \
+         runs at Gamma {GAMMA}. {}",
+        harness::checks_help(&checks(&[])),
+        sizes().help("pour seeds"),
+        harness::resume_help(super::CUBIC.runs_dir())
+    )
+}
+
 /// `claim_cubic`: run the sweep (or a shard), decide [`checks`], write the report. `None` after
 /// a shard slice.
 pub fn claim_cubic(
     cfg: &SweepConfig,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
-    const CLAIM: &str = "claim_cubic";
+    let claim = &super::CUBIC;
     if cfg.gammas.is_some() {
         return Err(StudyError::invalid(
             "--gammas",
@@ -350,28 +363,28 @@ pub fn claim_cubic(
     let plan = cfg.plan(&sizes())?;
     let scene = cfg.scene(SCENE)?;
     let members = members(&scene, &plan)?;
-    eprintln!(
-        "{CLAIM}: {} runs (cubic cell, Gamma {GAMMA}, {} seeds, {} s transient + {} s measured each)",
-        members.len(),
+    let what = format!(
+        "cubic cell, Gamma {GAMMA}, {} seeds, {} s transient + {} s measured each",
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some((results, ran, reused)) = harness::run(&members, cfg, "cubic")?.into_complete(CLAIM)
+    let Some(harness::Complete {
+        results,
+        ran,
+        reused,
+    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
-    let dir = cfg.report_dir(CLAIM);
+    let dir = cfg.report_dir(claim.binary);
     harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
     let figures = write_figures(&dir, &results)?;
     let scenes = vec![("cubic".to_string(), scene)];
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "the 3D cubic cell (2600 grains, x and y periodic, f = 200 Hz, Gamma 10.5) drifts collectively in \
-                        the xy plane, its single grains rotate persistently about x and y, and |V_xy^CM| and its \
-                        orientation theta_xy^CM change together with Z(t) (Fig. 1h, 3c, supplement)",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
             checks: checks(&results),
             metrics: json!({"drift_chi2": DRIFT_CHI2}),

@@ -371,6 +371,22 @@ pub fn write_figures(
     ])
 }
 
+/// `claim_cylinder --help`: the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    format!(
+        "The cell of experiments/scenes/{SCENE}.toml (assumed dimensions, report/cylinder/ASSUMPTIONS.md; \
+         --geometry runs a pre-registered variant under <report>/geometries/NAME/).\n\n{}\n\n{} The default's \
+         short windows allow few blocks and few changes, so its verdicts carry little weight; the full size is \
+         the test. Measured: the default 145 s wall, 280 s of run time for its 2 runs on 2 shared cores at load ~7 \
+         (19-27 s of run time per simulated second); --full 2849 CPU-s (257-297 CPU-s per run), 0.4 h on 2 cores \
+         (report/claim_cylinder/); the theta_z traces keep the {PANEL_GRAINS} grains drawn, so a stored full run is \
+         about 13 MB. --gammas is refused. {}",
+        harness::checks_help(&checks(&[])),
+        sizes().help("pour seeds per Gamma"),
+        harness::resume_help(super::CYLINDER.runs_dir())
+    )
+}
+
 /// `claim_cylinder`: run the sweep (or a shard), decide [`checks`], write the report. `None`
 /// after a shard slice.
 pub fn claim_cylinder(
@@ -378,7 +394,7 @@ pub fn claim_cylinder(
     geometry: Geometry,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
-    const CLAIM: &str = "claim_cylinder";
+    let claim = &super::CYLINDER;
     if cfg.gammas.is_some() {
         return Err(StudyError::invalid(
             "--gammas",
@@ -389,31 +405,30 @@ pub fn claim_cylinder(
     let plan = cfg.plan(&sizes())?;
     let scene = cfg.scene(geometry.scene)?;
     let members = members(&scene, &plan)?;
-    eprintln!(
-        "{CLAIM}: {} runs (cylindrical cell, geometry {}, Gamma {:?}, {} seeds, {} s transient + {} s measured each)",
-        members.len(),
+    let what = format!(
+        "cylindrical cell, geometry {}, Gamma {:?}, {} seeds, {} s transient + {} s measured each",
         geometry.name,
         plan.gammas,
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some((results, ran, reused)) =
-        harness::run(&members, cfg, "cylinder")?.into_complete(CLAIM)
+    let Some(harness::Complete {
+        results,
+        ran,
+        reused,
+    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
-    let dir = cfg.report_dir(CLAIM);
+    let dir = cfg.report_dir(claim.binary);
     harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
     let figures = write_figures(&dir, &results)?;
     let scenes = vec![("cylinder".to_string(), scene)];
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "in the 3D cylindrical cell with a conical base (2600 grains, f = 200 Hz) the collective motion is a \
-                        rotation about the axis (Omega_c), which changes together with Z(t), and single grains rotate \
-                        persistently about z (Fig. 1i, 3d, supplement)",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
             checks: checks(&results),
             metrics: json!({"gammas": GAMMAS, "significance_k": SIGNIFICANCE_K,

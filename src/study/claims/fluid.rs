@@ -342,6 +342,20 @@ pub fn write_outputs(
     harness::plate_outputs(results, dir, "fig3")
 }
 
+/// `claim_fluidization --help`: the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    format!(
+        "{}\n\n{} The default takes about 2 minutes on 2 cores. {}",
+        super::harness::checks_help(&[
+            coherent_motion(&[]),
+            variance_set_by_driving(&[]),
+            drift_vanishes_when_fluidized(&[]),
+        ]),
+        sizes().help("pour seeds"),
+        super::harness::resume_help(super::FLUIDIZATION.runs_dir())
+    )
+}
+
 /// `claim_fluidization` (paper Fig. 2a-b): run (or resume, or merge) the sweep of the random
 /// packings, decide [`coherent_motion`], [`variance_set_by_driving`] and
 /// [`drift_vanishes_when_fluidized`], write the report. `None` after a shard slice.
@@ -350,19 +364,22 @@ pub fn claim_fluidization(
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, crate::study::error::StudyError> {
     use super::harness::{self, Finish};
-    const CLAIM: &str = "claim_fluidization";
+    let claim = &super::FLUIDIZATION;
     let plan = cfg.plan(&sizes())?;
     let scenes = vec![(LABEL.to_string(), cfg.scene(SCENE)?)];
     let members = harness::members(&scenes, &plan, probes)?;
-    eprintln!(
-        "{CLAIM}: {} runs ({} Gamma x {} packings, {} s transient + {} s measured each)",
-        members.len(),
+    let what = format!(
+        "{} Gamma x {} packings, {} s transient + {} s measured each",
         plan.gammas.len(),
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some((results, ran, reused)) = harness::run(&members, cfg, "random")?.into_complete(CLAIM)
+    let Some(harness::Complete {
+        results,
+        ran,
+        reused,
+    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
@@ -372,14 +389,11 @@ pub fn claim_fluidization(
         variance_set_by_driving(&pts),
         drift_vanishes_when_fluidized(&results),
     ];
-    let (plate, plate_figs) = write_outputs(&cfg.report_dir(CLAIM), &plan, &results, &pts)?;
+    let (plate, plate_figs) = write_outputs(&cfg.report_dir(claim.binary), &plan, &results, &pts)?;
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "At low Gamma all the system moves coherently with the center of mass; sigma^2(Vx_cm) \
-                        is determined by the driving while <Vx_cm> depends on the packing; once the system \
-                        fluidizes (Gamma > 10) <Vx_cm> vanishes",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
             checks,
             metrics: json!({

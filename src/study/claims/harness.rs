@@ -130,6 +130,58 @@ pub struct Sizes {
     pub full_timing: Timing,
 }
 
+/// A `Gamma` grid for `--help`: the values, or `n values in lo-hi` beyond eight.
+pub fn gammas_text(g: &[f64]) -> String {
+    if g.len() > 8 {
+        let lo = g.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = g.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        return format!("{} values in {lo}-{hi}", g.len());
+    }
+    let v: Vec<String> = g.iter().map(|x| x.to_string()).collect();
+    v.join(", ")
+}
+
+impl Sizes {
+    /// `--help`'s sizes, from the plans themselves: `Default: Gamma ..., n <seeds>, ... --full:
+    /// ...`; `seeds` names the realizations (`pour seeds`, `velocity seeds`).
+    pub fn help(&self, seeds: &str) -> String {
+        let t = &self.timing;
+        let f = &self.full_timing;
+        format!(
+            "Default: Gamma {}, {} {seeds}, {} s transient and {} s measured per run in {} s blocks. \
+             --full: Gamma {}, {} {seeds}, {} s transient and {} s measured.",
+            gammas_text(&self.gammas),
+            self.seeds,
+            t.transient,
+            t.measure,
+            t.block,
+            gammas_text(&self.full_gammas),
+            self.full_seeds,
+            f.transient,
+            f.measure
+        )
+    }
+}
+
+/// `--help`'s list of the checks: every check's name and criterion, as the claim decides them
+/// (the checks computed on no runs, so that the criteria come from the code, constants
+/// formatted in).
+pub fn checks_help(checks: &[Check]) -> String {
+    let mut s = String::from("Checks, each decided by a rule fixed before any run:");
+    for c in checks {
+        s.push_str(&format!("\n- {}: {}", c.name, c.criterion));
+    }
+    s
+}
+
+/// `--help`'s note on resuming and splitting a sweep whose runs live in `<runs-dir>/<dir>`.
+pub fn resume_help(dir: &str) -> String {
+    format!(
+        "Interrupted sweeps resume from the finished runs in --runs-dir/{dir}; --shard k/n and --merge \
+         split a sweep over a job array; --verify N re-runs N finished runs against their stored results."
+    )
+}
+
 impl SweepConfig {
     /// The plan after `full` and the overrides, validated.
     pub fn plan(&self, s: &Sizes) -> Result<Plan, StudyError> {
@@ -594,10 +646,8 @@ pub fn save(fig: &Figure, dir: &Path, name: &str) -> Result<PathBuf, StudyError>
 
 /// Everything a claim's summary needs besides its checks.
 pub struct Finish<'a> {
-    /// Claim identifier (binary and report directory).
-    pub claim: &'a str,
-    /// The paper's statement.
-    pub statement: &'a str,
+    /// The claim (its binary names the report directory; its statement is the summary's).
+    pub claim: &'a super::Claim,
     /// How the checks combine.
     pub criterion: &'a str,
     /// One check per statement.
@@ -657,10 +707,6 @@ pub fn points_table(points: &[Point]) -> String {
     )
 }
 
-/// The claims with a row in `claim_robustness`'s table (its README has an anchor per claim,
-/// which their READMEs link; `robustness`'s tests check this list against its rows).
-pub const ROBUSTNESS_CLAIMS: [&str; 3] = ["claim_fluidization", "claim_symmetry", "claim_mirror"];
-
 /// The DEM part of a claim's README, after the verdict table: the runs, the figures, the
 /// tables and the assumptions.
 fn readme_body(f: &Finish, runs: usize, wall_seconds: f64, metrics: &serde_json::Value) -> String {
@@ -683,11 +729,11 @@ fn readme_body(f: &Finish, runs: usize, wall_seconds: f64, metrics: &serde_json:
             None => String::new(),
         }
     );
-    if ROBUSTNESS_CLAIMS.contains(&f.claim) {
+    if f.claim.robustness_rows {
         md.push_str(&format!(
             "These verdicts under the choices the paper does not fix (stiffness, dt, preparation, \
              settle, window, reading): [claim_robustness](../claim_robustness/README.md#{}).\n\n",
-            f.claim
+            f.claim.binary
         ));
     }
     for (file, caption) in &f.figures {
@@ -724,7 +770,7 @@ fn sweep_timing(cfg: &SweepConfig, f: &Finish) -> serde_json::Value {
             "cpu_seconds": process_cpu_seconds(), "runs": f.ran, "threads": cfg.worker_threads(),
             "load_average": std::fs::read_to_string("/proc/loadavg").ok().map(|s| s.trim().to_string())});
     }
-    let old = std::fs::read_to_string(cfg.report_dir(f.claim).join("summary.json"))
+    let old = std::fs::read_to_string(cfg.report_dir(f.claim.binary).join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
     let Some(old) = old else {
@@ -763,17 +809,17 @@ pub fn finish(cfg: &SweepConfig, f: Finish) -> Result<Verdict, StudyError> {
         m.extend(extra);
     }
     metrics["sweep_timing"] = sweep_timing(cfg, &f);
-    let dir = cfg.report_dir(f.claim);
+    let dir = cfg.report_dir(f.claim.binary);
     let wall_seconds = f.started.elapsed().as_secs_f64();
     let mut report = ClaimReport {
-        claim: f.claim.to_string(),
+        claim: f.claim.binary.to_string(),
         title: None,
         command: format!(
             "cargo run --release --bin {}{}",
-            f.claim,
+            f.claim.binary,
             if cfg.full { " -- --full" } else { "" }
         ),
-        statement: f.statement.to_string(),
+        statement: f.claim.statement.to_string(),
         criterion: f.criterion.to_string(),
         checks: f.checks.clone(),
         metrics,

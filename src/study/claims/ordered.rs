@@ -819,6 +819,51 @@ pub fn reading_config(
     Ok((reading, c))
 }
 
+/// The sizes and sweep notes both ordered claims' `--help` share.
+fn sweep_help(other: &str) -> String {
+    format!(
+        "{} Inside {} <= Gamma <= {} a full sweep runs {FULL_ZOOM_SEEDS} seeds (grid step {FULL_ZOOM_STEP}). The \
+         six layouts follow the reading of --reading (default {DEFAULT_READING}, the layout exploration's \
+         selection); the checks decide on the parts of the windows where the layout is intact. Measured: the \
+         default about 7 minutes on 2 cores (414 s wall); --full 870 runs at 4037 s of run time and 34 min wall on 2 \
+         idle cores (reading eight_columns-settle, 2026-12-24), up to about 5 times more on a loaded machine; a job \
+         array in experiments/slurm/claim_ordered.sh. The runs are shared with {other}; another reading than the \
+         default writes under <report>/readings/<reading>/. {}",
+        sizes().help("velocity seeds"),
+        ZOOM.0,
+        ZOOM.1,
+        super::harness::resume_help(super::SYMMETRY.runs_dir())
+    )
+}
+
+/// `claim_symmetry --help`: the checks, the sizes and the measured cost.
+pub fn symmetry_help() -> String {
+    format!(
+        "{}\n\nThe Gamma from which no asymmetric layout drifts is reported (the paper: about 3), not decided.\n\n{}",
+        super::harness::checks_help(&[
+            symmetric_no_drift(&[]),
+            asymmetric_drift(&[]),
+            symmetric_directions_balanced(&[]),
+        ]),
+        sweep_help("claim_mirror")
+    )
+}
+
+/// `claim_mirror --help`: the checks, the sizes and the measured cost.
+pub fn mirror_help() -> String {
+    format!(
+        "{}\n- and, from the exact mirror pairs ({} at Gamma {PLATE_GAMMA} and the runs of the mirror images of \
+         their initial states, run.mirror_x), the pairs' drifts reverse.\n\n{}",
+        super::harness::checks_help(&[
+            z_mirror_reverses(&[]),
+            x_reflection(&[]),
+            sign_inversions(&[]),
+        ]),
+        MIRROR_PAIR_LAYOUT.to_uppercase(),
+        sweep_help("claim_symmetry")
+    )
+}
+
 /// `claim_symmetry` (paper Fig. 2c): run the shared sweep of the configured reading, decide
 /// [`symmetry_checks`] on the intact parts of the windows (the whole-window checks are shown
 /// beside), report the vanishing `Gamma`, write
@@ -830,7 +875,8 @@ pub fn claim_symmetry(
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
     use super::harness::{self, Finish};
-    const CLAIM: &str = "claim_symmetry";
+    let claim = &super::SYMMETRY;
+    const CLAIM: &str = super::SYMMETRY.binary;
     let (reading, cfg) = reading_config(cfg)?;
     let cfg = &cfg;
     let Some(sweep) = run_sweep(CLAIM, cfg, reading)? else {
@@ -843,9 +889,7 @@ pub fn claim_symmetry(
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "Net drifts are never observed in the FC and SD cases, whereas for all asymmetric \
-                        configurations they are; <Vx_cm> vanishes for Gamma ~ 3",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
                         decided on the intact parts of the windows; the vanishing Gamma is reported, not decided",
             checks,
@@ -883,7 +927,8 @@ pub fn claim_mirror(
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
     use super::harness::{self, Finish};
-    const CLAIM: &str = "claim_mirror";
+    let claim = &super::MIRROR;
+    const CLAIM: &str = super::MIRROR.binary;
     let (reading, cfg) = reading_config(cfg)?;
     let cfg = &cfg;
     let Some(sweep) = run_sweep(CLAIM, cfg, reading)? else {
@@ -914,11 +959,7 @@ pub fn claim_mirror(
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "when the defect configuration is mirrored with respect to the z-axis, e.g. BL -> BR \
-                        or TR -> TL, at a given Gamma <Vx_cm> changes its sign remaining with comparable \
-                        magnitude; a reflection with respect to x changes the magnitude, the sign only for \
-                        a few Gamma; at fixed layout the sign changes several times in 0.8 <= Gamma <= 1.05",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
                         decided on the intact parts of the windows",
             checks,

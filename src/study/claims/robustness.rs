@@ -1031,7 +1031,7 @@ pub fn full_plan_seconds(
 }
 
 /// The claim's name: the binary and its report directory.
-pub const CLAIM: &str = "claim_robustness";
+pub const CLAIM: &str = super::ROBUSTNESS.binary;
 
 /// The rule, as the summary states it.
 pub const RULE: &str = "per check: robust when every variant keeps the base verdict (the claim's own runs); \
@@ -1191,15 +1191,14 @@ pub fn claim(
     );
     let report = ClaimReport {
         claim: CLAIM.into(),
-        title: Some("claim_robustness: the verdicts under the choices the paper does not fix".into()),
+        title: Some(
+            "claim_robustness: the verdicts under the choices the paper does not fix".into(),
+        ),
         command: format!(
             "cargo run --release --bin {CLAIM}{}",
             if cfg.full { " -- --full" } else { "" }
         ),
-        statement: "Each DEM claim's key checks keep their verdict under the choices the paper does not fix: \
-                    stiffness (x10, x100, restitution kept), dt / 2, the preparation of the packing, the settle \
-                    time, the measured window and the reading of the ordered layouts"
-            .into(),
+        statement: super::ROBUSTNESS.statement.into(),
         criterion: RULE.into(),
         checks,
         metrics,
@@ -1502,6 +1501,63 @@ pub fn ratchet_noise(cfg: &super::harness::SweepConfig) -> Result<(), StudyError
         dir.join("ratchet_noise.md").display()
     );
     Ok(())
+}
+
+/// The rows of a plan for `--help`: per row the check, its families and Gamma grid, and the
+/// variants.
+fn rows_help(rows: &[Row]) -> String {
+    rows.iter()
+        .map(|r| {
+            format!(
+                "- {} ({}): {} at Gamma {}: {}",
+                r.check.name(),
+                r.check.claim(),
+                r.families.join(", "),
+                super::harness::gammas_text(&r.gammas),
+                r.variants
+                    .iter()
+                    .map(|v| v.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// `claim_robustness --help`: the rule, the variants and rows of both plans, the measured cost.
+pub fn help() -> String {
+    let base = super::ordered::reading(None).expect("the default reading is a candidate");
+    let mut described: Vec<(String, String)> = Vec::new();
+    for r in quick_rows().iter().chain(full_rows(base).iter()) {
+        for v in &r.variants {
+            if !described.iter().any(|d| d.0 == v.name()) {
+                described.push((v.name(), v.describe()));
+            }
+        }
+    }
+    format!(
+        "Re-decides key checks of the claims with their own rules on runs under variants of the choices the \
+         paper does not fix (the base runs are the claims' own, found under the same keys). Rule: {RULE}.\n\n\
+         The variants:\n{}\n\nDefault (the issue's priorities at the claims' quick windows):\n{}\n\n--full:\n{}\n\n\
+         --gammas replaces every row's grid. Measured: the default 510 CPU-s for its DEM runs plus 28 CPU-s for the \
+         ratchet part (about 4.5 min on 2 free cores, 24 min wall on a 2-core machine shared at load 9); --full 420 \
+         runs, 5141 CPU-s, 0.71 h on 2 cores (0.65 h when the claims' own --full base runs are stored in \
+         --runs-dir; report/claim_robustness/), plus about 90 CPU-s for the ratchet part; a job array: \
+         experiments/slurm/claim_robustness.sh. The ratchet's noise sensitivity (granular_drift::ratchet::noise; \
+         claim_ratchet's pre-registered verdict is left as it is; --no-ratchet skips it): the D = 0 curve with the \
+         same integrator as D > 0, a ladder of D, a finer A_x grid across the observed onset of the D = 0 drift, \
+         and the SNR distance with and without that window. Runs are shared with the claims in --runs-dir/{{{}}}; \
+         --shard k/n and --merge split a sweep over a job array.",
+        described
+            .iter()
+            .map(|(n, d)| format!("- {n}: {d}"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        rows_help(&quick_rows()),
+        rows_help(&full_rows(base)),
+        super::ROBUSTNESS.runs_dirs.join(",")
+    )
 }
 
 /// [`claim`], then (when `ratchet` and the summary was written) [`ratchet_noise`]: what
@@ -1837,7 +1893,11 @@ mod tests {
             .collect();
         claims.sort();
         claims.dedup();
-        let mut linked = crate::study::claims::harness::ROBUSTNESS_CLAIMS.to_vec();
+        let mut linked: Vec<&str> = crate::study::claims::CLAIMS
+            .iter()
+            .filter(|c| c.robustness_rows)
+            .map(|c| c.binary)
+            .collect();
         linked.sort();
         assert_eq!(claims, linked);
     }

@@ -1311,13 +1311,35 @@ pub fn assumptions(reading: super::layouts::Candidate) -> Vec<String> {
     ]
 }
 
+/// `claim_rotations --help`: the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    format!(
+        "theta_alpha_i(t) = integral omega_alpha_i dt, integrated every step (sampling omega every 100 steps \
+         would alias the 100 Hz motion), for {} families (label, setup, Gamma): {}.\n\n{}\n\n{} Measured: the \
+         default's six theta families 103 CPU-s for their 18 runs, all its runs about 170 CPU-s (1.5 min on 2 free \
+         cores); --full's six theta families 361 s of run time for their 30 runs. Ordered layouts follow --reading \
+         (default {}) and carry the structure probe; a check on a layout that did not hold says so. --gammas is \
+         refused: every setup runs at the paper's Gamma. {}",
+        FAMILIES.len(),
+        FAMILIES
+            .iter()
+            .map(|(l, what, g)| format!("{l} ({what}, {g})"))
+            .collect::<Vec<_>>()
+            .join("; "),
+        harness::checks_help(&checks(&[])),
+        sizes().help("seeds"),
+        super::ordered::DEFAULT_READING,
+        harness::resume_help(super::ROTATIONS.runs_dir())
+    )
+}
+
 /// `claim_rotations`: run the sweep (or a shard), decide [`checks`], write the report. `None`
 /// after a shard slice.
 pub fn claim_rotations(
     cfg: &SweepConfig,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
-    const CLAIM: &str = "claim_rotations";
+    let claim = &super::ROTATIONS;
     if cfg.gammas.is_some() {
         return Err(StudyError::invalid(
             "--gammas",
@@ -1329,33 +1351,30 @@ pub fn claim_rotations(
     let plan = cfg.plan(&sizes())?;
     let scenes = scenes(cfg, reading)?;
     let members = members(&scenes, &plan)?;
-    eprintln!(
-        "{CLAIM}: {} runs ({} families x {} seeds, {} s transient + {} s measured each; reading {})",
-        members.len(),
+    let what = format!(
+        "{} families x {} seeds, {} s transient + {} s measured each; reading {}",
         scenes.len(),
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure,
         reading.name()
     );
-    let Some((results, ran, reused)) =
-        harness::run(&members, cfg, "rotations")?.into_complete(CLAIM)
+    let Some(harness::Complete {
+        results,
+        ran,
+        reused,
+    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
-    let dir = cfg.report_dir(CLAIM);
+    let dir = cfg.report_dir(claim.binary);
     harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
     let figures = write_figures(&dir, &results)?;
     let checks = checks(&results);
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "persistent single-grain rotations theta_y(t) = integral omega_y dt: in random packings with hard x \
-                        walls (no drift) and with periodic x (with the drift); none evident in FC; TR and TL roughly \
-                        specular; SD persistent in single grains without a net drift; the bottom grains of TR/TL roll in \
-                        the drift's sense, only partly purely; at Gamma 1.25 they turn both ways; with hard x walls \
-                        they are not persistent while the upper layers are (supplement, theta and bottom-layer panels)",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; every \
                         check of ordered layouts names the state of their structure",
             checks,

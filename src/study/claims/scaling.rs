@@ -1715,12 +1715,6 @@ pub fn tables(points: &[SizePoint], gammas: &[f64], cost: &[SizeCost]) -> String
     s
 }
 
-/// The claim's statement (paper, "System's size effects").
-pub const STATEMENT: &str = "Random packings scaled horizontally: a reduction of the drift as 1/sqrt(N); for \
-    Gamma > 1 the diffusivity of the fast fluctuations follows D ~ 1/N and D/<Vx_cm>^2 is independent of N. Ordered \
-    packings: along x, c = 1/N weakens the drift while finite c keeps a non-zero asymptotic <Vx_cm>; along z the \
-    drift is suppressed for large N";
-
 /// `points.csv`, `runs.csv`, `run_fits.csv`, `fig4e.png` and `sm_psd.png` (at the grid `Gamma`
 /// nearest 1.5, the supplement's) in `dir`; returns the figures with their captions.
 pub fn write_report_files(
@@ -2097,6 +2091,56 @@ pub fn fig4d(families: &[(String, Vec<SizeDrift>)]) -> crate::util::plot::Figure
 
 // ---------------------------------------------------------------- the claim
 
+/// `claim_scaling --help`: the runs, the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    let o = ordered_sizes();
+    format!(
+        "Random packings: N modules (N x {MODULE_GRAINS} grains poured in an N x 32 mm period, the scenes \
+         {SCENE_SUBDIR}/quasi2d_random_n<N>.toml), one pour seed per realization. Per run: <Vx_cm> with block \
+         errors, sigma^2(Vx_cm), the Welch spectrum of Vx_cm (interval means every {} ms) and D = 2 pi L(0) of a \
+         single Lorentzian fitted on [{FIT_F_MIN}, {FIT_F_MAX}] Hz (2 pi x the plateau when the fit leaves tau \
+         undetermined with the knee above the band). N = {} by default, {} with --full (--modules).\n\n\
+         Ordered packings: the {} module of the layout reading (--reading) replicated along x with c = 1/N, 0.5, 1 \
+         (N = {} by default, {} with --full) and along z with a defect-free top module (N = {} by default, {} with \
+         --full), with the structure probe, at Gamma {ORDERED_GAMMA}: the paper gives no Gamma for Fig. 4d, and \
+         the rule ordered_gamma_rule (the first of {ORDERED_GAMMA_CANDIDATES:?} at which the reading's module \
+         kept a median intact fraction >= {ORDERED_MIN_INTACT} in the committed layout exploration) picks it; \
+         --ordered-gamma G runs another candidate (under <report>/ordered_gamma/<G>/). The ordered checks decide on \
+         the drift over the intact parts of the windows.\n\n{}\n\nRandom part: {} Ordered part: {} \
+         Measured: the default about 460 CPU-s (under 4 minutes on 2 idle cores); --full 360 runs, about 17-20 CPU \
+         hours (the README's \"Full sweep estimate\"; run it sharded, experiments/slurm/claim_scaling.sh, \
+         {SLURM_SHARDS} shards). --gammas sets the random packings' grid only; --seeds, --time, --transient and \
+         --block apply to both parts; give a merge the same grid options as its shards. Another --reading than the \
+         default writes under <report>/readings/<reading>/. {}",
+        1e3 * super::run::SAMPLE_SECONDS,
+        grid_text(&DEFAULT_MODULES),
+        grid_text(&FULL_MODULES),
+        ORDERED_LAYOUT.name().to_uppercase(),
+        grid_text(&ORDERED_DEFAULT_X_MODULES),
+        grid_text(&ORDERED_X_MODULES),
+        grid_text(&ORDERED_DEFAULT_Z_MODULES),
+        grid_text(&ORDERED_Z_MODULES),
+        super::harness::checks_help(
+            &random_checks(&[], &GAMMAS)
+                .into_iter()
+                .chain(ordered_checks(&[], &[]))
+                .chain([stack_sliding(&[])])
+                .collect::<Vec<_>>()
+        ),
+        sizes().help("pour seeds"),
+        o.help("velocity seeds"),
+        super::harness::resume_help(super::SCALING.runs_dir())
+    )
+}
+
+/// A module grid for `--help`: `1, 2, 4`.
+fn grid_text(n: &[usize]) -> String {
+    n.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// Write the scenes `scaling/quasi2d_random_n<N>.toml` of [`FULL_MODULES`] (`N > 1`) into
 /// `scenes` from its base scene ([`module_scene_text`]); returns the paths written.
 pub fn write_module_scenes(
@@ -2167,7 +2211,7 @@ pub fn claim_scaling(
 ) -> Result<Option<Verdict>, crate::study::error::StudyError> {
     use super::harness::{self, Finish};
     use crate::study::error::StudyError;
-    const CLAIM: &str = "claim_scaling";
+    let claim = &super::SCALING;
     let (_, cfg) = super::ordered::reading_config(cfg)?;
     let cfg = ordered_gamma_config(&cfg, grid.ordered_gamma)?;
     let cfg = &cfg;
@@ -2214,8 +2258,9 @@ pub fn claim_scaling(
         members.extend(ordered_members(&o.runs, &o.plan)?);
     }
     eprintln!(
-        "{CLAIM}: {} runs: random N = {modules:?} x {} Gamma x {} pour seeds, {} s transient + {} s measured each \
+        "{}: {} runs: random N = {modules:?} x {} Gamma x {} pour seeds, {} s transient + {} s measured each \
          (Welch segments of {} samples){}",
+        claim.binary,
         members.len(),
         plan.gammas.len(),
         plan.seeds.len(),
@@ -2233,7 +2278,8 @@ pub fn claim_scaling(
             o.plan.timing.measure
         ))
     );
-    let Some((all, ran, reused)) = harness::run(&members, cfg, "scaling")?.into_complete(CLAIM)
+    let Some((all, ran, reused)) =
+        harness::run(&members, cfg, claim.runs_dir())?.into_complete(claim.binary)
     else {
         return Ok(None);
     };
@@ -2258,7 +2304,7 @@ pub fn claim_scaling(
         previous_cpu_over_wall(&cfg.report_root(), &plan, &modules, o_plan, &o_runs)
     };
     let cost = costs(results, &plan.timing, settle, cpu_over_wall);
-    let dir = cfg.report_dir(CLAIM);
+    let dir = cfg.report_dir(claim.binary);
     std::fs::create_dir_all(&dir)
         .map_err(|e| StudyError::Claim(format!("{}: {e}", dir.display())))?;
     let mut figures = if modules.is_empty() {
@@ -2362,8 +2408,7 @@ pub fn claim_scaling(
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: STATEMENT,
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
                         the ordered checks decide on the intact parts of the windows (whole-window verdicts beside)",
             checks,

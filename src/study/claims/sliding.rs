@@ -868,6 +868,33 @@ pub fn checks(results: &[SlidingResult]) -> Vec<Check> {
     out
 }
 
+/// `claim_sliding --help`: the runs, the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    let mut shown = Vec::new();
+    for (f, g) in [
+        (Family::Ordered, DRIFT_GAMMA),
+        (Family::Random, RANDOM_GAMMAS[0]),
+    ] {
+        shown.push(sliding_carries_displacement(&[], f, g));
+        shown.push(stick_slip_between_layers(&[], f, g));
+    }
+    shown.push(drift_towards_lower_friction(&[]));
+    shown.push(mirror_swaps_gammas(&[], MIRROR_LABELS));
+    format!(
+        "BL and BR of --reading (made from the FC scene of --scenes, as in claim_symmetry and claim_mirror) at \
+         Gamma {} (--gammas), random packings at Gamma {} (--random-gammas). The plate is recorded every \
+         {DENSE_EVERY_STEPS} steps over every measured window; ordered runs carry the structure probe's intact \
+         fraction, and a verdict on a broken structure says so. The first two checks are made for every family \
+         and Gamma (shown here for one of each).\n\n{}\n\n{} The default takes a few minutes on 2 cores. Another \
+         reading than the default writes under <report>/readings/<reading>/. {}",
+        super::harness::gammas_text(&ORDERED_GAMMAS),
+        super::harness::gammas_text(&RANDOM_GAMMAS),
+        harness::checks_help(&shown),
+        sizes().help("seeds"),
+        harness::resume_help(super::SLIDING.runs_dir())
+    )
+}
+
 /// The sizes of the sweep: default and `--full`.
 pub fn sizes() -> harness::Sizes {
     let timing = Timing {
@@ -1448,7 +1475,8 @@ pub fn run_sweep(
         plan.timing.measure,
         DENSE_EVERY_STEPS
     );
-    let Some(done) = harness::complete(claim, &members, cfg, "sliding", &what)? else {
+    let Some(done) = harness::complete(claim, &members, cfg, super::SLIDING.runs_dir(), &what)?
+    else {
         return Ok(None);
     };
     Ok(Some(Sweep {
@@ -1466,13 +1494,13 @@ pub fn run_sweep(
 /// [`SweepConfig::report_dir`]`(claim)`; returns the verdict. `other_summary` is the other
 /// mode's summary (quick default or `--full`), whose timing is carried over.
 pub fn finish(
-    claim: &str,
+    claim: &super::Claim,
     cfg: &SweepConfig,
     sweep: &Sweep,
     other_summary: Option<PathBuf>,
     started: std::time::Instant,
 ) -> Result<Verdict, StudyError> {
-    let dir = cfg.report_dir(claim);
+    let dir = cfg.report_dir(claim.binary);
     let checks = checks(&sweep.results);
     let figures = write_outputs(&dir, &sweep.results)?;
     let drift: Vec<RunResult> = sweep.results.iter().map(|r| r.drift.clone()).collect();
@@ -1520,11 +1548,6 @@ pub fn finish(
         cfg,
         harness::Finish {
             claim,
-            statement: "the main contribution to the irreversible motion occurs when F_c = mu|F^N| - |F^T_x| ~ 0 \
-                (the bottom grains slide on the plate); the difference Delta X of the two lowest layers' mean x \
-                shows stick-slip, growing while the bottom layer slides and dropping when sliding ceases; the \
-                plate's friction depends on the sign of the bottom grains' velocity, the drift occurs towards \
-                lower friction and the asymmetry is inverted under z-reflection (Fig. 3f-h, 4a-c)",
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced; \
                 every check of an ordered group names the state of its structure",
             checks,
@@ -1553,9 +1576,9 @@ pub fn claim_sliding(
     choice: &SceneChoice,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
-    const CLAIM: &str = "claim_sliding";
+    let claim = &super::SLIDING;
     let (reading, rcfg) = super::ordered::reading_config(cfg)?;
-    let Some(sweep) = run_sweep(CLAIM, &rcfg, reading, choice)? else {
+    let Some(sweep) = run_sweep(claim.binary, &rcfg, reading, choice)? else {
         return Ok(None);
     };
     // the other mode's report directory, for its timing (only where the default roots apply)
@@ -1565,8 +1588,8 @@ pub fn claim_sliding(
             ..cfg.clone()
         };
         super::ordered::reading_config(&flipped)
-            .map(|(_, c)| c.report_dir(CLAIM).join("summary.json"))
+            .map(|(_, c)| c.report_dir(claim.binary).join("summary.json"))
     });
     let other = other.transpose()?;
-    finish(CLAIM, &rcfg, &sweep, other, started).map(Some)
+    finish(claim, &rcfg, &sweep, other, started).map(Some)
 }
