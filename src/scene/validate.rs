@@ -6,6 +6,12 @@
 //! builders whose state is known without building (an explicit `list`, a lattice), the start
 //! checks of [`super::start`]. The first problem found is returned, naming the file, the field,
 //! the value and the allowed range.
+//!
+//! Besides the ranges of each field: wall and surface names are unique per kind; a builder's
+//! grain count must fit the process's memory limit before its grains are made
+//! ([`super::memory`]); and the walls and cone faces that move must leave room for the grains at
+//! their closest approach ([`super::sweep`]): a grain's diameter between facing bounds, the
+//! lattice's height above its floor, the poured grains' volume.
 
 use super::columns::Column;
 use super::format::{
