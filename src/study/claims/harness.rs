@@ -709,7 +709,13 @@ pub fn points_table(points: &[Point]) -> String {
 
 /// The DEM part of a claim's README, after the verdict table: the runs, the figures, the
 /// tables and the assumptions.
-fn readme_body(f: &Finish, runs: usize, wall_seconds: f64, metrics: &serde_json::Value) -> String {
+fn readme_body(
+    f: &Finish,
+    dir: &Path,
+    runs: usize,
+    wall_seconds: f64,
+    metrics: &serde_json::Value,
+) -> String {
     let mut md = format!(
         "{} runs; Gamma grid {:?}; seeds {:?}; per run {} s transient, {:.3} s measured in blocks of \
          {:.5} s; wall time of this invocation {:.0} s ({} runs run now, {} reused), {:.0} s of run \
@@ -732,7 +738,13 @@ fn readme_body(f: &Finish, runs: usize, wall_seconds: f64, metrics: &serde_json:
     if f.claim.robustness_rows {
         md.push_str(&format!(
             "These verdicts under the choices the paper does not fix (stiffness, dt, preparation, \
-             settle, window, reading): [claim_robustness](../claim_robustness/README.md#{}).\n\n",
+             settle, window, reading): [claim_robustness]({}#{}).\n\n",
+            crate::util::markdown::relative_link(
+                dir,
+                &Path::new(REPORT_ROOT)
+                    .join("claim_robustness")
+                    .join("README.md")
+            ),
             f.claim.binary
         ));
     }
@@ -833,7 +845,7 @@ pub fn finish(cfg: &SweepConfig, f: Finish) -> Result<Verdict, StudyError> {
         wall_seconds,
         body: String::new(),
     };
-    report.body = readme_body(&f, report.runs, wall_seconds, &report.metrics);
+    report.body = readme_body(&f, &dir, report.runs, wall_seconds, &report.metrics);
     let summary = report.write(&dir)?;
     println!(
         "{} runs ({} run now, {} reused; {:.0} s of run time), wall {:.1} s; wrote {}",
