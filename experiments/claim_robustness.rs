@@ -2,14 +2,15 @@
 //! not fix (issue 13): stiffness x10 and x100 with the restitution kept, dt / 2, the
 //! preparation of the packing, the settle time, the measured window and the reading of the
 //! ordered layouts; a check is robust when every variant keeps its base verdict
-//! ([`granular_drift::study::claims::robustness`]). The quick default writes
+//! ([`granular_drift::study::robustness`]). The quick default writes
 //! `report/quick/claim_robustness/`, `--full` writes `report/claim_robustness/`.
 
 #[path = "cli/mod.rs"]
 mod cli;
 
 use clap::Parser;
-use granular_drift::study::claims::{robustness, ROBUSTNESS};
+use granular_drift::study::claims::ROBUSTNESS;
+use granular_drift::study::robustness;
 
 #[derive(Parser)]
 #[command(name = "claim_robustness")]

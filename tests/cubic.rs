@@ -8,6 +8,7 @@ use common::TempDir;
 use granular_drift::observe::contacts::ContactRecord;
 use granular_drift::study::claims::cubic::{self, *};
 use granular_drift::study::claims::harness::SweepConfig;
+use granular_drift::util::blocks::block_mean;
 use granular_drift::verdict::Verdict;
 use std::path::Path;
 

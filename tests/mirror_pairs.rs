@@ -1,4 +1,4 @@
-//! Exact mirror runs (`run.mirror_x`, `study::claims::mirror_pairs`): the mirrored initial state
+//! Exact mirror runs (`run.mirror_x`, `study::claims::ordered::mirror_pairs`): the mirrored initial state
 //! is the mirror image of the built one, a run and its mirror stay mirror images until rounding
 //! is amplified, and the pair verdict on synthetic drifts reaches all three outcomes.
 
@@ -6,7 +6,7 @@ use granular_drift::build::{initial_state, BuildOptions};
 use granular_drift::model::lattice::mirrored_x;
 use granular_drift::observe::structure::{IntactDrift, StructureRecord, StructureTrack};
 use granular_drift::scene::{ParticlesSpec, Scene};
-use granular_drift::study::claims::mirror_pairs::{divergence, pairs_reverse, Divergence};
+use granular_drift::study::claims::ordered::mirror_pairs::{divergence, pairs_reverse, Divergence};
 use granular_drift::study::claims::run::{RunResult, StructureSummary};
 use granular_drift::verdict::Verdict;
 use std::path::Path;

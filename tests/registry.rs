@@ -97,7 +97,7 @@ fn every_claims_help_is_generated_from_its_constants() {
         (&CONTACTS, contacts::help()),
         (&ROTATIONS, rotations::help()),
         (&CUBIC, cubic::help()),
-        (&ROBUSTNESS, robustness::help()),
+        (&ROBUSTNESS, granular_drift::study::robustness::help()),
         (&CYLINDER, cylinder::help()),
     ];
     assert_eq!(

@@ -235,11 +235,11 @@ fn estimate_d_takes_the_lorentzian_the_plateau_or_nothing() {
     assert!(e.d_err / e.d < 0.02);
     assert!(e.tau.is_nan());
     // the plateau fit alone on the same bins
-    let bins = scaling::band_bins(&spec, &fit_options());
+    let bins = granular_drift::util::psd_fit::band_bins(&spec, &fit_options());
     assert!(bins
         .iter()
         .all(|&i| spec.freq[i] >= 0.1 && spec.freq[i] <= 40.0));
-    let (d, _, chi) = scaling::plateau_fit(&spec, &bins).unwrap();
+    let (d, _, chi) = granular_drift::util::psd_fit::plateau_fit(&spec, &bins).unwrap();
     assert_eq!(d, e.d);
     assert!(chi < 2.0);
     // tau = 20 s: the band sees only the 1/f^2 side
@@ -312,16 +312,22 @@ fn drift_spread_removes_the_block_noise() {
 fn merged_block_errors_average_neighbouring_blocks() {
     use granular_drift::util::stats;
     let b = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-    assert_eq!(scaling::merged_block_se(&b, 1), stats::std_error(&b));
+    assert_eq!(
+        granular_drift::util::blocks::merged_block_se(&b, 1),
+        stats::std_error(&b)
+    );
     // merged pairs 1.5, 3.5, 5.5: standard deviation 2, three blocks
-    let two = scaling::merged_block_se(&b, 2);
+    let two = granular_drift::util::blocks::merged_block_se(&b, 2);
     assert!((two - 2.0 / 3f64.sqrt()).abs() < 1e-12, "{two}");
     // a trailing part shorter than k is dropped
     let seven = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 100.0];
-    assert_eq!(scaling::merged_block_se(&seven, 2), two);
+    assert_eq!(
+        granular_drift::util::blocks::merged_block_se(&seven, 2),
+        two
+    );
     // fewer than two merged blocks, or k = 0: no error
-    assert!(scaling::merged_block_se(&b, 4).is_nan());
-    assert!(scaling::merged_block_se(&b, 0).is_nan());
+    assert!(granular_drift::util::blocks::merged_block_se(&b, 4).is_nan());
+    assert!(granular_drift::util::blocks::merged_block_se(&b, 0).is_nan());
 }
 
 /// A random-packing run of `n` modules at `gamma` whose 2 s block velocities are `blocks`
@@ -436,7 +442,7 @@ fn drift_exponent_reaches_every_verdict() {
     );
     // scatter beyond the errors widens the interval (chi2 scaling, Student t)
     let scattered = c(&synthetic(1.5, -0.5, -1.0, 0.01, 0.3));
-    let f: scaling::PowerLaw =
+    let f: granular_drift::util::fit::PowerLaw =
         serde_json::from_value(scattered.details["fit"].clone()).expect("fit");
     assert!(f.scaled && f.half_width() > 0.1);
     // another Gamma, or too few points: no fit
@@ -512,7 +518,9 @@ fn random_checks_cover_the_grid() {
 fn power_law_fit_is_exact_on_a_power_law() {
     let n = [1.0, 2.0, 4.0, 8.0];
     let y: Vec<f64> = n.iter().map(|x: &f64| 5.0 * x.powf(-0.7)).collect();
-    let f = scaling::fit_power_law(&n, &y, &[0.1; 4], 0.95).expect("fit");
+    let f =
+        granular_drift::util::fit::fit_power_law(&n, &y, &[0.1; 4], 0.95, scaling::MIN_FIT_POINTS)
+            .expect("fit");
     assert!((f.exponent + 0.7).abs() < 1e-12 && (f.prefactor - 5.0).abs() < 1e-10);
     assert!(!f.scaled);
     // unscaled: normal quantile and the slope error of weighted least squares
@@ -521,7 +529,14 @@ fn power_law_fit_is_exact_on_a_power_law() {
     let mx = x.iter().sum::<f64>() / 4.0;
     let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
     assert!((f.exponent_se - 0.1 / sxx.sqrt()).abs() < 1e-12);
-    assert!(scaling::fit_power_law(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0], &[0.1; 3], 0.95).is_none());
+    assert!(granular_drift::util::fit::fit_power_law(
+        &[1.0, 1.0, 1.0],
+        &[1.0, 2.0, 3.0],
+        &[0.1; 3],
+        0.95,
+        scaling::MIN_FIT_POINTS
+    )
+    .is_none());
 }
 
 #[test]

@@ -7,6 +7,8 @@
 //! - [`bench`]: the engine benchmarks (`bench_engine`, `bench_vs_lammps`).
 //! - [`packings`]: drawings of the ordered packings.
 //! - [`report`]: the generated `report/README.md`.
+//! - [`robustness`]: `claim_robustness`, the claims' key checks re-decided under the choices the
+//!   paper does not fix: a study over the claims, so it sits beside them and imports them.
 //! - [`tool`]: the commands of the general `drift` tool (check, run, resume, decks).
 //! - [`error`]: the layer's error type.
 
@@ -17,5 +19,6 @@ pub mod error;
 pub mod impact;
 pub mod packings;
 pub mod report;
+pub mod robustness;
 pub mod sweep;
 pub mod tool;

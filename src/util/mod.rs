@@ -1,12 +1,15 @@
 //! The bottom layer: durable files, statistics, plotting and the error types. Imports nothing
 //! else of the crate.
 
+pub mod blocks;
 pub mod error;
+pub mod fit;
 pub mod fs;
 pub mod lock;
 pub mod markdown;
 pub mod plot;
 pub mod progress;
+pub mod psd_fit;
 pub mod seal;
 pub mod serde_nan;
 pub mod spectra;

@@ -23,7 +23,6 @@ use crate::observe::contacts::ContactRecord;
 use crate::observe::rotation::RotationOptions;
 use crate::study::error::StudyError;
 use crate::util::plot::{palette, Figure, Series};
-use crate::util::stats;
 use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
@@ -62,25 +61,11 @@ pub fn sizes() -> Sizes {
     }
 }
 
-/// Mean and block error of a sampled series cut into blocks of `block` samples (remainder
-/// dropped); `NaN` error with fewer than two blocks.
-pub fn block_mean(x: &[f32], block: usize) -> (f64, f64) {
-    let b = block.max(1);
-    let means: Vec<f64> = x
-        .chunks_exact(b)
-        .map(|c| c.iter().map(|v| *v as f64).sum::<f64>() / b as f64)
-        .collect();
-    if means.len() < 2 {
-        return (stats::mean(&means), f64::NAN);
-    }
-    (stats::mean(&means), stats::std_error(&means))
-}
-
 /// A run's horizontal drift: `(V_x, se_x, V_y, se_y, chi2)`.
 pub fn drift_xy(rec: &ContactRecord, block_seconds: f64) -> [f64; 5] {
     let b = (block_seconds / rec.interval).round() as usize;
-    let (vx, sx) = block_mean(&rec.vx, b);
-    let (vy, sy) = block_mean(&rec.vy, b);
+    let (vx, sx) = crate::util::blocks::block_mean(&rec.vx, b);
+    let (vy, sy) = crate::util::blocks::block_mean(&rec.vy, b);
     [vx, sx, vy, sy, (vx / sx).powi(2) + (vy / sy).powi(2)]
 }
 

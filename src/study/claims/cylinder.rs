@@ -151,7 +151,7 @@ pub fn sizes() -> Sizes {
 /// blocks of `block_seconds`), rad/s.
 pub fn rotation_of(rec: &SwirlRecord, block_seconds: f64) -> (f64, f64) {
     let b = (block_seconds / rec.interval).round() as usize;
-    super::cubic::block_mean(&rec.omega_c, b)
+    crate::util::blocks::block_mean(&rec.omega_c, b)
 }
 
 /// The collective-rotation check's core on the runs' `(Omega_c, se)`: a run rotates when

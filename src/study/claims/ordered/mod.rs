@@ -12,6 +12,8 @@ use crate::study::error::StudyError;
 use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
+pub mod mirror_pairs;
+
 /// The mirror-symmetric layouts (no drift expected).
 pub const SYMMETRIC: [&str; 2] = ["fc", "sd"];
 /// The asymmetric layouts (drift expected at low `Gamma`).
@@ -941,7 +943,7 @@ pub fn claim_mirror(
     let mut checks = mirror_checks(&sweep);
     let pairs = mirror_pair_sweep(cfg, &sweep.plan, &sweep.scenes)?;
     if let Some(p) = &pairs {
-        checks.push(super::mirror_pairs::pairs_reverse(
+        checks.push(mirror_pairs::pairs_reverse(
             &p.originals,
             &p.mirrored,
             &p.divergence,
@@ -1011,7 +1013,7 @@ pub struct MirrorPairs {
     /// The runs of the exact mirrors of their initial states, in seed order.
     pub mirrored: Vec<super::run::RunResult>,
     /// The divergence of the first seed's pair over the transient.
-    pub divergence: super::mirror_pairs::Divergence,
+    pub divergence: mirror_pairs::Divergence,
 }
 
 /// The members of the exact mirror pairs (issue 9): [`MIRROR_PAIR_LAYOUT`] at [`PLATE_GAMMA`]
@@ -1079,7 +1081,7 @@ pub fn mirror_pair_sweep(
     let mut first = members[0].scene.clone();
     first.run.duration.seconds = Some(plan.timing.transient);
     let steps = (plan.timing.transient / first.run.dt).round() as u64;
-    let divergence = super::mirror_pairs::divergence(&first, MIRROR_PAIR_LAYOUT, steps, 100)?;
+    let divergence = mirror_pairs::divergence(&first, MIRROR_PAIR_LAYOUT, steps, 100)?;
     Ok(Some(MirrorPairs {
         originals: results[..n].to_vec(),
         mirrored: results[n..].to_vec(),
@@ -1104,7 +1106,7 @@ fn mirror_figure(dir: &std::path::Path, p: &MirrorPairs) -> Result<(String, Stri
         "max |x_b - (lo + hi - x_a)|, |z_b - z_a| (m)",
     )
     .log_axes(false, true);
-    fig.h_lines.push(super::mirror_pairs::MIRROR_HORIZON_M);
+    fig.h_lines.push(mirror_pairs::MIRROR_HORIZON_M);
     fig = fig.with(Series::line("BL seed 1 against its mirror", pts));
     super::harness::save(&fig, dir, "mirror_divergence.png")?;
     Ok((

@@ -13,10 +13,10 @@
 //! near 1, the pair is still one realization and its mirror at the scale of the drift (not two
 //! independent realizations).
 
-use super::rules::SIGNIFICANCE_K;
-use super::run::{intact_estimate, RunResult};
 use crate::build::{build_valid, BuildOptions};
 use crate::scene::Scene;
+use crate::study::claims::rules::SIGNIFICANCE_K;
+use crate::study::claims::run::{intact_estimate, RunResult};
 use crate::study::error::StudyError;
 use crate::verdict::{Check, Verdict};
 use serde::{Deserialize, Serialize};
