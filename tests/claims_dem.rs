@@ -4,15 +4,16 @@
 
 mod common;
 
+use common::claims::{quick_scene, r6};
 use common::TempDir;
-use granular_drift::scene::{ParticlesSpec, Scene};
+use granular_drift::scene::Scene;
 use granular_drift::study::claims::{
     fluid, harness, ordered,
-    run::{points, DemRun, GrainStats, Point, Probes, RunResult, Timing},
+    run::{points, DemRun, GrainStats, Point, Probes, RunResult, Timing, SAMPLE_SECONDS},
 };
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use granular_drift::verdict::{Check, Verdict};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use Verdict::{Inconclusive, NotReproduced, Reproduced};
 
@@ -298,23 +299,6 @@ fn point_error_is_the_larger_of_spread_and_pooled_blocks() {
 
 // ---- real tiny sweeps ----
 
-fn scenes_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
-}
-
-/// A scene from `experiments/scenes` with a short settling time (tiny sweeps only).
-fn quick_scene(name: &str, settle: f64) -> Scene {
-    let mut s = Scene::from_file(&scenes_dir().join(format!("{name}.toml"))).expect("scene");
-    match &mut s.particles {
-        ParticlesSpec::Hexagonal(granular_drift::scene::HexagonalSpec { settle_time, .. })
-        | ParticlesSpec::Poured(granular_drift::scene::PouredSpec { settle_time, .. }) => {
-            *settle_time = settle
-        }
-        _ => {}
-    }
-    s
-}
-
 fn tmp(tag: &str) -> TempDir {
     TempDir::new(&format!("claims-{tag}"))
 }
@@ -323,7 +307,7 @@ const TINY: Timing = Timing {
     transient: 0.02,
     measure: 0.2,
     block: 0.05,
-    sample: ordered::SAMPLE_SECONDS,
+    sample: SAMPLE_SECONDS,
 };
 
 fn sweep(members: &[DemRun], dir: &Path, threads: usize) -> (Vec<RunResult>, usize) {
@@ -335,16 +319,6 @@ fn sweep(members: &[DemRun], dir: &Path, threads: usize) -> (Vec<RunResult>, usi
     };
     let (done, stats) = run_members(members, &opts).expect("sweep");
     (done.into_iter().map(|d| d.2).collect(), stats.ran)
-}
-
-/// Round to 6 significant digits for the snapshots (the bits are pinned by the determinism
-/// tests; here the numbers are for a reader).
-fn r6(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * e).round() / e
 }
 
 fn digest(checks: &[Check], pts: &[Point]) -> serde_json::Value {
@@ -597,7 +571,7 @@ fn a_broken_layout_run_stores_and_reloads_with_its_nan_intact_drift() {
         transient: 0.5,
         measure: 0.3,
         block: 0.1,
-        sample: ordered::SAMPLE_SECONDS,
+        sample: SAMPLE_SECONDS,
     };
     let probes = Probes {
         structure: true,

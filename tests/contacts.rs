@@ -4,21 +4,17 @@
 
 mod common;
 
+use common::claims::{
+    checks_snapshot, quick_scene, read_summary, scenes_dir, summary_checks, tiny_config,
+};
 use common::TempDir;
 use granular_drift::build::{build, BuildOptions};
 use granular_drift::observe::contacts::ContactRecorder;
 use granular_drift::observe::drift::CmDrift;
 use granular_drift::observe::{self, Observer};
-use granular_drift::scene::{ParticlesSpec, PouredSpec, Scene};
 use granular_drift::study::claims::contacts::{self as con, *};
-use granular_drift::study::claims::harness::SweepConfig;
 use granular_drift::study::claims::rules::{analyse, changes, decide_covariation, running_mean};
 use granular_drift::verdict::Verdict;
-use std::path::{Path, PathBuf};
-
-fn scenes_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
-}
 
 #[test]
 fn running_mean_and_changes() {
@@ -105,11 +101,7 @@ fn covariation_verdicts_reach_every_value() {
 
 #[test]
 fn the_contact_recorder_leaves_the_motion_unchanged() {
-    let p = scenes_dir().join("quasi2d_random.toml");
-    let mut s = Scene::from_file(&p).expect("scene");
-    if let ParticlesSpec::Poured(PouredSpec { settle_time, .. }) = &mut s.particles {
-        *settle_time = 0.3;
-    }
+    let s = quick_scene("quasi2d_random", 0.3);
     let mut a = build(&s, "plain", &BuildOptions::default()).expect("build");
     let mut b = build(&s, "recorded", &BuildOptions::default()).expect("build");
     let mut cm_a = CmDrift::start(&a, 100, 10);
@@ -127,43 +119,19 @@ fn the_contact_recorder_leaves_the_motion_unchanged() {
     assert!(r.z.iter().all(|z| *z > 2.0 && *z < 6.0), "{:?}", r.z);
 }
 
-fn r6(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * e).round() / e
-}
-
 #[test]
 fn tiny_claim_run_snapshot() {
     let t = TempDir::new("contacts-claim");
-    let cfg = SweepConfig {
-        seeds: Some(1),
-        time: Some(4.0),
-        block: Some(1.0),
-        transient: Some(0.0),
-        threads: 2,
-        runs_dir: t.join("runs"),
-        report: Some(t.join("report")),
-        scenes: scenes_dir(),
-        progress: false,
-        ..SweepConfig::default()
-    };
+    let cfg = tiny_config(&t, scenes_dir(), 4.0, 1.0, 2);
     let v = con::claim_contacts(&cfg, std::time::Instant::now()).expect("claim");
     assert!(v.is_some());
-    let dir = t.join("report/claim_contacts");
-    for f in ["summary.json", "README.md", "runs.csv", "fig3ab.png"] {
-        assert!(dir.join(f).exists(), "{f}");
-    }
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(
+        &t.join("report/claim_contacts"),
+        &["README.md", "runs.csv", "fig3ab.png"],
+    );
     assert_eq!(summary["runs"], 2);
-    let checks = summary["metrics"]["checks"].as_array().expect("checks");
+    let checks = summary_checks(&summary);
     assert_eq!(checks.len(), 4);
-    let snap = serde_json::json!({
-        "checks": checks.iter().map(|c| serde_json::json!({"name": c["name"], "verdict": c["verdict"],
-            "value": c["value"].as_f64().map(r6)})).collect::<Vec<_>>(),
-    });
+    let snap = serde_json::json!({ "checks": checks_snapshot(checks) });
     insta::assert_json_snapshot!("tiny_contacts_claim", snap);
 }

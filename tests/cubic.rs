@@ -4,13 +4,13 @@
 
 mod common;
 
+use common::claims::{checks_snapshot, copy_scene, r6, read_summary, summary_checks, tiny_config};
 use common::TempDir;
 use granular_drift::observe::contacts::ContactRecord;
 use granular_drift::study::claims::cubic::{self, *};
 use granular_drift::study::claims::harness::SweepConfig;
 use granular_drift::util::blocks::block_mean;
 use granular_drift::verdict::Verdict;
-use std::path::Path;
 
 #[test]
 fn drift_verdicts_reach_every_value() {
@@ -103,58 +103,26 @@ fn the_orientation_is_unwrapped_and_follows_z_when_they_change_together() {
     );
 }
 
-fn r6(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * e).round() / e
-}
-
 #[test]
 fn tiny_claim_run_snapshot() {
     let t = TempDir::new("cubic-claim");
     // the cell with a short settling, in a scenes directory of its own
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes/cubic3d.toml");
-    let text = std::fs::read_to_string(src).expect("scene");
-    assert!(text.contains("settle_time = 0.5"));
-    std::fs::create_dir_all(t.join("scenes")).unwrap();
-    std::fs::write(
-        t.join("scenes/cubic3d.toml"),
-        text.replace("settle_time = 0.5", "settle_time = 0.05"),
-    )
-    .unwrap();
-    let cfg = SweepConfig {
-        seeds: Some(1),
-        time: Some(0.1),
-        block: Some(0.05),
-        transient: Some(0.0),
-        threads: 1,
-        runs_dir: t.join("runs"),
-        report: Some(t.join("report")),
-        scenes: t.join("scenes"),
-        progress: false,
-        ..SweepConfig::default()
-    };
+    let scenes = copy_scene(
+        &t,
+        "cubic3d",
+        &[("settle_time = 0.5", "settle_time = 0.05")],
+    );
+    let cfg = tiny_config(&t, scenes, 0.1, 0.05, 1);
     let v = cubic::claim_cubic(&cfg, std::time::Instant::now()).expect("claim");
     assert!(v.is_some());
-    let dir = t.join("report/claim_cubic");
-    for f in [
-        "summary.json",
-        "README.md",
-        "runs.csv",
-        "theta_xy.png",
-        "fig3c.png",
-    ] {
-        assert!(dir.join(f).exists(), "{f}");
-    }
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(
+        &t.join("report/claim_cubic"),
+        &["README.md", "runs.csv", "theta_xy.png", "fig3c.png"],
+    );
     assert_eq!(summary["runs"], 1);
-    let checks = summary["metrics"]["checks"].as_array().expect("checks");
+    let checks = summary_checks(&summary);
     let snap = serde_json::json!({
-        "checks": checks.iter().map(|c| serde_json::json!({"name": c["name"], "verdict": c["verdict"],
-            "value": c["value"].as_f64().map(r6)})).collect::<Vec<_>>(),
+        "checks": checks_snapshot(checks),
         "drift": checks[0]["details"]["per_run"][0]["chi2"].as_f64().map(r6),
     });
     insta::assert_json_snapshot!("tiny_cubic_claim", snap);

@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::claims::{copy_scene, read_summary, scene, scene_text, summary_checks, tiny_config};
 use granular_drift::build::{build_valid, stability_estimate, stiffest_curvature, BuildOptions};
 use granular_drift::interop::lammps::{deck, surface_commands, DeckOptions};
 use granular_drift::model::surfaces::{effective_radius, Shape};
@@ -18,16 +19,18 @@ use std::path::Path;
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 fn cylinder_scene() -> Scene {
-    Scene::from_file(&Path::new(ROOT).join("experiments/scenes/cylinder3d.toml")).expect("scene")
+    scene("cylinder3d")
 }
 
 /// The cylinder scene with `count` grains and `settle` s of settling.
 fn small(count: usize, settle: f64) -> Scene {
-    let text = std::fs::read_to_string(Path::new(ROOT).join("experiments/scenes/cylinder3d.toml"))
-        .expect("scene text");
-    let text = text
-        .replace("count = 2600", &format!("count = {count}"))
-        .replace("settle_time = 0.5", &format!("settle_time = {settle}"));
+    let text = scene_text(
+        "cylinder3d",
+        &[
+            ("count = 2600", &format!("count = {count}")),
+            ("settle_time = 0.5", &format!("settle_time = {settle}")),
+        ],
+    );
     Scene::from_toml_str(&text, "small.toml").expect("small scene")
 }
 
@@ -275,46 +278,24 @@ fn the_rotation_rule_on_synthetic_runs() {
 fn a_tiny_cylinder_claim_runs_end_to_end() {
     let t = common::TempDir::new("claim-cylinder");
     let t = t.path();
-    let src = Path::new(ROOT).join("experiments/scenes/cylinder3d.toml");
-    let text = std::fs::read_to_string(src).expect("scene");
-    std::fs::create_dir_all(t.join("scenes")).unwrap();
-    std::fs::write(
-        t.join("scenes/cylinder3d.toml"),
-        text.replace("count = 2600", "count = 200")
-            .replace("settle_time = 0.5", "settle_time = 0.1"),
-    )
-    .unwrap();
-    let cfg = SweepConfig {
-        seeds: Some(1),
-        time: Some(0.1),
-        block: Some(0.05),
-        transient: Some(0.0),
-        threads: 2,
-        runs_dir: t.join("runs"),
-        report: Some(t.join("report")),
-        scenes: t.join("scenes"),
-        progress: false,
-        ..SweepConfig::default()
-    };
+    let scenes = copy_scene(
+        t,
+        "cylinder3d",
+        &[
+            ("count = 2600", "count = 200"),
+            ("settle_time = 0.5", "settle_time = 0.1"),
+        ],
+    );
+    let cfg = tiny_config(t, scenes, 0.1, 0.05, 2);
     let base = cylinder::geometry(None).expect("base");
     let v = cylinder::claim_cylinder(&cfg, base, std::time::Instant::now()).expect("claim");
     assert!(v.is_some());
-    let dir = t.join("report/claim_cylinder");
-    for f in [
-        "summary.json",
-        "README.md",
-        "runs.csv",
-        "fig3d.png",
-        "theta_z.png",
-    ] {
-        assert!(dir.join(f).exists(), "{f}");
-    }
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(
+        &t.join("report/claim_cylinder"),
+        &["README.md", "runs.csv", "fig3d.png", "theta_z.png"],
+    );
     assert_eq!(summary["runs"], 2);
-    let names: Vec<&str> = summary["metrics"]["checks"]
-        .as_array()
-        .expect("checks")
+    let names: Vec<&str> = summary_checks(&summary)
         .iter()
         .map(|c| c["name"].as_str().unwrap_or(""))
         .collect();
@@ -420,10 +401,13 @@ fn the_sensitivity_geometries_change_one_dimension_each() {
 /// one, and at the end every grain is inside the cylinder, below the lid and inside the funnel
 /// or above the seam.
 fn poured_shake_without_leaks(count: usize, seconds: f64) {
-    let text = std::fs::read_to_string(Path::new(ROOT).join("experiments/scenes/cylinder3d.toml"))
-        .expect("scene text")
-        .replace("count = 2600", &format!("count = {count}"))
-        .replace("gamma = 19.5", "gamma = 39.8");
+    let text = scene_text(
+        "cylinder3d",
+        &[
+            ("count = 2600", &format!("count = {count}")),
+            ("gamma = 19.5", "gamma = 39.8"),
+        ],
+    );
     let scene = Scene::from_toml_str(&text, "seam.toml").expect("scene");
     let v = scene.validate("seam.toml").expect("valid");
     let mut sim = build_valid(

@@ -141,8 +141,8 @@ fn selection_prefers_admissible_candidates_then_the_score() {
 /// without the other fails here. The summary must come from a full run of the current rule.
 #[test]
 fn the_default_reading_is_the_committed_explorations_selection() {
+    use granular_drift::study::claims::layouts::DEFAULT_READING;
     use granular_drift::study::claims::layouts::RULE;
-    use granular_drift::study::claims::ordered::DEFAULT_READING;
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("report/explore_layouts/summary.json");
     let text = std::fs::read_to_string(&p).expect("committed report/explore_layouts/summary.json");
     let v: serde_json::Value = serde_json::from_str(&text).expect("summary JSON");

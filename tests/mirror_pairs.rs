@@ -162,12 +162,12 @@ fn the_pair_verdict_reaches_all_three_outcomes() {
 #[test]
 fn the_pair_originals_are_the_sweeps_own_runs() {
     use granular_drift::study::claims::harness::SweepConfig;
-    use granular_drift::study::claims::ordered;
+    use granular_drift::study::claims::{layouts, ordered, run::PLATE_GAMMA};
     let cfg = SweepConfig {
         scenes: Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes"),
         ..SweepConfig::default()
     };
-    let reading = ordered::reading(None).expect("default reading");
+    let reading = layouts::reading(None).expect("default reading");
     let (plan, scenes) = ordered::reading_scenes(&cfg, reading).expect("scenes");
     let pairs = ordered::mirror_pair_members(&cfg, &plan, &scenes).expect("pairs");
     let n = plan.seeds.len();
@@ -178,7 +178,7 @@ fn the_pair_originals_are_the_sweeps_own_runs() {
         .map(|m| m.key().to_string())
         .collect();
     for (k, m) in pairs.iter().enumerate() {
-        assert_eq!(m.gamma, ordered::PLATE_GAMMA);
+        assert_eq!(m.gamma, PLATE_GAMMA);
         assert_eq!(sweep.contains(&m.key().to_string()), k < n, "{}", m.key());
         assert_eq!(m.scene.run.mirror_x, k >= n);
     }

@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::claims::{checks_snapshot, r6, read_summary, scenes_dir, summary_checks, tiny_config};
 use common::TempDir;
 use granular_drift::observe::rotation::RotationRecord;
 use granular_drift::study::claims::harness::SweepConfig;
@@ -11,11 +12,6 @@ use granular_drift::study::claims::rotations::{self as rot, *};
 use granular_drift::study::claims::rules::{decide_persistence, persistent, persistent_fraction};
 use granular_drift::study::claims::run::{Point, RunResult};
 use granular_drift::verdict::Verdict;
-use std::path::{Path, PathBuf};
-
-fn scenes_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
-}
 
 /// A record of `rates.len()` grains over `blocks` blocks of 1 s: grain `k` turns about y at
 /// `rates[k]` rad/s plus `noise[k] * (-1)^b` in block `b` (a block noise that cancels over
@@ -389,49 +385,27 @@ fn a_walled_ordered_layout_keeps_every_site_inside_the_walls() {
     );
 }
 
-fn r6(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * e).round() / e
-}
-
 #[test]
 fn tiny_claim_run_snapshot() {
     let t = TempDir::new("rotations-claim");
-    let cfg = SweepConfig {
-        seeds: Some(1),
-        time: Some(0.1),
-        block: Some(0.05),
-        transient: Some(0.0),
-        threads: 2,
-        runs_dir: t.join("runs"),
-        report: Some(t.join("report")),
-        scenes: scenes_dir(),
-        progress: false,
-        ..SweepConfig::default()
-    };
+    let cfg = tiny_config(&t, scenes_dir(), 0.1, 0.05, 2);
     let started = std::time::Instant::now();
     let v = rot::claim_rotations(&cfg, started).expect("claim");
     assert!(v.is_some());
-    let dir = t.join("report/claim_rotations");
-    for f in [
-        "summary.json",
-        "README.md",
-        "runs.csv",
-        "theta_panels.png",
-        "theta_bottom_tr_tl.png",
-        "rolling_ratio.png",
-        "rates.png",
-        "theta_bottom_c_d.png",
-    ] {
-        assert!(dir.join(f).exists(), "{f}");
-    }
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(
+        &t.join("report/claim_rotations"),
+        &[
+            "README.md",
+            "runs.csv",
+            "theta_panels.png",
+            "theta_bottom_tr_tl.png",
+            "rolling_ratio.png",
+            "rates.png",
+            "theta_bottom_c_d.png",
+        ],
+    );
     assert_eq!(summary["runs"], 10);
-    let checks = summary["metrics"]["checks"].as_array().expect("checks");
+    let checks = summary_checks(&summary);
     assert_eq!(checks.len(), 13);
     // the stored runs: angles in every one, the structure probe in the ordered ones only
     let mut runs: Vec<RunResult> = Vec::new();
@@ -464,8 +438,7 @@ fn tiny_claim_run_snapshot() {
                 "bottom_grains": bottom_layer(rec).map(|b| b.grains.len()),
             })
         }).collect::<Vec<_>>(),
-        "checks": checks.iter().map(|c| serde_json::json!({"name": c["name"], "verdict": c["verdict"],
-            "value": c["value"].as_f64().map(r6)})).collect::<Vec<_>>(),
+        "checks": checks_snapshot(checks),
     });
     insta::assert_json_snapshot!("tiny_rotations_claim", snap);
     // --gammas is refused with the reason
@@ -482,6 +455,6 @@ fn tiny_claim_run_snapshot() {
     // the quick default writes report/quick/claim_rotations
     assert_eq!(
         SweepConfig::default().report_dir("claim_rotations"),
-        Path::new("report/quick/claim_rotations")
+        std::path::Path::new("report/quick/claim_rotations")
     );
 }

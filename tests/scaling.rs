@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::claims::{r6, scene, scenes_dir};
 use granular_drift::engine::Simulation;
 use granular_drift::model::lattice::{Layout, Site};
 use granular_drift::model::modules::{
@@ -17,8 +18,8 @@ use granular_drift::study::claims::scaling::{
     self, drift_spread, fit_options, psd_options, SizeDrift, SizePoint,
 };
 use granular_drift::study::claims::{
-    harness, ordered,
-    run::{Probes, RunResult, Timing},
+    harness, layouts, ordered,
+    run::{self, Probes, RunResult, Timing},
 };
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use granular_drift::util::spectra::{fit_lorentzian, lorentzian, psd, Spectrum};
@@ -30,16 +31,6 @@ use std::path::PathBuf;
 
 /// Standard deviations accepted for a statistic of known distribution (false alarm ~ 1e-6).
 const Z_BOUND: f64 = 5.0;
-
-fn scenes_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
-}
-
-fn scene(name: &str) -> Scene {
-    load_scene(&scenes_dir().join(format!("{name}.toml")))
-        .expect("scene")
-        .into_scene()
-}
 
 /// The grain count of a scene, through its validation.
 fn grains(s: &Scene) -> Option<usize> {
@@ -140,7 +131,7 @@ fn spectrum_probe_on_a_synthetic_ou_velocity_recovers_d() {
 /// the band and with the band on the plateau only.
 #[test]
 fn claim_fit_recovers_d_of_an_exact_lorentzian() {
-    let delta = ordered::SAMPLE_SECONDS;
+    let delta = run::SAMPLE_SECONDS;
     let opts = psd_options(scaling::FULL_MEASURE, delta);
     let n = (scaling::FULL_MEASURE / delta) as usize;
     let mut rng = Pcg64::seed_from_u64(3);
@@ -183,7 +174,7 @@ fn claim_fit_recovers_d_of_an_exact_lorentzian() {
 /// deviation ~ 1.
 #[test]
 fn claim_fit_errors_are_calibrated_at_full_size() {
-    let delta = ordered::SAMPLE_SECONDS;
+    let delta = run::SAMPLE_SECONDS;
     let n = (scaling::FULL_MEASURE / delta) as usize;
     let opts = psd_options(scaling::FULL_MEASURE, delta);
     assert_eq!(opts.segment_len, 16384);
@@ -210,7 +201,7 @@ fn claim_fit_errors_are_calibrated_at_full_size() {
 /// only the `1/f^2` side.
 #[test]
 fn estimate_d_takes_the_lorentzian_the_plateau_or_nothing() {
-    let delta = ordered::SAMPLE_SECONDS;
+    let delta = run::SAMPLE_SECONDS;
     let n = (scaling::FULL_MEASURE / delta) as usize;
     let opts = psd_options(scaling::FULL_MEASURE, delta);
     let mut rng = Pcg64::seed_from_u64(77);
@@ -256,7 +247,7 @@ fn estimate_d_takes_the_lorentzian_the_plateau_or_nothing() {
 
 #[test]
 fn psd_options_follow_the_run_length() {
-    let d = ordered::SAMPLE_SECONDS;
+    let d = run::SAMPLE_SECONDS;
     // full size: 74074 samples hold 8 segments of 16384
     let full = psd_options(100.0, d);
     assert_eq!(full.segment_len, 16384);
@@ -767,14 +758,6 @@ fn ordered_scenes_build_the_packing() {
 
 // ---- a tiny sweep ----
 
-fn r6(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * e).round() / e
-}
-
 #[test]
 fn tiny_scaling_sweep_snapshot() {
     let base = scene(scaling::BASE_SCENE);
@@ -782,7 +765,7 @@ fn tiny_scaling_sweep_snapshot() {
         transient: 0.05,
         measure: 1.5,
         block: 0.3,
-        sample: ordered::SAMPLE_SECONDS,
+        sample: run::SAMPLE_SECONDS,
     };
     let fams: Vec<(String, Scene)> = [1usize, 2]
         .iter()
@@ -1014,8 +997,8 @@ fn ordered_run(label: &str, seed: u64, mean: f64, se: f64, intact: f64) -> RunRe
 fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
     use granular_drift::study::claims::layouts::Candidate;
     let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
-    let cand = ordered::reading(None).expect("default reading");
-    assert_eq!(Candidate::from_name(ordered::DEFAULT_READING), Some(cand));
+    let cand = layouts::reading(None).expect("default reading");
+    assert_eq!(Candidate::from_name(layouts::DEFAULT_READING), Some(cand));
     let fams = scaling::reading_families(&fc, cand, &[1, 2, 4], &[1, 2, 3]).expect("families");
     let runs = scaling::ordered_runs(&fams);
     // every packing: three seeds; the single module drifts at -1 mm/s; c = 1/N falls as 1/N,
@@ -1091,7 +1074,7 @@ fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
         transient: 1.0,
         measure: 5.0,
         block: 1.0,
-        sample: ordered::SAMPLE_SECONDS,
+        sample: run::SAMPLE_SECONDS,
     };
     let cost = scaling::ordered_costs(&runs, &results, &timing, None);
     assert_eq!(cost.len(), runs.len());
@@ -1176,7 +1159,7 @@ fn slurm_script_matches_the_binary() {
     let ordered_runs = scaling::ordered_runs(
         &scaling::reading_families(
             &fc,
-            ordered::reading(None).unwrap(),
+            layouts::reading(None).unwrap(),
             &scaling::ORDERED_X_MODULES,
             &scaling::ORDERED_Z_MODULES,
         )
@@ -1224,7 +1207,7 @@ fn only_the_stacks_keys_change_with_the_sliding_count() {
         )
     };
     let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
-    let cand = ordered::reading(None).expect("default reading");
+    let cand = layouts::reading(None).expect("default reading");
     let fams = scaling::reading_families(&fc, cand, &[1, 2], &[1, 2, 3]).expect("families");
     let runs = scaling::ordered_runs(&fams);
     let plan = harness::Plan {
@@ -1283,7 +1266,7 @@ fn only_the_stacks_keys_change_with_the_sliding_count() {
 fn stack_sliding_is_decided_on_the_seed_means_of_the_stacks_counts() {
     use granular_drift::observe::sliding::SlidingFraction;
     let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
-    let cand = ordered::reading(None).expect("default reading");
+    let cand = layouts::reading(None).expect("default reading");
     let fams = scaling::reading_families(&fc, cand, &[1], &[1, 2, 6, 7]).expect("families");
     let runs = scaling::ordered_runs(&fams);
     let counted = |f: f64| SlidingFraction {
@@ -1377,7 +1360,7 @@ fn survival_row(
 fn ordered_gamma_rule_takes_the_first_candidate_where_the_module_holds() {
     use granular_drift::study::claims::layouts::Candidate;
     use granular_drift::study::claims::scaling::{ordered_gamma_rule, ORDERED_MIN_INTACT};
-    let c = Candidate::from_name(ordered::DEFAULT_READING).expect("default reading");
+    let c = Candidate::from_name(layouts::DEFAULT_READING).expect("default reading");
     let other = Candidate::all()
         .into_iter()
         .find(|x| x.name() != c.name())

@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::claims::{quick_scene as scene, r6, scenes_dir};
 use common::TempDir;
 use granular_drift::build::{build, BuildOptions};
 use granular_drift::engine::Simulation;
@@ -14,9 +15,7 @@ use granular_drift::observe::sliding::{
     SlidingFraction, SlidingRecord, SlidingRecorder,
 };
 use granular_drift::observe::{self, structure};
-use granular_drift::scene::{
-    load_scene, GrainSpec, HexagonalSpec, ListSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene,
-};
+use granular_drift::scene::{load_scene, GrainSpec, ListSpec, MotionSpec, ParticlesSpec, Scene};
 use granular_drift::study::claims::harness::SweepConfig;
 use granular_drift::study::claims::rules::{self, decide_binomial};
 use granular_drift::study::claims::sliding::SceneChoice;
@@ -24,25 +23,12 @@ use granular_drift::study::claims::sliding::{
     self as claim, decide_fraction, decide_stick_slip, Family, SlidingResult, SlidingRun,
 };
 use granular_drift::study::claims::{
-    ordered,
+    layouts,
     run::{structure_spec, Timing},
 };
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use granular_drift::verdict::Verdict::{self, Inconclusive, NotReproduced, Reproduced};
 use std::path::Path;
-
-fn scene(name: &str, settle: f64) -> Scene {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments/scenes")
-        .join(format!("{name}.toml"));
-    let mut s = load_scene(&p).expect("scene").into_scene();
-    match &mut s.particles {
-        ParticlesSpec::Hexagonal(HexagonalSpec { settle_time, .. })
-        | ParticlesSpec::Poured(PouredSpec { settle_time, .. }) => *settle_time = settle,
-        _ => {}
-    }
-    s
-}
 
 fn sim(s: &Scene) -> Simulation {
     build(s, "test", &BuildOptions::default()).expect("build")
@@ -642,14 +628,6 @@ fn the_asymmetry_checks_reach_every_verdict() {
 
 // ---- a tiny real sweep ----
 
-fn r6(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * e).round() / e
-}
-
 #[test]
 fn tiny_sliding_sweep_snapshot_and_resume() {
     let timing = Timing {
@@ -800,18 +778,14 @@ fn gamma_asymmetry_follows_from_momentum_balance() {
 
 // ---- the ordered pair's reading and the report directories ----
 
-fn scenes_dir() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
-}
-
 #[test]
 fn the_mirror_pair_is_bl_and_br_of_the_reading() {
     let cfg = SweepConfig {
         scenes: scenes_dir(),
         ..SweepConfig::default()
     };
-    let default = ordered::reading(None).unwrap();
-    assert_eq!(default.name(), ordered::DEFAULT_READING);
+    let default = layouts::reading(None).unwrap();
+    assert_eq!(default.name(), layouts::DEFAULT_READING);
     let pair = claim::mirror_pair(&cfg, default).unwrap();
     assert_eq!(
         pair.iter().map(|f| f.label.as_str()).collect::<Vec<_>>(),
@@ -830,7 +804,7 @@ fn the_mirror_pair_is_bl_and_br_of_the_reading() {
         })
         .collect();
     // when the default reading is the committed scenes' (today's), its BL/BR are the committed ones
-    let today = ordered::reading(Some(ordered::TODAY_READING)).unwrap();
+    let today = layouts::reading(Some(layouts::TODAY_READING)).unwrap();
     if default == today {
         for (k, stem) in ["quasi2d_ordered_bl", "quasi2d_ordered_br"]
             .iter()
@@ -847,7 +821,7 @@ fn the_mirror_pair_is_bl_and_br_of_the_reading() {
         }
     }
     // another reading gives other packings
-    let other = ordered::reading(Some("eight_columns-nosettle")).unwrap();
+    let other = layouts::reading(Some("eight_columns-nosettle")).unwrap();
     let [bl8, _] = claim::mirror_pair(&cfg, other).unwrap();
     assert_ne!(
         build(&bl8.scene, "bl8", &BuildOptions::default())
@@ -885,7 +859,7 @@ fn claim_sliding_writes_the_quick_full_and_reading_directories() {
     let started = std::time::Instant::now();
     // a reading other than the default writes under <report root>/readings/<reading>/
     let reading = "eight_columns-nosettle";
-    assert_ne!(reading, ordered::DEFAULT_READING);
+    assert_ne!(reading, layouts::DEFAULT_READING);
     let cfg = SweepConfig {
         report: Some(t.join("report")),
         reading: Some(reading.into()),
@@ -905,7 +879,7 @@ fn claim_sliding_writes_the_quick_full_and_reading_directories() {
     assert!(!t.join("report/claim_sliding").exists());
     // the quick default and --full roots, as every DEM claim
     assert_eq!(
-        ordered::reading_config(&tiny)
+        layouts::reading_config(&tiny)
             .unwrap()
             .1
             .report_dir("claim_sliding"),
@@ -917,7 +891,7 @@ fn claim_sliding_writes_the_quick_full_and_reading_directories() {
         ..tiny.clone()
     };
     assert_eq!(
-        ordered::reading_config(&full)
+        layouts::reading_config(&full)
             .unwrap()
             .1
             .report_dir("claim_sliding"),

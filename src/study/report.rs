@@ -40,7 +40,7 @@ fn claim_status(dir: &Path, c: &Claim) -> (String, String) {
     if !c.ordered {
         return (verdict, String::new());
     }
-    let default = crate::study::claims::ordered::DEFAULT_READING;
+    let default = crate::study::claims::layouts::DEFAULT_READING;
     // the ordered claims write their reading at `metrics.reading`; claim_scaling, whose
     // ordered part is one of two, at `metrics.ordered.reading`
     let reading = s["metrics"]["reading"]
@@ -409,7 +409,7 @@ mod tests {
             "{md}"
         );
         // claim_scaling keeps its reading under metrics.ordered: current, not stale
-        let default = crate::study::claims::ordered::DEFAULT_READING;
+        let default = crate::study::claims::layouts::DEFAULT_READING;
         let scaling = serde_json::json!({"claim": "claim_scaling", "statement": "s", "verdict": "inconclusive",
             "runs": 1, "wall_seconds": 1.0, "metrics": {"ordered": {"reading": default}, "checks": []}});
         crate::util::fs::write_json_atomic(&dir.join("claim_scaling/summary.json"), &scaling)

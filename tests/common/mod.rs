@@ -1,6 +1,6 @@
 //! Shared fixtures of the tests: the paper's contact laws (as [`Coeffs`] and as scene TOML),
 //! temporary directories ([`TempDir`]), construction helpers of the validation ladder
-//! (`tests/ladder_*.rs`), impacts and gases.
+//! (`tests/ladder_*.rs`), impacts and gases; [`claims`]: the fixtures of the claim tests.
 //!
 //! Every test file includes this module with `mod common;`, so helpers a given file does not
 //! use would warn: hence the `dead_code` allowance.
@@ -16,6 +16,8 @@ use granular_drift::model::state::State;
 use granular_drift::model::walls::{Motion, Wall};
 use granular_drift::scene::Scene;
 use std::path::{Path, PathBuf};
+
+pub mod claims;
 
 /// Grain density, kg/m^3 (DESIGN.md section 8: reproduces t_ray = 6.75e-5 s for R = 2 mm).
 pub const RHO: f64 = 8000.0;

@@ -236,7 +236,7 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
 pub fn members(scene: &crate::scene::Scene, plan: &Plan) -> Result<Vec<DemRun>, StudyError> {
     let probes = Probes {
         rotations: Some(RotationOptions {
-            trace_every: Some(super::rotations::TRACE_SECONDS),
+            trace_every: Some(super::run::ROTATION_TRACE_SECONDS),
             trace_stride: None,
         }),
         contacts_every: Some(super::rules::COVARIATION_SAMPLE_STEPS),

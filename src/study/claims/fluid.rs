@@ -155,7 +155,7 @@ pub fn sizes() -> super::harness::Sizes {
         transient: 1.0,
         measure: 20.0,
         block: 1.0,
-        sample: super::ordered::SAMPLE_SECONDS,
+        sample: super::run::SAMPLE_SECONDS,
     };
     super::harness::Sizes {
         gammas: vec![0.5, 0.7, 1.0, 2.0, 4.0, 8.0, 12.0, 16.0],
@@ -173,13 +173,13 @@ pub fn sizes() -> super::harness::Sizes {
 }
 
 /// What every run of the random packings measures (part of its key): the grains, the trace for
-/// Fig. 2a, and the plate at [`super::ordered::PLATE_GAMMA`]. Shared with `claim_robustness`,
+/// Fig. 2a, and the plate at [`super::run::PLATE_GAMMA`]. Shared with `claim_robustness`,
 /// whose base runs are these.
 pub fn probes(gamma: f64) -> super::run::Probes {
     super::run::Probes {
         grains: true,
         trace_every: Some(TRACE_SECONDS),
-        plate: gamma == super::ordered::PLATE_GAMMA,
+        plate: gamma == super::run::PLATE_GAMMA,
         ..Default::default()
     }
 }

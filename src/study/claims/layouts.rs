@@ -618,6 +618,74 @@ pub fn write_outputs(
     Ok(())
 }
 
+// ---------------------------------------------------------------- readings
+
+/// The six layouts, in the order of the figures.
+pub const LAYOUTS: [&str; 6] = ["fc", "sd", "bl", "br", "tl", "tr"];
+
+/// The reading of the paper's layouts the ordered claims run by default: selected by the rule
+/// of this module from the full exploration (`explore_layouts --full`,
+/// `report/explore_layouts/summary.json`; `tests/layouts.rs` checks that the committed
+/// summary selects this candidate). No candidate was admissible (every B layout breaks within
+/// 0.15 s at Gamma 1.25 in every reading and preparation), so this is the fallback's pick: the
+/// largest mean intact fraction of the asymmetric layouts over the survival grid (0.20, against
+/// 0.13 for the committed scenes' reading), won by the eight-column reading at Gamma 0.7.
+pub const DEFAULT_READING: &str = "eight_columns-settle";
+
+/// The committed scenes' reading (today's): kept as a row with its own verdicts.
+pub const TODAY_READING: &str = "plate_mirror-settle";
+
+/// The candidate of a `--reading` name (`None`: [`DEFAULT_READING`]), or an error listing the
+/// names.
+pub fn reading(name: Option<&str>) -> Result<Candidate, String> {
+    let name = name.unwrap_or(DEFAULT_READING);
+    Candidate::from_name(name).ok_or_else(|| {
+        let names: Vec<String> = Candidate::all().iter().map(|c| c.name()).collect();
+        format!("--reading {name:?}: must be one of {}", names.join(", "))
+    })
+}
+
+/// The reading named in the configuration (`cfg.reading`, default [`DEFAULT_READING`]), and
+/// the configuration with the report directory of that reading: another reading than the
+/// default writes under `<report root>/readings/<reading>/` (also used by `claim_sliding`).
+pub fn reading_config(
+    cfg: &super::harness::SweepConfig,
+) -> Result<(Candidate, super::harness::SweepConfig), StudyError> {
+    let reading = reading(cfg.reading.as_deref()).map_err(|m| StudyError::Invalid {
+        what: "--reading".into(),
+        message: m,
+    })?;
+    let mut c = cfg.clone();
+    if reading.name() != DEFAULT_READING {
+        c.report = Some(cfg.report_root().join("readings").join(reading.name()));
+    }
+    Ok((reading, c))
+}
+
+/// The six layouts' scenes of `reading` (made from the FC scene [`BASE_SCENE`] of `cfg`'s scene
+/// directory by [`candidate_scene`]), in the order of [`LAYOUTS`].
+pub fn layout_scenes(
+    cfg: &super::harness::SweepConfig,
+    reading: Candidate,
+) -> Result<Vec<(String, Scene)>, StudyError> {
+    let base = cfg.scene(BASE_SCENE)?;
+    LAYOUTS
+        .iter()
+        .map(|l| {
+            let layout = Layout::from_name(l).ok_or_else(|| StudyError::Invalid {
+                what: format!("layout {l}"),
+                message: "unknown layout".into(),
+            })?;
+            let scene =
+                candidate_scene(&base, reading, layout).map_err(|m| StudyError::Invalid {
+                    what: format!("reading {}", reading.name()),
+                    message: m,
+                })?;
+            Ok((l.to_string(), scene))
+        })
+        .collect()
+}
+
 /// The rule, as written in the report.
 pub const RULE: &str = "admissible: BL and BR each intact over >= 80 % of the measured window at \
     Gamma = 1.25 in more than half of the seeds (survival only, never drift); selected: the \

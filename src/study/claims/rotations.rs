@@ -46,7 +46,9 @@ use super::rules::{
     MIN_PERSISTENT_RATE, NOT_PERSISTENT_FRACTION, NULL_FAIL_K, PERSISTENT_FRACTION, PERSIST_K,
     SIGNIFICANCE_K,
 };
-use super::run::{DemRun, Point, Probes, RunResult, Timing, SAMPLE_SECONDS};
+use super::run::{
+    DemRun, Point, Probes, RunResult, Timing, ROTATION_TRACE_SECONDS, SAMPLE_SECONDS,
+};
 use crate::observe::rotation::{RotationOptions, RotationRecord};
 use crate::scene::{MotionSpec, Scene, WallSpec};
 use crate::study::error::StudyError;
@@ -82,9 +84,6 @@ pub const MIRROR_NOISE_FACTOR: f64 = 2.0;
 
 /// Quantiles on which the Wasserstein-1 distance is evaluated.
 pub const W1_QUANTILES: usize = 200;
-
-/// Angles kept for the figures every this many seconds.
-pub const TRACE_SECONDS: f64 = 0.05;
 
 /// `Gamma` of the supplement's bottom-layer panel c (TR/TL, "going toward higher Gamma").
 pub const HIGH_GAMMA: f64 = 1.25;
@@ -972,7 +971,7 @@ fn probes(ordered: bool) -> Probes {
     Probes {
         structure: ordered,
         rotations: Some(RotationOptions {
-            trace_every: Some(TRACE_SECONDS),
+            trace_every: Some(ROTATION_TRACE_SECONDS),
             trace_stride: None,
         }),
         ..Default::default()
@@ -980,14 +979,14 @@ fn probes(ordered: bool) -> Probes {
 }
 
 /// The families' scenes: the random packing with hard x walls and periodic, and FC, TR, TL, SD
-/// of the ordered claims' reading (made from the FC scene, [`super::ordered::reading_scenes`]).
+/// of the ordered claims' reading (made from the FC scene, [`super::layouts::layout_scenes`]).
 pub fn scenes(
     cfg: &SweepConfig,
     reading: super::layouts::Candidate,
 ) -> Result<Vec<(String, Scene)>, StudyError> {
     let random = cfg.scene(RANDOM_SCENE)?;
     let walls = hard_x_walls(&random).map_err(|m| StudyError::invalid(RANDOM_SCENE, m))?;
-    let (_, ordered) = super::ordered::reading_scenes(cfg, reading)?;
+    let ordered = super::layouts::layout_scenes(cfg, reading)?;
     let mut out = vec![
         ("random_walls".to_string(), walls),
         ("random".to_string(), random),
@@ -1328,7 +1327,7 @@ pub fn help() -> String {
             .join("; "),
         harness::checks_help(&checks(&[])),
         sizes().help("seeds"),
-        super::ordered::DEFAULT_READING,
+        super::layouts::DEFAULT_READING,
         harness::resume_help(super::ROTATIONS.runs_dir())
     )
 }
@@ -1346,7 +1345,7 @@ pub fn claim_rotations(
             "claim_rotations runs every setup at the paper's Gamma (0.85 with hard x walls, 0.7 otherwise)",
         ));
     }
-    let (reading, cfg) = super::ordered::reading_config(cfg)?;
+    let (reading, cfg) = super::layouts::reading_config(cfg)?;
     let cfg = &cfg;
     let plan = cfg.plan(&sizes())?;
     let scenes = scenes(cfg, reading)?;

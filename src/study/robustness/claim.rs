@@ -31,7 +31,7 @@ pub fn claim(
 ) -> Result<Option<Verdict>, StudyError> {
     use crate::verdict::ClaimReport;
     use serde_json::json;
-    let base = crate::study::claims::ordered::reading(cfg.reading.as_deref()).map_err(|m| {
+    let base = crate::study::claims::layouts::reading(cfg.reading.as_deref()).map_err(|m| {
         StudyError::Invalid {
             what: "--reading".into(),
             message: m,
@@ -503,7 +503,7 @@ pub(crate) fn rows_help(rows: &[Row]) -> String {
 /// `claim_robustness --help`: the rule, the variants and rows of both plans, the measured cost.
 pub fn help() -> String {
     let base =
-        crate::study::claims::ordered::reading(None).expect("the default reading is a candidate");
+        crate::study::claims::layouts::reading(None).expect("the default reading is a candidate");
     let mut described: Vec<(String, String)> = Vec::new();
     for r in quick_rows().iter().chain(full_rows(base).iter()) {
         for v in &r.variants {

@@ -589,7 +589,7 @@ pub fn quick_rows() -> Vec<Row> {
         row(
             KeyCheck::ZMirror,
             &["bl", "br"],
-            &[crate::study::claims::ordered::PLATE_GAMMA],
+            &[crate::study::claims::run::PLATE_GAMMA],
             vec![Base, Stiffness(10)],
         ),
     ]
@@ -607,7 +607,7 @@ pub fn full_rows(base: Candidate) -> Vec<Row> {
             .filter(|v| *v != Variant::Stiffness(100))
             .collect()
     };
-    let g = crate::study::claims::ordered::PLATE_GAMMA;
+    let g = crate::study::claims::run::PLATE_GAMMA;
     vec![
         row(
             KeyCheck::Fluidized,
@@ -664,7 +664,7 @@ mod tests {
     }
 
     fn ordered_base() -> Candidate {
-        ordered::reading(None).expect("default reading")
+        layouts::reading(None).expect("default reading")
     }
 
     fn ordered_scene(c: Candidate, layout: &str) -> Scene {

@@ -6,8 +6,13 @@
 //! Every threshold is a named constant here, fixed before any run. Layout labels are the
 //! [`crate::model::lattice::Layout`] keys: `fc`, `sd`, `bl`, `br`, `tl`, `tr`.
 
+/// The default reading, defined in [`super::layouts`]; re-exported here because the committed
+/// reports (claim_scaling's notes) name it by this path.
+pub use super::layouts::DEFAULT_READING;
+use super::layouts::{reading_config, LAYOUTS};
 use super::rules::{NULL_FAIL_K, SIGNIFICANCE_K};
 use super::run::{find, Point};
+use super::run::{PLATE_GAMMA, SAMPLE_SECONDS};
 use crate::study::error::StudyError;
 use crate::verdict::{Check, Verdict};
 use serde_json::json;
@@ -294,11 +299,6 @@ pub fn scene_name(layout: &str) -> String {
     format!("quasi2d_ordered_{layout}")
 }
 
-/// The `Gamma` at which the plate's forces are recorded (paper Fig. 3e-h: `Gamma = 0.7`).
-pub const PLATE_GAMMA: f64 = 0.7;
-
-pub use super::run::SAMPLE_SECONDS;
-
 /// The step of the full sweep's grid inside [`ZOOM`] (Fig. 2d's window), where the sign of the
 /// drift is said to change several times.
 pub const FULL_ZOOM_STEP: f64 = 0.025;
@@ -342,34 +342,6 @@ pub fn sizes() -> super::harness::Sizes {
             ..timing
         },
     }
-}
-
-/// The six layouts, in the order of the figures.
-pub const LAYOUTS: [&str; 6] = ["fc", "sd", "bl", "br", "tl", "tr"];
-
-/// The reading of the paper's layouts the ordered claims run by default: selected by the rule
-/// of [`super::layouts`] from the full exploration (`explore_layouts --full`,
-/// `report/explore_layouts/summary.json`; `tests/layouts.rs` checks that the committed
-/// summary selects this candidate). No candidate was admissible (every B layout breaks within
-/// 0.15 s at Gamma 1.25 in every reading and preparation), so this is the fallback's pick: the
-/// largest mean intact fraction of the asymmetric layouts over the survival grid (0.20, against
-/// 0.13 for the committed scenes' reading), won by the eight-column reading at Gamma 0.7.
-pub const DEFAULT_READING: &str = "eight_columns-settle";
-
-/// The committed scenes' reading (today's): kept as a row with its own verdicts.
-pub const TODAY_READING: &str = "plate_mirror-settle";
-
-/// The candidate of a `--reading` name (`None`: [`DEFAULT_READING`]), or an error listing the
-/// names.
-pub fn reading(name: Option<&str>) -> Result<super::layouts::Candidate, String> {
-    let name = name.unwrap_or(DEFAULT_READING);
-    super::layouts::Candidate::from_name(name).ok_or_else(|| {
-        let names: Vec<String> = super::layouts::Candidate::all()
-            .iter()
-            .map(|c| c.name())
-            .collect();
-        format!("--reading {name:?}: must be one of {}", names.join(", "))
-    })
 }
 
 /// A finished ordered-packing sweep.
@@ -426,32 +398,16 @@ pub fn members(
     Ok(out)
 }
 
-/// The plan of `cfg` and the six layouts' scenes of `reading` (made from the FC scene by
-/// [`super::layouts::candidate_scene`]), in the order of [`LAYOUTS`].
+/// The plan of `cfg` and the six layouts' scenes of `reading`
+/// ([`super::layouts::layout_scenes`]), in the order of [`LAYOUTS`].
 pub fn reading_scenes(
     cfg: &super::harness::SweepConfig,
     reading: super::layouts::Candidate,
 ) -> Result<(super::harness::Plan, Vec<(String, crate::scene::Scene)>), StudyError> {
-    let plan = cfg.plan(&sizes())?;
-    let base = cfg.scene(super::layouts::BASE_SCENE)?;
-    let scenes = LAYOUTS
-        .iter()
-        .map(|l| {
-            let layout =
-                crate::model::lattice::Layout::from_name(l).ok_or_else(|| StudyError::Invalid {
-                    what: format!("layout {l}"),
-                    message: "unknown layout".into(),
-                })?;
-            let scene = super::layouts::candidate_scene(&base, reading, layout).map_err(|m| {
-                StudyError::Invalid {
-                    what: format!("reading {}", reading.name()),
-                    message: m,
-                }
-            })?;
-            Ok((l.to_string(), scene))
-        })
-        .collect::<Result<Vec<_>, StudyError>>()?;
-    Ok((plan, scenes))
+    Ok((
+        cfg.plan(&sizes())?,
+        super::layouts::layout_scenes(cfg, reading)?,
+    ))
 }
 
 /// Run (or resume, or merge) the sweep of the six layouts of `reading` shared by
@@ -802,23 +758,6 @@ pub fn tables(sw: &Sweep, claim: &str) -> String {
         md.push_str(&format!("| `{n}` | {v} | {x:.4} |\n"));
     }
     md
-}
-
-/// The reading named in the configuration (`cfg.reading`, default [`DEFAULT_READING`]), and
-/// the configuration with the report directory of that reading: another reading than the
-/// default writes under `<report root>/readings/<reading>/` (also used by `claim_sliding`).
-pub fn reading_config(
-    cfg: &super::harness::SweepConfig,
-) -> Result<(super::layouts::Candidate, super::harness::SweepConfig), StudyError> {
-    let reading = reading(cfg.reading.as_deref()).map_err(|m| StudyError::Invalid {
-        what: "--reading".into(),
-        message: m,
-    })?;
-    let mut c = cfg.clone();
-    if reading.name() != DEFAULT_READING {
-        c.report = Some(cfg.report_root().join("readings").join(reading.name()));
-    }
-    Ok((reading, c))
 }
 
 /// The sizes and sweep notes both ordered claims' `--help` share.

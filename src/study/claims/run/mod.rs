@@ -30,5 +30,5 @@ pub use point::{
     blocking_by_gamma, blocking_ratio, find, intact_estimate, intact_point, intact_points, points,
     Point,
 };
-pub use probes::{ProbeSet, Probes};
+pub use probes::{ProbeSet, Probes, PLATE_GAMMA, ROTATION_TRACE_SECONDS};
 pub use result::{gammas_pm, GrainStats, PlateStats, RunResult, StructureSummary, Trace};

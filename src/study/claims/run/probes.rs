@@ -114,6 +114,15 @@ impl Probes {
     }
 }
 
+/// The `Gamma` at which the claims record the plate's forces ([`Probes::plate`]; paper Fig.
+/// 3e-h: `Gamma = 0.7`), the same in every claim so that their runs coincide.
+pub const PLATE_GAMMA: f64 = 0.7;
+
+/// Angles of the rotation probe are kept for the figures every this many seconds
+/// ([`crate::observe::rotation::RotationOptions::trace_every`] of `claim_rotations` and
+/// `claim_cubic`).
+pub const ROTATION_TRACE_SECONDS: f64 = 0.05;
+
 /// The observers of one run, started from its [`Probes`]: the structure probe watches from the
 /// start of the vibration ([`ProbeSet::new`], [`ProbeSet::run_transient`]), the others the
 /// measured window ([`ProbeSet::start_window`]); [`ProbeSet::finish`] turns them into a

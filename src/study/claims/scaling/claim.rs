@@ -116,7 +116,7 @@ pub fn ordered_gamma_config(
 /// the ordered packings of the configured reading ([`ordered_setup`]), run both parts as one
 /// sweep (so that `--shard`/`--merge` cover both), fit the spectra, decide, write
 /// `<report>/claim_scaling/` (`<report>/readings/<reading>/claim_scaling/` for another reading
-/// than [`crate::study::claims::ordered::DEFAULT_READING`]). `None` after a `--shard` slice.
+/// than [`crate::study::claims::layouts::DEFAULT_READING`]). `None` after a `--shard` slice.
 pub fn claim_scaling(
     cfg: &crate::study::claims::harness::SweepConfig,
     grid: Grid,
@@ -125,7 +125,7 @@ pub fn claim_scaling(
     use crate::study::claims::harness::{self, Finish};
     use crate::study::error::StudyError;
     let claim = &crate::study::claims::SCALING;
-    let (_, cfg) = crate::study::claims::ordered::reading_config(cfg)?;
+    let (_, cfg) = crate::study::claims::layouts::reading_config(cfg)?;
     let cfg = ordered_gamma_config(&cfg, grid.ordered_gamma)?;
     let cfg = &cfg;
     let plan = cfg.plan(&sizes())?;

@@ -13,7 +13,7 @@
 //!
 //! # Spectrum and `D` (fixed before any run)
 //!
-//! * Sampling `Delta` = [`super::ordered::SAMPLE_SECONDS`] = 1.35 ms (100 steps, Nyquist
+//! * Sampling `Delta` = [`super::run::SAMPLE_SECONDS`] = 1.35 ms (100 steps, Nyquist
 //!   370 Hz): the mean of `V_x^CM` over each interval, for the reasons in
 //!   [`crate::observe::spectrum`] (exact `D` at `f -> 0`, no aliasing of the driving
 //!   harmonics).
@@ -212,7 +212,7 @@ pub fn sizes() -> super::harness::Sizes {
         transient: TRANSIENT,
         measure: DEFAULT_MEASURE,
         block: BLOCK,
-        sample: super::ordered::SAMPLE_SECONDS,
+        sample: super::run::SAMPLE_SECONDS,
     };
     super::harness::Sizes {
         gammas: GAMMAS.to_vec(),

@@ -302,7 +302,7 @@ pub fn ordered_sizes_at(gamma: f64) -> crate::study::claims::harness::Sizes {
         transient: TRANSIENT,
         measure: ORDERED_DEFAULT_MEASURE,
         block: ORDERED_BLOCK,
-        sample: crate::study::claims::ordered::SAMPLE_SECONDS,
+        sample: crate::study::claims::run::SAMPLE_SECONDS,
     };
     crate::study::claims::harness::Sizes {
         gammas: vec![gamma],
@@ -857,7 +857,7 @@ pub struct OrderedSetup {
     pub plan: crate::study::claims::harness::Plan,
 }
 
-/// The ordered part for `cfg` (its reading, default [`crate::study::claims::ordered::DEFAULT_READING`]; its
+/// The ordered part for `cfg` (its reading, default [`crate::study::claims::layouts::DEFAULT_READING`]; its
 /// seed, time, transient and block overrides) at `gamma` (`None`: [`ORDERED_GAMMA`]) on the
 /// module counts given (`None`: the default's or, with `cfg.full`, the full grid). `None`
 /// when both grids are empty.
@@ -868,7 +868,7 @@ pub fn ordered_setup(
     gamma: Option<f64>,
 ) -> Result<Option<OrderedSetup>, crate::study::error::StudyError> {
     use crate::study::error::StudyError;
-    let reading = crate::study::claims::ordered::reading(cfg.reading.as_deref()).map_err(|m| {
+    let reading = crate::study::claims::layouts::reading(cfg.reading.as_deref()).map_err(|m| {
         StudyError::Invalid {
             what: "--reading".into(),
             message: m,

@@ -37,7 +37,7 @@ pub fn sizes() -> harness::Sizes {
         transient: 1.0,
         measure: 5.0,
         block: 1.0,
-        sample: crate::study::claims::ordered::SAMPLE_SECONDS,
+        sample: crate::study::claims::run::SAMPLE_SECONDS,
     };
     harness::Sizes {
         gammas: ORDERED_GAMMAS.to_vec(),
@@ -99,7 +99,7 @@ pub fn plan(gammas: Vec<f64>, seeds: Vec<u64>, timing: Timing) -> Plan {
 
 /// The random packings and which families run. The ordered mirror pair comes from the
 /// configuration's reading ([`SweepConfig::reading`], default
-/// [`crate::study::claims::ordered::DEFAULT_READING`]): BL and BR of that reading, made from the FC scene by
+/// [`crate::study::claims::layouts::DEFAULT_READING`]): BL and BR of that reading, made from the FC scene by
 /// [`crate::study::claims::layouts::candidate_scene`].
 #[derive(Debug, Clone)]
 pub struct SceneChoice {
@@ -327,7 +327,7 @@ pub fn finish(
 /// [`SweepConfig::reading`], and the random packings of `choice`), re-run `cfg.verify` of its
 /// members against their stored results, decide and write
 /// [`SweepConfig::report_dir`]`("claim_sliding")`; a reading other than
-/// [`crate::study::claims::ordered::DEFAULT_READING`] writes under `<report root>/readings/<reading>/`, as the
+/// [`crate::study::claims::layouts::DEFAULT_READING`] writes under `<report root>/readings/<reading>/`, as the
 /// ordered claims do. `None` after a shard slice.
 pub fn claim_sliding(
     cfg: &SweepConfig,
@@ -335,7 +335,7 @@ pub fn claim_sliding(
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
     let claim = &crate::study::claims::SLIDING;
-    let (reading, rcfg) = crate::study::claims::ordered::reading_config(cfg)?;
+    let (reading, rcfg) = crate::study::claims::layouts::reading_config(cfg)?;
     let Some(sweep) = run_sweep(claim.binary, &rcfg, reading, choice)? else {
         return Ok(None);
     };
@@ -345,7 +345,7 @@ pub fn claim_sliding(
             full: !cfg.full,
             ..cfg.clone()
         };
-        crate::study::claims::ordered::reading_config(&flipped)
+        crate::study::claims::layouts::reading_config(&flipped)
             .map(|(_, c)| c.report_dir(claim.binary).join("summary.json"))
     });
     let other = other.transpose()?;

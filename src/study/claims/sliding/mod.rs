@@ -5,7 +5,7 @@
 //! (Fig. 4a-c) and at [`DRIFT_GAMMA`], where today's layouts keep their structure and drift,
 //! and random packings at [`RANDOM_GAMMAS`] with several pour seeds. BL and BR follow a
 //! reading of the paper's layouts ([`SweepConfig::reading`], default
-//! [`super::ordered::DEFAULT_READING`], as the ordered claims): [`mirror_pair`] makes them from
+//! [`super::layouts::DEFAULT_READING`], as the ordered claims): [`mirror_pair`] makes them from
 //! the FC scene with [`super::layouts::candidate_scene`]. The claim ([`claim_sliding`]) writes
 //! [`SweepConfig::report_dir`]`("claim_sliding")` (quick default `report/quick/`, `--full`
 //! `report/`), another reading than the default under `<report root>/readings/<reading>/`.
