@@ -5,6 +5,7 @@ pub mod blocks;
 pub mod error;
 pub mod fit;
 pub mod fs;
+pub mod limits;
 pub mod lock;
 pub mod markdown;
 pub mod plot;
