@@ -16,6 +16,6 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&CONTACTS, &contacts::help());
+    let cli: Cli = cli::parse(&CONTACTS);
     cli::run_claim(CONTACTS.binary, &cli.sweep, contacts::claim_contacts)
 }

@@ -16,6 +16,6 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&CUBIC, &cubic::help());
+    let cli: Cli = cli::parse(&CUBIC);
     cli::run_claim(CUBIC.binary, &cli.sweep, cubic::claim_cubic)
 }

@@ -22,7 +22,7 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&CYLINDER, &cylinder::help());
+    let cli: Cli = cli::parse(&CYLINDER);
     let geometry = match cylinder::geometry(cli.geometry.as_deref()) {
         Ok(g) => g,
         Err(e) => {

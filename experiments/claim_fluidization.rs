@@ -16,6 +16,6 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&FLUIDIZATION, &fluid::help());
+    let cli: Cli = cli::parse(&FLUIDIZATION);
     cli::run_claim(FLUIDIZATION.binary, &cli.sweep, fluid::claim_fluidization)
 }

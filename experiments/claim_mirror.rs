@@ -16,6 +16,6 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&MIRROR, &ordered::mirror_help());
+    let cli: Cli = cli::parse(&MIRROR);
     cli::run_claim(MIRROR.binary, &cli.sweep, ordered::claim_mirror)
 }

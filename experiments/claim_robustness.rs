@@ -24,7 +24,7 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&ROBUSTNESS, &robustness::help());
+    let cli: Cli = cli::parse(&ROBUSTNESS);
     let no_ratchet = cli.no_ratchet;
     cli::run_claim(ROBUSTNESS.binary, &cli.sweep, |cfg, started| {
         robustness::claim_with_ratchet(cfg, started, !no_ratchet)

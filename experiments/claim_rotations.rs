@@ -16,6 +16,6 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&ROTATIONS, &rotations::help());
+    let cli: Cli = cli::parse(&ROTATIONS);
     cli::run_claim(ROTATIONS.binary, &cli.sweep, rotations::claim_rotations)
 }

@@ -41,7 +41,7 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    let cli: Cli = cli::parse(&SCALING, &scaling::help());
+    let cli: Cli = cli::parse(&SCALING);
     if cli.write_scenes {
         return match scaling::write_module_scenes(&cli.sweep.scenes) {
             Ok(paths) => {

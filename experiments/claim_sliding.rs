@@ -37,7 +37,7 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&SLIDING, &sliding::help());
+    let cli: Cli = cli::parse(&SLIDING);
     let choice = SceneChoice {
         random: cli.random_scene.clone(),
         random_gammas: cli.random_gammas.clone(),

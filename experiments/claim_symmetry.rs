@@ -16,6 +16,6 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli: Cli = cli::parse(&SYMMETRY, &ordered::symmetry_help());
+    let cli: Cli = cli::parse(&SYMMETRY);
     cli::run_claim(SYMMETRY.binary, &cli.sweep, ordered::claim_symmetry)
 }

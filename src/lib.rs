@@ -23,6 +23,9 @@
 //!
 //! # Claims
 //!
+//! Adding a claim touches the registry, one claim module, one thin binary and one test file:
+//! the recipe is in [`study::claims`].
+//!
 //! Generated from the registry of claims ([`study::claims::CLAIMS`], `tests/registry.rs` checks it):
 //!
 //! | claim (paper) | binary | decision rules | test | figures |
@@ -31,7 +34,7 @@
 //! | FC and SD never drift, every asymmetric layout does; the drift vanishes near Gamma 3 (Fig. 2c) | `claim_symmetry` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_symmetry/fig2c.png`, `report/claim_symmetry/fig2d.png`, `report/claim_symmetry/fig2c_whole.png`, `report/claim_symmetry/fig2d_whole.png`, `report/claim_symmetry/fig3_force_velocity.png`, `report/claim_symmetry/fig3_bottom_profile.png` |
 //! | the z-mirror reverses the drift; the x-reflection changes its magnitude; sign changes in 0.8 <= Gamma <= 1.05 (Fig. 2c-d) | `claim_mirror` | [`study::claims::ordered`] | `tests/claims_dem.rs` | `report/claim_mirror/fig2c.png`, `report/claim_mirror/fig2d.png`, `report/claim_mirror/fig2c_whole.png`, `report/claim_mirror/fig2d_whole.png`, `report/claim_mirror/fig3_force_velocity.png`, `report/claim_mirror/fig3_bottom_profile.png`, `report/claim_mirror/mirror_divergence.png` |
 //! | the drift happens while the bottom layer slides (F_c ~ 0); stick-slip of the two lowest layers; drift towards lower plate friction (Fig. 3e-h, 4a-c) | `claim_sliding` | [`study::claims::sliding`] | `tests/sliding.rs` | `report/claim_sliding/fig4a_fc.png`, `report/claim_sliding/fig4a_per_grain.png`, `report/claim_sliding/fig4b_displacements.png`, `report/claim_sliding/fig4c_stick_slip.png`, `report/claim_sliding/fig4c_aligned.png`, `report/claim_sliding/fig3fh_force_velocity.png` |
-//! | random drift ~ N^-1/2, D ~ 1/N above Gamma 1, D/<V>^2 flat; ordered rows with c = 1/N weaken, finite c levels off, stacks suppress (Fig. 4d-e, SM size figure) | `claim_scaling` | [`study::claims::scaling`] | `tests/scaling.rs` | `report/claim_scaling/fig4e.png`, `report/claim_scaling/sm_psd.png`, `report/claim_scaling/fig4d.png` |
+//! | random drift ~ N^-1/2, D ~ 1/N above Gamma 1, D/&lt;V>^2 flat; ordered rows with c = 1/N weaken, finite c levels off, stacks suppress (Fig. 4d-e, SM size figure) | `claim_scaling` | [`study::claims::scaling`] | `tests/scaling.rs` | `report/claim_scaling/fig4e.png`, `report/claim_scaling/sm_psd.png`, `report/claim_scaling/fig4d.png` |
 //! | the stick-slip ratchet model: threshold, symmetry and sign changes of the drift (SM Fig. 4) | `claim_ratchet` | [`ratchet::claims`] | `tests/ratchet_claims.rs` | `report/claim_ratchet/*.png` |
 //! | the drift changes together with the coordination number Z(t) of the contact network (changes < 1 %): the collective motion is sensitive to small deformations of the network (Fig. 3a-b) | `claim_contacts` | [`study::claims::contacts`] | `tests/contacts.rs` | `report/claim_contacts/fig3ab.png` |
 //! | persistent single-grain rotations in every setup, beside the collective drift; none evident in FC; in SD only in the single-grain dynamics; TL/TR distributions roughly specular (SM theta panels) | `claim_rotations` | [`study::claims::rotations`] | `tests/rotations.rs` | `report/claim_rotations/theta_panels.png`, `report/claim_rotations/theta_bottom_tr_tl.png`, `report/claim_rotations/theta_bottom_c_d.png`, `report/claim_rotations/rolling_ratio.png`, `report/claim_rotations/rates.png` |

@@ -88,25 +88,18 @@ fn no_claim_binary_types_its_help() {
 #[test]
 fn every_claims_help_is_generated_from_its_constants() {
     use granular_drift::study::claims::*;
-    let helps = [
-        (&FLUIDIZATION, fluid::help()),
-        (&SYMMETRY, ordered::symmetry_help()),
-        (&MIRROR, ordered::mirror_help()),
-        (&SLIDING, sliding::help()),
-        (&SCALING, scaling::help()),
-        (&CONTACTS, contacts::help()),
-        (&ROTATIONS, rotations::help()),
-        (&CUBIC, cubic::help()),
-        (&ROBUSTNESS, granular_drift::study::robustness::help()),
-        (&CYLINDER, cylinder::help()),
-    ];
-    assert_eq!(
-        helps.len() + 1,
-        CLAIMS.len(),
-        "every DEM claim (the ratchet has its own)"
-    );
-    for (c, body) in &helps {
-        let long = c.long_about(body);
+    // every DEM claim's help from the registry (the ratchet writes its own)
+    assert_eq!(ordered::symmetry_help(), (SYMMETRY.help.expect("help"))());
+    for c in CLAIMS {
+        let Some(help) = c.help else {
+            assert_eq!(
+                c.binary, RATCHET.binary,
+                "{}: no help in the registry",
+                c.binary
+            );
+            continue;
+        };
+        let long = c.long_about(&help());
         assert!(long.contains(c.statement), "{}", c.binary);
         assert!(
             long.contains(&format!("report/quick/{}/", c.binary)),

@@ -112,14 +112,15 @@ pub fn run_claim(
 }
 
 /// Parse the command line of `claim`'s binary, its `--help` made from the registry of claims
-/// ([`Claim::about`], [`Claim::long_about`] with `body`, which the claim's module writes from
-/// its constants): no help text is typed in a binary.
+/// ([`Claim::about`], [`Claim::long_about`] with [`Claim::help`], which the claim's module
+/// writes from its constants): no help text is typed in a binary.
 // explore_layouts, not a claim, includes this module and keeps its own help
 #[allow(dead_code)]
-pub fn parse<T: clap::Parser>(claim: &Claim, body: &str) -> T {
+pub fn parse<T: clap::Parser>(claim: &Claim) -> T {
+    let body = claim.help.map(|h| h()).unwrap_or_default();
     let cmd = T::command()
         .about(claim.about())
-        .long_about(claim.long_about(body));
+        .long_about(claim.long_about(&body));
     let mut m = cmd.get_matches();
     T::from_arg_matches_mut(&mut m).unwrap_or_else(|e| e.exit())
 }

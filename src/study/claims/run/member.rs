@@ -22,7 +22,7 @@ pub const SAMPLE_SECONDS: f64 = 1.35e-3;
 /// an older analysis are never reused.
 pub const RESULT_FORMAT: u32 = 2;
 
-/// Version of [`PlateStats`]; part of the key of the members with [`Probes::plate`] only, so
+/// Version of [`PlateStats`](super::PlateStats); part of the key of the members with [`Probes::plate`] only, so
 /// that a change of the plate's record re-runs just those.
 pub const PLATE_FORMAT: u32 = 2;
 

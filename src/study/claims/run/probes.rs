@@ -23,6 +23,15 @@ use crate::scene::ValidScene;
 use crate::util::error::RunError;
 use serde::{Deserialize, Serialize};
 
+/// The `Gamma` at which the claims record the plate's forces ([`Probes::plate`]; paper Fig.
+/// 3e-h: `Gamma = 0.7`), the same in every claim so that their runs coincide.
+pub const PLATE_GAMMA: f64 = 0.7;
+
+/// Angles of the rotation probe are kept for the figures every this many seconds
+/// ([`crate::observe::rotation::RotationOptions::trace_every`] of `claim_rotations` and
+/// `claim_cubic`).
+pub const ROTATION_TRACE_SECONDS: f64 = 0.05;
+
 /// What a run measures besides the centre-of-mass drift and the variance of `V_x^CM`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct Probes {
@@ -113,15 +122,6 @@ impl Probes {
         t
     }
 }
-
-/// The `Gamma` at which the claims record the plate's forces ([`Probes::plate`]; paper Fig.
-/// 3e-h: `Gamma = 0.7`), the same in every claim so that their runs coincide.
-pub const PLATE_GAMMA: f64 = 0.7;
-
-/// Angles of the rotation probe are kept for the figures every this many seconds
-/// ([`crate::observe::rotation::RotationOptions::trace_every`] of `claim_rotations` and
-/// `claim_cubic`).
-pub const ROTATION_TRACE_SECONDS: f64 = 0.05;
 
 /// The observers of one run, started from its [`Probes`]: the structure probe watches from the
 /// start of the vibration ([`ProbeSet::new`], [`ProbeSet::run_transient`]), the others the

@@ -5,6 +5,9 @@ pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
 use crate::observe::structure::{IntactDrift, StructureRecord, StructureTrack};
 use crate::study::claims::rules::SIGNIFICANCE_K;
 use serde::{Deserialize, Serialize};
+// the probes' fields the results' docs name
+#[cfg(doc)]
+use super::Probes;
 
 /// What the structure probe found in a run (see [`super::Probes::structure`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -70,7 +70,7 @@ pub fn ordered_decreasing(name: &str, statement: &str, drifts: &[SizeDrift]) -> 
     }
 }
 
-/// Finite `c` (0.5, 1): "a non zero-asymptotic <V> whose magnitude depends on c". With `r` as
+/// Finite `c` (0.5, 1): "a non zero-asymptotic `<V>` whose magnitude depends on c". With `r` as
 /// in [`ordered_decreasing`] against the single module's drift `reference`: reproduced if the
 /// whole interval is at or above [`LEVEL_RATIO_MIN`], not reproduced if it lies below it,
 /// inconclusive otherwise or when the reference drift is not significant. Value: `r`.
