@@ -310,6 +310,399 @@ impl ClaimReport {
     }
 }
 
+// ---------------------------------------------------------------- rules version 2
+
+/// The rules version of the v2 verdicts (issue 29; the rules are in `report/RULES_V2.md`).
+pub const RULES_VERSION: u32 = 2;
+
+/// What kind of check a v2 check is (report/RULES_V2.md section 1): only `evidence` (a test
+/// that can fail on the model's runs) enters a claim's headline; a `consistency` check (a
+/// relation that holds by construction, a conservation law, the geometry or an exact symmetry:
+/// what the issue calls an identity) is shown apart and never counted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CheckKind {
+    /// A test that can fail: decided `reproduced` / `not_reproduced` / `inconclusive`.
+    Evidence,
+    /// A relation that holds by construction: `holds` / `fails` / `untested`.
+    Consistency,
+}
+
+/// The words of a consistency check: `holds`, `fails` (a bug), `untested` (no unit qualified).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Consistency {
+    /// The relation holds on the runs.
+    Holds,
+    /// The relation fails: would mean a bug.
+    Fails,
+    /// No unit qualified.
+    Untested,
+}
+
+impl Consistency {
+    /// The serialized word.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Consistency::Holds => "holds",
+            Consistency::Fails => "fails",
+            Consistency::Untested => "untested",
+        }
+    }
+}
+
+impl fmt::Display for Consistency {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The words of a robustness check (claim_robustness, RULES_V2 section 7), never a
+/// [`Verdict`]: `robust` (every variant keeps the base verdict), `not_robust` (some variant
+/// reaches the opposite decided verdict), `undecided` (the base is inconclusive, or some
+/// variant no longer decides, or a variant's runs are not stored).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Robustness {
+    /// Every variant keeps the base verdict.
+    Robust,
+    /// Some variant reaches the opposite decided verdict.
+    NotRobust,
+    /// The base is inconclusive or some variant does not decide.
+    Undecided,
+}
+
+impl Robustness {
+    /// The serialized word.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Robustness::Robust => "robust",
+            Robustness::NotRobust => "not_robust",
+            Robustness::Undecided => "undecided",
+        }
+    }
+
+    /// The robustness rule (v1's rule, `study::claims::robustness::decide`, in its own words):
+    /// `base` the claim's verdict, `variants` the same check's verdicts under each variant
+    /// (`None`: the variant's runs are not available). The base inconclusive: `undecided`;
+    /// else some variant reaching the opposite decided verdict: `not_robust`; else some variant
+    /// inconclusive or missing: `undecided`; else (every variant keeps it) `robust`.
+    pub fn decide(base: Verdict, variants: &[Option<Verdict>]) -> Robustness {
+        if base == Verdict::Inconclusive {
+            return Robustness::Undecided;
+        }
+        let flipped = variants
+            .iter()
+            .any(|v| matches!(v, Some(x) if *x != Verdict::Inconclusive && *x != base));
+        if flipped {
+            Robustness::NotRobust
+        } else if variants.iter().all(|v| *v == Some(base)) {
+            Robustness::Robust
+        } else {
+            Robustness::Undecided
+        }
+    }
+}
+
+impl fmt::Display for Robustness {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The reason a nominal check gives when the paper's regime is absent from the model at the
+/// paper's Gamma (V2_SPEC 6); its `paper (regime)` version then counts for the paper headline.
+pub const REGIME_ABSENT_REASON: &str =
+    "regime absent in the model at this Gamma (see explore_regimes)";
+
+/// The setting a check is decided in (RULES_V2 section 3).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "tag", rename_all = "snake_case")]
+pub enum Setting {
+    /// The Gamma, layout and geometry the paper names for the statement.
+    Paper,
+    /// The paper names none; the value our pre-registered rule `rule` chose (counts as paper).
+    PaperByRule {
+        /// The rule's name, e.g. `COHERENT_GAMMA_MAX = 1`.
+        rule: String,
+    },
+    /// The regime-based version of the nominal check `nominal`: counts as paper only when the
+    /// nominal check is inconclusive with [`REGIME_ABSENT_REASON`].
+    PaperRegime {
+        /// The name of the nominal check it stands beside.
+        nominal: String,
+    },
+    /// Another Gamma, packing, reading, geometry or candidate than the paper's.
+    Extension,
+}
+
+impl Setting {
+    /// The tag shown in the report: `paper`, `paper (not stated; ours by rule R)`,
+    /// `paper (regime)`, `extension`.
+    pub fn label(&self) -> String {
+        match self {
+            Setting::Paper => "paper".into(),
+            Setting::PaperByRule { rule } => format!("paper (not stated; ours by rule {rule})"),
+            Setting::PaperRegime { .. } => "paper (regime)".into(),
+            Setting::Extension => "extension".into(),
+        }
+    }
+
+    /// A shorthand for [`Setting::PaperByRule`].
+    pub fn by_rule(rule: &str) -> Setting {
+        Setting::PaperByRule { rule: rule.into() }
+    }
+
+    /// A shorthand for [`Setting::PaperRegime`].
+    pub fn regime(nominal: &str) -> Setting {
+        Setting::PaperRegime {
+            nominal: nominal.into(),
+        }
+    }
+}
+
+/// The outcome of a v2 check: a [`Verdict`] for evidence, a [`Consistency`] word for a
+/// consistency check. The type keeps the two apart: a consistency check has no verdict to
+/// count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Outcome {
+    /// An evidence check's verdict.
+    Evidence {
+        /// The verdict.
+        verdict: Verdict,
+    },
+    /// A consistency check's result.
+    Consistency {
+        /// The result.
+        result: Consistency,
+    },
+}
+
+impl Outcome {
+    /// The kind of check.
+    pub fn kind(&self) -> CheckKind {
+        match self {
+            Outcome::Evidence { .. } => CheckKind::Evidence,
+            Outcome::Consistency { .. } => CheckKind::Consistency,
+        }
+    }
+
+    /// The verdict of an evidence check, `None` for a consistency check.
+    pub fn verdict(&self) -> Option<Verdict> {
+        match self {
+            Outcome::Evidence { verdict } => Some(*verdict),
+            Outcome::Consistency { .. } => None,
+        }
+    }
+
+    /// The word shown (`reproduced`, ..., `holds`, ...).
+    pub fn word(&self) -> &'static str {
+        match self {
+            Outcome::Evidence { verdict } => verdict.as_str(),
+            Outcome::Consistency { result } => result.as_str(),
+        }
+    }
+}
+
+/// A check's version 1 verdict and value, kept beside its version 2 one, with the reason of
+/// the change.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct V1Entry {
+    /// The version 1 verdict (as committed).
+    pub verdict: Verdict,
+    /// The version 1 value (`None` when it was not a number).
+    pub value: Option<f64>,
+    /// Why the rule changed (RULES_V2 section 4).
+    pub change: String,
+}
+
+/// One check under the version 2 rules.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckV2 {
+    /// Identifier (v1's name when the statement is the same).
+    pub name: String,
+    /// The paper's statement.
+    pub statement: String,
+    /// The v2 rule.
+    pub criterion: String,
+    /// Verdict (evidence) or result (consistency), with the kind.
+    #[serde(flatten)]
+    pub outcome: Outcome,
+    /// The setting tag.
+    pub setting: Setting,
+    /// The paper's words naming the setting (or "ours by rule ...").
+    pub setting_words: String,
+    /// The headline number (`None`: not a number, e.g. nothing qualified).
+    pub value: Option<f64>,
+    /// The margins against the bars (value - bar, z of the deciding quantity, ...): a JSON
+    /// object; `null` when undecided.
+    pub margin: serde_json::Value,
+    /// Why it is inconclusive / untested ("structure broken", "too few: 3 units", ...).
+    pub reason: Option<String>,
+    /// The structure state of the runs used (ordered layouts), else `None`.
+    pub structure: Option<String>,
+    /// What the v2 verdict was computed from (the per-run records, the committed runs.csv,
+    /// ...).
+    pub source: String,
+    /// The version 1 verdict beside (`None`: a new check).
+    pub v1: Option<V1Entry>,
+    /// Supporting numbers.
+    pub details: serde_json::Value,
+}
+
+impl CheckV2 {
+    /// The verdict of an evidence check (`None` for consistency).
+    pub fn verdict(&self) -> Option<Verdict> {
+        self.outcome.verdict()
+    }
+}
+
+/// A headline word: a [`Verdict`] or `mixed` (a headline word only, never a check's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeadlineWord {
+    /// Every counted check is reproduced.
+    Reproduced,
+    /// Every decided check is not_reproduced, and at least one is decided.
+    NotReproduced,
+    /// No check is decided (or there is none).
+    Inconclusive,
+    /// Otherwise.
+    Mixed,
+}
+
+impl HeadlineWord {
+    /// The serialized word.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            HeadlineWord::Reproduced => "reproduced",
+            HeadlineWord::NotReproduced => "not_reproduced",
+            HeadlineWord::Inconclusive => "inconclusive",
+            HeadlineWord::Mixed => "mixed",
+        }
+    }
+}
+
+/// A claim's headline over a set of evidence checks, with its tally.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Headline {
+    /// The word.
+    pub word: HeadlineWord,
+    /// Counted checks reproduced.
+    pub reproduced: usize,
+    /// Counted checks not reproduced.
+    pub not_reproduced: usize,
+    /// Counted checks inconclusive.
+    pub inconclusive: usize,
+    /// The names of the counted checks.
+    pub checks: Vec<String>,
+    /// A note (e.g. "no evidence check at the paper's setting").
+    pub note: Option<String>,
+}
+
+impl Headline {
+    /// The headline rule (V2_SPEC 1) on verdicts: `reproduced` if every one is reproduced
+    /// (at least one); `not_reproduced` if every decided one is not_reproduced and at least
+    /// one is decided; `inconclusive` if none is decided; otherwise `mixed`.
+    pub fn of(named: &[(String, Verdict)]) -> Headline {
+        let count = |v: Verdict| named.iter().filter(|(_, x)| *x == v).count();
+        let (r, n, i) = (
+            count(Verdict::Reproduced),
+            count(Verdict::NotReproduced),
+            count(Verdict::Inconclusive),
+        );
+        let word = if r + n == 0 {
+            HeadlineWord::Inconclusive
+        } else if n == 0 && i == 0 {
+            HeadlineWord::Reproduced
+        } else if r == 0 {
+            HeadlineWord::NotReproduced
+        } else {
+            HeadlineWord::Mixed
+        };
+        Headline {
+            word,
+            reproduced: r,
+            not_reproduced: n,
+            inconclusive: i,
+            checks: named.iter().map(|(s, _)| s.clone()).collect(),
+            note: named
+                .is_empty()
+                .then(|| "no evidence check in this setting".to_string()),
+        }
+    }
+
+    /// The headline as shown: the word, and for `mixed` its tally
+    /// (`mixed: 2 reproduced, 1 not_reproduced, 3 inconclusive`; zero counts left out).
+    pub fn display(&self) -> String {
+        if self.word != HeadlineWord::Mixed {
+            return self.word.as_str().to_string();
+        }
+        let mut parts = Vec::new();
+        for (k, w) in [
+            (self.reproduced, "reproduced"),
+            (self.not_reproduced, "not_reproduced"),
+            (self.inconclusive, "inconclusive"),
+        ] {
+            if k > 0 {
+                parts.push(format!("{k} {w}"));
+            }
+        }
+        format!("mixed: {}", parts.join(", "))
+    }
+}
+
+/// Whether a check counts for the paper headline (RULES_V2 sections 1 and 3): an evidence check
+/// tagged `paper` or `paper (not stated; ours by rule ...)`, or a `paper (regime)` check whose
+/// nominal check is inconclusive with [`REGIME_ABSENT_REASON`]. A nominal check replaced so by
+/// its regime version is not counted itself.
+pub fn counts_for_paper(c: &CheckV2, all: &[CheckV2]) -> bool {
+    if c.outcome.kind() != CheckKind::Evidence {
+        return false;
+    }
+    match &c.setting {
+        Setting::Paper | Setting::PaperByRule { .. } => !replaced_by_regime(c, all),
+        Setting::PaperRegime { nominal } => {
+            all.iter().any(|n| &n.name == nominal && regime_absent(n))
+        }
+        Setting::Extension => false,
+    }
+}
+
+fn regime_absent(nominal: &CheckV2) -> bool {
+    nominal.verdict() == Some(Verdict::Inconclusive)
+        && nominal.reason.as_deref() == Some(REGIME_ABSENT_REASON)
+}
+
+fn replaced_by_regime(c: &CheckV2, all: &[CheckV2]) -> bool {
+    regime_absent(c)
+        && all
+            .iter()
+            .any(|r| matches!(&r.setting, Setting::PaperRegime { nominal } if nominal == &c.name))
+}
+
+/// The two headlines of a claim: `(paper, extensions)`. Paper: the checks that
+/// [`counts_for_paper`]; extensions: the other evidence checks (extension-tagged, and
+/// `paper (regime)` versions that do not count as paper). Consistency checks enter neither.
+pub fn headlines(checks: &[CheckV2]) -> (Headline, Headline) {
+    let mut paper = Vec::new();
+    let mut ext = Vec::new();
+    for c in checks {
+        let Some(v) = c.verdict() else { continue };
+        if counts_for_paper(c, checks) {
+            paper.push((c.name.clone(), v));
+        } else if matches!(c.setting, Setting::Extension | Setting::PaperRegime { .. }) {
+            ext.push((c.name.clone(), v));
+        }
+    }
+    let mut p = Headline::of(&paper);
+    if paper.is_empty() {
+        p.note = Some("no evidence check at the paper's setting".into());
+    }
+    (p, Headline::of(&ext))
+}
+
 /// `cargo run --release --bin <claim>`, with ` -- <args>` when the program was given arguments
 /// (`args`: the arguments after the program name).
 pub fn command_line(bin: &str, args: &[String]) -> String {

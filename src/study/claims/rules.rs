@@ -102,7 +102,10 @@ pub fn decide_binomial(k: usize, n: usize) -> (Verdict, f64, (f64, f64)) {
 pub const PERSIST_K: f64 = SIGNIFICANCE_K;
 
 /// ... and `|Omega| >=` this, rad/s: below, a grain turns less than 6 degrees in 10 s, not an
-/// evident rotation on the paper's theta panels whatever its block error.
+/// evident rotation on the paper's theta panels whatever its block error. The same reason as
+/// [`DRIFT_FLOOR_RADII`]: over the shortest measured window of a rotation claim (10 s) a grain
+/// turning at 0.01 rad/s turns 0.1 rad, so a mark on its rim moves 0.1 R, the tenth of a radius
+/// a tracking camera resolves (version 2 keeps it).
 pub const MIN_PERSISTENT_RATE: f64 = 0.01;
 
 /// A family is persistent ("almost all the grains") when its median persistent fraction is at
@@ -337,3 +340,377 @@ pub const MIN_INTACT_SECONDS: f64 = 2.0;
 /// A point over intact parts needs at least this many runs whose structure held for
 /// [`MIN_INTACT_SECONDS`] (with five seeds: more than half).
 pub const MIN_INTACT_RUNS: usize = 3;
+
+// ================================================================ rules version 2
+//
+// The shared cores of the version 2 rules (issue 29; report/RULES_V2.md section 2). Version
+// 1's cores above stay as they are: every claim keeps its v1 verdict beside the v2 one.
+
+/// A centre-of-mass drift is *visible* only when its displacement over the measured window is
+/// at least this many smallest radii (0.15 mm for the random packings, R_min = 1.5 mm; 0.2 mm
+/// for the ordered ones, the 3D cells and the cylinder, R = 2 mm). Reason: that is the smallest
+/// net displacement a camera tracking the centre of mass could tell from the vibration in one
+/// window (sub-pixel tracking resolves about a tenth of a grain radius), and it is about six
+/// times the plate's own amplitude at Gamma 1, f = 100 Hz (A = g Gamma / (2 pi f)^2 = 25 um).
+/// The regimes map (`study::regimes`) uses the same 0.1 R_min over the window.
+pub const DRIFT_FLOOR_RADII: f64 = 0.1;
+
+/// The floor velocity `v_f = DRIFT_FLOOR_RADII r_min / window` (m/s) of a drift measured over
+/// `window` seconds with smallest radius `r_min` (m). The window is the one the estimate is made
+/// over: the measured window, the intact time of an ordered run's intact part, the mean of a
+/// point's runs' windows.
+pub fn drift_floor(r_min: f64, window: f64) -> f64 {
+    DRIFT_FLOOR_RADII * r_min / window
+}
+
+/// The state of a drift measurement (RULES_V2 2.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DriftState {
+    /// `|m| > 3 se` and `|m| >= v_f`: significant and visible.
+    Drifts,
+    /// `|m| + 3 se < v_f`, or `|m| <= 3 se` with `3 se < v_f`: a visible drift is excluded.
+    Still,
+    /// Otherwise: too noisy to exclude a visible drift, or significant but straddling the floor.
+    Undetermined,
+}
+
+impl DriftState {
+    /// `drifts`, `still`, `undetermined`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DriftState::Drifts => "drifts",
+            DriftState::Still => "still",
+            DriftState::Undetermined => "undetermined",
+        }
+    }
+}
+
+/// The state of a drift `m +- se` against the floor velocity `v_f` (all in the same units).
+/// Non-finite inputs are undetermined.
+pub fn drift_state(m: f64, se: f64, v_f: f64) -> DriftState {
+    if !(m.is_finite() && se.is_finite() && v_f.is_finite()) || se < 0.0 {
+        return DriftState::Undetermined;
+    }
+    let k = SIGNIFICANCE_K;
+    if m.abs() > k * se && m.abs() >= v_f {
+        DriftState::Drifts
+    } else if m.abs() + k * se < v_f || (m.abs() <= k * se && k * se < v_f) {
+        DriftState::Still
+    } else {
+        DriftState::Undetermined
+    }
+}
+
+/// The state of a drift whose window is known only to lie in `[t_lo, t_hi]` (e.g. an ordered
+/// point's intact time, between [`MIN_INTACT_SECONDS`] and the measured window, when the runs'
+/// intact times are not stored): the state of [`drift_state`] when it is the same at both
+/// ends, otherwise undetermined. Exact, because each state is monotone in the floor: `drifts`
+/// holds for floors up to `|m|`, `still` for floors above a bound, so equal states at both ends
+/// hold on the whole interval.
+pub fn drift_state_bounded(m: f64, se: f64, r_min: f64, t_lo: f64, t_hi: f64) -> DriftState {
+    let a = drift_state(m, se, drift_floor(r_min, t_lo));
+    let b = drift_state(m, se, drift_floor(r_min, t_hi));
+    if a == b {
+        a
+    } else {
+        DriftState::Undetermined
+    }
+}
+
+/// The chi-square of two independent components at which a two-component drift is
+/// significant: the 2-dof tail probability of 3 standard errors (`claim_cubic`'s `DRIFT_CHI2`).
+pub const DRIFT_CHI2_2D: f64 = 11.829;
+
+/// The state of a two-component drift `(vx +- sx, vy +- sy)` against the floor `v_f`
+/// (RULES_V2 2.2): `drifts` when `chi2 > DRIFT_CHI2_2D` and the speed `>= v_f`; `still` when
+/// the largest speed in the 3-se box is below `v_f`, or `chi2 <= DRIFT_CHI2_2D` with
+/// `3 sqrt(sx^2 + sy^2) < v_f`; otherwise undetermined.
+pub fn drift_state_xy(vx: f64, sx: f64, vy: f64, sy: f64, v_f: f64) -> DriftState {
+    if ![vx, sx, vy, sy, v_f].iter().all(|x| x.is_finite()) || sx <= 0.0 || sy <= 0.0 {
+        return DriftState::Undetermined;
+    }
+    let k = SIGNIFICANCE_K;
+    let chi2 = (vx / sx).powi(2) + (vy / sy).powi(2);
+    let speed = vx.hypot(vy);
+    if chi2 > DRIFT_CHI2_2D && speed >= v_f {
+        DriftState::Drifts
+    } else if (vx.abs() + k * sx).hypot(vy.abs() + k * sy) < v_f
+        || (chi2 <= DRIFT_CHI2_2D && k * sx.hypot(sy) < v_f)
+    {
+        DriftState::Still
+    } else {
+        DriftState::Undetermined
+    }
+}
+
+/// The floor of the cylinder's collective rotation `Omega_c` (rad/s) over `window` s: the drift
+/// floor at the grains' RMS distance from the axis, `R_c / sqrt(2)` (the RMS radius of a disc of
+/// radius `R_c`): `Omega_f = DRIFT_FLOOR_RADII r_min sqrt(2) / (R_c window)`.
+pub fn rotation_floor(r_min: f64, r_c: f64, window: f64) -> f64 {
+    DRIFT_FLOOR_RADII * r_min * std::f64::consts::SQRT_2 / (r_c * window)
+}
+
+/// A v2 decision: the verdict, its headline value, its margins against the bars and, when
+/// inconclusive, the reason.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Decision {
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The headline number (`None`: nothing to show).
+    pub value: Option<f64>,
+    /// The margins (a JSON object), `null` when nothing was decided.
+    pub margin: serde_json::Value,
+    /// Why it is inconclusive (also set for a decided check when a note applies).
+    pub reason: Option<String>,
+}
+
+impl Decision {
+    /// An inconclusive decision with `reason`.
+    pub fn inconclusive(reason: &str) -> Decision {
+        Decision {
+            verdict: Verdict::Inconclusive,
+            value: None,
+            margin: serde_json::Value::Null,
+            reason: Some(reason.to_string()),
+        }
+    }
+}
+
+/// Every combined estimate (a point, a combined fraction or excess, a median of per-run
+/// fractions) needs at least this many runs; fewer is inconclusive ("too few runs"). Reason:
+/// [`combine`]'s spread term needs two runs and is a poor error estimate with two; 3 is the
+/// project's rule for a point over intact parts ([`MIN_INTACT_RUNS`]).
+pub const MIN_POINT_RUNS: usize = 3;
+
+/// A measurement `(mean, se, floor)` of a unit (a point or a run) of a null rule.
+pub type NullUnit = (f64, f64, f64);
+
+/// The null rule (RULES_V2 2.3) over units that should not drift: reproduced when every unit
+/// is `still` (at least one unit); not reproduced when some unit has `|m| > NULL_FAIL_K se` and
+/// `|m| >= v_f`; otherwise inconclusive. Value: the number of units not still; margins: the
+/// largest z and the largest `|m| / v_f`.
+pub fn decide_null(units: &[NullUnit]) -> Decision {
+    if units.is_empty() {
+        return Decision::inconclusive("no unit");
+    }
+    let states: Vec<DriftState> = units
+        .iter()
+        .map(|&(m, s, f)| drift_state(m, s, f))
+        .collect();
+    let fails = units
+        .iter()
+        .filter(|&&(m, s, f)| m.abs() > NULL_FAIL_K * s && m.abs() >= f)
+        .count();
+    let z_max = units
+        .iter()
+        .map(|&(m, s, _)| m.abs() / s)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let floors_max = units
+        .iter()
+        .map(|&(m, _, f)| m.abs() / f)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let not_still = states.iter().filter(|s| **s != DriftState::Still).count();
+    let (verdict, reason) = if not_still == 0 {
+        (Verdict::Reproduced, None)
+    } else if fails > 0 {
+        (Verdict::NotReproduced, None)
+    } else {
+        (
+            Verdict::Inconclusive,
+            Some(format!(
+                "{not_still} of {} units not still (too noisy to exclude a visible drift, or \
+                 significant below {NULL_FAIL_K} se)",
+                units.len()
+            )),
+        )
+    };
+    Decision {
+        verdict,
+        value: Some(not_still as f64),
+        margin: serde_json::json!({
+            "largest_z": z_max,
+            "largest_drift_in_floors": floors_max,
+            "units": units.len(),
+            "still": units.len() - not_still,
+            "failing": fails,
+        }),
+        reason,
+    }
+}
+
+/// A fraction is decided only with at least this many units (pairs, runs, layouts, points as
+/// the rule counts): with fewer the Wilson interval (z = 2) cannot exclude one half with one
+/// exception, and version 1 decided `mirror_swaps_gammas` on 3 pairs against a 0.8 bar.
+pub const MIN_DECIDING_UNITS: usize = 5;
+
+/// The bar of statements about the typical case ("often", "can be", "most", the typical
+/// packing or run).
+pub const MAJORITY: f64 = 0.5;
+
+/// The fraction rule (RULES_V2 2.4): `k` agreeing units of `n` (undetermined units not counted
+/// in `n`) against the bar `bar` ([`FRACTION_PASS`] for statements made as a rule, [`MAJORITY`]
+/// for the typical case). Fewer than [`MIN_DECIDING_UNITS`]: inconclusive ("too few: n
+/// units"); reproduced when `k/n >= bar` and the Wilson lower bound is above one half; not
+/// reproduced when the Wilson upper bound is below `bar`; otherwise inconclusive. Margins:
+/// `p - bar` and the interval.
+pub fn decide_fraction(k: usize, n: usize, bar: f64) -> Decision {
+    let ci = wilson(k, n, WILSON_Z);
+    let p = if n > 0 { k as f64 / n as f64 } else { f64::NAN };
+    let margin = serde_json::json!({
+        "fraction_minus_bar": p - bar, "bar": bar, "wilson": [ci.0, ci.1], "k": k, "n": n
+    });
+    if n < MIN_DECIDING_UNITS {
+        return Decision {
+            verdict: Verdict::Inconclusive,
+            value: (n > 0).then_some(p),
+            margin,
+            reason: Some(format!(
+                "too few: {n} units (at least {MIN_DECIDING_UNITS})"
+            )),
+        };
+    }
+    let (verdict, reason) = if p >= bar && ci.0 > 0.5 {
+        (Verdict::Reproduced, None)
+    } else if ci.1 < bar {
+        (Verdict::NotReproduced, None)
+    } else {
+        (
+            Verdict::Inconclusive,
+            Some(format!(
+                "Wilson interval [{:.3}, {:.3}] straddles the bar {bar} (or one half)",
+                ci.0, ci.1
+            )),
+        )
+    };
+    Decision {
+        verdict,
+        value: Some(p),
+        margin,
+        reason,
+    }
+}
+
+/// The spread of independent estimates `(m_i, se_i)` about their weighted mean (weights
+/// `1 / se_i^2`): `chi2 = sum (m_i - m_w)^2 / se_i^2` with `n - 1` degrees of freedom and its
+/// upper-tail p-value.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Spread {
+    /// The weighted mean.
+    pub weighted_mean: f64,
+    /// The chi-square about it.
+    pub chi2: f64,
+    /// Degrees of freedom `n - 1`.
+    pub dof: usize,
+    /// `P(chi2_dof >= chi2)`.
+    pub p: f64,
+    /// The standard deviation of the `m_i` (their spread, the visible part).
+    pub sd: f64,
+}
+
+/// [`Spread`] of `(m_i, se_i)`; `None` with fewer than two estimates or a non-positive error.
+pub fn spread(values: &[(f64, f64)]) -> Option<Spread> {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    if values.len() < 2
+        || values
+            .iter()
+            .any(|(m, s)| !m.is_finite() || !s.is_finite() || *s <= 0.0)
+    {
+        return None;
+    }
+    let w: Vec<f64> = values.iter().map(|(_, s)| 1.0 / (s * s)).collect();
+    let sw: f64 = w.iter().sum();
+    let mw = values.iter().zip(&w).map(|((m, _), w)| m * w).sum::<f64>() / sw;
+    let chi2: f64 = values.iter().map(|(m, s)| ((m - mw) / s).powi(2)).sum();
+    let dof = values.len() - 1;
+    let p = ChiSquared::new(dof as f64).ok()?.sf(chi2);
+    let ms: Vec<f64> = values.iter().map(|x| x.0).collect();
+    Some(Spread {
+        weighted_mean: mw,
+        chi2,
+        dof,
+        p,
+        sd: stats::std_dev(&ms),
+    })
+}
+
+/// Estimates differ beyond their noise when the spread's p-value is below this.
+pub const P_DIFFER: f64 = 0.01;
+
+/// Estimates do not differ when the spread's p-value is at least this (between the two:
+/// undetermined). The two levels of the project's balance test.
+pub const P_SAME: f64 = 0.05;
+
+/// Whether estimates differ: `Some(true)` when `p < P_DIFFER` (and, with a floor, their
+/// standard deviation is at least `floor`), `Some(false)` when `p >= P_SAME` (or the standard
+/// deviation is below `floor`), `None` in between.
+pub fn differ(s: &Spread, floor: Option<f64>) -> Option<bool> {
+    let visible = floor.is_none_or(|f| s.sd >= f);
+    if s.p < P_DIFFER && visible {
+        Some(true)
+    } else if s.p >= P_SAME || !visible {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// The co-variation rule of version 2: [`decide_covariation`]'s rule (`e > 3 se` and `e >
+/// MIN_EXCESS` reproduced, `e + 3 se < MIN_EXCESS` not) with at least [`MIN_POINT_RUNS`] runs
+/// and its margins (`e - 3 se`, `e - MIN_EXCESS`).
+pub fn decide_covariation_v2(runs: &[(f64, f64)]) -> Decision {
+    let ok: Vec<(f64, f64)> = runs
+        .iter()
+        .cloned()
+        .filter(|(e, s)| e.is_finite() && s.is_finite())
+        .collect();
+    if ok.len() < MIN_POINT_RUNS {
+        return Decision::inconclusive(&format!(
+            "too few runs: {} (at least {MIN_POINT_RUNS})",
+            ok.len()
+        ));
+    }
+    let (v, e, se) = decide_covariation(&ok);
+    Decision {
+        verdict: v,
+        value: Some(e),
+        margin: serde_json::json!({
+            "excess_minus_3se": e - SIGNIFICANCE_K * se,
+            "excess_minus_bar": e - MIN_EXCESS,
+            "se": se,
+            "runs": ok.len(),
+        }),
+        reason: (v == Verdict::Inconclusive)
+            .then(|| "the excess's interval straddles the bar".to_string()),
+    }
+}
+
+/// The persistence rule of version 2: [`decide_persistence`] with at least [`MIN_POINT_RUNS`]
+/// runs and its margins (the median - 0.5 and - 0.2).
+pub fn decide_persistence_v2(fractions: &[f64], expect_persistent: bool) -> Decision {
+    let n = fractions.iter().filter(|x| x.is_finite()).count();
+    if n < MIN_POINT_RUNS {
+        return Decision::inconclusive(&format!("too few runs: {n} (at least {MIN_POINT_RUNS})"));
+    }
+    let (v, m) = decide_persistence(fractions, expect_persistent);
+    Decision {
+        verdict: v,
+        value: Some(m),
+        margin: serde_json::json!({
+            "median_minus_persistent_bar": m - PERSISTENT_FRACTION,
+            "median_minus_not_persistent_bar": m - NOT_PERSISTENT_FRACTION,
+            "runs": n,
+        }),
+        reason: (v == Verdict::Inconclusive)
+            .then(|| "the median lies between the two bars".to_string()),
+    }
+}
+
+/// Whether an ordered run's whole window counts as intact (RULES_V2 2.5): its layout held for
+/// at least [`INTACT_WINDOW_FRACTION`] of the window.
+pub fn intact_window(intact_fraction: f64) -> bool {
+    intact_fraction.is_finite() && intact_fraction >= INTACT_WINDOW_FRACTION
+}
+
+/// The reason of a check whose units are all on broken structure.
+pub const STRUCTURE_BROKEN: &str = "structure broken";
