@@ -19,3 +19,4 @@ pub mod packings;
 pub mod report;
 pub mod sweep;
 pub mod tool;
+pub mod verdicts_v2;

@@ -118,6 +118,8 @@ fn quick_dir_name() -> Option<&'static str> {
 /// project's assumptions. The quick default's directory ([`QUICK_REPORT_ROOT`]) is left out:
 /// the report shows the committed full-size results only. Returns the README's path.
 pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
+    // rules version 2 first: each claim's summary and README get their v2 block
+    let v2 = crate::study::verdicts_v2::write_all(dir)?;
     let mut md = String::new();
     md.push_str("# granular-drift report\n\n");
     md.push_str(
@@ -132,6 +134,10 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         .map(|c| other_variants(dir, c.binary))
         .collect();
     for (c, others) in CLAIMS.iter().zip(&variants) {
+        if c.binary == "claim_robustness" {
+            // not a paper claim: its own table in the reproduction summary
+            continue;
+        }
         let (verdict, note) = claim_status(dir, c);
         let _ = writeln!(
             md,
@@ -365,6 +371,8 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
     for a in PROJECT_ASSUMPTIONS {
         let _ = writeln!(md, "- {a}");
     }
+    let md =
+        crate::study::verdicts_v2::splice_page(&md, &crate::study::verdicts_v2::summary_page(&v2));
     let out = dir.join("README.md");
     crate::util::fs::write_atomic(&out, md.as_bytes())?;
     Ok(out)

@@ -491,26 +491,37 @@ pub type NullUnit = (f64, f64, f64);
 /// `|m| >= v_f`; otherwise inconclusive. Value: the number of units not still; margins: the
 /// largest z and the largest `|m| / v_f`.
 pub fn decide_null(units: &[NullUnit]) -> Decision {
+    let b: Vec<NullUnitBounded> = units.iter().map(|&(m, s, f)| (m, s, f, f)).collect();
+    decide_null_bounded(&b)
+}
+
+/// A unit of the null rule whose floor is known only within `[small, large]` (a window known
+/// within bounds, RULES_V2 section 10 item 3): `(mean, se, smallest floor, largest floor)`.
+pub type NullUnitBounded = (f64, f64, f64, f64);
+
+/// [`decide_null`] with floors known within bounds: a unit is still when it is still at the
+/// smallest floor (then at every floor), it fails the rule when it exceeds `NULL_FAIL_K se` and
+/// the largest floor (then every floor). Equal bounds are [`decide_null`].
+pub fn decide_null_bounded(units: &[NullUnitBounded]) -> Decision {
     if units.is_empty() {
         return Decision::inconclusive("no unit");
     }
-    let states: Vec<DriftState> = units
-        .iter()
-        .map(|&(m, s, f)| drift_state(m, s, f))
-        .collect();
     let fails = units
         .iter()
-        .filter(|&&(m, s, f)| m.abs() > NULL_FAIL_K * s && m.abs() >= f)
+        .filter(|&&(m, s, _, fl)| m.abs() > NULL_FAIL_K * s && m.abs() >= fl)
         .count();
     let z_max = units
         .iter()
-        .map(|&(m, s, _)| m.abs() / s)
+        .map(|&(m, s, _, _)| m.abs() / s)
         .fold(f64::NEG_INFINITY, f64::max);
     let floors_max = units
         .iter()
-        .map(|&(m, _, f)| m.abs() / f)
+        .map(|&(m, _, fs, _)| m.abs() / fs)
         .fold(f64::NEG_INFINITY, f64::max);
-    let not_still = states.iter().filter(|s| **s != DriftState::Still).count();
+    let not_still = units
+        .iter()
+        .filter(|&&(m, s, fs, _)| drift_state(m, s, fs) != DriftState::Still)
+        .count();
     let (verdict, reason) = if not_still == 0 {
         (Verdict::Reproduced, None)
     } else if fails > 0 {
