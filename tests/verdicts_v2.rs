@@ -55,9 +55,14 @@ fn v2_recomputes_from_the_repository_alone() {
         }
         let dst = tmp.path().join(c);
         std::fs::create_dir_all(&dst).unwrap();
-        for f in ["summary.json", "runs.csv", "README.md"] {
-            if src.join(f).exists() {
-                std::fs::copy(src.join(f), dst.join(f)).unwrap();
+        // the committed text inputs (summaries, CSV files, READMEs), no figures
+        for e in std::fs::read_dir(&src).unwrap() {
+            let p = e.unwrap().path();
+            let keep = p.is_file()
+                && p.extension()
+                    .is_some_and(|x| x == "json" || x == "csv" || x == "md");
+            if keep {
+                std::fs::copy(&p, dst.join(p.file_name().unwrap())).unwrap();
             }
         }
     }
@@ -156,7 +161,16 @@ fn the_summary_page_says_what_the_summaries_say() {
     let claims = committed();
     let mut expected = Vec::new();
     for c in &claims {
-        for k in c.evidence().chain(c.consistency()) {
+        for k in c.evidence() {
+            expected.push((
+                c.claim.clone(),
+                k.name.clone(),
+                k.outcome.word().to_string(),
+            ));
+        }
+    }
+    for c in &claims {
+        for k in c.consistency() {
             expected.push((
                 c.claim.clone(),
                 k.name.clone(),
@@ -165,7 +179,7 @@ fn the_summary_page_says_what_the_summaries_say() {
         }
     }
     assert_eq!(rows, expected);
-    for c in &claims {
+    for c in claims.iter().filter(|c| c.robustness.is_empty()) {
         assert!(
             readme.contains(&format!(
                 "| `{}` | **{}** | {} |",
@@ -177,6 +191,10 @@ fn the_summary_page_says_what_the_summaries_say() {
             c.claim
         );
     }
+    assert!(
+        !readme.contains("| `claim_robustness` | **"),
+        "robustness has no headline row"
+    );
     // claim_robustness is not a row of the paper's claims table
     let paper = &readme[readme.find("## The paper's claims").unwrap()..];
     let paper = &paper[..paper.find("\n## ").unwrap_or(paper.len())];
@@ -193,6 +211,9 @@ fn splices_replace_their_sections() {
     assert_eq!(two.matches(BEGIN).count(), 1);
     let page = format!("{PAGE_BEGIN}\nP\n<!-- end of reproduction summary -->\n");
     let md = splice_page("# r\n\nintro\n\n## A\n", &page);
-    assert!(md.starts_with("# r\n\nintro\n\n<!-- reproduction summary"));
+    assert!(
+        md.starts_with("# r\n\nintro\n\n<!-- reproduction summary"),
+        "{md}"
+    );
     assert_eq!(splice_page(&md, &page), md);
 }

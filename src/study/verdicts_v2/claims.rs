@@ -33,6 +33,9 @@ pub const CLAIMS_V2: &[&str] = &[
 const R_RANDOM: f64 = 1.5e-3;
 /// Radius of the ordered packings, the 3D cells and the cylinder's grains, m.
 const R_ORDERED: f64 = 2e-3;
+/// The ratchet's magnitude floor `v_tol` (1e-3 of its natural drift scale f gamma F*/k = 2),
+/// as the claim's criterion states it.
+const RATCHET_V_TOL: f64 = 2e-3;
 /// The cylinder's radius R_c, m (every geometry).
 const R_CYLINDER: f64 = 55.3e-3;
 
@@ -1851,15 +1854,38 @@ fn ratchet(b: &mut Builder) {
         Decision { verdict: Verdict::Inconclusive, value: Some(ok), margin: json!({"points_below": below}), reason: None },
         Value::Null,
     );
-    let above = jf(&det["points_above_with_drift"]);
-    b.pending(
+    // drift_above_threshold: the points of drift.csv above A_th(eps), eps != 0, F* = 1
+    let thresholds: Vec<(f64, f64)> = det["thresholds"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|t| (jf(&t["epsilon"]), jf(&t["a_threshold"])))
+        .collect();
+    let pts = super::inputs::read_csv(&inp.dir.join("drift.csv")).unwrap_or_default();
+    let (mut k, mut n) = (0, 0);
+    for p in &pts {
+        let eps = num(p, "epsilon");
+        let Some(&(_, ath)) = thresholds.iter().find(|t| t.0 == eps) else {
+            continue;
+        };
+        if eps == 0.0 || num(p, "f_star") != 1.0 || !(num(p, "a_x") > ath) {
+            continue;
+        }
+        n += 1;
+        if num(p, "drift").abs() > RATCHET_V_TOL + SIGNIFICANCE_K * num(p, "drift_stderr") {
+            k += 1;
+        }
+    }
+    b.evidence(
         Spec {
             statement: "after an amplitude threshold ... the system exhibits a net motion",
-            criterion: format!("the points with A_x > A_th, eps != 0, F* = 1, every D: fraction with drift against {MAJORITY}"),
-            v1: None,
-            ..spec("drift_above_threshold", Setting::Paper, "the supplement's ratchet", "the points above A_th with their drift (drift.csv; the per-point thresholds are in the details)")
+            criterion: format!("the points with A_x > A_th(eps), eps != 0, F* = 1, every D: a point drifts when |v| > {RATCHET_V_TOL} + 3 se; fraction rule against {MAJORITY}"),
+            v1: Some("threshold_no_drift_below"),
+            change: "split from threshold_no_drift_below: v1's 'drift at >= 1 point above A_th' was the only part that could fail",
+            ..spec("drift_above_threshold", Setting::Paper, "the supplement's ratchet, at the caption's parameters", "committed report/claim_ratchet/drift.csv and the thresholds of the summary")
         },
-        &format!("the count of points above A_th is not stored beside the {above} with drift"),
+        decide_fraction(k, n, MAJORITY),
+        json!({"points": n, "drifting": k}),
     );
     let det = inp.details("fstar_large_traps");
     let result = if jf(&det["points"]) > 0.0 && det["passing"] == det["points"] {

@@ -16,6 +16,8 @@ pub struct Inputs {
     pub summary: Value,
     /// The committed `runs.csv`, one map per row (column -> cell), empty when absent.
     pub runs: Vec<BTreeMap<String, String>>,
+    /// The claim's report directory.
+    pub dir: std::path::PathBuf,
 }
 
 impl Inputs {
@@ -33,6 +35,7 @@ impl Inputs {
             claim: claim.into(),
             summary,
             runs,
+            dir: dir.join(claim),
         }))
     }
 

@@ -96,14 +96,14 @@ impl ClaimV2 {
             self.headline_extensions.display(),
             self.v1_verdict.map_or("none", |v| v.as_str())
         ));
-        md.push_str("| check | setting | v2 | value | v1 | reason / margin | source |\n|---|---|---|---|---|---|---|\n");
+        md.push_str("| check | setting | v2 | value | v1 (and why the rule changed) | reason / margin | source |\n|---|---|---|---|---|---|---|\n");
         for c in self.evidence() {
             md.push_str(&row(c));
         }
         md.push('\n');
         let cons: Vec<&CheckV2> = self.consistency().collect();
         if !cons.is_empty() {
-            md.push_str("### Consistency checks (not evidence)\n\nRelations that hold by construction (a conservation law, a restated sign, an exact zero or symmetry of the model): shown, never counted in a verdict.\n\n| check | setting | result | value | v1 | reason / margin | source |\n|---|---|---|---|---|---|---|\n");
+            md.push_str("### Consistency checks (not evidence)\n\nRelations that hold by construction (a conservation law, a restated sign, an exact zero or symmetry of the model): shown, never counted in a verdict.\n\n| check | setting | result | value | v1 (and why the rule changed) | reason / margin | source |\n|---|---|---|---|---|---|---|\n");
             for c in cons {
                 md.push_str(&row(c));
             }
@@ -145,7 +145,11 @@ fn margin_text(m: &serde_json::Value) -> String {
 
 fn row(c: &CheckV2) -> String {
     let v1 = c.v1.as_ref().map_or("new".to_string(), |e| {
-        format!("{} ({})", e.verdict, fmt_opt(e.value))
+        if e.change.is_empty() {
+            format!("{} ({})", e.verdict, fmt_opt(e.value))
+        } else {
+            format!("{} ({}); change: {}", e.verdict, fmt_opt(e.value), e.change)
+        }
     });
     let why = match (&c.reason, margin_text(&c.margin)) {
         (Some(r), m) if m.is_empty() => r.clone(),
@@ -268,7 +272,7 @@ pub fn summary_page(claims: &[ClaimV2]) -> String {
          are not stored yet.\n\n",
     );
     md.push_str("| claim | paper setting | extensions | v1 |\n|---|---|---|---|\n");
-    for c in claims {
+    for c in claims.iter().filter(|c| c.robustness.is_empty()) {
         md.push_str(&format!(
             "| `{}` | **{}** | {} | {} |\n",
             c.claim,
@@ -291,7 +295,7 @@ pub fn summary_page(claims: &[ClaimV2]) -> String {
     }
     for c in claims.iter().filter(|c| !c.robustness.is_empty()) {
         md.push('\n');
-        md.push_str(&robustness_table(&c.robustness).replacen("###", "###", 1));
+        md.push_str(&robustness_table(&c.robustness));
     }
     md.push_str(&format!("\n{PAGE_END}\n"));
     md
@@ -322,7 +326,7 @@ pub fn splice_page(readme: &str, page: &str) -> String {
         }
     }
     match readme.find("\n## ") {
-        Some(i) => format!("{}\n{page}{}", &readme[..i + 1], &readme[i + 1..]),
+        Some(i) => format!("{}{page}\n{}", &readme[..i + 1], &readme[i + 1..]),
         None => format!("{readme}\n{page}"),
     }
 }
