@@ -402,7 +402,8 @@ mod tests {
         assert!(md.contains("- `packings`: [packings/](packings/)"));
         assert!(!md.contains("quick"), "{md}");
         // every claim of the registry is listed, a missing result as not run
-        for c in CLAIMS {
+        // (claim_robustness is not a paper claim: its table is in the reproduction summary)
+        for c in CLAIMS.iter().filter(|c| c.binary != "claim_robustness") {
             assert!(md.contains(&format!("| `{}` |", c.binary)), "{}", c.binary);
         }
         assert!(md.contains("**not run** | no committed full-size result"));

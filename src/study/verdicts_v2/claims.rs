@@ -692,8 +692,8 @@ fn mirror(b: &mut Builder) {
             if let (true, Some(pa), Some(pc)) = (qualifies, pa, pc) {
                 let ratio = pa.mean.abs() / pc.mean.abs();
                 pass = pa.mean * pc.mean < 0.0
-                    && ratio <= ordered::MIRROR_RATIO_MAX
-                    && ratio >= 1.0 / ordered::MIRROR_RATIO_MAX;
+                    && (1.0 / ordered::MIRROR_RATIO_MAX..=ordered::MIRROR_RATIO_MAX)
+                        .contains(&ratio);
                 n += 1;
                 if pass {
                     k += 1;
