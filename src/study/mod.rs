@@ -22,3 +22,4 @@ pub mod report;
 pub mod robustness;
 pub mod sweep;
 pub mod tool;
+pub mod verdicts_v2;
