@@ -21,10 +21,13 @@
 //! * [`spectrum`]: the centre-of-mass velocity kept as a series for its power spectrum;
 //! * [`rotation`]: every grain's rotation angles, integrated every step;
 //! * [`contacts`]: the coordination number `Z(t)` and `V^CM(t)` as time series;
-//! * [`swirl`]: the cylindrical cell's collective rotation `Omega_c(t)` with `Z(t)`.
+//! * [`swirl`]: the cylindrical cell's collective rotation `Omega_c(t)` with `Z(t)`;
+//! * [`fluidity`]: the grains' motion relative to each other over a fixed lag;
+//! * [`touch`]: the bottom layer's flight and the grains' contacts with the lid.
 
 pub mod contacts;
 pub mod drift;
+pub mod fluidity;
 pub mod quantities;
 pub mod rotation;
 pub mod series;
@@ -32,6 +35,7 @@ pub mod sliding;
 pub mod spectrum;
 pub mod structure;
 pub mod swirl;
+pub mod touch;
 
 pub use crate::engine::Needs;
 use crate::engine::Simulation;

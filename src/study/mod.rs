@@ -18,6 +18,7 @@ pub mod error;
 pub mod experiment;
 pub mod impact;
 pub mod packings;
+pub mod regimes;
 pub mod report;
 pub mod sweep;
 pub mod tool;
