@@ -401,6 +401,70 @@ fn the_map_labels_points_and_finds_its_boundaries() {
         (Some(true), Some(false))
     );
     assert_eq!(p.labels.intact, None);
+    // the report of a screen of two variants: every file, the labels in the summary
+    use granular_drift::study::regimes::report::{self, PlanSummary, Screen};
+    let mut e07 = rows.clone();
+    for r in &mut e07 {
+        r.variant = "e0.7".into();
+        if r.reading.is_some() && r.gamma == 2.0 {
+            r.intact_fraction = 1.0;
+        }
+    }
+    let all: Vec<Row> = rows.iter().chain(&e07).cloned().collect();
+    let screen = Screen {
+        plan: PlanSummary {
+            full: false,
+            random_gammas: vec![0.5, 1.0, 2.0, 4.0],
+            ordered_gammas: vec![0.5, 1.0, 2.0, 4.0],
+            random_seeds: 3,
+            ordered_seeds: 3,
+            readings: vec!["r1".into()],
+            layouts: vec!["bl".into()],
+            random_timing: (1.0, 10.0, 1.0),
+            ordered_timing: (1.0, 10.0, 1.0),
+        },
+        rows: &all,
+        maps: vec![
+            (variants::by_name("paper").unwrap(), m.clone()),
+            (variants::by_name("e0.7").unwrap(), build_map("e0.7", &e07)),
+        ],
+        restitution: &[],
+        plate_restitution: &[(1.0, 0.69)],
+        null: &[],
+        ran: 0,
+        reused: all.len(),
+        wall_seconds: 0.0,
+        command: "test".into(),
+    };
+    let dir = common::TempDir::new("regimes-report");
+    let readme = report::write(&dir, &screen).expect("report");
+    for f in [
+        "summary.json",
+        "runs.csv",
+        "points.csv",
+        "boundaries.csv",
+        "null_model.csv",
+        "restitution.csv",
+        "phase_diagram.png",
+        "phase_diagrams_all.png",
+        "boundary_shift.png",
+    ] {
+        assert!(dir.join(f).exists(), "{f} written");
+    }
+    let text = std::fs::read_to_string(readme).expect("readme");
+    assert!(text.contains("| `e0.7` |"), "{text}");
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let e = &sum["variants"][1];
+    assert_eq!(e["name"], "e0.7");
+    assert_eq!(e["boundaries"]["gamma_s"][0]["boundary"]["first_no"], 4.0);
+    let lab = e["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["family"] == "random" && l["gamma"] == 4.0)
+        .unwrap();
+    assert_eq!(lab["fluid"], true);
 }
 
 #[test]
@@ -583,4 +647,21 @@ fn the_null_model_reads_the_committed_ordered_runs() {
         assert!(l.runs_per_point >= 5);
     }
     assert!(null::parse_runs_csv("family,gamma\nbl,x\n", "bad.csv").is_err());
+}
+
+#[test]
+#[ignore = "prints the committed null model; run by hand"]
+fn print_committed_null_model() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("report");
+    for (reading, ls) in null::committed(&root).expect("null") {
+        for l in ls {
+            println!(
+                "{reading} {}: obs sc {} sig-sc {} sig {} max {:.3e} | null sc {:.2} (P>=2 {:.3}) sig-sc {:.2} q95 max {:.3e} | resampled sc {:.2} sig-sc {:.2} | p {:.3} {:.3} {:.3}",
+                l.layout, l.observed.sign_changes, l.observed.significant_sign_changes, l.observed.significant, l.observed.max_abs,
+                l.null.sign_changes.mean, l.null.multiple_inversions, l.null.significant_sign_changes.mean, l.null.max_abs.q95,
+                l.resampled.sign_changes.mean, l.resampled.significant_sign_changes.mean,
+                l.p_sign_changes, l.p_significant_sign_changes, l.p_max_abs
+            );
+        }
+    }
 }

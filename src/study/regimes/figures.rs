@@ -26,6 +26,9 @@ pub const PAPER_ORDERED_DESTROYED: f64 = 3.0;
 /// "the system fluidizes (typically Gamma > 10)".
 pub const PAPER_FLUID: f64 = 10.0;
 
+/// Height kept below the bands per legend line, in band units.
+const LEGEND_ROOM_PER_LINE: f64 = 0.45;
+
 const GREY: RGBColor = RGBColor(150, 150, 150);
 const RED: RGBColor = RGBColor(200, 30, 30);
 const BLACK: RGBColor = RGBColor(0, 0, 0);
@@ -150,7 +153,9 @@ pub fn phase_figure(map: &VariantMap, title: &str) -> Figure {
     )
     .log_axes(true, false);
     fig.x_range = Some(xr);
-    fig.y_range = Some((0.4, top + 0.6));
+    // room below the bands for the legend (one line per band, the bar, the guard, the paper)
+    let legend_room = LEGEND_ROOM_PER_LINE * (bands.len() as f64 + 3.0);
+    fig.y_range = Some((0.4 - legend_room, top + 0.6));
     fig.legend = plotters::prelude::SeriesLabelPosition::LowerRight;
     for g in [
         PAPER_ZOOM.0,

@@ -11,11 +11,13 @@
 //! * [`restitution`]: the grain-grain restitution of a `gamma_n`, measured with the impact
 //!   ladder, and the rule that picks `gamma_n` for a target restitution;
 //! * [`null`]: the whole-window null model of the ordered claims' sign changes (Fig. 2c-d);
-//! * [`figures`]: the phase diagram and the boundary-shift figure.
+//! * [`figures`]: the phase diagram and the boundary-shift figure;
+//! * [`report`]: `report/explore_regimes/` (summary, CSVs, figures, README).
 
 pub mod figures;
 pub mod map;
 pub mod null;
+pub mod report;
 pub mod restitution;
 pub mod rules;
 pub mod variants;

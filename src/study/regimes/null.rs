@@ -373,3 +373,36 @@ pub fn reading_null(
         })
         .collect()
 }
+
+/// Where the ordered sweeps' whole-window runs are committed, per reading: `(reading, the
+/// directory under the report root holding runs.csv and summary.json)`.
+pub const SOURCES: [(&str, &str); 2] = [
+    ("eight_columns-settle", "claim_symmetry"),
+    (
+        "plate_mirror-settle",
+        "readings/plate_mirror-settle/claim_symmetry",
+    ),
+];
+
+/// The null model of every reading of [`SOURCES`] under `report_root`. Errors name the file.
+pub fn committed(report_root: &std::path::Path) -> Result<Vec<(String, Vec<LayoutNull>)>, String> {
+    SOURCES
+        .iter()
+        .map(|(reading, dir)| {
+            let d = report_root.join(dir);
+            let read = |name: &str| {
+                let p = d.join(name);
+                std::fs::read_to_string(&p)
+                    .map_err(|e| format!("{}: {e}", p.display()))
+                    .map(|t| (t, p.display().to_string()))
+            };
+            let (csv, csv_name) = read("runs.csv")?;
+            let (json, json_name) = read("summary.json")?;
+            let runs = parse_runs_csv(&csv, &csv_name)?;
+            let summary: serde_json::Value =
+                serde_json::from_str(&json).map_err(|e| format!("{json_name}: {e}"))?;
+            let intact = intact_points(&summary, &json_name)?;
+            Ok((reading.to_string(), reading_null(&runs, &intact)))
+        })
+        .collect()
+}
