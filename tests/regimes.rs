@@ -435,6 +435,7 @@ fn the_map_labels_points_and_finds_its_boundaries() {
         reused: all.len(),
         wall_seconds: 0.0,
         command: "test".into(),
+        cost: Default::default(),
     };
     let dir = common::TempDir::new("regimes-report");
     let readme = report::write(&dir, &screen).expect("report");

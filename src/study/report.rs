@@ -185,7 +185,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
             );
         }
     }
-    md.push_str("\nAn ordered claim's result depends on the reading of the paper's Fig. 1b-g and holds only while the layout does: see [explore_layouts/README.md](explore_layouts/README.md) and [packings/README.md](packings/README.md). The cylinder's result depends on the cell's dimensions, which the paper does not give: see the sensitivity table of [cylinder/ASSUMPTIONS.md](cylinder/ASSUMPTIONS.md).\n\n");
+    md.push_str("\nAn ordered claim's result depends on the reading of the paper's Fig. 1b-g and holds only while the layout does: see [explore_layouts/README.md](explore_layouts/README.md) and [packings/README.md](packings/README.md). The cylinder's result depends on the cell's dimensions, which the paper does not give: see the sensitivity table of [cylinder/ASSUMPTIONS.md](cylinder/ASSUMPTIONS.md). Where in Gamma the model has the regimes the paper's statements name (ordered layouts intact, random packings drifting or fluid), and how the choices the paper leaves open move them: [explore_regimes/README.md](explore_regimes/README.md).\n\n");
     // claims
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| StudyError::io("read", dir, e))?

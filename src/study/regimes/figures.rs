@@ -82,28 +82,28 @@ fn bands(map: &VariantMap) -> Vec<Band> {
             stopped: stopped(&random),
         },
     ];
-    for (i, b) in map.gamma_s.iter().enumerate() {
-        let ps = pts(&|p| p.reading.as_deref() == Some(b.of.as_str()));
-        // the reading's layouts pooled at each Gamma
-        let mut gs: Vec<f64> = ps.iter().map(|p| p.gamma).collect();
-        gs.sort_by(f64::total_cmp);
-        gs.dedup();
-        let votes = gs
-            .iter()
-            .map(|&g| {
-                let (mut yes, mut n) = (0, 0);
-                for p in ps.iter().filter(|p| p.gamma == g) {
-                    if let Some(v) = p.intact {
-                        yes += v.yes;
-                        n += v.n;
-                    }
-                }
-                Vote { gamma: g, yes, n }
-            })
+    // the readings' asymmetric layouts pooled (Gamma_s), then every symmetric layout alone
+    let symmetric = map
+        .gamma_s_family
+        .iter()
+        .filter(|b| !b.pooled.iter().any(|p| super::map::asymmetric(p)));
+    for b in map.gamma_s.iter().chain(symmetric) {
+        let ps = pts(&|p| match &p.reading {
+            Some(r) => *r == b.of || p.family == b.of,
+            None => false,
+        });
+        let ps: Vec<&super::map::MapPoint> = ps
+            .into_iter()
+            .filter(|p| b.pooled.contains(&p.packing))
             .collect();
+        let what = if b.pooled.len() > 1 {
+            format!("{} {}", b.of, b.pooled.join("+"))
+        } else {
+            b.of.clone()
+        };
         out.push(Band {
-            label: format!("{}: intact, {}", i + 3, b.of),
-            votes,
+            label: format!("{}: intact, {what}", out.len() + 1),
+            votes: b.votes.clone(),
             boundary: Some(b.boundary),
             stopped: stopped(&ps),
         });
@@ -245,14 +245,25 @@ pub fn phase_figure(map: &VariantMap, title: &str) -> Figure {
     fig
 }
 
-/// The boundaries of one map as `(name, boundary)`: `Gamma_s` per reading, `Gamma_d`,
-/// `Gamma_f`.
+/// The boundaries of one map as `(name, boundary)`: `Gamma_s` per reading (asymmetric layouts
+/// pooled) and per symmetric layout, `Gamma_d`, `Gamma_f`.
 pub fn boundaries(map: &VariantMap) -> Vec<(String, Boundary)> {
     let mut out: Vec<(String, Boundary)> = map
         .gamma_s
         .iter()
-        .map(|b| (format!("Gamma_s {}", b.of), b.boundary))
+        .map(|b| {
+            (
+                format!("Gamma_s {} {}", b.of, b.pooled.join("+")),
+                b.boundary,
+            )
+        })
         .collect();
+    out.extend(
+        map.gamma_s_family
+            .iter()
+            .filter(|b| !b.pooled.iter().any(|p| super::map::asymmetric(p)))
+            .map(|b| (format!("Gamma_s {}", b.of), b.boundary)),
+    );
     if let Some(b) = map.gamma_d {
         out.push(("Gamma_d".into(), b));
     }

@@ -53,8 +53,12 @@ pub struct MapPoint {
 /// A boundary of one family or group of families.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NamedBoundary {
-    /// What it is the boundary of: a reading (its three layouts pooled), a family, `random`.
+    /// What it is the boundary of: a reading (its asymmetric layouts pooled) or a family.
     pub of: String,
+    /// The layouts whose runs vote together.
+    pub pooled: Vec<String>,
+    /// The votes along the grid.
+    pub votes: Vec<Vote>,
     pub boundary: Boundary,
 }
 
@@ -63,7 +67,9 @@ pub struct NamedBoundary {
 pub struct VariantMap {
     pub variant: String,
     pub points: Vec<MapPoint>,
-    /// `Gamma_s` per reading (the reading's layouts pooled: "most runs").
+    /// `Gamma_s` per reading: its asymmetric layouts (BL, BR) pooled, "most runs" (the
+    /// paper's `Gamma ~ 3` is where "moderate vibrations destroy the asymmetric configuration
+    /// of defects"; the defect-free FC has its own row in `gamma_s_family`).
     pub gamma_s: Vec<NamedBoundary>,
     /// `Gamma_s` per ordered family.
     pub gamma_s_family: Vec<NamedBoundary>,
@@ -89,6 +95,11 @@ fn median_of(rows: &[&Row], f: impl Fn(&Row) -> f64) -> f64 {
     } else {
         stats::median(&v)
     }
+}
+
+/// Whether a layout breaks the symmetry (BL, BR, TL, TR: the paper's asymmetric layouts).
+pub fn asymmetric(packing: &str) -> bool {
+    crate::study::claims::ordered::ASYMMETRIC.contains(&packing)
 }
 
 /// The names in order of first appearance.
@@ -151,24 +162,33 @@ pub fn build_map(variant: &str, rows: &[Row]) -> VariantMap {
         }
         validity_of.push((fam.clone(), validity(&fr)));
         if ordered {
+            let v = votes(&fr, Question::Intact);
             gamma_s_family.push(NamedBoundary {
                 of: fam.clone(),
-                boundary: upper_edge(&votes(&fr, Question::Intact)),
+                pooled: vec![fr[0].packing.clone()],
+                boundary: upper_edge(&v),
+                votes: v,
             });
         }
     }
     let readings = ordered_unique(rows.iter().filter_map(|r| r.reading.clone()));
     let gamma_s = readings
         .iter()
-        .map(|rd| {
+        .filter_map(|rd| {
             let rr: Vec<&Row> = rows
                 .iter()
-                .filter(|r| r.reading.as_deref() == Some(rd.as_str()))
+                .filter(|r| r.reading.as_deref() == Some(rd.as_str()) && asymmetric(&r.packing))
                 .collect();
-            NamedBoundary {
-                of: rd.clone(),
-                boundary: upper_edge(&votes(&rr, Question::Intact)),
+            if rr.is_empty() {
+                return None;
             }
+            let v = votes(&rr, Question::Intact);
+            Some(NamedBoundary {
+                of: rd.clone(),
+                pooled: ordered_unique(rr.iter().map(|r| r.packing.clone())),
+                boundary: upper_edge(&v),
+                votes: v,
+            })
         })
         .collect();
     let random: Vec<&Row> = rows.iter().filter(|r| r.reading.is_none()).collect();

@@ -11,6 +11,8 @@
 //! * [`restitution`]: the grain-grain restitution of a `gamma_n`, measured with the impact
 //!   ladder, and the rule that picks `gamma_n` for a target restitution;
 //! * [`null`]: the whole-window null model of the ordered claims' sign changes (Fig. 2c-d);
+//! * [`run`]: the plan, the members (through the claims' probe set) and their compact results;
+//! * [`screen`]: the driver (plan after the overrides, sweep, maps, cost, report);
 //! * [`figures`]: the phase diagram and the boundary-shift figure;
 //! * [`report`]: `report/explore_regimes/` (summary, CSVs, figures, README).
 
@@ -20,4 +22,6 @@ pub mod null;
 pub mod report;
 pub mod restitution;
 pub mod rules;
+pub mod run;
+pub mod screen;
 pub mod variants;

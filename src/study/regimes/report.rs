@@ -56,6 +56,20 @@ pub struct Screen<'a> {
     pub wall_seconds: f64,
     /// The command that produced it.
     pub command: String,
+    /// What the screen cost, and what the full screen costs.
+    pub cost: CostTables,
+}
+
+/// The cost of the screen.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct CostTables {
+    /// CPU seconds per simulated second by kind of run (`random`, `ordered`, `stiff`), measured
+    /// on this sweep's finished runs.
+    pub rates: Vec<(String, f64)>,
+    /// This sweep's runs per variant, measured.
+    pub measured: Vec<super::screen::Cost>,
+    /// The full screen per variant, estimated from `rates` (the quick default only).
+    pub full_estimate: Vec<super::screen::Cost>,
 }
 
 /// `x` for a table: 3 significant digits, `-` for `None` / `NaN`.
@@ -143,7 +157,7 @@ pub fn summary(s: &Screen) -> Value {
                 "paper_factor": v.paper_factor(), "families": v.families,
                 "change": change_text(v), "justification": v.justification,
                 "boundaries": {
-                    "gamma_s": m.gamma_s.iter().map(|b| json!({"of": b.of, "boundary": boundary_json(&b.boundary)})).collect::<Vec<_>>(),
+                    "gamma_s": m.gamma_s.iter().map(|b| json!({"of": b.of, "pooled": b.pooled, "boundary": boundary_json(&b.boundary)})).collect::<Vec<_>>(),
                     "gamma_s_family": m.gamma_s_family.iter().map(|b| json!({"of": b.of, "boundary": boundary_json(&b.boundary)})).collect::<Vec<_>>(),
                     "gamma_f": m.gamma_f.as_ref().map(boundary_json),
                     "gamma_f_msd": m.gamma_f_msd.as_ref().map(boundary_json),
@@ -173,7 +187,7 @@ pub fn summary(s: &Screen) -> Value {
             "majority": "more than half of the point's completed runs",
             "clear": format!("Wilson score interval at {} standard errors excludes 1/2", rules::CLEAR_Z),
             "boundary": "upper edge of the regime: bracket [last majority-yes grid point, next grid point], estimate their geometric mean; interval from the last clear-yes point at or below the bracket to the first clear-no point above it (open: beyond the grid)",
-            "gamma_s": "upper edge of 'intact' (a reading's layouts pooled; per family beside)",
+            "gamma_s": "upper edge of 'intact' per reading over its asymmetric layouts (BL, BR) pooled; per family beside (the defect-free FC among them)",
             "gamma_d": "upper edge of 'drift significant' (random packings)",
             "gamma_f": "upper edge of 'not fluid' (random packings)",
             "validity": "the first grid point where a run stopped on the engine's overlap guard (never loosened)",
@@ -190,6 +204,7 @@ pub fn summary(s: &Screen) -> Value {
         "runs_this_invocation": s.ran,
         "runs_reused": s.reused,
         "cpu_seconds_runs": cpu,
+        "cost": s.cost,
         "wall_seconds": s.wall_seconds,
         "command": s.command,
         "version": crate::study::experiment::crate_version(),
@@ -300,6 +315,7 @@ fn write_csvs(dir: &Path, s: &Screen) -> Result<(), StudyError> {
         all.extend(
             m.gamma_s_family
                 .iter()
+                .filter(|b| b.pooled.iter().any(|p| super::map::asymmetric(p)))
                 .map(|b| (format!("Gamma_s {}", b.of), b.boundary)),
         );
         if let Some(b) = m.gamma_f_msd {
@@ -507,7 +523,7 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
     let _ = writeln!(md, "- **fluid** (a run): on average more than {} of the grains changed neighbours within one {} s lag (bonded below {} (R_i + R_j), apart above {} (R_i + R_j), Yamamoto & Onuki 1998); beside it, not deciding: the relative mean square displacement per lag above {} R_min^2;", rules::FLUID_CHANGED_FRACTION, crate::observe::fluidity::FLUIDITY_LAG_SECONDS, crate::observe::fluidity::BOND_FORM, crate::observe::fluidity::BOND_BREAK, rules::FLUID_MSD_RMIN2);
     let _ = writeln!(md, "- **drift significant** (a run): |<Vx_cm>| > {} se max(1, r), r the blocking ratio (blocks merged {} at a time), and a displacement over the window of at least {} R_min (the magnitude floor: about what a video tracking resolves);", rules::DRIFT_K, rules::BLOCKING_K, rules::DRIFT_FLOOR_RMIN);
     md.push_str("- a point (a family at one Gamma) says **yes** by majority (more than half of its completed runs); a vote is **clear** when its Wilson interval at one standard error excludes 1/2 (3 seeds: unanimous; 5 seeds: 4 of 5);\n");
-    md.push_str("- a **boundary** is the upper edge of a regime: bracketed by the last majority-yes grid point and the next one, estimated by their geometric mean, its interval running from the last clear-yes point at or below the bracket to the first clear-no point above it (`open`: beyond the grid); `re-entrant` flags a regime that comes back above a gap. **Gamma_s**: upper edge of *intact* (the reading's three layouts pooled; per layout in `boundaries.csv`); **Gamma_d**: of *drift significant* (random packings); **Gamma_f**: of *not fluid* (random packings);\n");
+    md.push_str("- a **boundary** is the upper edge of a regime: bracketed by the last majority-yes grid point and the next one, estimated by their geometric mean, its interval running from the last clear-yes point at or below the bracket to the first clear-no point above it (`open`: beyond the grid); `re-entrant` flags a regime that comes back above a gap. **Gamma_s**: upper edge of *intact*, per reading over its asymmetric layouts BL and BR pooled (the paper's Gamma ~ 3 is where \"moderate vibrations destroy the asymmetric configuration of defects\"), and for the defect-free FC alone (BL and BR alone in `boundaries.csv`); **Gamma_d**: of *drift significant* (random packings); **Gamma_f**: of *not fluid* (random packings);\n");
     md.push_str("- a run stopped by the engine's overlap guard has no result and votes nowhere; the first grid point with such a run is the family's **validity** boundary (the guard is never loosened).\n\n");
     md.push_str("## The variants (fixed before any run of the screen)\n\n");
     md.push_str(&table(
@@ -566,11 +582,14 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
             let bs = boundaries(m);
             let mut row = vec![format!("`{}`", v.name)];
             for n in &names {
-                row.push(
-                    bs.iter()
-                        .find(|b| b.0 == *n)
-                        .map_or("not run".to_string(), |b| boundary_text(&b.1)),
-                );
+                let random = !n.starts_with("Gamma_s");
+                row.push(match bs.iter().find(|b| b.0 == *n) {
+                    Some(b) => boundary_text(&b.1),
+                    None if !v.changes(random) && v.name != "paper" => {
+                        "unchanged (not run)".to_string()
+                    }
+                    None => "not run".to_string(),
+                });
             }
             let stops: Vec<String> = m
                 .validity
@@ -592,6 +611,42 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
     md.push_str("## Figures\n\n");
     for (f, c) in figures {
         let _ = writeln!(md, "![{}]({f})\n\n*{c}*\n", escape_cell(c));
+    }
+    md.push_str("## Cost\n\n");
+    let rates: Vec<String> = s
+        .cost
+        .rates
+        .iter()
+        .map(|(k, r)| format!("{k} {r:.3}"))
+        .collect();
+    let _ = writeln!(md, "CPU seconds per simulated second, measured on this sweep's runs (build and settle included): {}.\n", if rates.is_empty() { "none finished".to_string() } else { rates.join(", ") });
+    let cost_table = |c: &[super::screen::Cost]| {
+        table(
+            &["variant", "distinct runs", "simulated s", "CPU h"],
+            c.iter().map(|c| {
+                vec![
+                    format!("`{}`", c.variant),
+                    c.runs.to_string(),
+                    format!("{:.0}", c.simulated_seconds),
+                    format!("{:.2}", c.cpu_seconds / 3600.0),
+                ]
+            }),
+        )
+    };
+    md.push_str("This sweep, measured (a run two variants share is counted with the first):\n\n");
+    md.push_str(&cost_table(&s.cost.measured));
+    let total: f64 = s.cost.measured.iter().map(|c| c.cpu_seconds).sum();
+    let _ = writeln!(md, "\nIn all {:.2} CPU hours.\n", total / 3600.0);
+    if !s.cost.full_estimate.is_empty() {
+        md.push_str("The full screen (`--full`), estimated from these rates:\n\n");
+        md.push_str(&cost_table(&s.cost.full_estimate));
+        let total: f64 = s.cost.full_estimate.iter().map(|c| c.cpu_seconds).sum();
+        let _ = writeln!(
+            md,
+            "\nIn all about {:.1} CPU hours: {:.1} h wall on 2 idle cores.\n",
+            total / 3600.0,
+            total / 7200.0
+        );
     }
     md.push_str("## Whole-window null model of the ordered claims (Fig. 2c-d)\n\n");
     let _ = writeln!(md, "From the committed whole-window runs of `claim_symmetry` (shared with `claim_mirror`), for every layout with no intact point in the zoom {} <= Gamma <= {}: curves of {} realizations per zoom point. *Observed*: seeds 1-5 as stored; *resampled*: 5 of the stored seeds per point, {} times; *null*: 5 runs per point drawn from the layout's zoom runs with random signs (the same per-run noise, no Gamma dependence, no preferred direction). A point is significant beyond {} standard errors. p: the null's probability of at least the observed value.\n",

@@ -39,8 +39,9 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A run is intact when its layout held over at least this fraction of the measured window.
-pub const INTACT_WINDOW_FRACTION: f64 = 0.8;
+/// A run is intact when its layout held over at least this fraction of the measured window
+/// (the claims' shared bar, also the layout exploration's admission rule).
+pub use crate::study::claims::rules::INTACT_WINDOW_FRACTION;
 
 /// A run is fluid when, on average over its lag windows, more than this fraction of the grains
 /// changed neighbours within one lag (most grains: a half).
@@ -51,8 +52,8 @@ pub const FLUID_CHANGED_FRACTION: f64 = 0.5;
 pub const FLUID_MSD_RMIN2: f64 = 1.0;
 
 /// A drift is significant beyond this many (blocking-corrected) standard errors: the claims'
-/// three standard errors.
-pub const DRIFT_K: f64 = 3.0;
+/// shared three standard errors.
+pub const DRIFT_K: f64 = crate::study::claims::rules::SIGNIFICANCE_K;
 
 /// The blocking check merges this many blocks (a 10 s window of 1 s blocks keeps 5 merged
 /// blocks; a merge of 4, the claims' summary figure, would keep 2).
@@ -115,16 +116,9 @@ pub struct Row {
     pub cpu_seconds: f64,
 }
 
-/// Blocking check: the standard error from blocks merged `k` at a time (remainder dropped)
-/// over the standard error of the blocks as run; `NaN` with fewer than `2 k` blocks.
-pub fn blocking_ratio(blocks: &[f64], k: usize) -> f64 {
-    use crate::util::stats::{mean, std_error};
-    if k == 0 || blocks.len() < 2 * k {
-        return f64::NAN;
-    }
-    let merged: Vec<f64> = blocks.chunks_exact(k).map(mean).collect();
-    std_error(&merged) / std_error(blocks)
-}
+/// Blocking check (the claims' [`crate::study::claims::run::blocking_ratio`]): the standard
+/// error from blocks merged `k` at a time over the error of the blocks as run.
+pub use crate::study::claims::run::blocking_ratio;
 
 impl Row {
     /// The family's name: `random`, or `<reading>/<layout>`.
@@ -206,19 +200,7 @@ pub enum Clarity {
     Mixed,
 }
 
-/// Wilson score interval of `k / n` at `z` standard errors; `(0, 1)` for `n = 0`.
-pub fn wilson(k: usize, n: usize, z: f64) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let nf = n as f64;
-    let p = k as f64 / nf;
-    let z2 = z * z;
-    let den = 1.0 + z2 / nf;
-    let centre = (p + z2 / (2.0 * nf)) / den;
-    let half = z * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt() / den;
-    (centre - half, centre + half)
-}
+use crate::study::claims::rules::wilson;
 
 impl Vote {
     /// Count the answers (`None`s do not vote).

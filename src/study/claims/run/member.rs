@@ -57,9 +57,9 @@ pub struct Format {
 }
 
 /// Every version constant of the stored runs' keys, in one table: bump one when the meaning of
-/// what it versions changes, and only the members that carry it run again. (The three probe
+/// what it versions changes, and only the members that carry it run again. (The five probe
 /// formats of the observation layer are defined beside their recorders and listed here.)
-pub const FORMATS: [Format; 9] = [
+pub const FORMATS: [Format; 11] = [
     Format {
         name: "RESULT_FORMAT",
         version: RESULT_FORMAT,
@@ -107,6 +107,18 @@ pub const FORMATS: [Format; 9] = [
         version: crate::observe::swirl::SWIRL_FORMAT,
         tag: "|swirl",
         carried_by: "DemRun with Probes::swirl_every",
+    },
+    Format {
+        name: "observe::fluidity::FLUIDITY_FORMAT",
+        version: crate::observe::fluidity::FLUIDITY_FORMAT,
+        tag: "|fluidity",
+        carried_by: "DemRun with Probes::fluidity_every",
+    },
+    Format {
+        name: "observe::touch::TOUCH_FORMAT",
+        version: crate::observe::touch::TOUCH_FORMAT,
+        tag: "|touch",
+        carried_by: "DemRun with Probes::touch_every",
     },
     Format {
         name: "SLIDING_RESULT_FORMAT",

@@ -18,6 +18,7 @@ use crate::observe::{
     structure::{self, StructureProbe},
     swirl::SwirlRecorder,
     Observer,
+    {fluidity::FluidityProbe, touch::TouchCounter},
 };
 use crate::scene::ValidScene;
 use crate::util::error::RunError;
@@ -64,6 +65,14 @@ pub struct Probes {
     /// `RunResult::swirl`.
     #[serde(default)]
     pub swirl_every: Option<u64>,
+    /// The fluidity probe with a lag of this many steps over the measured window
+    /// ([`crate::observe::fluidity::FluidityProbe`]); `RunResult::fluidity`.
+    #[serde(default)]
+    pub fluidity_every: Option<u64>,
+    /// Count the bottom layer's flights and the lid's contacts every this many steps over the
+    /// measured window ([`crate::observe::touch::TouchCounter`]); `RunResult::touch`.
+    #[serde(default)]
+    pub touch_every: Option<u64>,
 }
 
 impl Probes {
@@ -110,6 +119,16 @@ impl Probes {
                 crate::observe::swirl::SWIRL_FORMAT
             ));
         }
+        if let Some(k) = self.fluidity_every {
+            let f = crate::observe::fluidity::FLUIDITY_FORMAT;
+            t.push_str(&format!("|fluidity{f}@{k}"));
+        }
+        if let Some(k) = self.touch_every {
+            t.push_str(&format!(
+                "|touch{}@{k}",
+                crate::observe::touch::TOUCH_FORMAT
+            ));
+        }
         t
     }
 }
@@ -133,6 +152,8 @@ pub struct ProbeSet {
     rotations: Option<RotationTracker>,
     contacts: Option<ContactRecorder>,
     swirl: Option<SwirlRecorder>,
+    fluidity: Option<FluidityProbe>,
+    touch: Option<TouchCounter>,
 }
 
 /// The smallest radius of the simulation's grains, m.
@@ -174,6 +195,8 @@ impl ProbeSet {
             rotations: None,
             contacts: None,
             swirl: None,
+            fluidity: None,
+            touch: None,
         })
     }
 
@@ -245,6 +268,8 @@ impl ProbeSet {
                 observe::COORDINATION_DELTA_FRACTION * smallest_radius(sim),
             )
         });
+        self.fluidity = p.fluidity_every.map(|k| FluidityProbe::start(sim, k));
+        self.touch = p.touch_every.map(|k| TouchCounter::start(sim, k));
         Ok(())
     }
 
@@ -279,6 +304,12 @@ impl ProbeSet {
             obs.push(o);
         }
         if let Some(o) = self.structure.as_mut() {
+            obs.push(o);
+        }
+        if let Some(o) = self.fluidity.as_mut() {
+            obs.push(o);
+        }
+        if let Some(o) = self.touch.as_mut() {
             obs.push(o);
         }
         obs
@@ -336,6 +367,8 @@ impl ProbeSet {
             rotations: self.rotations.map(|r| r.finish()),
             contacts: self.contacts.map(|c| c.finish()),
             swirl: self.swirl.map(|c| c.finish()),
+            fluidity: self.fluidity.map(FluidityProbe::finish),
+            touch: self.touch.map(|c| c.finish()),
             ..RunResult::default()
         })
     }

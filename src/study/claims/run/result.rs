@@ -58,6 +58,12 @@ pub struct RunResult {
     /// `Z(t)` and `Omega_c(t)` over the measured window ([`Probes::swirl_every`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub swirl: Option<crate::observe::swirl::SwirlRecord>,
+    /// The grains' relative motion per lag ([`Probes::fluidity_every`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluidity: Option<crate::observe::fluidity::FluidityRecord>,
+    /// The bottom layer's flights and the lid's contacts ([`Probes::touch_every`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub touch: Option<crate::observe::touch::TouchRecord>,
     /// Wall-clock seconds this run took (build and settling included).
     pub wall_seconds: f64,
     /// CPU seconds of the thread that ran it (build and settling included; Linux, 10 ms
