@@ -2,7 +2,7 @@
 //! the command line's overrides ([`load`]), runs the sweep in parallel (bit-identical for any
 //! thread count), decides every statement with [`super::claims::evaluate`], and writes
 //! `drift.csv`, `points.csv`, the figures, and `summary.json` with the generated `README.md`
-//! through the claims' shared writer ([`crate::study::experiment::ClaimReport`]).
+//! through the claims' shared writer ([`crate::verdict::ClaimReport`]).
 
 use super::claims::{evaluate, Criteria};
 use super::integrate::PCG_STATE_MIX;
@@ -10,11 +10,10 @@ use super::observe::PointResult;
 use super::params::{IntegratorKind, ModelParams, ParamError, RunParams};
 use super::sweep::{integrate, job_count, point_params, resolve_integrator, run_sweep, ClaimFile};
 use super::{Model, SweepSpec};
-use crate::study::error::StudyError;
-use crate::study::experiment::{hash_bytes, ClaimReport, Verdict};
 use crate::util::fs::write_csv_atomic;
 use crate::util::plot::{palette, save_panels_png, save_png, Figure, Series};
 use crate::util::progress::{Display, Progress};
+use crate::verdict::{hash_bytes, ClaimReport, Verdict};
 use std::path::Path;
 use std::time::Instant;
 
@@ -22,8 +21,20 @@ use std::time::Instant;
 pub const CLAIM: &str = "claim_ratchet";
 /// The parameter file read when none is given (the caption values of the supplement's Fig. 4).
 pub const DEFAULT_PARAMS: &str = "experiments/scenes/ratchet_default.toml";
+/// The claim's statement (the registry of claims, `study::claims::RATCHET`, refers to it).
+pub const STATEMENT: &str = "Supplement, stick-slip ratchet model (Fig. 4e and text): above an amplitude threshold related to F* there is a net drift; F* = 0 and F* >> A_x give none; eps = 0 gives none; eps -> -eps reflects the drift curve; the drift changes sign as A_x grows at fixed eps; with D = 1e-3 the SNR curve stays close to the deterministic one.";
 /// The output directory when none is given.
 pub const DEFAULT_OUT: &str = "report/claim_ratchet";
+
+/// `claim_ratchet --help` after the statement: what it runs and where it reads and writes.
+pub fn help() -> String {
+    format!(
+        "Runs the stick-slip ratchet model of the supplement (Eqs. modeltot) over a grid of driving amplitudes \
+         A_x, asymmetries eps, noise intensities D and thresholds F*, in parallel (rayon; results are bit-identical \
+         for any thread count), and writes {DEFAULT_OUT}/ (--out-dir). Parameters come from a TOML file ([model], \
+         [run], [sweep] tables; default {DEFAULT_PARAMS}, caption values if absent); flags override it."
+    )
+}
 
 /// Errors of `claim_ratchet`.
 #[derive(Debug, thiserror::Error)]
@@ -31,24 +42,15 @@ pub enum ClaimError {
     /// A parameter is out of range or the parameter file is unreadable.
     #[error(transparent)]
     Params(#[from] ParamError),
-    /// An output could not be written.
+    /// An output file could not be written.
     #[error(transparent)]
-    Study(#[from] StudyError),
+    Fs(#[from] crate::util::fs::FsError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] crate::util::plot::PlotError),
     /// The parameters could not be serialized for their hash.
     #[error("cannot serialize the parameters: {0}")]
     Toml(#[from] toml::ser::Error),
-}
-
-impl From<crate::util::fs::FsError> for ClaimError {
-    fn from(e: crate::util::fs::FsError) -> Self {
-        ClaimError::Study(e.into())
-    }
-}
-
-impl From<crate::util::plot::PlotError> for ClaimError {
-    fn from(e: crate::util::plot::PlotError) -> Self {
-        ClaimError::Study(e.into())
-    }
 }
 
 /// Values that replace the parameter file's (each `None` keeps the file's).
@@ -480,7 +482,7 @@ pub fn run_claim(
         claim: CLAIM.into(),
         title: Some(format!("{CLAIM}: the stick-slip ratchet model")),
         command: format!("cargo run --release --bin {CLAIM}"),
-        statement: "Supplement, stick-slip ratchet model (Fig. 4e and text): above an amplitude threshold related to F* there is a net drift; F* = 0 and F* >> A_x give none; eps = 0 gives none; eps -> -eps reflects the drift curve; the drift changes sign as A_x grows at fixed eps; with D = 1e-3 the SNR curve stays close to the deterministic one.".into(),
+        statement: STATEMENT.into(),
         criterion: "Overall: not_reproduced if any check is not_reproduced, else inconclusive if any is inconclusive, else reproduced. Per-check rules in metrics.checks[].criterion; thresholds in metrics.criteria, fixed before the first run.".into(),
         metrics: serde_json::json!({
             "criteria": criteria,
