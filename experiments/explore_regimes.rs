@@ -7,7 +7,7 @@
 mod cli;
 
 use clap::Parser;
-use granular_drift::study::experiment::command_line;
+use granular_drift::verdict::command_line;
 use granular_drift::study::regimes::{report::change_text, screen, variants};
 use std::process::ExitCode;
 
@@ -18,7 +18,7 @@ use std::process::ExitCode;
     long_about = "The stated model's regime map (issue 28).\n\n\
 Runs random packings (quasi2d_random, one pour seed per realization) and the ordered BL, BR and FC of the \
 ordered claims' default reading and of plate_mirror-settle on a log-spaced Gamma grid (0.5 to 45, a factor \
-sqrt 2 apart; the ordered layouts up to 8) at f = 100 Hz. Every run carries the structure probe (ordered), \
+sqrt 2 apart; the ordered layouts up to 4) at f = 100 Hz. Every run carries the structure probe (ordered), \
 the fluidity probe (per 1 s lag: the relative mean square displacement in R_min^2 and the fraction of the \
 grains that changed neighbours), the bottom layer's flight fraction and the lid's contacts, the bottom plate's \
 sliding fraction (claim_sliding's definition), the drift with its block error and the blocking check, and \
@@ -34,7 +34,8 @@ stiffer grains (x10, restitution kept; random packings).\n\n\
 Default (a tiny map, about a minute on 2 cores): the paper's table and e = 0.7, random packings at Gamma 0.5, \
 1.41, 4, 11.3, 32 (3 seeds), BL and FC of the default reading at 0.5, 1, 2 (2 seeds), 4 s measured; its README \
 estimates the full screen's cost per variant from the measured rates. --full: every variant, the whole grid, \
-5 pour seeds and 3 velocity seeds, 20 s measured (random) and 10 s (ordered); a few hours on 2 cores; its runs \
+5 pour seeds and 3 velocity seeds, 0.5 s transient + 8 s measured (random) and 0.5 s + 3 s (ordered), \
+short windows the rules allow (their power is stated in the README); about an hour of one core; its runs \
 are kept in report/explore_regimes/runs/ (compact, committed) unless --runs-dir says otherwise; run it sharded \
 (--shard k/n, then --merge; experiments/slurm/explore_regimes.sh). --variants runs a subset (the paper's is always \
 added); --gammas, --seeds, --time, --transient and --block apply to every family; --reading restricts the \

@@ -466,6 +466,17 @@ fn the_map_labels_points_and_finds_its_boundaries() {
         .find(|l| l["family"] == "random" && l["gamma"] == 4.0)
         .unwrap();
     assert_eq!(lab["fluid"], true);
+    // a partial screen says so: not complete, which variants did not run, how to run them
+    assert_eq!(sum["schema"], report::SUMMARY_SCHEMA);
+    assert_eq!(sum["complete"], false);
+    assert_eq!(sum["variants_run"], serde_json::json!(["paper", "e0.7"]));
+    let rest = sum["variants_not_run"].as_array().unwrap();
+    assert_eq!(rest.len(), variants::variants().len() - 2);
+    assert!(rest.iter().any(|v| v == "stiff_x10"));
+    let cmd = sum["command_for_the_rest"].as_str().unwrap();
+    assert!(cmd.contains("--full --variants e0.7,e0.95,"), "{cmd}");
+    assert!(text.contains("**Not the whole screen (the quick default).**"));
+    assert!(text.contains("## summary.json"));
 }
 
 #[test]

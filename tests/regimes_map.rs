@@ -1,5 +1,5 @@
 //! A tiny regime map run end to end through `explore_regimes`'s library (issue 28): the random
-//! packing and the default reading's BL and FC at Gamma 0.5 and 8, one seed, 2 s windows, the
+//! packing and the default reading's BL and FC at Gamma 0.5 and 4, one seed, 2 s windows, the
 //! paper's table only. The snapshot holds every label, vote and boundary of the map and the
 //! runs' measurements rounded to 6 significant digits (the runs are deterministic; a change
 //! here means the engine, a probe or a rule changed).
@@ -27,7 +27,7 @@ fn a_tiny_map_is_stable() {
     let runs = common::TempDir::new("regimes-map-runs");
     let report = common::TempDir::new("regimes-map-report");
     let cfg = SweepConfig {
-        gammas: Some(vec![0.5, 8.0]),
+        gammas: Some(vec![0.5, 4.0]),
         seeds: Some(1),
         time: Some(2.0),
         transient: Some(0.2),

@@ -1,16 +1,16 @@
 #!/bin/bash
 # explore_regimes --full as a SLURM job array: 12 shards, then one merge.
 #
-# The full screen is 4152 distinct runs, one thread each (20 variants of the model; random
-# packings at 14 Gamma from 0.5 to 45 with 5 pour seeds, 1 s settle + 1 s transient + 20 s
-# measured; the BL, BR and FC layouts of two readings at 9 Gamma up to 8 with 3 velocity seeds,
-# 0.5 s settle + 1 s + 10 s; the peak-to-peak reading shares the paper's runs but for two low
+# The full screen is 3504 distinct runs, one thread each (20 variants of the model; random
+# packings at 14 Gamma from 0.5 to 45 with 5 pour seeds, 1 s settle + 0.5 s transient + 8 s
+# measured; the BL, BR and FC layouts of two readings at 7 Gamma up to 4 with 3 velocity seeds,
+# 0.5 s settle + 0.5 s + 3 s; the peak-to-peak reading shares the paper's runs but for two low
 # points; the stiff_x10 variant runs at a time step sqrt 10 smaller). Members are dealt to
 # shards round-robin (member i to shard i mod 12), so every shard holds a slice of every
-# variant. Cost: about 3.6 CPU hours in all (the quick default's estimate from its measured
-# rates, 0.16-0.24 CPU seconds per simulated second; report/explore_regimes/README.md, "Cost",
-# gives the measured figure), i.e. about 20 min per shard on one core; the 2 h limit below
-# leaves a wide margin for loaded nodes.
+# variant. Cost: about 1.2 CPU hours in all (estimated from the quick default's measured rates,
+# 0.16-0.24 CPU seconds per simulated second; report/explore_regimes/README.md, "Cost", gives
+# the measured figure), i.e. about 6 min per shard on one core; the 1 h limit below leaves a
+# wide margin for loaded nodes.
 #
 # Usage, from the repository root on the cluster's login node (the repository on the filesystem
 # the compute nodes share: the runs are kept in report/explore_regimes/runs/, compact, meant to
@@ -31,7 +31,7 @@
 #SBATCH --array=0-11
 #SBATCH --cpus-per-task=1
 #SBATCH --mem=1G
-#SBATCH --time=02:00:00
+#SBATCH --time=01:00:00
 #SBATCH --output=explore_regimes_%A_%a.log
 
 set -euo pipefail

@@ -145,6 +145,55 @@ fn cpu_of(rows: &[Row], variant: &str) -> (usize, f64) {
     (r.len(), r.iter().map(|r| r.cpu_seconds).sum())
 }
 
+/// The variants of the fixed list that this screen did not run (the quick default and a
+/// `--variants` subset leave some out).
+pub fn variants_not_run(s: &Screen) -> Vec<&'static str> {
+    super::variants::variants()
+        .iter()
+        .map(|v| v.name)
+        .filter(|n| !s.maps.iter().any(|(v, _)| v.name == *n))
+        .collect()
+}
+
+/// The command that runs the variants this screen left out (with the ones it ran: every
+/// finished run is reused), or `None` when none is left out.
+pub fn rest_command(s: &Screen) -> Option<String> {
+    let rest = variants_not_run(s);
+    if rest.is_empty() {
+        return None;
+    }
+    let mut all: Vec<&str> = s
+        .maps
+        .iter()
+        .map(|(v, _)| v.name)
+        .filter(|n| *n != "paper")
+        .collect();
+    all.extend(rest);
+    Some(format!(
+        "cargo run --release --bin explore_regimes -- --full --variants {}",
+        all.join(",")
+    ))
+}
+
+/// Whether this is the whole screen: `--full` and every variant of the list.
+pub fn complete(s: &Screen) -> bool {
+    s.plan.full && variants_not_run(s).is_empty()
+}
+
+/// Version of `summary.json`'s layout (README, "summary.json"): bump it when a field a reader
+/// relies on changes.
+pub const SUMMARY_SCHEMA: u32 = 1;
+
+/// The README's description of `summary.json` (schema [`SUMMARY_SCHEMA`]).
+pub const SCHEMA_TEXT: &str = "## summary.json\n\n\
+Schema 1 (`schema`). Top level: `complete` (true only for `--full` with every variant of the list), `full`, `variants_run`, `variants_not_run`, `command_for_the_rest` (null when complete), `plan` (grids, seeds, readings, layouts, `(transient, measured, block)` windows in s), `rules` (each rule in words), `paper_nominal` (the paper's Gamma values drawn on the figures), `restitution`, `plate_restitution`, `null_model`, run counts, `cost`, `command`, `version`, and `variants`, one object per variant run:\n\n\
+- `name`, `group`, `factor`, `paper_factor`, `families` (`All`, `Random`, `Ordered`: which families it changes), `change`, `justification`, `runs`, `cpu_seconds`;\n\
+- `boundaries`: `gamma_s` (a list, one per reading: `of` the reading, `pooled` its asymmetric layouts voting together, e.g. `[\"bl\", \"br\"]`, `boundary`), `gamma_s_family` (a list, one per ordered family: `of` = `<reading>/<layout>`, `boundary`; both lists empty when the variant runs no ordered layout), `gamma_d`, `gamma_f` (deciding: neighbour changes), `gamma_f_msd` (beside: relative MSD); each of the last three a boundary or null when the variant does not run random packings;\n\
+- a **boundary** is `{edge, estimate, lo, hi, last_yes, first_no, monotone, grid, text}`: `edge` is `NoData` (no point voted), `Below` (not even the grid's lowest point is in the regime: the regime ends below `grid[0]`), `Inside` (the regime's upper edge lies between `last_yes` and `first_no`, `estimate` their geometric mean, the interval `[lo, hi]`, either end null when open beyond the grid), `Above` (the grid's highest point is still in the regime: the edge is above `grid[1]`); `monotone` false flags a regime that comes back above a gap; `text` is the README's rendering. All Gamma are nominal (the variant's own axis: for `peak_to_peak`, the nominal Gamma a reader of the paper would quote);\n\
+- `validity`: per family, `first_stop` (the lowest grid Gamma where a run stopped on the overlap guard, null: none), `last_clean` (the grid point below it), `stops` as `[Gamma, runs stopped, runs]`;\n\
+- `labels`: one object per family and grid Gamma: `family` (`random` or `<reading>/<layout>`), `reading` (null for random), `packing` (`random`, `bl`, `br`, `fc`), `gamma` (nominal), `runs`, `stopped`, the point's regime labels `intact` (ordered families only, else null), `fluid`, `drift_significant` (true / false by majority of the completed runs, null when none completed), and `votes` `{intact, fluid, fluid_msd, drift}` each `[yes, completed runs]` (`intact` null for random packings).\n\n\
+A reader that wants \"is Gamma G fluid in the paper's model\" takes the variant `paper`, the label with `family` `random` and `gamma` G and reads `fluid`; \"does an intact structure exist above Gamma 0.8\" reads `intact` of the ordered families' labels with `gamma` > 0.8, or `boundaries.gamma_s_family[*].boundary`. The per-run measurements are in `runs.csv`, the per-point medians in `points.csv`.\n\n";
+
 /// `summary.json`'s content.
 pub fn summary(s: &Screen) -> Value {
     let variants: Vec<Value> = s
@@ -174,7 +223,12 @@ pub fn summary(s: &Screen) -> Value {
     json!({
         "claim": "explore_regimes",
         "statement": "where in Gamma the stated model has its regimes (ordered layouts intact, random packings drifting, random packings fluid), and how the choices the paper leaves open move them",
+        "schema": SUMMARY_SCHEMA,
         "full": s.plan.full,
+        "complete": complete(s),
+        "variants_run": s.maps.iter().map(|(v, _)| v.name).collect::<Vec<_>>(),
+        "variants_not_run": variants_not_run(s),
+        "command_for_the_rest": rest_command(s),
         "plan": s.plan,
         "rules": {
             "intact": format!("intact fraction of the measured window >= {}", rules::INTACT_WINDOW_FRACTION),
@@ -207,7 +261,7 @@ pub fn summary(s: &Screen) -> Value {
         "cost": s.cost,
         "wall_seconds": s.wall_seconds,
         "command": s.command,
-        "version": crate::study::experiment::crate_version(),
+        "version": crate::verdict::crate_version(),
     })
 }
 
@@ -513,6 +567,20 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
         s.rows.len(), s.rows.iter().filter(|r| !r.completed()).count(),
         s.rows.iter().map(|r| r.cpu_seconds).sum::<f64>() / 3600.0, s.ran, s.reused);
     md.push_str("Where, in Gamma, does the model the paper states have the regimes its statements are tied to: ordered layouts keeping their defects, random packings drifting coherently, random packings fluid? And which of the choices the paper leaves open move them? Item 4 of issue 28 (re-deciding claim_fluidization, claim_symmetry and claim_mirror on these measured regimes) is left to the verdicts work: `summary.json` exposes, per variant, the boundaries with their intervals and, per Gamma and family, the regime labels (`intact`, `fluid`, `drift_significant`) for it.\n\n");
+    md.push_str("## Coverage\n\n");
+    let ran: Vec<String> = s.maps.iter().map(|(v, _)| format!("`{}`", v.name)).collect();
+    if complete(s) {
+        let _ = writeln!(md, "The whole screen: every variant of the list ({}) on the full plan.\n", ran.len());
+    } else {
+        let rest: Vec<String> = variants_not_run(s).iter().map(|n| format!("`{n}`")).collect();
+        let _ = writeln!(md, "**Not the whole screen{}.** Variants run ({}): {}. Variants of the list not run ({}): {}.{}\n",
+            if s.plan.full { "" } else { " (the quick default)" },
+            ran.len(), ran.join(", "), rest.len(), if rest.is_empty() { "none".to_string() } else { rest.join(", ") },
+            match rest_command(s) {
+                Some(c) if s.plan.full => format!(" They run with `{c}` (every finished run is reused; sharded: `experiments/slurm/explore_regimes.sh` with `PLAN_ARGS`)."),
+                _ => String::new(),
+            });
+    }
     md.push_str("## Plan\n\n");
     let p = &s.plan;
     let _ = writeln!(md, "- random packings (the committed `quasi2d_random` scene, one pour seed per realization): {} seeds at Gamma {:?}; windows {} s transient + {} s measured in {} s blocks;", p.random_seeds, p.random_gammas, p.random_timing.0, p.random_timing.1, p.random_timing.2);
@@ -612,6 +680,7 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
     for (f, c) in figures {
         let _ = writeln!(md, "![{}]({f})\n\n*{c}*\n", escape_cell(c));
     }
+    md.push_str(SCHEMA_TEXT);
     md.push_str("## Cost\n\n");
     let rates: Vec<String> = s
         .cost
@@ -709,7 +778,7 @@ pub fn write(dir: &Path, s: &Screen) -> Result<PathBuf, StudyError> {
     write_csvs(dir, s)?;
     let figures = write_figures(dir, s)?;
     let discussion =
-        std::fs::read_to_string(dir.join(crate::study::experiment::DISCUSSION_FILE)).ok();
+        std::fs::read_to_string(dir.join(crate::verdict::DISCUSSION_FILE)).ok();
     let p = dir.join("README.md");
     write_atomic(&p, readme(s, &figures, discussion.as_deref()).as_bytes())?;
     Ok(p)

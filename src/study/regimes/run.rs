@@ -28,9 +28,11 @@ pub const GRID_START: f64 = 0.5;
 /// Points of the grid: `GRID_START 2^(k/2)`, `k = 0 .. GRID_POINTS - 1` (0.5 to 45.3: the
 /// issue's "from 0.5 ... at least to Gamma 40", a factor `sqrt 2` apart).
 pub const GRID_POINTS: usize = 14;
-/// The ordered layouts run up to this `Gamma` (the paper's "moderate vibrations destroy the
-/// asymmetric configuration" at `Gamma ~ 3`, and a factor 2.7 beyond).
-pub const ORDERED_GAMMA_MAX: f64 = 8.0;
+/// The ordered layouts run up to this `Gamma`: the paper's "moderate vibrations destroy the
+/// asymmetric configuration" at `Gamma ~ 3` and the next grid point above it (a layout still
+/// intact at 4 shows as intact beyond the grid, above the paper's value, which is all the map
+/// needs; in the committed ordered runs every reading breaks from `Gamma` 0.8).
+pub const ORDERED_GAMMA_MAX: f64 = 4.0;
 /// True `Gamma` below the grid that the peak-to-peak reading needs for its nominal 0.5 and
 /// 0.707 (the rest of its runs are the paper's at half the nominal `Gamma`).
 pub const PEAK_TO_PEAK_LOW: [f64; 2] = [0.25, 0.354];
@@ -59,13 +61,21 @@ pub fn readings() -> Vec<String> {
     vec![DEFAULT_READING.to_string(), TODAY_READING.to_string()]
 }
 
-/// Windows of the full screen: random packings 1 s transient + 20 s measured (the claims'
-/// ordered full window; claim_fluidization's is 40 s), ordered layouts 1 s + 10 s (the ordered
-/// claims' quick window: the structure rule needs intact over 8 s of it), 1 s blocks.
+/// Windows of the full screen, sized so that the whole screen runs in about an hour of one core
+/// (short windows that the rules allow, their power stated in the README):
+///
+/// * random packings 0.5 s transient + 8 s measured in 1 s blocks: the blocking check merges
+///   2 blocks ([`super::rules::BLOCKING_K`]) and keeps 4; the drift floor is 0.1 R_min over 8 s
+///   ([`super::rules::DRIFT_FLOOR_RMIN`]); the fluidity measure averages 8 lags of 1 s;
+/// * ordered layouts 0.5 s transient + 3 s measured: "intact" needs the layout held over
+///   2.4 s of it (after the 0.5 s settle and the transient), a lenient bar next to the claims'
+///   windows (a layout that lasts 4 s is intact here, not over 40 s), so that `Gamma_s` found
+///   here is an upper bound of the long-window one; 3 blocks leave no blocking check for the
+///   ordered drift, which no boundary uses.
 pub fn full_timing(random: bool) -> Timing {
     Timing {
-        transient: 1.0,
-        measure: if random { 20.0 } else { 10.0 },
+        transient: 0.5,
+        measure: if random { 8.0 } else { 3.0 },
         block: 1.0,
         sample: SAMPLE_SECONDS,
     }
@@ -318,7 +328,7 @@ impl RegimeRun {
             &format!(
                 "regimes{REGIMES_FORMAT}|{timing:?}|{}|{}",
                 probes.key_text(),
-                crate::study::experiment::crate_version()
+                crate::verdict::crate_version()
             ),
         )?;
         Ok(RegimeRun {
