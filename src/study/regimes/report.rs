@@ -184,6 +184,45 @@ pub fn complete(s: &Screen) -> bool {
 /// relies on changes.
 pub const SUMMARY_SCHEMA: u32 = 1;
 
+/// The README's "Power of the windows": what the windows and seeds of this screen can see, and,
+/// from the paper variant's random packings, the smallest drift each Gamma could call
+/// significant (the larger of `DRIFT_K` corrected errors and the magnitude floor).
+pub fn power_text(s: &Screen) -> String {
+    use crate::util::stats::median;
+    let mut md = String::from("## Power of the windows\n\n");
+    let p = &s.plan;
+    let (ot, om) = (p.ordered_timing.0, p.ordered_timing.1);
+    let _ = writeln!(md, "- ordered layouts: *intact* asks the layout to hold over {:.1} s of the {om} s measured window (after the scene's settle and the {ot} s transient), a lenient bar next to the ordered claims' windows: a layout that lasts a few seconds is intact here. So `Gamma_s` found here is an upper bound of the long-window one; a layout *broken* here is broken for those claims too. With {} velocity seeds a clear vote is unanimous.", rules::INTACT_WINDOW_FRACTION * om, p.ordered_seeds);
+    let _ = writeln!(md, "- random packings: *fluid* averages the neighbour changes over {:.0} lags of {} s; with {} pour seeds a clear vote needs {} of them. *Drift significant* needs |<Vx_cm>| above {} blocking-corrected standard errors of {:.0} blocks of {} s and a displacement of {} R_min over the {} s window; the smallest drift each Gamma could call significant, from the paper variant's runs (median over seeds):\n", p.random_timing.1 / crate::observe::fluidity::FLUIDITY_LAG_SECONDS, crate::observe::fluidity::FLUIDITY_LAG_SECONDS, p.random_seeds, clear_majority(p.random_seeds), rules::DRIFT_K, p.random_timing.1 / p.random_timing.2, p.random_timing.2, rules::DRIFT_FLOOR_RMIN, p.random_timing.1);
+    let rows: Vec<&Row> = s
+        .rows
+        .iter()
+        .filter(|r| r.variant == "paper" && r.reading.is_none() && r.completed())
+        .collect();
+    let mut gs: Vec<f64> = rows.iter().map(|r| r.gamma).collect();
+    gs.sort_by(f64::total_cmp);
+    gs.dedup();
+    md.push_str(&table(
+        &["Gamma", "runs", "median 3 se max(1, r), m/s", "floor, m/s", "smallest significant drift, m/s", "median abs(<Vx_cm>), m/s"],
+        gs.iter().map(|&g| {
+            let rr: Vec<&&Row> = rows.iter().filter(|r| r.gamma == g).collect();
+            let se = median(&rr.iter().map(|r| rules::DRIFT_K * r.corrected_se()).collect::<Vec<_>>());
+            let floor = median(&rr.iter().map(|r| rules::DRIFT_FLOOR_RMIN * r.rmin / r.measured).collect::<Vec<_>>());
+            let v = median(&rr.iter().map(|r| r.vx_mean.abs()).collect::<Vec<_>>());
+            vec![g3(Some(g)), rr.len().to_string(), g3(Some(se)), g3(Some(floor)), g3(Some(se.max(floor))), g3(Some(v))]
+        }),
+    ));
+    md.push('\n');
+    md
+}
+
+/// The smallest count of `n` seeds whose Wilson interval at `CLEAR_Z` excludes 1/2.
+fn clear_majority(n: usize) -> String {
+    (0..=n)
+        .find(|&k| crate::study::claims::rules::wilson(k, n, rules::CLEAR_Z).0 > 0.5)
+        .map_or("-".to_string(), |k| k.to_string())
+}
+
 /// The README's description of `summary.json` (schema [`SUMMARY_SCHEMA`]).
 pub const SCHEMA_TEXT: &str = "## summary.json\n\n\
 Schema 1 (`schema`). Top level: `complete` (true only for `--full` with every variant of the list), `full`, `variants_run`, `variants_not_run`, `command_for_the_rest` (null when complete), `plan` (grids, seeds, readings, layouts, `(transient, measured, block)` windows in s), `rules` (each rule in words), `paper_nominal` (the paper's Gamma values drawn on the figures), `restitution`, `plate_restitution`, `null_model`, run counts, `cost`, `command`, `version`, and `variants`, one object per variant run:\n\n\
@@ -586,6 +625,7 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
     let _ = writeln!(md, "- random packings (the committed `quasi2d_random` scene, one pour seed per realization): {} seeds at Gamma {:?}; windows {} s transient + {} s measured in {} s blocks;", p.random_seeds, p.random_gammas, p.random_timing.0, p.random_timing.1, p.random_timing.2);
     let _ = writeln!(md, "- ordered layouts {:?} of the readings {:?}: {} velocity seeds at Gamma {:?}; windows {} s + {} s in {} s blocks;", p.layouts, p.readings, p.ordered_seeds, p.ordered_gammas, p.ordered_timing.0, p.ordered_timing.1, p.ordered_timing.2);
     md.push_str("- every run carries the structure probe (ordered), the fluidity probe (lag 1 s), the touch counter (bottom-layer flight, lid contacts; every 10 steps), the sliding count (claim_sliding's F_c definition, every 10 steps), the drift with its 1 s block errors and sigma^2(Vx_cm); a variant that does not change a family (the velocity spread for random packings, the stiffness for ordered ones) is not run for it.\n\n");
+    md.push_str(&power_text(s));
     md.push_str("## Rules (fixed in `src/study/regimes/rules.rs` before any run)\n\n");
     let _ = writeln!(md, "- **intact** (a run): the layout held over >= {} of the measured window (structure probe);", rules::INTACT_WINDOW_FRACTION);
     let _ = writeln!(md, "- **fluid** (a run): on average more than {} of the grains changed neighbours within one {} s lag (bonded below {} (R_i + R_j), apart above {} (R_i + R_j), Yamamoto & Onuki 1998); beside it, not deciding: the relative mean square displacement per lag above {} R_min^2;", rules::FLUID_CHANGED_FRACTION, crate::observe::fluidity::FLUIDITY_LAG_SECONDS, crate::observe::fluidity::BOND_FORM, crate::observe::fluidity::BOND_BREAK, rules::FLUID_MSD_RMIN2);
