@@ -26,8 +26,13 @@ pub const PAPER_ORDERED_DESTROYED: f64 = 3.0;
 /// "the system fluidizes (typically Gamma > 10)".
 pub const PAPER_FLUID: f64 = 10.0;
 
-/// Height kept below the bands per legend line, in band units.
-const LEGEND_ROOM_PER_LINE: f64 = 0.45;
+/// The fraction of the plot's height one legend line takes in the paper's phase diagram
+/// (about 28 px of the 850 px plot of a 1000 px tall figure), and the legend box's margins.
+const LEGEND_LINE_FRACTION: f64 = 0.034;
+const LEGEND_MARGIN_FRACTION: f64 = 0.03;
+
+/// The paper's phase diagram's size in pixels (tall enough for its legend under the bands).
+pub const PHASE_FIGURE_SIZE: (u32, u32) = (1300, 1000);
 
 const GREY: RGBColor = RGBColor(150, 150, 150);
 const RED: RGBColor = RGBColor(200, 30, 30);
@@ -136,8 +141,9 @@ fn drawn_estimate(b: &Boundary, grid: (f64, f64)) -> Option<f64> {
     }
 }
 
-/// One variant's phase diagram (module doc).
-pub fn phase_figure(map: &VariantMap, title: &str) -> Figure {
+/// One variant's phase diagram (module doc); with `legend`, room below the bands for it (drawn
+/// at [`PHASE_FIGURE_SIZE`]), without (the panels of every variant), no legend.
+pub fn phase_figure(map: &VariantMap, title: &str, legend: bool) -> Figure {
     let grid = grid_range(map);
     let bands = bands(map);
     let top = bands.len() as f64 + 1.0;
@@ -153,8 +159,14 @@ pub fn phase_figure(map: &VariantMap, title: &str) -> Figure {
     )
     .log_axes(true, false);
     fig.x_range = Some(xr);
-    // room below the bands for the legend (one line per band, the bar, the guard, the paper)
-    let legend_room = LEGEND_ROOM_PER_LINE * (bands.len() as f64 + 3.0);
+    // room below the bands for the legend (one line per band, the bar, the guard, the paper):
+    // the legend's fraction f of the plot's height below a span of `top + 0.2` bands
+    let f = (LEGEND_LINE_FRACTION * (bands.len() as f64 + 3.0) + LEGEND_MARGIN_FRACTION).min(0.6);
+    let legend_room = if legend {
+        f * (top + 0.2) / (1.0 - f)
+    } else {
+        0.0
+    };
     fig.y_range = Some((0.4 - legend_room, top + 0.6));
     fig.legend = plotters::prelude::SeriesLabelPosition::LowerRight;
     for g in [
@@ -242,6 +254,11 @@ pub fn phase_figure(map: &VariantMap, title: &str) -> Figure {
     );
     fig.series
         .push(segment((PAPER_FLUID, top), (xr.1, top), p, 8));
+    if !legend {
+        for s in &mut fig.series {
+            s.label.clear();
+        }
+    }
     fig
 }
 

@@ -203,13 +203,35 @@ pub fn power_text(s: &Screen) -> String {
     gs.sort_by(f64::total_cmp);
     gs.dedup();
     md.push_str(&table(
-        &["Gamma", "runs", "median 3 se max(1, r), m/s", "floor, m/s", "smallest significant drift, m/s", "median abs(<Vx_cm>), m/s"],
+        &[
+            "Gamma",
+            "runs",
+            "median 3 se max(1, r), m/s",
+            "floor, m/s",
+            "smallest significant drift, m/s",
+            "median abs(<Vx_cm>), m/s",
+        ],
         gs.iter().map(|&g| {
             let rr: Vec<&&Row> = rows.iter().filter(|r| r.gamma == g).collect();
-            let se = median(&rr.iter().map(|r| rules::DRIFT_K * r.corrected_se()).collect::<Vec<_>>());
-            let floor = median(&rr.iter().map(|r| rules::DRIFT_FLOOR_RMIN * r.rmin / r.measured).collect::<Vec<_>>());
+            let se = median(
+                &rr.iter()
+                    .map(|r| rules::DRIFT_K * r.corrected_se())
+                    .collect::<Vec<_>>(),
+            );
+            let floor = median(
+                &rr.iter()
+                    .map(|r| rules::DRIFT_FLOOR_RMIN * r.rmin / r.measured)
+                    .collect::<Vec<_>>(),
+            );
             let v = median(&rr.iter().map(|r| r.vx_mean.abs()).collect::<Vec<_>>());
-            vec![g3(Some(g)), rr.len().to_string(), g3(Some(se)), g3(Some(floor)), g3(Some(se.max(floor))), g3(Some(v))]
+            vec![
+                g3(Some(g)),
+                rr.len().to_string(),
+                g3(Some(se)),
+                g3(Some(floor)),
+                g3(Some(se.max(floor))),
+                g3(Some(v)),
+            ]
         }),
     ));
     md.push('\n');
@@ -551,16 +573,16 @@ fn write_figures(dir: &Path, s: &Screen) -> Result<Vec<(String, String)>, StudyE
         return Ok(out);
     };
     save_png(
-        &phase_figure(paper, "Regime map of the paper's table"),
+        &phase_figure(paper, "Regime map of the paper's table", true),
         &dir.join("phase_diagram.png"),
-        1300,
-        700,
+        super::figures::PHASE_FIGURE_SIZE.0,
+        super::figures::PHASE_FIGURE_SIZE.1,
     )?;
     out.push(("phase_diagram.png".into(), "The paper's table: the model's regimes against Gamma (bands: 1 random packings fluid, 2 random packings drift, then per reading the ordered layouts intact; top: the paper's nominal values 0.8-1.05, ~3, > 10). Large dot: clear yes; medium: majority yes the seeds do not make clear; small grey: no; bar: the boundary's interval, black dot: its estimate; red: a run stopped on the overlap guard.".into()));
     let panels: Vec<_> = s
         .maps
         .iter()
-        .map(|(v, m)| phase_figure(m, v.name))
+        .map(|(v, m)| phase_figure(m, v.name, false))
         .collect();
     let cols = 4;
     let rows = panels.len().div_ceil(cols);
@@ -573,7 +595,7 @@ fn write_figures(dir: &Path, s: &Screen) -> Result<Vec<(String, String)>, StudyE
     )?;
     out.push((
         "phase_diagrams_all.png".into(),
-        "Every variant's map, in the order of the list (same bands and marks as the paper's map)."
+        "Every variant's map, in the order of the list (the same bands, numbered from the bottom, and marks as the paper's map; no legend)."
             .into(),
     ));
     let others: Vec<(Variant, &VariantMap)> = s
@@ -607,11 +629,22 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
         s.rows.iter().map(|r| r.cpu_seconds).sum::<f64>() / 3600.0, s.ran, s.reused);
     md.push_str("Where, in Gamma, does the model the paper states have the regimes its statements are tied to: ordered layouts keeping their defects, random packings drifting coherently, random packings fluid? And which of the choices the paper leaves open move them? Item 4 of issue 28 (re-deciding claim_fluidization, claim_symmetry and claim_mirror on these measured regimes) is left to the verdicts work: `summary.json` exposes, per variant, the boundaries with their intervals and, per Gamma and family, the regime labels (`intact`, `fluid`, `drift_significant`) for it.\n\n");
     md.push_str("## Coverage\n\n");
-    let ran: Vec<String> = s.maps.iter().map(|(v, _)| format!("`{}`", v.name)).collect();
+    let ran: Vec<String> = s
+        .maps
+        .iter()
+        .map(|(v, _)| format!("`{}`", v.name))
+        .collect();
     if complete(s) {
-        let _ = writeln!(md, "The whole screen: every variant of the list ({}) on the full plan.\n", ran.len());
+        let _ = writeln!(
+            md,
+            "The whole screen: every variant of the list ({}) on the full plan.\n",
+            ran.len()
+        );
     } else {
-        let rest: Vec<String> = variants_not_run(s).iter().map(|n| format!("`{n}`")).collect();
+        let rest: Vec<String> = variants_not_run(s)
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect();
         let _ = writeln!(md, "**Not the whole screen{}.** Variants run ({}): {}. Variants of the list not run ({}): {}.{}\n",
             if s.plan.full { "" } else { " (the quick default)" },
             ran.len(), ran.join(", "), rest.len(), if rest.is_empty() { "none".to_string() } else { rest.join(", ") },
@@ -817,8 +850,7 @@ pub fn write(dir: &Path, s: &Screen) -> Result<PathBuf, StudyError> {
     write_json_atomic(&dir.join("summary.json"), &summary(s))?;
     write_csvs(dir, s)?;
     let figures = write_figures(dir, s)?;
-    let discussion =
-        std::fs::read_to_string(dir.join(crate::verdict::DISCUSSION_FILE)).ok();
+    let discussion = std::fs::read_to_string(dir.join(crate::verdict::DISCUSSION_FILE)).ok();
     let p = dir.join("README.md");
     write_atomic(&p, readme(s, &figures, discussion.as_deref()).as_bytes())?;
     Ok(p)
