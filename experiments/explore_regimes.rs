@@ -7,8 +7,8 @@
 mod cli;
 
 use clap::Parser;
-use granular_drift::verdict::command_line;
 use granular_drift::study::regimes::{report::change_text, screen, variants};
+use granular_drift::verdict::command_line;
 use std::process::ExitCode;
 
 #[derive(Parser)]
