@@ -212,6 +212,8 @@ fn run(gamma: f64, seed: u64, mean: f64, se: f64, var: f64, coherence: f64) -> R
         rotations: None,
         contacts: None,
         swirl: None,
+        fluidity: None,
+        touch: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }
@@ -425,6 +427,8 @@ fn tiny_random_sweep_snapshot() {
         rotations: None,
         contacts_every: None,
         swirl_every: None,
+        fluidity_every: None,
+        touch_every: None,
     };
     let members = harness::members(&fams, &plan, probes).expect("members");
     let d = tmp("random");

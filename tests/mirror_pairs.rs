@@ -106,6 +106,8 @@ fn run(seed: u64, drift: Option<(f64, f64)>) -> RunResult {
         rotations: None,
         contacts: None,
         swirl: None,
+        fluidity: None,
+        touch: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }

@@ -147,3 +147,30 @@ fn the_slurm_script_names_only_options_of_the_binary() {
     assert_eq!(checked, 3, "the exec line and the two merges");
     assert!(script.contains("--shard \"${SLURM_ARRAY_TASK_ID}/${SHARDS}\""));
 }
+
+#[test]
+fn the_slurm_script_states_the_full_screens_run_count() {
+    use granular_drift::study::regimes::run::{members, Plan};
+    let cfg = SweepConfig {
+        full: true,
+        scenes: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes"),
+        ..SweepConfig::default()
+    };
+    let plan = screen::plan(&cfg, &screen::Options::default()).expect("plan");
+    assert_eq!(plan, Plan::full());
+    let fams = screen::families(&cfg, &plan).expect("families");
+    let (runs, uses) = members(&plan, &fams).expect("members");
+    let distinct: std::collections::BTreeSet<&str> = runs.iter().map(|m| m.key()).collect();
+    assert_eq!(distinct.len(), runs.len());
+    assert!(
+        uses.len() > runs.len(),
+        "peak_to_peak shares the paper's runs"
+    );
+    let script = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("experiments/slurm/explore_regimes.sh"),
+    )
+    .expect("experiments/slurm/explore_regimes.sh");
+    let text = format!("# The full screen is {} distinct runs", runs.len());
+    assert!(script.contains(&text), "the script does not say {text:?}");
+}

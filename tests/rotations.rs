@@ -70,6 +70,8 @@ fn result(label: &str, seed: u64, vx: (f64, f64), rec: Option<RotationRecord>) -
         rotations: rec,
         contacts: None,
         swirl: None,
+        fluidity: None,
+        touch: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }

@@ -990,6 +990,8 @@ fn ordered_run(label: &str, seed: u64, mean: f64, se: f64, intact: f64) -> RunRe
         rotations: None,
         contacts: None,
         swirl: None,
+        fluidity: None,
+        touch: None,
         wall_seconds: 1.0,
         cpu_seconds: None,
     }
