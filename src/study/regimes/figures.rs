@@ -31,6 +31,9 @@ pub const PAPER_FLUID: f64 = 10.0;
 const LEGEND_LINE_FRACTION: f64 = 0.034;
 const LEGEND_MARGIN_FRACTION: f64 = 0.03;
 
+/// The fraction of a boundary-shift panel's height kept above the data for its legend.
+const SHIFT_LEGEND_FRACTION: f64 = 0.42;
+
 /// The paper's phase diagram's size in pixels (tall enough for its legend under the bands).
 pub const PHASE_FIGURE_SIZE: (u32, u32) = (1300, 1000);
 
@@ -312,7 +315,10 @@ pub fn shift_figure(maps: &[(Variant, &VariantMap)], paper: &VariantMap) -> Vec<
             .fold((f64::INFINITY, 0f64), |a, &x| (a.0.min(x), a.1.max(x)));
         let log_x = xmin > 0.0 && xmax / xmin >= 10.0;
         let mut fig = Figure::new(*group, *axis, "boundary Gamma").log_axes(log_x, true);
-        fig.y_range = Some((grid.0 / 1.6, grid.1 * 1.6));
+        // the data's decades below, room for the legend (upper right) above them
+        let (lo, hi) = (grid.0 / 1.6, grid.1 * 1.6);
+        let room = (hi / lo).powf(SHIFT_LEGEND_FRACTION / (1.0 - SHIFT_LEGEND_FRACTION));
+        fig.y_range = Some((lo, hi * room));
         fig.x_range = Some(if log_x {
             (xmin / 2.0, xmax * 2.0)
         } else {
