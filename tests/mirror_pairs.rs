@@ -1,4 +1,4 @@
-//! Exact mirror runs (`run.mirror_x`, `study::claims::mirror_pairs`): the mirrored initial state
+//! Exact mirror runs (`run.mirror_x`, `study::claims::ordered::mirror_pairs`): the mirrored initial state
 //! is the mirror image of the built one, a run and its mirror stay mirror images until rounding
 //! is amplified, and the pair verdict on synthetic drifts reaches all three outcomes.
 
@@ -6,7 +6,7 @@ use granular_drift::build::{initial_state, BuildOptions};
 use granular_drift::model::lattice::mirrored_x;
 use granular_drift::observe::structure::{IntactDrift, StructureRecord, StructureTrack};
 use granular_drift::scene::{ParticlesSpec, Scene};
-use granular_drift::study::claims::mirror_pairs::{divergence, pairs_reverse, Divergence};
+use granular_drift::study::claims::ordered::mirror_pairs::{divergence, pairs_reverse, Divergence};
 use granular_drift::study::claims::run::{RunResult, StructureSummary};
 use granular_drift::verdict::Verdict;
 use std::path::Path;
@@ -164,12 +164,12 @@ fn the_pair_verdict_reaches_all_three_outcomes() {
 #[test]
 fn the_pair_originals_are_the_sweeps_own_runs() {
     use granular_drift::study::claims::harness::SweepConfig;
-    use granular_drift::study::claims::ordered;
+    use granular_drift::study::claims::{layouts, ordered, run::PLATE_GAMMA};
     let cfg = SweepConfig {
         scenes: Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes"),
         ..SweepConfig::default()
     };
-    let reading = ordered::reading(None).expect("default reading");
+    let reading = layouts::reading(None).expect("default reading");
     let (plan, scenes) = ordered::reading_scenes(&cfg, reading).expect("scenes");
     let pairs = ordered::mirror_pair_members(&cfg, &plan, &scenes).expect("pairs");
     let n = plan.seeds.len();
@@ -180,7 +180,7 @@ fn the_pair_originals_are_the_sweeps_own_runs() {
         .map(|m| m.key().to_string())
         .collect();
     for (k, m) in pairs.iter().enumerate() {
-        assert_eq!(m.gamma, ordered::PLATE_GAMMA);
+        assert_eq!(m.gamma, PLATE_GAMMA);
         assert_eq!(sweep.contains(&m.key().to_string()), k < n, "{}", m.key());
         assert_eq!(m.scene.run.mirror_x, k >= n);
     }

@@ -4,12 +4,12 @@
 //! members the binary would run, by key.
 
 use granular_drift::study::claims::harness::SweepConfig;
-use granular_drift::study::claims::ordered;
+use granular_drift::study::claims::{layouts, ordered};
 use std::collections::BTreeSet;
 
 /// `(sweep runs, extra mirror-pair runs)` of the plan `cfg` gives, counted by distinct key.
 fn counts(cfg: &SweepConfig) -> (usize, usize) {
-    let reading = ordered::reading(None).expect("the default reading");
+    let reading = layouts::reading(None).expect("the default reading");
     let (plan, scenes) = ordered::reading_scenes(cfg, reading).expect("the layouts' scenes");
     let zoom = (cfg.full && cfg.gammas.is_none()).then_some(ordered::FULL_ZOOM_SEEDS);
     let sweep: BTreeSet<String> = ordered::members(&scenes, &plan, zoom)

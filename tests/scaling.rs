@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::claims::{r6, scene, scenes_dir};
 use granular_drift::engine::Simulation;
 use granular_drift::model::lattice::{Layout, Site};
 use granular_drift::model::modules::{
@@ -17,8 +18,8 @@ use granular_drift::study::claims::scaling::{
     self, drift_spread, fit_options, psd_options, SizeDrift, SizePoint,
 };
 use granular_drift::study::claims::{
-    harness, ordered,
-    run::{Probes, RunResult, Timing},
+    harness, layouts, ordered,
+    run::{self, Probes, RunResult, Timing},
 };
 use granular_drift::study::sweep::{run_members, Shard, SweepOptions};
 use granular_drift::util::spectra::{fit_lorentzian, lorentzian, psd, Spectrum};
@@ -30,16 +31,6 @@ use std::path::PathBuf;
 
 /// Standard deviations accepted for a statistic of known distribution (false alarm ~ 1e-6).
 const Z_BOUND: f64 = 5.0;
-
-fn scenes_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/scenes")
-}
-
-fn scene(name: &str) -> Scene {
-    load_scene(&scenes_dir().join(format!("{name}.toml")))
-        .expect("scene")
-        .into_scene()
-}
 
 /// The grain count of a scene, through its validation.
 fn grains(s: &Scene) -> Option<usize> {
@@ -140,7 +131,7 @@ fn spectrum_probe_on_a_synthetic_ou_velocity_recovers_d() {
 /// the band and with the band on the plateau only.
 #[test]
 fn claim_fit_recovers_d_of_an_exact_lorentzian() {
-    let delta = ordered::SAMPLE_SECONDS;
+    let delta = run::SAMPLE_SECONDS;
     let opts = psd_options(scaling::FULL_MEASURE, delta);
     let n = (scaling::FULL_MEASURE / delta) as usize;
     let mut rng = Pcg64::seed_from_u64(3);
@@ -183,7 +174,7 @@ fn claim_fit_recovers_d_of_an_exact_lorentzian() {
 /// deviation ~ 1.
 #[test]
 fn claim_fit_errors_are_calibrated_at_full_size() {
-    let delta = ordered::SAMPLE_SECONDS;
+    let delta = run::SAMPLE_SECONDS;
     let n = (scaling::FULL_MEASURE / delta) as usize;
     let opts = psd_options(scaling::FULL_MEASURE, delta);
     assert_eq!(opts.segment_len, 16384);
@@ -210,7 +201,7 @@ fn claim_fit_errors_are_calibrated_at_full_size() {
 /// only the `1/f^2` side.
 #[test]
 fn estimate_d_takes_the_lorentzian_the_plateau_or_nothing() {
-    let delta = ordered::SAMPLE_SECONDS;
+    let delta = run::SAMPLE_SECONDS;
     let n = (scaling::FULL_MEASURE / delta) as usize;
     let opts = psd_options(scaling::FULL_MEASURE, delta);
     let mut rng = Pcg64::seed_from_u64(77);
@@ -235,11 +226,11 @@ fn estimate_d_takes_the_lorentzian_the_plateau_or_nothing() {
     assert!(e.d_err / e.d < 0.02);
     assert!(e.tau.is_nan());
     // the plateau fit alone on the same bins
-    let bins = scaling::band_bins(&spec, &fit_options());
+    let bins = granular_drift::util::psd_fit::band_bins(&spec, &fit_options());
     assert!(bins
         .iter()
         .all(|&i| spec.freq[i] >= 0.1 && spec.freq[i] <= 40.0));
-    let (d, _, chi) = scaling::plateau_fit(&spec, &bins).unwrap();
+    let (d, _, chi) = granular_drift::util::psd_fit::plateau_fit(&spec, &bins).unwrap();
     assert_eq!(d, e.d);
     assert!(chi < 2.0);
     // tau = 20 s: the band sees only the 1/f^2 side
@@ -256,7 +247,7 @@ fn estimate_d_takes_the_lorentzian_the_plateau_or_nothing() {
 
 #[test]
 fn psd_options_follow_the_run_length() {
-    let d = ordered::SAMPLE_SECONDS;
+    let d = run::SAMPLE_SECONDS;
     // full size: 74074 samples hold 8 segments of 16384
     let full = psd_options(100.0, d);
     assert_eq!(full.segment_len, 16384);
@@ -312,16 +303,22 @@ fn drift_spread_removes_the_block_noise() {
 fn merged_block_errors_average_neighbouring_blocks() {
     use granular_drift::util::stats;
     let b = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-    assert_eq!(scaling::merged_block_se(&b, 1), stats::std_error(&b));
+    assert_eq!(
+        granular_drift::util::blocks::merged_block_se(&b, 1),
+        stats::std_error(&b)
+    );
     // merged pairs 1.5, 3.5, 5.5: standard deviation 2, three blocks
-    let two = scaling::merged_block_se(&b, 2);
+    let two = granular_drift::util::blocks::merged_block_se(&b, 2);
     assert!((two - 2.0 / 3f64.sqrt()).abs() < 1e-12, "{two}");
     // a trailing part shorter than k is dropped
     let seven = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 100.0];
-    assert_eq!(scaling::merged_block_se(&seven, 2), two);
+    assert_eq!(
+        granular_drift::util::blocks::merged_block_se(&seven, 2),
+        two
+    );
     // fewer than two merged blocks, or k = 0: no error
-    assert!(scaling::merged_block_se(&b, 4).is_nan());
-    assert!(scaling::merged_block_se(&b, 0).is_nan());
+    assert!(granular_drift::util::blocks::merged_block_se(&b, 4).is_nan());
+    assert!(granular_drift::util::blocks::merged_block_se(&b, 0).is_nan());
 }
 
 /// A random-packing run of `n` modules at `gamma` whose 2 s block velocities are `blocks`
@@ -436,7 +433,7 @@ fn drift_exponent_reaches_every_verdict() {
     );
     // scatter beyond the errors widens the interval (chi2 scaling, Student t)
     let scattered = c(&synthetic(1.5, -0.5, -1.0, 0.01, 0.3));
-    let f: scaling::PowerLaw =
+    let f: granular_drift::util::fit::PowerLaw =
         serde_json::from_value(scattered.details["fit"].clone()).expect("fit");
     assert!(f.scaled && f.half_width() > 0.1);
     // another Gamma, or too few points: no fit
@@ -512,7 +509,9 @@ fn random_checks_cover_the_grid() {
 fn power_law_fit_is_exact_on_a_power_law() {
     let n = [1.0, 2.0, 4.0, 8.0];
     let y: Vec<f64> = n.iter().map(|x: &f64| 5.0 * x.powf(-0.7)).collect();
-    let f = scaling::fit_power_law(&n, &y, &[0.1; 4], 0.95).expect("fit");
+    let f =
+        granular_drift::util::fit::fit_power_law(&n, &y, &[0.1; 4], 0.95, scaling::MIN_FIT_POINTS)
+            .expect("fit");
     assert!((f.exponent + 0.7).abs() < 1e-12 && (f.prefactor - 5.0).abs() < 1e-10);
     assert!(!f.scaled);
     // unscaled: normal quantile and the slope error of weighted least squares
@@ -521,7 +520,14 @@ fn power_law_fit_is_exact_on_a_power_law() {
     let mx = x.iter().sum::<f64>() / 4.0;
     let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
     assert!((f.exponent_se - 0.1 / sxx.sqrt()).abs() < 1e-12);
-    assert!(scaling::fit_power_law(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0], &[0.1; 3], 0.95).is_none());
+    assert!(granular_drift::util::fit::fit_power_law(
+        &[1.0, 1.0, 1.0],
+        &[1.0, 2.0, 3.0],
+        &[0.1; 3],
+        0.95,
+        scaling::MIN_FIT_POINTS
+    )
+    .is_none());
 }
 
 #[test]
@@ -752,14 +758,6 @@ fn ordered_scenes_build_the_packing() {
 
 // ---- a tiny sweep ----
 
-fn r6(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let e = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * e).round() / e
-}
-
 #[test]
 fn tiny_scaling_sweep_snapshot() {
     let base = scene(scaling::BASE_SCENE);
@@ -767,7 +765,7 @@ fn tiny_scaling_sweep_snapshot() {
         transient: 0.05,
         measure: 1.5,
         block: 0.3,
-        sample: ordered::SAMPLE_SECONDS,
+        sample: run::SAMPLE_SECONDS,
     };
     let fams: Vec<(String, Scene)> = [1usize, 2]
         .iter()
@@ -1001,8 +999,8 @@ fn ordered_run(label: &str, seed: u64, mean: f64, se: f64, intact: f64) -> RunRe
 fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
     use granular_drift::study::claims::layouts::Candidate;
     let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
-    let cand = ordered::reading(None).expect("default reading");
-    assert_eq!(Candidate::from_name(ordered::DEFAULT_READING), Some(cand));
+    let cand = layouts::reading(None).expect("default reading");
+    assert_eq!(Candidate::from_name(layouts::DEFAULT_READING), Some(cand));
     let fams = scaling::reading_families(&fc, cand, &[1, 2, 4], &[1, 2, 3]).expect("families");
     let runs = scaling::ordered_runs(&fams);
     // every packing: three seeds; the single module drifts at -1 mm/s; c = 1/N falls as 1/N,
@@ -1078,7 +1076,7 @@ fn ordered_points_decide_on_intact_parts_and_a_broken_size_is_inconclusive() {
         transient: 1.0,
         measure: 5.0,
         block: 1.0,
-        sample: ordered::SAMPLE_SECONDS,
+        sample: run::SAMPLE_SECONDS,
     };
     let cost = scaling::ordered_costs(&runs, &results, &timing, None);
     assert_eq!(cost.len(), runs.len());
@@ -1163,7 +1161,7 @@ fn slurm_script_matches_the_binary() {
     let ordered_runs = scaling::ordered_runs(
         &scaling::reading_families(
             &fc,
-            ordered::reading(None).unwrap(),
+            layouts::reading(None).unwrap(),
             &scaling::ORDERED_X_MODULES,
             &scaling::ORDERED_Z_MODULES,
         )
@@ -1211,7 +1209,7 @@ fn only_the_stacks_keys_change_with_the_sliding_count() {
         )
     };
     let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
-    let cand = ordered::reading(None).expect("default reading");
+    let cand = layouts::reading(None).expect("default reading");
     let fams = scaling::reading_families(&fc, cand, &[1, 2], &[1, 2, 3]).expect("families");
     let runs = scaling::ordered_runs(&fams);
     let plan = harness::Plan {
@@ -1270,7 +1268,7 @@ fn only_the_stacks_keys_change_with_the_sliding_count() {
 fn stack_sliding_is_decided_on_the_seed_means_of_the_stacks_counts() {
     use granular_drift::observe::sliding::SlidingFraction;
     let fc = scene(granular_drift::study::claims::layouts::BASE_SCENE);
-    let cand = ordered::reading(None).expect("default reading");
+    let cand = layouts::reading(None).expect("default reading");
     let fams = scaling::reading_families(&fc, cand, &[1], &[1, 2, 6, 7]).expect("families");
     let runs = scaling::ordered_runs(&fams);
     let counted = |f: f64| SlidingFraction {
@@ -1364,7 +1362,7 @@ fn survival_row(
 fn ordered_gamma_rule_takes_the_first_candidate_where_the_module_holds() {
     use granular_drift::study::claims::layouts::Candidate;
     use granular_drift::study::claims::scaling::{ordered_gamma_rule, ORDERED_MIN_INTACT};
-    let c = Candidate::from_name(ordered::DEFAULT_READING).expect("default reading");
+    let c = Candidate::from_name(layouts::DEFAULT_READING).expect("default reading");
     let other = Candidate::all()
         .into_iter()
         .find(|x| x.name() != c.name())

@@ -40,7 +40,7 @@ fn claim_status(dir: &Path, c: &Claim) -> (String, String) {
     if !c.ordered {
         return (verdict, String::new());
     }
-    let default = crate::study::claims::ordered::DEFAULT_READING;
+    let default = crate::study::claims::layouts::DEFAULT_READING;
     // the ordered claims write their reading at `metrics.reading`; claim_scaling, whose
     // ordered part is one of two, at `metrics.ordered.reading`
     let reading = s["metrics"]["reading"]
@@ -118,6 +118,8 @@ fn quick_dir_name() -> Option<&'static str> {
 /// project's assumptions. The quick default's directory ([`QUICK_REPORT_ROOT`]) is left out:
 /// the report shows the committed full-size results only. Returns the README's path.
 pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
+    // rules version 2 first: each claim's summary and README get their v2 block
+    let v2 = crate::study::verdicts_v2::write_all(dir)?;
     let mut md = String::new();
     md.push_str("# granular-drift report\n\n");
     md.push_str(
@@ -132,6 +134,10 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         .map(|c| other_variants(dir, c.binary))
         .collect();
     for (c, others) in CLAIMS.iter().zip(&variants) {
+        if c.binary == "claim_robustness" {
+            // not a paper claim: its own table in the reproduction summary
+            continue;
+        }
         let (verdict, note) = claim_status(dir, c);
         let _ = writeln!(
             md,
@@ -365,6 +371,8 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
     for a in PROJECT_ASSUMPTIONS {
         let _ = writeln!(md, "- {a}");
     }
+    let md =
+        crate::study::verdicts_v2::splice_page(&md, &crate::study::verdicts_v2::summary_page(&v2));
     let out = dir.join("README.md");
     crate::util::fs::write_atomic(&out, md.as_bytes())?;
     Ok(out)
@@ -394,7 +402,8 @@ mod tests {
         assert!(md.contains("- `packings`: [packings/](packings/)"));
         assert!(!md.contains("quick"), "{md}");
         // every claim of the registry is listed, a missing result as not run
-        for c in CLAIMS {
+        // (claim_robustness is not a paper claim: its table is in the reproduction summary)
+        for c in CLAIMS.iter().filter(|c| c.binary != "claim_robustness") {
             assert!(md.contains(&format!("| `{}` |", c.binary)), "{}", c.binary);
         }
         assert!(md.contains("**not run** | no committed full-size result"));
@@ -409,7 +418,7 @@ mod tests {
             "{md}"
         );
         // claim_scaling keeps its reading under metrics.ordered: current, not stale
-        let default = crate::study::claims::ordered::DEFAULT_READING;
+        let default = crate::study::claims::layouts::DEFAULT_READING;
         let scaling = serde_json::json!({"claim": "claim_scaling", "statement": "s", "verdict": "inconclusive",
             "runs": 1, "wall_seconds": 1.0, "metrics": {"ordered": {"reading": default}, "checks": []}});
         crate::util::fs::write_json_atomic(&dir.join("claim_scaling/summary.json"), &scaling)
