@@ -97,9 +97,13 @@ fn median_of(rows: &[&Row], f: impl Fn(&Row) -> f64) -> f64 {
     }
 }
 
-/// Whether a layout breaks the symmetry (BL, BR, TL, TR: the paper's asymmetric layouts).
+/// The paper's asymmetric layouts (those whose defects break the mirror symmetry; the list
+/// claim_symmetry tests, kept here because an exploration imports no claim module).
+pub const ASYMMETRIC: [&str; 4] = ["bl", "br", "tl", "tr"];
+
+/// Whether a layout breaks the symmetry ([`ASYMMETRIC`]).
 pub fn asymmetric(packing: &str) -> bool {
-    crate::study::claims::ordered::ASYMMETRIC.contains(&packing)
+    ASYMMETRIC.contains(&packing)
 }
 
 /// The names in order of first appearance.

@@ -57,7 +57,7 @@ pub fn grid() -> Vec<f64> {
 
 /// The readings of the ordered layouts: the ordered claims' default and the committed scenes'.
 pub fn readings() -> Vec<String> {
-    use crate::study::claims::ordered::{DEFAULT_READING, TODAY_READING};
+    use crate::study::claims::layouts::{DEFAULT_READING, TODAY_READING};
     vec![DEFAULT_READING.to_string(), TODAY_READING.to_string()]
 }
 

@@ -7,7 +7,7 @@ use super::run::{members, Family, Plan, RegimeResult, RegimeRun};
 use super::variants::Variant;
 use crate::scene::{ParticlesSpec, Scene};
 use crate::study::claims::harness::{self, SweepConfig, REPORT_ROOT, RUNS_DIR};
-use crate::study::claims::{layouts, ordered};
+use crate::study::claims::layouts;
 use crate::study::error::StudyError;
 use std::path::{Path, PathBuf};
 
@@ -79,7 +79,7 @@ pub fn plan(cfg: &SweepConfig, opts: &Options) -> Result<Plan, StudyError> {
         }
     }
     if let Some(r) = &cfg.reading {
-        ordered::reading(Some(r)).map_err(|m| StudyError::invalid("--reading", m))?;
+        layouts::reading(Some(r)).map_err(|m| StudyError::invalid("--reading", m))?;
         p.readings = vec![r.clone()];
     }
     if let Some(names) = &opts.variants {
@@ -114,7 +114,7 @@ pub fn families(cfg: &SweepConfig, plan: &Plan) -> Result<Vec<Family>, StudyErro
     }
     let base = cfg.scene(layouts::BASE_SCENE)?;
     for r in &plan.readings {
-        let cand = ordered::reading(Some(r)).map_err(|m| StudyError::invalid("reading", m))?;
+        let cand = layouts::reading(Some(r)).map_err(|m| StudyError::invalid("reading", m))?;
         for l in &plan.layouts {
             let layout = crate::model::lattice::Layout::from_name(l)
                 .ok_or_else(|| StudyError::invalid(format!("layout {l}"), "unknown layout"))?;
@@ -402,4 +402,89 @@ pub fn run(
     let dir = cfg.report_dir(NAME);
     let readme = super::report::write(&dir, &screen)?;
     Ok(Some(readme))
+}
+
+/// `explore_regimes --help` in one line.
+pub const ABOUT: &str = "The stated model's regime map: Gamma_s (ordered layouts stop being intact), Gamma_d (random packings stop drifting), Gamma_f (random packings become fluid), under the paper's table and one change at a time of what it leaves open";
+
+/// The body of `explore_regimes --help`, formatted from the plan's, the rules' and the
+/// variants' constants (no number typed twice).
+pub fn help() -> String {
+    use super::rules;
+    use super::run::{self, Plan};
+    let full = Plan::full();
+    let quick = Plan::quick();
+    let g = run::grid();
+    let t = |t: &crate::study::claims::run::Timing| {
+        format!(
+            "{} s transient + {} s measured in {} s blocks",
+            t.transient, t.measure, t.block
+        )
+    };
+    let names = |p: &Plan| {
+        p.variants
+            .iter()
+            .map(|v| v.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let layouts = run::LAYOUTS.join(", ").to_uppercase();
+    format!(
+        "The stated model's regime map (issue 28).\n\n\
+Runs random packings ({RANDOM_SCENE}, one pour seed per realization) and the ordered {layouts} of the \
+readings {readings} on a log-spaced Gamma grid ({g0} to {g1}, {n} points a factor sqrt 2 apart; the ordered \
+layouts up to {omax}) at the scenes' f = 100 Hz. Every run carries the structure probe (ordered), the fluidity \
+probe (per {lag} s lag: the relative mean square displacement in R_min^2 and the fraction of the grains that \
+changed neighbours), the bottom layer's flight fraction and the lid's contacts, the bottom plate's sliding \
+fraction (claim_sliding's definition), the drift with its block error and the blocking check, and \
+sigma^2(Vx_cm). The rules (src/study/regimes/rules.rs, fixed before any run): intact = the layout held over \
+>= {intact} of the measured window; fluid = on average more than {fluid} of the grains changed neighbours per \
+lag; drift significant = |<Vx_cm>| > {k} blocking-corrected standard errors and a displacement >= {floor} \
+R_min over the window; a point says yes by majority of its seeds, clear when the Wilson interval at {z} \
+standard error excludes 1/2; each boundary (Gamma_s, Gamma_d, Gamma_f) is a regime's upper edge with an \
+interval from the grid and the seeds. A run stopped by the engine's overlap guard is recorded as the limit \
+of the model's validity (the guard is never loosened).\n\n\
+The variants (src/study/regimes/variants.rs, fixed before any run; --list prints them with their reasons): \
+{all}.\n\n\
+Default (a tiny map, about a minute of CPU): the variants {qv}; random packings at Gamma {qrg:?} ({qrs} seeds), \
+{ql} of the reading {qr} at {qog:?} ({qos} seeds), {qt}; its README estimates the full screen's cost per \
+variant from the measured rates; writes report/quick/explore_regimes/. --full: every variant, the whole grid, \
+{frs} pour seeds and {fos} velocity seeds; random packings {frt}, ordered layouts {fot} (short windows the \
+rules allow; the README states the power they leave); about 1.2 CPU hours; its runs are kept in \
+{FULL_RUNS_DIR}/ (compact, committed) unless --runs-dir says otherwise; writes report/explore_regimes/. Run it \
+sharded with --shard k/n, then --merge (experiments/slurm/explore_regimes.sh); finished runs are never redone. \
+--variants runs a subset (the paper's is always added; the README then says which variants did not run and \
+the command that runs them); --gammas, --seeds, --time, --transient and --block apply to every family; \
+--reading restricts the ordered layouts to one reading.\n\n\
+Writes summary.json (schema {schema}: per variant the boundaries with their intervals and per Gamma and family \
+the regime labels; the README's 'summary.json' section describes it), runs.csv, points.csv, boundaries.csv, \
+restitution.csv, null_model.csv (the whole-window null model of the ordered claims' sign changes, from their \
+committed runs), phase_diagram.png, phase_diagrams_all.png, boundary_shift.png and README.md (--report DIR \
+writes DIR/explore_regimes/).",
+        readings = full.readings.join(" and "),
+        g0 = g[0],
+        g1 = g[g.len() - 1],
+        n = g.len(),
+        omax = run::ORDERED_GAMMA_MAX,
+        lag = run::LAG_SECONDS,
+        intact = rules::INTACT_WINDOW_FRACTION,
+        fluid = rules::FLUID_CHANGED_FRACTION,
+        k = rules::DRIFT_K,
+        floor = rules::DRIFT_FLOOR_RMIN,
+        z = rules::CLEAR_Z,
+        all = names(&full),
+        qv = names(&quick),
+        qrg = quick.random_gammas,
+        qrs = quick.random_seeds.len(),
+        ql = quick.layouts.join(", ").to_uppercase(),
+        qr = quick.readings.join(", "),
+        qog = quick.ordered_gammas,
+        qos = quick.ordered_seeds.len(),
+        qt = t(&quick.random_timing),
+        frs = full.random_seeds.len(),
+        fos = full.ordered_seeds.len(),
+        frt = t(&full.random_timing),
+        fot = t(&full.ordered_timing),
+        schema = super::report::SUMMARY_SCHEMA,
+    )
 }
