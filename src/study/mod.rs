@@ -18,6 +18,7 @@ pub mod claims;
 pub mod error;
 pub mod impact;
 pub mod packings;
+pub mod regimes;
 pub mod report;
 pub mod robustness;
 pub mod sweep;
