@@ -6,6 +6,7 @@
 
 use clap::Parser;
 use granular_drift::study::bench::lammps::{self, Config};
+use granular_drift::study::bench::{check_out, count_in, scale_arg};
 use granular_drift::study::experiment::command_line;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -16,19 +17,22 @@ use std::process::ExitCode;
     about = "Our engine against LAMMPS on the same deck and steps (quasi2d_random, cubic3d, the 1440-grain 24-module quasi-2D packing), single thread, runs interleaved; and an ensemble of independent quasi2d_random runs on 1 vs 2 threads. Writes report/bench/vs_lammps.json"
 )]
 struct Cli {
-    /// Runs per engine and scene, and per thread count of the ensemble (median reported; at
-    /// least 3).
-    #[arg(long, default_value_t = 5)]
+    /// Runs per engine and scene, and per thread count of the ensemble (median reported; 3 to
+    /// 100).
+    #[arg(long, default_value_t = 5, value_parser = count_in(3, 100))]
     runs: usize,
     /// Scale the simulated durations (1.0 = 2 s quasi2d_random, 0.2 s cubic3d, 0.2 s of the 24-module packing, 2 s per
-    /// ensemble member).
-    #[arg(long, default_value_t = 1.0)]
+    /// ensemble member), 0.001 to 100.
+    #[arg(long, default_value_t = 1.0, value_parser = scale_arg, allow_negative_numbers = true)]
     scale: f64,
-    /// Output JSON.
+    /// Output JSON (an existing file is replaced only with --overwrite).
     #[arg(long, default_value = "report/bench/vs_lammps.json")]
     out: PathBuf,
-    /// Members of the ensemble.
-    #[arg(long, default_value_t = 8)]
+    /// Replace the output file if it exists (such as the committed results).
+    #[arg(long)]
+    overwrite: bool,
+    /// Members of the ensemble, 2 to 64.
+    #[arg(long, default_value_t = 8, value_parser = count_in(2, 64))]
     ensemble: usize,
     /// Internal: one measurement (`ours,<scene>,<csv>,<steps>` or
     /// `ensemble,<threads>,<dir>,<members>,<steps>`); prints JSON.
@@ -51,6 +55,9 @@ fn main() -> ExitCode {
             }
             Err(e) => fail(e),
         };
+    }
+    if let Err(e) = check_out(&cli.out, cli.overwrite) {
+        return fail(e);
     }
     let exe = match std::env::current_exe() {
         Ok(e) => e,

@@ -8,7 +8,7 @@
 //! the engine's memory per grain and the process's peak resident memory. Each measurement runs
 //! in a child process so the peak memory is the scene's own; settling is not timed.
 
-use super::{logical_cpus, peak_rss_bytes, scene_path, single_thread, spawn_child};
+use super::{check_figure, logical_cpus, peak_rss_bytes, scene_path, single_thread, spawn_child};
 use crate::build::build;
 use crate::observe::TimeSeries;
 use crate::scene::Scene;
@@ -166,8 +166,20 @@ pub fn child(spec: &str) -> Result<One, StudyError> {
 }
 
 /// Run `runs` interleaved measurements of every variant of every scene of [`PLAN`] (durations
-/// times `scale`), each in a child process `exe --child ...`; progress on stderr.
+/// times `scale`), each in a child process `exe --child ...`; progress on stderr. Refuses
+/// `runs = 0` and a `scale` that is not a finite number in [`super::SCALE_RANGE`], and any
+/// median that is not a finite number > 0.
 pub fn run(exe: &Path, runs: usize, scale: f64) -> Result<Report, StudyError> {
+    if runs == 0 {
+        return Err(StudyError::invalid("--runs 0", "must be in 1..=100"));
+    }
+    let (lo, hi) = super::SCALE_RANGE;
+    if !(scale.is_finite() && (lo..=hi).contains(&scale)) {
+        return Err(StudyError::invalid(
+            format!("--scale {scale}"),
+            format!("must be a finite number in {lo}..={hi}"),
+        ));
+    }
     let mut scenes = Vec::new();
     for (name, secs, target) in PLAN {
         let secs = secs * scale;
@@ -185,10 +197,14 @@ pub fn run(exe: &Path, runs: usize, scale: f64) -> Result<Report, StudyError> {
         for (&v, runs) in VARIANTS.iter().zip(all) {
             let sps: Vec<f64> = runs.iter().map(|r| r.steps_per_second).collect();
             let psps: Vec<f64> = runs.iter().map(|r| r.particle_steps_per_second).collect();
+            let what = |m: &str| format!("{name} / {v}: median {m} of {} runs", runs.len());
             vs.push(Variant {
                 variant: v.into(),
-                median_steps_per_second: median(&sps),
-                median_particle_steps_per_second: median(&psps),
+                median_steps_per_second: check_figure(&what("steps/s"), median(&sps))?,
+                median_particle_steps_per_second: check_figure(
+                    &what("particle-steps/s"),
+                    median(&psps),
+                )?,
                 runs,
             });
         }

@@ -18,6 +18,73 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
+/// A clap value parser for a count in `lo..=hi` (`--runs`, `--repeats`, ...): refuses other
+/// values with the value and the range (clap adds the option).
+pub fn count_in(lo: usize, hi: usize) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |s: &str| {
+        let n: usize = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}` is not a whole number; allowed: {lo}..={hi}"))?;
+        if (lo..=hi).contains(&n) {
+            Ok(n)
+        } else {
+            Err(format!("{n} is out of range; allowed: {lo}..={hi}"))
+        }
+    }
+}
+
+/// Smallest and largest `--scale` of the benchmarks' simulated durations.
+pub const SCALE_RANGE: (f64, f64) = (1e-3, 100.0);
+
+/// A clap value parser for `--scale`: a finite number in [`SCALE_RANGE`].
+pub fn scale_arg(s: &str) -> Result<f64, String> {
+    let (lo, hi) = SCALE_RANGE;
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number; allowed: {lo}..={hi}"))?;
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} is out of range; allowed: a finite number in {lo}..={hi}"
+        ))
+    }
+}
+
+/// Refuse to replace an existing results file `out` (such as a committed `report/bench/*.json`)
+/// unless `overwrite`: checked before a benchmark starts, so that a run meant as a try does not
+/// replace the committed figures.
+pub fn check_out(out: &Path, overwrite: bool) -> Result<(), StudyError> {
+    if out.exists() && !overwrite {
+        return Err(StudyError::invalid(
+            format!("--out {}", out.display()),
+            "the file exists (committed results are kept): pass --overwrite to replace it, or \
+             give another --out",
+        ));
+    }
+    if out.is_dir() {
+        return Err(StudyError::invalid(
+            format!("--out {}", out.display()),
+            "is a directory; expected a file name",
+        ));
+    }
+    Ok(())
+}
+
+/// Refuse a measurement that is empty or not a finite positive number (`what` names it).
+pub fn check_figure(what: &str, v: f64) -> Result<f64, StudyError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(StudyError::invalid(
+            what.to_string(),
+            format!("measured {v}: a result must be a finite number > 0 (nothing written)"),
+        ))
+    }
+}
+
 /// The crate's scene `experiments/scenes/<name>.toml` (absolute, from the build's manifest
 /// directory, so that a benchmark runs from any working directory).
 pub fn scene_path(name: &str) -> PathBuf {
