@@ -91,14 +91,39 @@ fn same_seed_same_digest_other_seed_differs() {
     assert_ne!(a, c, "a different pour seed must give a different packing");
 }
 
+/// The cubic cell (2600 grains: enough for the engine's plan to use 2 threads where the
+/// machine has them) with a shorter settling.
+fn cubic_cell(steps: u64) -> Scene {
+    let mut s = Scene::from_file(&scene_path("cubic3d.toml")).expect("scene");
+    if let granular_drift::scene::ParticlesSpec::Poured(granular_drift::scene::PouredSpec {
+        settle_time,
+        ..
+    }) = &mut s.particles
+    {
+        *settle_time = 0.2;
+    }
+    s.run.duration = Duration {
+        steps: Some(steps),
+        seconds: None,
+    };
+    s.output.checkpoint_interval = None;
+    s
+}
+
 #[test]
 fn one_and_two_threads_agree_bit_for_bit() {
+    // the small scenes run on one thread whatever --threads says (the engine's plan); the
+    // cubic cell on two (pour, settle and run); tests/threads.rs forces teams of 2 to 4 on
+    // every size
     let a = run(quick_scene(3000), &tmp("thr-q1"), 1);
     let b = run(quick_scene(3000), &tmp("thr-q2"), 2);
     assert_eq!(a, b, "quasi2d_random: 1 vs 2 threads");
     let a = run(quick_3d(1500), &tmp("thr-c1"), 1);
     let b = run(quick_3d(1500), &tmp("thr-c2"), 2);
     assert_eq!(a, b, "3D periodic box: 1 vs 2 threads");
+    let a = run(cubic_cell(1500), &tmp("thr-k1"), 1);
+    let b = run(cubic_cell(1500), &tmp("thr-k2"), 2);
+    assert_eq!(a, b, "cubic3d: 1 vs 2 threads");
 }
 
 #[test]

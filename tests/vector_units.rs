@@ -28,12 +28,13 @@ fn poured(name: &str) -> (ValidScene, State) {
     (valid, st)
 }
 
-/// `steps` steps from `st` on `threads` threads, on the baseline unit when `baseline`; the
-/// final state's digest, or the run's error as text.
+/// `steps` steps from `st` on exactly `threads` threads (a team of that size even where the
+/// engine's plan would use one thread), on the baseline unit when `baseline`; the final state's
+/// digest, or the run's error as text.
 fn run(valid: &ValidScene, st: &State, threads: usize, baseline: bool, steps: u64) -> String {
-    let mut cfg = build::sim_config(valid, st, &opts());
-    cfg.threads = threads;
+    let cfg = build::sim_config(valid, st, &opts());
     let mut sim = Simulation::new(st.clone(), cfg).expect("simulation");
+    sim.use_threads_exactly(threads).expect("threads");
     if baseline {
         sim.use_baseline_vector_unit();
     }

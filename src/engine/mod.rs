@@ -47,12 +47,18 @@ mod simd;
 mod snapshot;
 mod step;
 mod surfaces;
+mod team;
+mod threaded;
 mod walls;
 pub use needs::Needs;
 pub use snapshot::EngineSnapshot;
+/// Most threads one simulation is asked to run on (more are refused where a command line sets
+/// them, and [`ThreadPlan`] uses at most this many).
+pub const MAX_THREADS: usize = 1024;
 
-use pairs::{LaneSum, PairOut};
+use pairs::PassCache;
 use simd::Simd;
+pub use threaded::{ThreadPlan, MIN_GRAINS_PER_THREAD};
 
 /// Which effects the built simulation contains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -167,20 +173,12 @@ struct KickConsts {
     weight_g: Option<[f64; 3]>,
 }
 
-/// What the grain-grain passes keep from one evaluation to the next (see `pairs.rs`).
+/// What the single-thread grain-grain pass keeps from one evaluation to the next (see
+/// `pairs.rs`).
 #[derive(Default)]
 struct PairCache {
-    /// Per-pair results of the threaded path.
-    out: Vec<PairOut>,
-    /// Touching pairs of the current step (single-thread path).
-    touch: Vec<u32>,
-    /// Per grain, the force and the torque of the frictional pair lanes, `[x, y, z, 0]` (N,
-    /// N m): one vector addition a grain and pair instead of three (single-thread path).
-    lane_sums: Vec<LaneSum>,
-    /// Pairs touching in the last single-thread evaluation, and the list (rebuild count,
-    /// length) they refer to.
-    touch_prev: Vec<u32>,
-    touch_prev_key: Option<(u64, usize)>,
+    /// Touching pairs, lane sums and the pairs touching in the last evaluation.
+    pass: PassCache,
     /// `(R_i + R_j)^2` per listed pair, and the rebuild it belongs to.
     cut: Vec<f64>,
     /// `pairs::pair_consts` per listed pair, from the same rebuild.
@@ -203,9 +201,12 @@ struct WallCache {
 
 /// How a step is executed: threads and vector unit.
 struct Exec {
-    /// Threads inside one step.
-    threads: usize,
-    pool: Option<rayon::ThreadPool>,
+    /// Threads asked for and used, and why ([`ThreadPlan`]).
+    plan: ThreadPlan,
+    /// The threads of a threaded simulation (`plan.used > 1`).
+    team: Option<team::Team>,
+    /// The members' parts of the grains, kept between runs (see `threaded.rs`).
+    parts: threaded::Parts,
     /// The vector unit of the lane kernels.
     simd: Simd,
 }
@@ -258,17 +259,12 @@ impl Simulation {
             .zip(&state.mass)
             .map(|(r, m)| dtfrotate / (r * r * m))
             .collect();
-        let threads = cfg.threads.max(1);
-        let pool = if threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map_err(|e| RunError::Io {
-                        file: "(thread pool)".into(),
-                        message: e.to_string(),
-                    })?,
-            )
+        let plan = ThreadPlan::new(cfg.threads, n, !surfaces.is_empty());
+        let team = if plan.used > 1 {
+            Some(team::Team::new(plan.used).map_err(|e| RunError::Io {
+                file: "(engine threads)".into(),
+                message: format!("cannot start {} threads: {e}", plan.used),
+            })?)
         } else {
             None
         };
@@ -303,8 +299,9 @@ impl Simulation {
             pair_cache: PairCache::default(),
             wall_cache: WallCache::default(),
             exec: Exec {
-                threads,
-                pool,
+                plan,
+                team,
+                parts: threaded::Parts::default(),
                 simd: Simd::detect(),
             },
             violation: None,
@@ -328,14 +325,40 @@ impl Simulation {
         self.exec.simd = Simd::Baseline;
     }
 
+    /// Steps on a team of exactly `members` threads (1: one thread) whatever the plan says,
+    /// so that the tests can check that the results are the same bits for any number of
+    /// threads on any machine (the plan never uses more threads than logical CPUs).
+    pub fn use_threads_exactly(&mut self, members: usize) -> Result<(), RunError> {
+        let members = members.clamp(1, MAX_THREADS);
+        self.exec.team = None;
+        self.exec.parts = threaded::Parts::default();
+        if members > 1 {
+            self.exec.team = Some(team::Team::new(members).map_err(|e| RunError::Io {
+                file: "(engine threads)".into(),
+                message: format!("cannot start {members} threads: {e}"),
+            })?);
+        }
+        self.exec.plan = ThreadPlan {
+            requested: members,
+            used: members,
+            reason: None,
+        };
+        Ok(())
+    }
+
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.step as f64 * self.dt
     }
 
-    /// Threads used inside one step.
+    /// Threads used inside one step (see [`Simulation::thread_plan`]).
     pub fn threads(&self) -> usize {
-        self.exec.threads
+        self.exec.plan.used
+    }
+
+    /// The threads asked for, the threads used and, when fewer are used, why.
+    pub fn thread_plan(&self) -> &ThreadPlan {
+        &self.exec.plan
     }
 
     /// What the next force evaluations compute besides the forces; [`Needs::NONE`] (the
@@ -390,11 +413,10 @@ impl Simulation {
                 .iter()
                 .map(|w| w.history.capacity() * 24)
                 .sum::<usize>()
-            + self.pair_cache.out.capacity() * std::mem::size_of::<PairOut>()
             + self.pair_cache.cut.capacity() * 8
             + self.pair_cache.consts.capacity() * 32
-            + (self.pair_cache.touch.capacity() + self.pair_cache.touch_prev.capacity()) * 4
-            + self.pair_cache.lane_sums.capacity() * 64
+            + self.pair_cache.pass.bytes()
+            + self.exec.parts.bytes()
             + self
                 .wall_cache
                 .cand

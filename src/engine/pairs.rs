@@ -1,22 +1,13 @@
-//! The grain-grain pair passes: the single-thread path (a touch pass compacting the touching
-//! pairs, then the contact law on them, four at a time through the lane kernels with
-//! friction), the threaded path (per-pair results in parallel, then a per-grain gather in pair
-//! order), and the kernels both share. Every path sums the same terms in the same order for
-//! every grain, so the results are the same bits whatever the path and thread count.
+//! The grain-grain pair pass ([`pair_pass`]: a touch pass compacting the touching pairs, then
+//! the contact law on them, four at a time through the lane kernels with friction) and its
+//! kernels. The single-thread engine runs it on the whole state and list; each member of the
+//! threaded engine (`threaded.rs`) on its part's local copy, whose list holds the same pairs in
+//! the same order for every grain it owns, so every grain sums the same terms in the same order
+//! and the results are the same bits whatever the thread count.
 
-use super::simd::{
-    from_fn4, lanes_phase2_dispatch, map4, pair_chunk_lanes_dispatch, touch_pass_dispatch,
-};
-use super::{lanes, Simulation, Violation};
+use super::simd::{from_fn4, lanes_phase2_dispatch, map4, touch_pass_dispatch};
+use super::{lanes, Simd, Simulation, Violation};
 use crate::model::contact::{hertz_history, Coeffs};
-use rayon::prelude::*;
-
-#[derive(Debug, Clone, Copy, Default)]
-pub(super) struct PairOut {
-    pub(super) f: [f64; 3],
-    pub(super) tc: [f64; 3],
-    pub(super) touch: bool,
-}
 
 impl Simulation {
     /// `(R_i + R_j)^2` and [`pair_consts`] of every listed pair, recomputed after each
@@ -49,6 +40,7 @@ impl Simulation {
         self.pair_cache.rebuild = Some(nl.rebuilds);
     }
 
+    /// The grain-grain forces of every listed pair on the whole state ([`pair_pass`]).
     pub(super) fn pair_forces_direct<const PF: bool>(&mut self, update: bool) {
         self.refresh_pair_cut();
         let c = self.grain_grain;
@@ -68,219 +60,185 @@ impl Simulation {
             pairs: &nl.pairs,
             shifts: &nl.shift,
         };
-        let (force, torque) = (&mut s.force[..], &mut s.torque[..]);
-        let mut max_ov = self.records.max_overlap;
-        // phase 1: touch test of every pair, the touching ones compacted in list order.
-        // Every evaluation leaves a zero history on each pair not touching, so when the last
-        // evaluation ran here on the same list, only the pairs it found touching can hold a
-        // history to clear; otherwise every pair's history is checked.
-        let np = ctx.pairs.len();
-        let tracked = PF && self.pair_cache.touch_prev_key == Some((nl.rebuilds, np));
-        let geo = TouchGeom {
-            pos: &s.pos,
-            pairs: &nl.pairs,
-            cut: &self.pair_cache.cut,
+        let list = PairList {
             code: &nl.shift_code,
             table: &nl.shift_table,
+            cut: &self.pair_cache.cut,
+            consts: &self.pair_cache.consts,
+            ids: &s.id,
+            key: nl.rebuilds,
         };
-        if self.pair_cache.touch.len() < np {
-            self.pair_cache.touch.resize(np, 0);
-        }
-        let n = if PF && !tracked {
-            touch_pass_dispatch::<true>(
-                self.exec.simd,
-                &geo,
-                &mut nl.shear,
-                &mut self.pair_cache.touch,
-            )
-        } else {
-            touch_pass_dispatch::<false>(self.exec.simd, &geo, &mut [], &mut self.pair_cache.touch)
-        };
-        let touching = &self.pair_cache.touch[..n];
-        if tracked {
-            // the pairs touching in the last evaluation and not now (both lists sorted)
-            let mut b = 0usize;
-            for &p in &self.pair_cache.touch_prev {
-                while b < touching.len() && touching[b] < p {
-                    b += 1;
-                }
-                if b < touching.len() && touching[b] == p {
-                    continue;
-                }
-                let sh = &mut nl.shear[p as usize];
-                if *sh != [0.0; 3] {
-                    *sh = [0.0; 3];
-                }
-            }
-        }
-        // phase 2: the contact law on the touching pairs, in list order (the pairs left out
-        // add nothing, so every grain sums the same terms in the same order as a single pass);
-        // with friction, four pairs at a time through the lane kernel, the rest one by one
-        let mut dummy = [0.0; 3];
-        let shear_all = &mut nl.shear[..];
-        let rest = if PF {
-            // the four-component sums when they pay (see `LANE_SUMS_MAX_GRAINS`), all zero
-            // between evaluations (`lanes_phase2` leaves them so)
-            let sums = if force.len() <= LANE_SUMS_MAX_GRAINS && touching.len() >= lanes::LANES {
-                if self.pair_cache.lane_sums.len() != force.len() {
-                    self.pair_cache.lane_sums.clear();
-                    self.pair_cache
-                        .lane_sums
-                        .resize(force.len(), LaneSum::default());
-                }
-                Some(&mut self.pair_cache.lane_sums[..])
-            } else {
-                None
-            };
-            let done = lanes_phase2_dispatch(
-                self.exec.simd,
-                &ctx,
-                &self.pair_cache.consts,
-                touching,
-                shear_all,
-                (force, torque, sums),
-                record,
-                &mut max_ov,
-                &mut self.violation,
-                &s.id,
-            );
-            &touching[done..]
-        } else {
-            touching
-        };
-        for &p in rest {
-            let p = p as usize;
-            let (del, rsq, _) = pair_geometry(&ctx, p);
-            let shear = if PF { &mut shear_all[p] } else { &mut dummy };
-            let (o, overlap, rmin) = pair_contact::<PF>(&ctx, p, del, rsq, shear);
-            add_pair::<PF>(
-                &ctx,
-                p,
-                o.f,
-                o.tcross,
-                (overlap, rmin),
-                force,
-                torque,
-                (record, &mut max_ov),
-                &mut self.violation,
-                &s.id,
-            );
-        }
-        if PF {
-            self.pair_cache.touch_prev.clear();
-            self.pair_cache.touch_prev.extend_from_slice(touching);
-            self.pair_cache.touch_prev_key = Some((nl.rebuilds, np));
+        let mut max_ov = self.records.max_overlap;
+        let mut found = None;
+        pair_pass::<PF>(
+            self.exec.simd,
+            &ctx,
+            &list,
+            record,
+            &mut nl.shear,
+            (&mut s.force, &mut s.torque),
+            &mut self.pair_cache.pass,
+            &mut max_ov,
+            &mut found,
+        );
+        if let Some(f) = found {
+            self.violation.get_or_insert(f.v);
         }
         self.records.max_overlap = max_ov;
     }
+}
 
-    /// Pair forces into a per-pair buffer in parallel, then a per-grain gather in pair order:
-    /// every grain sums exactly the same terms in exactly the same order as
-    /// [`Self::pair_forces_direct`], so results are bit-identical whatever the thread count.
-    pub(super) fn pair_forces_threaded<const PF: bool>(&mut self, update: bool) {
-        self.pair_cache.touch_prev_key = None;
-        if PF {
-            self.refresh_pair_cut();
-        }
-        let c = self.grain_grain;
-        let dt = self.dt;
-        let frac = self.max_overlap_fraction;
-        let np = self.nl.pairs.len();
-        self.pair_cache.out.resize(np, PairOut::default());
-        let pool = self.exec.pool.take().expect("thread pool");
-        let s = &mut self.state;
-        let nl = &mut self.nl;
-        let (pos, vel, omega, radius, mass) = (&s.pos, &s.vel, &s.omega, &s.radius, &s.mass);
-        let pairs = &nl.pairs;
-        let shifts = &nl.shift;
-        let chunk = (np / (4 * pool.current_num_threads())).max(256);
-        let ctx = PairCtx {
-            c: &c,
-            dt,
-            frac,
-            update,
-            pos,
-            vel,
-            omega,
-            radius,
-            mass,
-            pairs,
-            shifts,
-        };
-        let red = |a: ChunkRes, b: ChunkRes| {
-            let v = match (a.1, b.1) {
-                (Some(x), Some(y)) => Some(if x.0 <= y.0 { x } else { y }),
-                (x, y) => x.or(y),
-            };
-            (a.0.max(b.0), v)
-        };
-        let buf_chunks = self.pair_cache.out.par_chunks_mut(chunk).enumerate();
-        let (simd, consts) = (self.exec.simd, &self.pair_cache.consts[..]);
-        let (max_ov, viol) = pool.install(|| {
-            if PF {
-                buf_chunks
-                    .zip(nl.shear.par_chunks_mut(chunk))
-                    .map(|((ci, buf), shear)| {
-                        pair_chunk_lanes_dispatch(simd, &ctx, consts, ci * chunk, buf, shear)
-                    })
-                    .reduce(|| (0.0, None), red)
-            } else {
-                buf_chunks
-                    .map(|(ci, buf)| pair_chunk::<PF>(&ctx, ci * chunk, buf, &mut []))
-                    .reduce(|| (0.0, None), red)
-            }
-        });
-        let buf = &self.pair_cache.out;
-        let (start, list) = (&nl.csr_start, &nl.csr_pair);
-        let gchunk = 64;
-        pool.install(|| {
-            s.force
-                .par_chunks_mut(gchunk)
-                .zip(s.torque.par_chunks_mut(gchunk))
-                .enumerate()
-                .for_each(|(ci, (fch, tch))| {
-                    for (q, (fk, tk)) in fch.iter_mut().zip(tch.iter_mut()).enumerate() {
-                        let k = ci * gchunk + q;
-                        let rk = radius[k];
-                        for &p in &list[start[k] as usize..start[k + 1] as usize] {
-                            let o = &buf[p as usize];
-                            if !o.touch {
-                                continue;
-                            }
-                            if pairs[p as usize][0] as usize == k {
-                                fk[0] += o.f[0];
-                                fk[1] += o.f[1];
-                                fk[2] += o.f[2];
-                            } else {
-                                fk[0] -= o.f[0];
-                                fk[1] -= o.f[1];
-                                fk[2] -= o.f[2];
-                            }
-                            if PF {
-                                tk[0] -= rk * o.tc[0];
-                                tk[1] -= rk * o.tc[1];
-                                tk[2] -= rk * o.tc[2];
-                            }
-                        }
-                    }
-                });
-        });
-        if self.records.needs.records() {
-            self.records.max_overlap = self.records.max_overlap.max(max_ov);
-        }
-        if let Some((p, overlap, fraction)) = viol {
-            let [i, j] = pairs[p];
-            self.violation.get_or_insert_with(|| Violation {
-                who: format!("grains {} and {}", s.id[i as usize], s.id[j as usize]),
-                overlap,
-                fraction,
-            });
-        }
-        self.exec.pool = Some(pool);
+/// The first overlap violation a pair pass found, and the pair (its index in the pass's list).
+pub(super) struct Found {
+    pub(super) p: usize,
+    pub(super) v: Violation,
+}
+
+/// What a pair pass reads besides [`PairCtx`]: the periodic shifts as codes into the list's
+/// table, `(R_i + R_j)^2` and [`pair_consts`] per pair, the grains' ids (for messages) and the
+/// key of the list (the rebuild count), which tells whether the touching pairs the pass
+/// remembers belong to it.
+pub(super) struct PairList<'a> {
+    pub(super) code: &'a [u8],
+    pub(super) table: &'a [[f64; 3]; 32],
+    pub(super) cut: &'a [f64],
+    pub(super) consts: &'a [[f64; 4]],
+    pub(super) ids: &'a [u32],
+    pub(super) key: u64,
+}
+
+/// What a pair pass keeps from one evaluation to the next.
+#[derive(Default)]
+pub(super) struct PassCache {
+    /// Touching pairs of the current evaluation.
+    pub(super) touch: Vec<u32>,
+    /// Per grain, the force and the torque of the frictional pair lanes, `[x, y, z, 0]` (N,
+    /// N m): one vector addition a grain and pair instead of three.
+    pub(super) lane_sums: Vec<LaneSum>,
+    /// Pairs touching in the last evaluation, and the list (key, length) they refer to.
+    pub(super) touch_prev: Vec<u32>,
+    pub(super) touch_prev_key: Option<(u64, usize)>,
+}
+
+impl PassCache {
+    /// Bytes held.
+    pub(super) fn bytes(&self) -> usize {
+        (self.touch.capacity() + self.touch_prev.capacity()) * 4 + self.lane_sums.capacity() * 64
     }
 }
 
-pub(super) type ChunkRes = (f64, Option<(usize, f64, f64)>);
+/// The forces of every pair of a list on the grains of `ctx` (added to `force` and `torque`,
+/// which hold zero or earlier terms), the histories in `shear` (one per pair) updated.
+///
+/// Phase 1: the touch test of every pair, the touching ones compacted in list order. Every
+/// evaluation leaves a zero history on each pair not touching, so when the last evaluation ran
+/// on the same list, only the pairs it found touching can hold a history to clear; otherwise
+/// every pair's history is checked. Phase 2: the contact law on the touching pairs, in list
+/// order (the pairs left out add nothing, so every grain sums the same terms in the same order
+/// as a single pass); with friction, four pairs at a time through the lane kernel, the rest one
+/// by one. The first overlap violation in list order goes to `found` (if empty), the largest
+/// overlap over the smaller radius to `max_ov` (with `record`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn pair_pass<const PF: bool>(
+    simd: Simd,
+    ctx: &PairCtx,
+    list: &PairList,
+    record: bool,
+    shear: &mut [[f64; 3]],
+    (force, torque): (&mut [[f64; 3]], &mut [[f64; 3]]),
+    cache: &mut PassCache,
+    max_ov: &mut f64,
+    found: &mut Option<Found>,
+) {
+    let np = ctx.pairs.len();
+    let tracked = PF && cache.touch_prev_key == Some((list.key, np));
+    let geo = TouchGeom {
+        pos: ctx.pos,
+        pairs: ctx.pairs,
+        cut: list.cut,
+        code: list.code,
+        table: list.table,
+    };
+    if cache.touch.len() < np {
+        cache.touch.resize(np, 0);
+    }
+    let n = if PF && !tracked {
+        touch_pass_dispatch::<true>(simd, &geo, shear, &mut cache.touch)
+    } else {
+        touch_pass_dispatch::<false>(simd, &geo, &mut [], &mut cache.touch)
+    };
+    let touching = &cache.touch[..n];
+    if tracked {
+        // the pairs touching in the last evaluation and not now (both lists sorted)
+        let mut b = 0usize;
+        for &p in &cache.touch_prev {
+            while b < touching.len() && touching[b] < p {
+                b += 1;
+            }
+            if b < touching.len() && touching[b] == p {
+                continue;
+            }
+            let sh = &mut shear[p as usize];
+            if *sh != [0.0; 3] {
+                *sh = [0.0; 3];
+            }
+        }
+    }
+    let mut dummy = [0.0; 3];
+    let shear_all = &mut shear[..];
+    let rest = if PF {
+        // the four-component sums when they pay (see `LANE_SUMS_MAX_GRAINS`), all zero
+        // between evaluations (`lanes_phase2` leaves them so)
+        let sums = if force.len() <= LANE_SUMS_MAX_GRAINS && touching.len() >= lanes::LANES {
+            if cache.lane_sums.len() != force.len() {
+                cache.lane_sums.clear();
+                cache.lane_sums.resize(force.len(), LaneSum::default());
+            }
+            Some(&mut cache.lane_sums[..])
+        } else {
+            None
+        };
+        let done = lanes_phase2_dispatch(
+            simd,
+            ctx,
+            list.consts,
+            touching,
+            shear_all,
+            (force, torque, sums),
+            record,
+            max_ov,
+            found,
+            list.ids,
+        );
+        &touching[done..]
+    } else {
+        touching
+    };
+    for &p in rest {
+        let p = p as usize;
+        let (del, rsq, _) = pair_geometry(ctx, p);
+        let shear = if PF { &mut shear_all[p] } else { &mut dummy };
+        let (o, overlap, rmin) = pair_contact::<PF>(ctx, p, del, rsq, shear);
+        add_pair::<PF>(
+            ctx,
+            p,
+            o.f,
+            o.tcross,
+            (overlap, rmin),
+            force,
+            torque,
+            (record, max_ov),
+            found,
+            list.ids,
+        );
+    }
+    if PF {
+        cache.touch_prev.clear();
+        cache.touch_prev.extend_from_slice(touching);
+        cache.touch_prev_key = Some((list.key, np));
+    }
+}
 
 pub(super) struct PairCtx<'a> {
     pub(super) c: &'a Coeffs,
@@ -412,109 +370,6 @@ pub(super) fn pair_contact<const PF: bool>(
     (o, overlap, radi.min(radj))
 }
 
-/// One listed pair: `None` when not touching (its history is then zeroed), otherwise the
-/// contact output, the overlap and the smaller radius.
-#[inline(always)]
-pub(super) fn pair_eval<const PF: bool>(
-    x: &PairCtx,
-    p: usize,
-    shear: &mut [f64; 3],
-) -> Option<(crate::model::contact::ContactOut, f64, f64)> {
-    let (del, rsq, radsum) = pair_geometry(x, p);
-    if rsq >= radsum * radsum {
-        if PF && *shear != [0.0; 3] {
-            *shear = [0.0; 3];
-        }
-        return None;
-    }
-    Some(pair_contact::<PF>(x, p, del, rsq, shear))
-}
-
-/// Pair forces of the pairs `first..first + buf.len()` into `buf` (threaded path).
-pub(super) fn pair_chunk<const PF: bool>(
-    x: &PairCtx,
-    first: usize,
-    buf: &mut [PairOut],
-    shear: &mut [[f64; 3]],
-) -> ChunkRes {
-    let mut max_ov = 0.0f64;
-    let mut viol: Option<(usize, f64, f64)> = None;
-    let mut dummy = [0.0; 3];
-    for (q, out) in buf.iter_mut().enumerate() {
-        let p = first + q;
-        let sh_ref = if PF { &mut shear[q] } else { &mut dummy };
-        match pair_eval::<PF>(x, p, sh_ref) {
-            None => out.touch = false,
-            Some((o, overlap, rmin)) => {
-                if overlap > x.frac * rmin && viol.is_none() {
-                    viol = Some((p, overlap, overlap / rmin));
-                }
-                max_ov = max_ov.max(overlap / rmin);
-                *out = PairOut {
-                    f: o.f,
-                    tc: o.tcross,
-                    touch: true,
-                };
-            }
-        }
-    }
-    (max_ov, viol)
-}
-
-/// See [`pair_chunk_lanes_dispatch`]: blocks of up to 256 pairs, each a touch test in list
-/// order (a pair apart gets `touch = false` and a zero history, as in [`pair_eval`]), then
-/// the touching ones through the lanes and the few left over one by one.
-#[inline(always)]
-pub(super) fn pair_chunk_lanes(
-    x: &PairCtx,
-    consts: &[[f64; 4]],
-    first: usize,
-    buf: &mut [PairOut],
-    shear: &mut [[f64; 3]],
-) -> ChunkRes {
-    const BLOCK: usize = 256;
-    let mut max_ov = 0.0f64;
-    let mut viol: Option<(usize, f64, f64)> = None;
-    let mut list = [0u32; BLOCK];
-    let shear = &mut shear[..buf.len()];
-    for start in (0..buf.len()).step_by(BLOCK) {
-        let end = (start + BLOCK).min(buf.len());
-        let mut m = 0usize;
-        for q in start..end {
-            let p = first + q;
-            let (_, rsq, radsum) = pair_geometry(x, p);
-            if rsq >= radsum * radsum {
-                let sh = &mut shear[q];
-                if *sh != [0.0; 3] {
-                    *sh = [0.0; 3];
-                }
-                buf[q].touch = false;
-            } else {
-                list[m] = p as u32;
-                m += 1;
-            }
-        }
-        let touching = &list[..m];
-        let mut note = |p: usize, f: [f64; 3], tc: [f64; 3], overlap: f64, rmin: f64| {
-            if overlap > x.frac * rmin && viol.is_none() {
-                viol = Some((p, overlap, overlap / rmin));
-            }
-            max_ov = max_ov.max(overlap / rmin);
-            buf[p - first] = PairOut { f, tc, touch: true };
-        };
-        let done = lanes_batches(x, consts, touching, shear, first, |p, _, o| {
-            note(p, o.f, o.tcross, o.overlap, o.rmin)
-        });
-        for &p in &touching[done..] {
-            let p = p as usize;
-            let (del, rsq, _) = pair_geometry(x, p);
-            let (o, overlap, rmin) = pair_contact::<true>(x, p, del, rsq, &mut shear[p - first]);
-            note(p, o.f, o.tcross, overlap, rmin);
-        }
-    }
-    (max_ov, viol)
-}
-
 /// One evaluated pair `p` of the single-thread path, scalar or lane: the overlap violation
 /// (the first in list order is kept) and the largest overlap noted, then the force `f` added to
 /// grain i and taken from grain j and, with friction, the torques `-R (del / r) x F_t` from
@@ -530,17 +385,13 @@ pub(super) fn add_pair<const PF: bool>(
     force: &mut [[f64; 3]],
     torque: &mut [[f64; 3]],
     (record, max_ov): (bool, &mut f64),
-    violation: &mut Option<Violation>,
+    found: &mut Option<Found>,
     ids: &[u32],
 ) {
     let [i, j] = ctx.pairs[p];
     let (i, j) = (i as usize, j as usize);
     if overlap > ctx.frac * rmin {
-        violation.get_or_insert_with(|| Violation {
-            who: format!("grains {} and {}", ids[i], ids[j]),
-            overlap,
-            fraction: overlap / rmin,
-        });
+        note_violation(found, ids, p, [i, j], overlap, rmin);
     }
     if record {
         *max_ov = max_ov.max(overlap / rmin);
@@ -631,7 +482,7 @@ pub(super) fn lanes_phase2(
     sums: Sums,
     record: bool,
     max_ov: &mut f64,
-    violation: &mut Option<Violation>,
+    found: &mut Option<Found>,
     ids: &[u32],
 ) -> usize {
     let n = ctx.pos.len();
@@ -641,9 +492,9 @@ pub(super) fn lanes_phase2(
     // it, called from both, measured 1.035x slower on the ordered BL packing (9 alternating
     // `bench_engine --child quasi2d_ordered_bl,no_observables,2` runs)
     let Some(acc) = acc else {
-        return lanes_batches(ctx, consts, touching, shear_all, 0, |_, [i, j], o| {
+        return lanes_batches(ctx, consts, touching, shear_all, 0, |p, [i, j], o| {
             if o.overlap > ctx.frac * o.rmin {
-                note_violation(violation, ids, [i, j], o.overlap, o.rmin);
+                note_violation(found, ids, p, [i, j], o.overlap, o.rmin);
             }
             if record {
                 *max_ov = max_ov.max(o.overlap / o.rmin);
@@ -652,9 +503,9 @@ pub(super) fn lanes_phase2(
         });
     };
     let acc = &mut acc[..n];
-    let done = lanes_batches(ctx, consts, touching, shear_all, 0, |_, [i, j], o| {
+    let done = lanes_batches(ctx, consts, touching, shear_all, 0, |p, [i, j], o| {
         if o.overlap > ctx.frac * o.rmin {
-            note_violation(violation, ids, [i, j], o.overlap, o.rmin);
+            note_violation(found, ids, p, [i, j], o.overlap, o.rmin);
         }
         if record {
             *max_ov = max_ov.max(o.overlap / o.rmin);
@@ -772,20 +623,25 @@ pub(super) fn lanes_batches(
     done
 }
 
-/// The first overlap violation of a force evaluation (later ones are ignored).
+/// The first overlap violation of a pair pass, pair `p` of grains `i` and `j` (later ones
+/// are ignored).
 #[cold]
 #[inline(never)]
 pub(super) fn note_violation(
-    violation: &mut Option<Violation>,
+    found: &mut Option<Found>,
     ids: &[u32],
+    p: usize,
     [i, j]: [usize; 2],
     overlap: f64,
     rmin: f64,
 ) {
-    violation.get_or_insert_with(|| Violation {
-        who: format!("grains {} and {}", ids[i], ids[j]),
-        overlap,
-        fraction: overlap / rmin,
+    found.get_or_insert_with(|| Found {
+        p,
+        v: Violation {
+            who: format!("grains {} and {}", ids[i], ids[j]),
+            overlap,
+            fraction: overlap / rmin,
+        },
     });
 }
 

@@ -5,12 +5,10 @@
 //! are the same bits on any processor; the two hand-written intrinsic kernels here (the pair
 //! and wall touch tests) keep that too.
 
-use super::pairs::{
-    clear_if_apart, lanes_phase2, pair_chunk_lanes, touch_pass, ChunkRes, PairCtx, PairOut, Sums,
-    TouchGeom,
-};
+use super::pairs::{clear_if_apart, lanes_phase2, touch_pass, Found, PairCtx, Sums, TouchGeom};
+use super::step::{kick_drift_grains, KickGrains};
 use super::walls::{wall_lanes, wall_touch, WallLanes};
-use super::{lanes, Simulation, Violation};
+use super::{lanes, Simulation};
 
 impl Simulation {
     /// [`Self::kick_drift_pass`] compiled with AVX2 (four coordinates per register; no FMA, so
@@ -229,40 +227,6 @@ pub(super) unsafe fn touch_pass_avx2<const CHECK: bool>(
     touch_pass::<CHECK>(g, shear, buf, p, n)
 }
 
-/// [`pair_chunk`](super::pairs::pair_chunk) with friction through the lane kernel ([`lanes_batches`](super::pairs::lanes_batches)), compiled for the
-/// vector unit found at run time: the same results in the same buffer slots, the same
-/// histories, the same first violation and largest overlap of the chunk.
-#[inline(always)]
-pub(super) fn pair_chunk_lanes_dispatch(
-    simd: Simd,
-    x: &PairCtx,
-    consts: &[[f64; 4]],
-    first: usize,
-    buf: &mut [PairOut],
-    shear: &mut [[f64; 3]],
-) -> ChunkRes {
-    #[cfg(target_arch = "x86_64")]
-    if simd == Simd::Avx2 {
-        // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
-        return unsafe { pair_chunk_lanes_avx2(x, consts, first, buf, shear) };
-    }
-    let _ = simd;
-    pair_chunk_lanes(x, consts, first, buf, shear)
-}
-
-/// [`pair_chunk_lanes`] with AVX2 enabled (no FMA).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-pub(super) unsafe fn pair_chunk_lanes_avx2(
-    x: &PairCtx,
-    consts: &[[f64; 4]],
-    first: usize,
-    buf: &mut [PairOut],
-    shear: &mut [[f64; 3]],
-) -> ChunkRes {
-    pair_chunk_lanes(x, consts, first, buf, shear)
-}
-
 /// [`lanes_phase2`] compiled for the widest vector unit found at run time (`simd`, from
 /// [`Simd::detect`]); every variant does the same IEEE operations, so the results are the same
 /// bits on any processor.
@@ -277,7 +241,7 @@ pub(super) fn lanes_phase2_dispatch(
     sums: Sums,
     record: bool,
     max_ov: &mut f64,
-    violation: &mut Option<Violation>,
+    found: &mut Option<Found>,
     ids: &[u32],
 ) -> usize {
     #[cfg(target_arch = "x86_64")]
@@ -285,13 +249,13 @@ pub(super) fn lanes_phase2_dispatch(
         // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
         return unsafe {
             lanes_phase2_avx2(
-                ctx, consts, touching, shear_all, sums, record, max_ov, violation, ids,
+                ctx, consts, touching, shear_all, sums, record, max_ov, found, ids,
             )
         };
     }
     let _ = simd;
     lanes_phase2(
-        ctx, consts, touching, shear_all, sums, record, max_ov, violation, ids,
+        ctx, consts, touching, shear_all, sums, record, max_ov, found, ids,
     )
 }
 
@@ -308,11 +272,11 @@ pub(super) unsafe fn lanes_phase2_avx2(
     sums: Sums,
     record: bool,
     max_ov: &mut f64,
-    violation: &mut Option<Violation>,
+    found: &mut Option<Found>,
     ids: &[u32],
 ) -> usize {
     lanes_phase2(
-        ctx, consts, touching, shear_all, sums, record, max_ov, violation, ids,
+        ctx, consts, touching, shear_all, sums, record, max_ov, found, ids,
     )
 }
 
@@ -333,4 +297,33 @@ impl Simd {
         }
         Simd::Baseline
     }
+}
+
+/// [`kick_drift_grains`] compiled for the vector unit found at run time (the threaded engine's
+/// kick; the single-thread one is [`Simulation::kick_drift`]).
+#[inline(always)]
+pub(super) fn kick_drift_dispatch<const RF: bool, const TWICE: bool>(
+    simd: Simd,
+    g: KickGrains,
+    dt: f64,
+    skin: f64,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 {
+        // SAFETY: `Simd::Avx2` is only ever set when the processor reports AVX2.
+        return unsafe { kick_drift_grains_avx2::<RF, TWICE>(g, dt, skin) };
+    }
+    let _ = simd;
+    kick_drift_grains::<RF, TWICE>(g, dt, skin)
+}
+
+/// [`kick_drift_grains`] with AVX2 enabled (no FMA).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn kick_drift_grains_avx2<const RF: bool, const TWICE: bool>(
+    g: KickGrains,
+    dt: f64,
+    skin: f64,
+) -> bool {
+    kick_drift_grains::<RF, TWICE>(g, dt, skin)
 }

@@ -6,16 +6,29 @@ use super::{Simd, Simulation};
 use crate::util::error::RunError;
 
 impl Simulation {
-    /// Advance `n` steps.
+    /// Advance `n` steps: on the threads of [`Simulation::thread_plan`] (`threaded.rs`) when
+    /// there are several and the steps need nothing the threaded step does not do (records
+    /// asked for by [`Simulation::set_needs`], a list not matching the grains), otherwise on
+    /// this thread. Both give the same bits.
     pub fn run(&mut self, n: u64) -> Result<(), RunError> {
         let e = self.effects;
-        match (e.pair_friction, e.rotation, e.gravity) {
-            (true, _, true) => self.advance::<true, true, true>(n),
-            (true, _, false) => self.advance::<true, true, false>(n),
-            (false, true, true) => self.advance::<false, true, true>(n),
-            (false, true, false) => self.advance::<false, true, false>(n),
-            (false, false, true) => self.advance::<false, false, true>(n),
-            (false, false, false) => self.advance::<false, false, false>(n),
+        let team = self.exec.team.is_some()
+            && n > 0
+            && !self.records.needs.records()
+            && self.nl.xref.len() == self.state.len();
+        match (e.pair_friction, e.rotation, e.gravity, team) {
+            (true, _, true, false) => self.advance::<true, true, true>(n),
+            (true, _, false, false) => self.advance::<true, true, false>(n),
+            (false, true, true, false) => self.advance::<false, true, true>(n),
+            (false, true, false, false) => self.advance::<false, true, false>(n),
+            (false, false, true, false) => self.advance::<false, false, true>(n),
+            (false, false, false, false) => self.advance::<false, false, false>(n),
+            (true, _, true, true) => self.advance_team::<true, true, true>(n),
+            (true, _, false, true) => self.advance_team::<true, true, false>(n),
+            (false, true, true, true) => self.advance_team::<false, true, true>(n),
+            (false, true, false, true) => self.advance_team::<false, true, false>(n),
+            (false, false, true, true) => self.advance_team::<false, false, true>(n),
+            (false, false, false, true) => self.advance_team::<false, false, false>(n),
         }
     }
 
@@ -77,38 +90,18 @@ impl Simulation {
     /// The pass of [`Self::kick_drift`] once the list matches the grains.
     #[inline(always)]
     pub(super) fn kick_drift_pass<const RF: bool, const TWICE: bool>(&mut self) -> bool {
-        let dt = self.dt;
         let s = &mut self.state;
-        // per coordinate (the factor repeated for the three axes of a grain)
-        let vel = s.vel.as_flattened_mut();
-        let pos = s.pos.as_flattened_mut();
-        for (((v, x), f), m) in vel
-            .iter_mut()
-            .zip(pos.iter_mut())
-            .zip(s.force.as_flattened())
-            .zip(&self.kick.dtfm3)
-        {
-            if TWICE {
-                *v += m * f;
-            }
-            *v += m * f;
-            *x += dt * *v;
-        }
-        let trig = 0.25 * self.nl.skin * self.nl.skin;
-        let mut far = false;
-        for (x, q) in s.pos.iter().zip(&self.nl.xref) {
-            let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
-            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            far |= !(d2 <= trig);
-        }
-        if RF {
-            if TWICE {
-                rotate_twice(&mut s.omega, &s.torque, &self.kick.dtirot);
-            } else {
-                rotate(&mut s.omega, &s.torque, &self.kick.dtirot);
-            }
-        }
-        far
+        let g = KickGrains {
+            pos: &mut s.pos,
+            vel: &mut s.vel,
+            omega: &mut s.omega,
+            force: &s.force,
+            torque: &s.torque,
+            dtfm3: &self.kick.dtfm3,
+            dtirot: &self.kick.dtirot,
+            xref: &self.nl.xref,
+        };
+        kick_drift_grains::<RF, TWICE>(g, self.dt, self.nl.skin)
     }
 
     #[inline]
@@ -134,17 +127,12 @@ impl Simulation {
     #[inline]
     pub(super) fn half_kick<const RF: bool>(&mut self) {
         let s = &mut self.state;
-        let vel = s.vel.as_flattened_mut();
-        for ((v, f), m) in vel
-            .iter_mut()
-            .zip(s.force.as_flattened())
-            .zip(&self.kick.dtfm3)
-        {
-            *v += m * f;
-        }
-        if RF {
-            rotate(&mut s.omega, &s.torque, &self.kick.dtirot);
-        }
+        half_kick_grains::<RF>(
+            &mut s.vel,
+            &mut s.omega,
+            (&s.force, &s.torque),
+            (&self.kick.dtfm3, &self.kick.dtirot),
+        );
     }
 
     /// Wrap periodic coordinates into `[lo, hi)` and count the images (LAMMPS `Domain::pbc`).
@@ -238,11 +226,7 @@ impl Simulation {
         if self.records.needs.records() {
             self.records.max_overlap = 0.0;
         }
-        if self.exec.pool.is_some() {
-            self.pair_forces_threaded::<PF>(update);
-        } else {
-            self.pair_forces_direct::<PF>(update);
-        }
+        self.pair_forces_direct::<PF>(update);
         self.wall_forces_all(update);
         if !self.surfaces.is_empty() {
             self.surface_forces_all(update);
@@ -261,11 +245,89 @@ impl Simulation {
                 );
                 self.kick.weight_g = Some(g);
             }
-            let force = self.state.force.as_flattened_mut();
-            for (f, w) in force.iter_mut().zip(&self.kick.weight) {
-                *f += w;
-            }
+            add_weight(&mut self.state.force, &self.kick.weight);
         }
+    }
+}
+
+/// The arrays of the kicks and the drift: the whole state (single thread) or the grains one
+/// member of the threaded engine owns.
+pub(super) struct KickGrains<'a> {
+    pub(super) pos: &'a mut [[f64; 3]],
+    pub(super) vel: &'a mut [[f64; 3]],
+    pub(super) omega: &'a mut [[f64; 3]],
+    pub(super) force: &'a [[f64; 3]],
+    pub(super) torque: &'a [[f64; 3]],
+    /// `(dt/2) / m` of each grain, once per axis, and `(dt/2) / (0.4 m R^2)`.
+    pub(super) dtfm3: &'a [f64],
+    pub(super) dtirot: &'a [f64],
+    /// The positions the neighbour list was built from.
+    pub(super) xref: &'a [[f64; 3]],
+}
+
+/// Half kick and drift of the grains of `g`, with (`TWICE`) the closing half kick of the
+/// previous step first; returns whether some grain moved more than half the `skin` since the
+/// list was built (evaluated on the drifted positions in the same pass).
+#[inline(always)]
+pub(super) fn kick_drift_grains<const RF: bool, const TWICE: bool>(
+    g: KickGrains,
+    dt: f64,
+    skin: f64,
+) -> bool {
+    // per coordinate (the factor repeated for the three axes of a grain)
+    let vel = g.vel.as_flattened_mut();
+    let pos = g.pos.as_flattened_mut();
+    for (((v, x), f), m) in vel
+        .iter_mut()
+        .zip(pos.iter_mut())
+        .zip(g.force.as_flattened())
+        .zip(g.dtfm3)
+    {
+        if TWICE {
+            *v += m * f;
+        }
+        *v += m * f;
+        *x += dt * *v;
+    }
+    let trig = 0.25 * skin * skin;
+    let mut far = false;
+    for (x, q) in g.pos.iter().zip(g.xref) {
+        let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        far |= !(d2 <= trig);
+    }
+    if RF {
+        if TWICE {
+            rotate_twice(g.omega, g.torque, g.dtirot);
+        } else {
+            rotate(g.omega, g.torque, g.dtirot);
+        }
+    }
+    far
+}
+
+/// The closing half kick `v += (dt/2) f / m`, `w += (dt/2) T / I` of a step.
+#[inline(always)]
+pub(super) fn half_kick_grains<const RF: bool>(
+    vel: &mut [[f64; 3]],
+    omega: &mut [[f64; 3]],
+    (force, torque): (&[[f64; 3]], &[[f64; 3]]),
+    (dtfm3, dtirot): (&[f64], &[f64]),
+) {
+    let vel = vel.as_flattened_mut();
+    for ((v, f), m) in vel.iter_mut().zip(force.as_flattened()).zip(dtfm3) {
+        *v += m * f;
+    }
+    if RF {
+        rotate(omega, torque, dtirot);
+    }
+}
+
+/// The weight `m g` (per coordinate) added to the forces.
+#[inline(always)]
+pub(super) fn add_weight(force: &mut [[f64; 3]], weight: &[f64]) {
+    for (f, w) in force.as_flattened_mut().iter_mut().zip(weight) {
+        *f += w;
     }
 }
 

@@ -5,7 +5,7 @@
 
 use super::pairs::clear_if_apart;
 use super::simd::{map4, wall_lanes_dispatch, wall_touch_dispatch};
-use super::{lanes, Needs, Simulation, Violation};
+use super::{lanes, Needs, Simd, Simulation, Violation};
 use crate::model::contact::{hertz_history, Coeffs};
 use crate::model::walls::{GrainWallContact, WallForce};
 
@@ -102,9 +102,7 @@ impl Simulation {
         let frac = self.max_overlap_fraction;
         let wall = &mut self.walls[w];
         let (pw, vw) = wall.position(step, dt);
-        let a = AXIS;
         debug_assert_eq!(wall.axis, AXIS);
-        let c = wall.coeffs;
         let s = &mut self.state;
         let mut tot = WallForce::default();
         let mut max_ov = self.records.max_overlap;
@@ -113,134 +111,208 @@ impl Simulation {
         if record {
             contacts.clear();
         }
-        // phase 1: touch test (`rsq > R^2`: apart) of every candidate, the touching ones
-        // compacted in candidate order; the history of a grain not touching is zeroed
-        let cand = &self.wall_cache.cand[w];
-        if self.wall_cache.touch.len() < cand.len() {
-            self.wall_cache.touch.resize(cand.len(), 0);
-        }
-        let out = &mut self.wall_cache.touch[..cand.len()];
-        // the arrays as local slices (their lengths stay in registers)
-        let (pos, vel, omega, radius, mass) = (
-            &s.pos[..],
-            &s.vel[..],
-            &s.omega[..],
-            &s.radius[..],
-            &s.mass[..],
-        );
-        let (force, torque) = (&mut s.force[..], &mut s.torque[..]);
-        let history = &mut wall.history[..];
-        let n = wall_touch_dispatch::<WF, AXIS>(
-            self.exec.simd,
-            pos,
+        let law = WallLaw {
+            c: wall.coeffs,
             pw,
-            cand,
-            &self.wall_cache.cand_r2[w],
-            history,
-            out,
-        );
-        // phase 2: the contact law on the touching grains, in candidate order; a frictionless
-        // wall without records four grains at a time through the lane kernel (each grain
-        // touches a wall once, so every grain still adds the same terms in the same order)
-        let mut dummy = [0.0; 3];
-        let done = if !WF && !record {
-            let ctx = WallLanes {
-                c: &c,
-                pw,
-                vw,
-                sign: wall.sign,
-                frac,
-                pos,
-                vel,
-                radius,
-                mass,
-            };
-            let (done, bad) = wall_lanes_dispatch::<AXIS>(self.exec.simd, &ctx, &out[..n], force);
-            if let Some((k, depth, rad)) = bad {
-                self.violation.get_or_insert_with(|| Violation {
-                    who: format!("grain {} and wall {}", s.id[k], wall.name),
-                    overlap: depth,
-                    fraction: depth / rad,
-                });
-            }
-            done
-        } else {
-            0
+            vw,
+            sign: wall.sign,
+            frac,
+            dt,
+            update,
         };
-        for &k in &out[done..n] {
-            let k = k as usize;
-            let d = pos[k][a] - pw;
-            let rad = radius[k];
-            let rsq = d * d;
-            let r = lanes::wall_distance(d);
-            let overlap = rad - r;
-            let depth = rad - wall.sign * d;
-            if depth > frac * rad {
-                self.violation.get_or_insert_with(|| Violation {
-                    who: format!("grain {} and wall {}", s.id[k], wall.name),
-                    overlap: depth,
-                    fraction: depth / rad,
-                });
-            }
-            if record {
-                max_ov = max_ov.max(overlap / rad);
-            }
-            let polyhertz = (overlap * rad).sqrt();
-            let meff = mass[k];
-            let mut del = [0.0; 3];
-            del[a] = d;
-            let v = vel[k];
-            let mut vr = v;
-            vr[a] = v[a] - vw;
-            let wsum = if WF {
-                let om = omega[k];
-                [rad * om[0], rad * om[1], rad * om[2]]
-            } else {
-                [0.0; 3]
-            };
-            let shear = if WF { &mut history[k] } else { &mut dummy };
-            let o = hertz_history::<WF, true>(
-                &c, del, rsq, r, overlap, polyhertz, meff, vr, wsum, shear, dt, update,
-            );
-            let f = &mut force[k];
-            f[0] += o.f[0];
-            f[1] += o.f[1];
-            f[2] += o.f[2];
-            if WF {
-                let t = &mut torque[k];
-                t[0] -= rad * o.tcross[0];
-                t[1] -= rad * o.tcross[1];
-                t[2] -= rad * o.tcross[2];
-            }
-            if record {
-                tot.normal[a] += o.f[a] - o.ft[a];
-                for b in 0..3 {
-                    if b != a {
-                        tot.normal[b] += o.f[b] - o.ft[b];
-                    }
-                    tot.tangential[b] += o.ft[b];
-                }
-                tot.contacts += 1;
-                if keep {
-                    let mut normal = [0.0; 3];
-                    for b in 0..3 {
-                        normal[b] = o.f[b] - o.ft[b];
-                    }
-                    contacts.push(GrainWallContact {
-                        grain: k as u32,
-                        normal,
-                        tangential: o.ft,
-                        overlap,
-                        capped: WF && o.capped,
-                    });
-                }
-            }
+        let mut g = Grains {
+            pos: &s.pos,
+            vel: &s.vel,
+            omega: &s.omega,
+            radius: &s.radius,
+            mass: &s.mass,
+            force: &mut s.force,
+            torque: &mut s.torque,
+        };
+        let rec = if record {
+            Some(WallRecord {
+                tot: &mut tot,
+                contacts,
+                keep,
+                max_ov: &mut max_ov,
+            })
+        } else {
+            None
+        };
+        let bad = wall_pass::<WF, AXIS>(
+            self.exec.simd,
+            &law,
+            &mut g,
+            &mut wall.history,
+            &self.wall_cache.cand[w],
+            &self.wall_cache.cand_r2[w],
+            &mut self.wall_cache.touch,
+            rec,
+        );
+        if let Some((k, depth, rad)) = bad {
+            self.violation.get_or_insert_with(|| Violation {
+                who: format!("grain {} and wall {}", s.id[k], wall.name),
+                overlap: depth,
+                fraction: depth / rad,
+            });
         }
         if record {
             self.records.max_overlap = max_ov;
         }
         tot
     }
+}
+
+/// The per-grain arrays of a force evaluation: the whole state (single thread) or the local
+/// copy of a part of the grains (`threaded.rs`), indexed alike by every kernel.
+pub(super) struct Grains<'a> {
+    pub(super) pos: &'a [[f64; 3]],
+    pub(super) vel: &'a [[f64; 3]],
+    pub(super) omega: &'a [[f64; 3]],
+    pub(super) radius: &'a [f64],
+    pub(super) mass: &'a [f64],
+    pub(super) force: &'a mut [[f64; 3]],
+    pub(super) torque: &'a mut [[f64; 3]],
+}
+
+/// One flat wall's law and motion in a step: the coefficients, its position and velocity along
+/// its axis, its sign, the overlap limit, the time step and whether histories are updated.
+pub(super) struct WallLaw {
+    pub(super) c: Coeffs,
+    pub(super) pw: f64,
+    pub(super) vw: f64,
+    pub(super) sign: f64,
+    pub(super) frac: f64,
+    pub(super) dt: f64,
+    pub(super) update: bool,
+}
+
+/// Where a wall pass with records puts them: the force totals, the contacts (`keep`) and the
+/// largest overlap over the radius.
+pub(super) struct WallRecord<'a> {
+    pub(super) tot: &'a mut WallForce,
+    pub(super) contacts: &'a mut Vec<GrainWallContact>,
+    pub(super) keep: bool,
+    pub(super) max_ov: &'a mut f64,
+}
+
+/// One flat wall against its candidates `cand` (grain indices into `g`, in increasing order,
+/// with their `R^2`): phase 1 the touch test of every candidate, the touching ones compacted in
+/// candidate order (the history of a grain not touching is zeroed); phase 2 the contact law on
+/// the touching grains in candidate order, a frictionless wall without records four grains at
+/// a time through the lane kernel (each grain touches a wall once, so every grain still adds the
+/// same terms in the same order). Returns the first overlap violation `(grain, depth, R)`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn wall_pass<const WF: bool, const AXIS: usize>(
+    simd: Simd,
+    law: &WallLaw,
+    g: &mut Grains,
+    history: &mut [[f64; 3]],
+    cand: &[u32],
+    cand_r2: &[f64],
+    touch: &mut Vec<u32>,
+    mut rec: Option<WallRecord>,
+) -> Option<(usize, f64, f64)> {
+    let a = AXIS;
+    let (c, pw, vw, frac, dt, update) = (&law.c, law.pw, law.vw, law.frac, law.dt, law.update);
+    let record = rec.is_some();
+    if touch.len() < cand.len() {
+        touch.resize(cand.len(), 0);
+    }
+    let out = &mut touch[..cand.len()];
+    // the arrays as local slices (their lengths stay in registers)
+    let (pos, vel, omega, radius, mass) = (g.pos, g.vel, g.omega, g.radius, g.mass);
+    let (force, torque) = (&mut g.force[..], &mut g.torque[..]);
+    let history = &mut history[..];
+    let n = wall_touch_dispatch::<WF, AXIS>(simd, pos, pw, cand, cand_r2, history, out);
+    let mut dummy = [0.0; 3];
+    let mut first = None;
+    let done = if !WF && !record {
+        let ctx = WallLanes {
+            c,
+            pw,
+            vw,
+            sign: law.sign,
+            frac,
+            pos,
+            vel,
+            radius,
+            mass,
+        };
+        let (done, bad) = wall_lanes_dispatch::<AXIS>(simd, &ctx, &out[..n], force);
+        first = bad;
+        done
+    } else {
+        0
+    };
+    for &k in &out[done..n] {
+        let k = k as usize;
+        let d = pos[k][a] - pw;
+        let rad = radius[k];
+        let rsq = d * d;
+        let r = lanes::wall_distance(d);
+        let overlap = rad - r;
+        let depth = rad - law.sign * d;
+        if depth > frac * rad && first.is_none() {
+            first = Some((k, depth, rad));
+        }
+        if let Some(rec) = &mut rec {
+            *rec.max_ov = rec.max_ov.max(overlap / rad);
+        }
+        let polyhertz = (overlap * rad).sqrt();
+        let meff = mass[k];
+        let mut del = [0.0; 3];
+        del[a] = d;
+        let v = vel[k];
+        let mut vr = v;
+        vr[a] = v[a] - vw;
+        let wsum = if WF {
+            let om = omega[k];
+            [rad * om[0], rad * om[1], rad * om[2]]
+        } else {
+            [0.0; 3]
+        };
+        let shear = if WF { &mut history[k] } else { &mut dummy };
+        let o = hertz_history::<WF, true>(
+            c, del, rsq, r, overlap, polyhertz, meff, vr, wsum, shear, dt, update,
+        );
+        let f = &mut force[k];
+        f[0] += o.f[0];
+        f[1] += o.f[1];
+        f[2] += o.f[2];
+        if WF {
+            let t = &mut torque[k];
+            t[0] -= rad * o.tcross[0];
+            t[1] -= rad * o.tcross[1];
+            t[2] -= rad * o.tcross[2];
+        }
+        if let Some(rec) = &mut rec {
+            let tot = &mut *rec.tot;
+            tot.normal[a] += o.f[a] - o.ft[a];
+            for b in 0..3 {
+                if b != a {
+                    tot.normal[b] += o.f[b] - o.ft[b];
+                }
+                tot.tangential[b] += o.ft[b];
+            }
+            tot.contacts += 1;
+            if rec.keep {
+                let mut normal = [0.0; 3];
+                for b in 0..3 {
+                    normal[b] = o.f[b] - o.ft[b];
+                }
+                rec.contacts.push(GrainWallContact {
+                    grain: k as u32,
+                    normal,
+                    tangential: o.ft,
+                    overlap,
+                    capped: WF && o.capped,
+                });
+            }
+        }
+    }
+    first
 }
 
 /// [`wall_touch_dispatch`] from candidate `first` on, `n` touching ones being already in `out`.

@@ -46,12 +46,58 @@ pub struct NeighborList {
     /// Grain radii for per-pair cutoffs `R_i + R_j + skin` (LAMMPS "size" lists); empty means
     /// the single cutoff `2 R_max + skin` for every pair.
     pub radius: Vec<f64>,
-    /// Per-grain lists of pair indices (CSR), for the threaded gather.
-    pub csr_start: Vec<u32>,
-    /// Pair indices of the CSR lists (grain `k`'s are `csr_pair[csr_start[k]..csr_start[k + 1]]`).
-    pub csr_pair: Vec<u32>,
     cell_head: Vec<i32>,
     cell_next: Vec<i32>,
+    /// The single-range search's scratch space.
+    spare: Segment,
+}
+
+/// The cell grid of one rebuild ([`NeighborList::bin`]): the binned region, the cell counts
+/// and the periodic shifts.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    blo: [f64; 3],
+    blen: [f64; 3],
+    nc: [usize; 3],
+    per: [f64; 3],
+    periodic: [bool; 3],
+}
+
+impl Grid {
+    /// The cell of a point (points outside the binned region go to the nearest cell).
+    #[inline]
+    fn cell_of(&self, p: &[f64; 3]) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            let f = ((p[a] - self.blo[a]) / self.blen[a] * self.nc[a] as f64).floor();
+            c[a] = if f.is_finite() {
+                (f.max(0.0) as usize).min(self.nc[a] - 1)
+            } else {
+                0
+            };
+        }
+        c
+    }
+
+    #[inline]
+    fn flat(&self, c: [usize; 3]) -> usize {
+        let nc = self.nc;
+        (c[2] * nc[1] + c[1]) * nc[0] + c[0]
+    }
+}
+
+/// The pairs one [`NeighborList::search`] found for a range of grains, in list order, with
+/// their periodic shifts (vectors and codes), and the search's scratch space.
+#[derive(Debug, Clone, Default)]
+pub struct Segment {
+    /// Pairs `(i, j)`, `i < j`, sorted.
+    pub pairs: Vec<[u32; 2]>,
+    /// Their shifts (see [`NeighborList::shift`]).
+    pub shift: Vec<[f64; 3]>,
+    /// Their shift codes (see [`NeighborList::shift_code`]).
+    pub code: Vec<u8>,
+    js: Vec<(u32, [f64; 3], u8)>,
+    cells: Vec<usize>,
 }
 
 /// Box geometry needed by the list.
@@ -130,7 +176,21 @@ impl NeighborList {
 
     /// Rebuild from `pos` (already wrapped into the box on periodic axes), carrying over the
     /// history of pairs present before. `keep_history` false zeroes all history.
+    ///
+    /// The same as [`NeighborList::bin`], [`NeighborList::search`] over every grain and
+    /// [`NeighborList::install`]; a caller with threads runs the search on ranges of grains
+    /// in parallel and installs the segments in grain order, which gives the same list.
     pub fn rebuild(&mut self, pos: &[[f64; 3]], geom: &BoxGeom, keep_history: bool) {
+        let grid = self.bin(pos, geom);
+        let mut seg = std::mem::take(&mut self.spare);
+        self.search(&grid, pos, 0..pos.len(), &mut seg);
+        self.install(pos, std::slice::from_mut(&mut seg), keep_history);
+        self.spare = seg;
+    }
+
+    /// First part of a rebuild: the grains binned into cells of at least the cutoff (only the
+    /// region the grains occupy along non-periodic axes); returns the grid the search uses.
+    pub fn bin(&mut self, pos: &[[f64; 3]], geom: &BoxGeom) -> Grid {
         let n = pos.len();
         let len = geom.len();
         let per = geom.periods();
@@ -163,36 +223,6 @@ impl NeighborList {
             let a = (0..3).max_by_key(|&a| nc[a]).unwrap_or(0);
             nc[a] = nc[a].div_ceil(2);
         }
-        let (blo, blen) = (blo, blen);
-        let ncell = nc[0] * nc[1] * nc[2];
-        let cell_of = |p: &[f64; 3]| -> [usize; 3] {
-            let mut c = [0usize; 3];
-            for a in 0..3 {
-                let f = ((p[a] - blo[a]) / blen[a] * nc[a] as f64).floor();
-                c[a] = if f.is_finite() {
-                    (f.max(0.0) as usize).min(nc[a] - 1)
-                } else {
-                    0
-                };
-            }
-            c
-        };
-        self.cell_head.clear();
-        self.cell_head.resize(ncell, -1);
-        self.cell_next.clear();
-        self.cell_next.resize(n, -1);
-        let flat = |c: [usize; 3]| (c[2] * nc[1] + c[1]) * nc[0] + c[0];
-        // insert in reverse so each cell's chain runs in increasing index order
-        for k in (0..n).rev() {
-            let c = flat(cell_of(&pos[k]));
-            self.cell_next[k] = self.cell_head[c];
-            self.cell_head[c] = k as i32;
-        }
-        let cutsq = self.cutoff * self.cutoff;
-        let per_pair = self.radius.len() == n;
-        let mut new_pairs: Vec<[u32; 2]> = Vec::with_capacity(self.pairs.len().max(4 * n));
-        let mut new_shift: Vec<[f64; 3]> = Vec::with_capacity(new_pairs.capacity());
-        let mut new_code: Vec<u8> = Vec::with_capacity(new_pairs.capacity());
         let mut table = [[0.0; 3]; 32];
         for (code, t) in table.iter_mut().enumerate().take(27) {
             let mut c = code;
@@ -205,10 +235,54 @@ impl NeighborList {
                 c /= 3;
             }
         }
-        let mut js: Vec<(u32, [f64; 3], u8)> = Vec::with_capacity(64);
-        let mut cells: Vec<usize> = Vec::with_capacity(27);
-        for i in 0..n {
-            let ci = cell_of(&pos[i]);
+        self.shift_table = table;
+        let grid = Grid {
+            blo,
+            blen,
+            nc,
+            per,
+            periodic: geom.periodic,
+        };
+        let ncell = nc[0] * nc[1] * nc[2];
+        self.cell_head.clear();
+        self.cell_head.resize(ncell, -1);
+        self.cell_next.clear();
+        self.cell_next.resize(n, -1);
+        // insert in reverse so each cell's chain runs in increasing index order
+        for k in (0..n).rev() {
+            let c = grid.flat(grid.cell_of(&pos[k]));
+            self.cell_next[k] = self.cell_head[c];
+            self.cell_head[c] = k as i32;
+        }
+        grid
+    }
+
+    /// Second part of a rebuild: the pairs `(i, j)`, `j > i`, of the grains `i` in `range`,
+    /// in increasing `(i, j)` order, into `seg` (cleared first). Reads only the cells binned by
+    /// [`NeighborList::bin`], so ranges can be searched at the same time.
+    pub fn search(
+        &self,
+        grid: &Grid,
+        pos: &[[f64; 3]],
+        range: std::ops::Range<usize>,
+        seg: &mut Segment,
+    ) {
+        let n = pos.len();
+        let (nc, per) = (grid.nc, grid.per);
+        let cutsq = self.cutoff * self.cutoff;
+        let per_pair = self.radius.len() == n;
+        // room for about as many pairs a grain as the last list had (at least 4)
+        let room = (self.pairs.len() / n.max(1)).max(4) * range.len();
+        seg.pairs.clear();
+        seg.pairs.reserve(room);
+        seg.shift.clear();
+        seg.shift.reserve(room);
+        seg.code.clear();
+        seg.code.reserve(room);
+        let js = &mut seg.js;
+        let cells = &mut seg.cells;
+        for i in range {
+            let ci = grid.cell_of(&pos[i]);
             cells.clear();
             for dz in -1i64..=1 {
                 for dy in -1i64..=1 {
@@ -219,7 +293,7 @@ impl NeighborList {
                         for a in 0..3 {
                             let v = ci[a] as i64 + d[a];
                             if v < 0 || v >= nc[a] as i64 {
-                                if geom.periodic[a] {
+                                if grid.periodic[a] {
                                     c[a] = v.rem_euclid(nc[a] as i64) as usize;
                                 } else {
                                     ok = false;
@@ -229,7 +303,7 @@ impl NeighborList {
                             }
                         }
                         if ok {
-                            let f = flat(c);
+                            let f = grid.flat(c);
                             if !cells.contains(&f) {
                                 cells.push(f);
                             }
@@ -239,7 +313,7 @@ impl NeighborList {
             }
             js.clear();
             let pi = pos[i];
-            for &c in &cells {
+            for &c in cells.iter() {
                 let mut j = self.cell_head[c];
                 while j >= 0 {
                     let ju = j as usize;
@@ -277,10 +351,36 @@ impl NeighborList {
                 }
             }
             js.sort_unstable_by_key(|e| e.0);
-            for &(j, sh, code) in &js {
-                new_pairs.push([i as u32, j]);
-                new_shift.push(sh);
-                new_code.push(code);
+            for &(j, sh, code) in js.iter() {
+                seg.pairs.push([i as u32, j]);
+                seg.shift.push(sh);
+                seg.code.push(code);
+            }
+        }
+    }
+
+    /// Last part of a rebuild: the segments of [`NeighborList::search`] (ranges of grains in
+    /// increasing order that together cover every grain) become the list, the history of every
+    /// pair present before is carried over (`keep_history`; otherwise all zero), and `pos` becomes
+    /// the reference positions. The segments' vectors are left holding other contents (their
+    /// scratch space is kept for the next search).
+    pub fn install(&mut self, pos: &[[f64; 3]], segs: &mut [Segment], keep_history: bool) {
+        let new_len = segs.iter().map(|s| s.pairs.len()).sum();
+        let mut new_pairs: Vec<[u32; 2]>;
+        let mut new_shift: Vec<[f64; 3]>;
+        let mut new_code: Vec<u8>;
+        if let [one] = segs {
+            new_pairs = std::mem::take(&mut one.pairs);
+            new_shift = std::mem::take(&mut one.shift);
+            new_code = std::mem::take(&mut one.code);
+        } else {
+            new_pairs = Vec::with_capacity(new_len);
+            new_shift = Vec::with_capacity(new_len);
+            new_code = Vec::with_capacity(new_len);
+            for s in segs.iter() {
+                new_pairs.extend_from_slice(&s.pairs);
+                new_shift.extend_from_slice(&s.shift);
+                new_code.extend_from_slice(&s.code);
             }
         }
         // carry the history over by merging the two sorted key lists
@@ -307,35 +407,10 @@ impl NeighborList {
         self.pairs = new_pairs;
         self.shift = new_shift;
         self.shift_code = new_code;
-        self.shift_table = table;
         self.shear = new_shear;
         self.xref.clear();
         self.xref.extend_from_slice(pos);
         self.rebuilds += 1;
-        self.build_csr(n);
-    }
-
-    fn build_csr(&mut self, n: usize) {
-        let mut count = vec![0u32; n + 1];
-        for p in &self.pairs {
-            count[p[0] as usize + 1] += 1;
-            count[p[1] as usize + 1] += 1;
-        }
-        for k in 0..n {
-            count[k + 1] += count[k];
-        }
-        let mut fill = count.clone();
-        let mut list = vec![0u32; 2 * self.pairs.len()];
-        // pair indices are visited in increasing order, so each grain's list is sorted
-        for (pidx, p) in self.pairs.iter().enumerate() {
-            for &g in p {
-                let g = g as usize;
-                list[fill[g] as usize] = pidx as u32;
-                fill[g] += 1;
-            }
-        }
-        self.csr_start = count;
-        self.csr_pair = list;
     }
 
     /// Bytes held by the list.
@@ -345,8 +420,6 @@ impl NeighborList {
             + self.shift_code.capacity()
             + self.shear.capacity() * 24
             + self.xref.capacity() * 24
-            + self.csr_start.capacity() * 4
-            + self.csr_pair.capacity() * 4
             + self.cell_head.capacity() * 4
             + self.cell_next.capacity() * 4
     }

@@ -146,10 +146,11 @@ pub fn run(cmd: &RunCommand) -> Result<RunSummary, RunError> {
     eprintln!("building {} ...", cmd.scene.display());
     let mut r = Runner::new(s, &file, opts)?;
     eprintln!(
-        "running {} grains for {} steps into {}",
+        "running {} grains for {} steps into {} on {}",
         r.sim.state.len(),
         r.end_step,
-        cmd.out.display()
+        cmd.out.display(),
+        r.sim.thread_plan()
     );
     r.run()
 }
@@ -166,7 +167,12 @@ pub fn resume(
     if let Some(flag) = stop {
         r.stop_on(flag);
     }
-    eprintln!("resuming at step {} up to step {}", r.sim.step, r.end_step);
+    eprintln!(
+        "resuming at step {} up to step {} on {}",
+        r.sim.step,
+        r.end_step,
+        r.sim.thread_plan()
+    );
     r.run()
 }
 
