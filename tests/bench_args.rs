@@ -88,6 +88,7 @@ fn bench_binaries_keep_existing_results_without_overwrite() {
         (env!("CARGO_BIN_EXE_bench_engine"), vec!["--runs", "1"]),
         (env!("CARGO_BIN_EXE_bench_vs_lammps"), vec!["--runs", "3"]),
         (env!("CARGO_BIN_EXE_bench_ratchet"), vec!["--repeats", "1"]),
+        (env!("CARGO_BIN_EXE_bench_threads"), vec!["--runs", "3"]),
     ] {
         let out = scratch_out("keep");
         std::fs::write(&out, "{\"committed\": true}\n").expect("write");

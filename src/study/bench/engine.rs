@@ -96,23 +96,39 @@ pub struct Report {
     pub scenes: Vec<SceneBench>,
 }
 
-/// The child's measurement `scene,variant,seconds`: build the scene (poured and settled with
-/// its own laws, untimed), then time `seconds` of simulated time.
+/// The child's measurement `scene,variant,seconds[,threads]`: build the scene (poured and
+/// settled with its own laws on the same threads, untimed), then time `seconds` of simulated
+/// time on `threads` threads (1 when not given).
 pub fn child(spec: &str) -> Result<One, StudyError> {
     let parts: Vec<&str> = spec.split(',').collect();
-    let [name, variant, secs] = parts[..] else {
-        return Err(StudyError::invalid(
-            format!("--child `{spec}`"),
-            "expected scene,variant,seconds",
-        ));
+    let bad = |m: String| StudyError::invalid(format!("--child `{spec}`"), m);
+    let (name, variant, secs, threads) = match parts[..] {
+        [name, variant, secs] => (name, variant, secs, "1"),
+        [name, variant, secs, threads] => (name, variant, secs, threads),
+        _ => return Err(bad("expected scene,variant,seconds[,threads]".into())),
     };
-    let secs: f64 = secs.parse().map_err(|_| {
-        StudyError::invalid(format!("--child `{spec}`"), format!("bad seconds `{secs}`"))
-    })?;
+    let secs: f64 = secs
+        .parse()
+        .ok()
+        .filter(|s: &f64| s.is_finite() && *s > 0.0)
+        .ok_or_else(|| bad(format!("seconds `{secs}` must be a finite number > 0")))?;
+    let threads: usize = threads
+        .parse()
+        .ok()
+        .filter(|t| (1..=crate::engine::MAX_THREADS).contains(t))
+        .ok_or_else(|| {
+            bad(format!(
+                "threads `{threads}` must be a whole number in 1..={}",
+                crate::engine::MAX_THREADS
+            ))
+        })?;
     let path = scene_path(name);
     let mut scene = Scene::from_file(&path)?;
     let file = path.display().to_string();
-    let opts = single_thread();
+    let opts = crate::build::BuildOptions {
+        threads,
+        ..single_thread()
+    };
     // the packing is always poured and settled with the scene's own laws
     let mut sim = build(&scene, &file, &opts)?;
     if variant == "frictionless" {

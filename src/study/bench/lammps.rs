@@ -84,6 +84,13 @@ pub struct OursChild {
     pub loop_seconds: f64,
     /// Digest of the final state.
     pub final_state_digest: String,
+    /// Threads the run used ([`crate::engine::Simulation::threads`]).
+    #[serde(default = "one")]
+    pub threads_used: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// One ensemble measurement (child output).
@@ -205,7 +212,7 @@ pub struct Report {
     pub ensemble: EnsembleBench,
 }
 
-fn ext(message: impl Into<String>) -> StudyError {
+pub(super) fn ext(message: impl Into<String>) -> StudyError {
     StudyError::external("lmp", message)
 }
 
@@ -233,10 +240,24 @@ fn csv_scene(name: &str, csv: &Path) -> Result<(Scene, String), StudyError> {
     Ok((scene, path.display().to_string()))
 }
 
-/// Child: our engine from the CSV state, `steps` steps, loop timed.
-fn child_ours(name: &str, csv: &Path, steps: u64) -> Result<OursChild, StudyError> {
+/// Child: our engine from the CSV state, `steps` steps on `threads` threads (as the engine's
+/// plan decides; `exact`: a team of exactly that many whatever the plan says), loop timed.
+pub(super) fn child_ours(
+    name: &str,
+    csv: &Path,
+    steps: u64,
+    threads: usize,
+    exact: bool,
+) -> Result<OursChild, StudyError> {
     let (scene, file) = csv_scene(name, csv)?;
-    let mut sim = build(&scene, &file, &single_thread())?;
+    let opts = crate::build::BuildOptions {
+        threads,
+        ..single_thread()
+    };
+    let mut sim = build(&scene, &file, &opts)?;
+    if exact {
+        sim.use_threads_exactly(threads)?;
+    }
     let t0 = Instant::now();
     sim.run(steps)?;
     let loop_seconds = t0.elapsed().as_secs_f64();
@@ -245,6 +266,7 @@ fn child_ours(name: &str, csv: &Path, steps: u64) -> Result<OursChild, StudyErro
         steps,
         loop_seconds,
         final_state_digest: sim.state.digest(),
+        threads_used: sim.threads(),
     })
 }
 
@@ -283,7 +305,7 @@ fn child_ensemble(
     })
 }
 
-/// The child's measurement, `ours,<scene>,<csv>,<steps>` or
+/// The child's measurement, `ours,<scene>,<csv>,<steps>[,<threads>[,exact]]` or
 /// `ensemble,<threads>,<dir>,<members>,<steps>`; returns its JSON.
 pub fn child(spec: &str) -> Result<String, StudyError> {
     let p: Vec<&str> = spec.split(',').collect();
@@ -293,8 +315,29 @@ pub fn child(spec: &str) -> Result<String, StudyError> {
             .map_err(|_| bad(format!("{what} `{s}` is not a whole number")))
     };
     let json = match p[..] {
-        ["ours", name, csv, steps] => {
-            serde_json::to_string(&child_ours(name, Path::new(csv), num(steps, "steps")?)?)
+        ["ours", name, csv, steps] => serde_json::to_string(&child_ours(
+            name,
+            Path::new(csv),
+            num(steps, "steps")?,
+            1,
+            false,
+        )?),
+        ["ours", name, csv, steps, threads] | ["ours", name, csv, steps, threads, _] => {
+            let threads = num(threads, "threads")? as usize;
+            if !(1..=crate::engine::MAX_THREADS).contains(&threads) {
+                return Err(bad(format!(
+                    "threads {threads}: allowed 1..={}",
+                    crate::engine::MAX_THREADS
+                )));
+            }
+            let exact = p.get(5) == Some(&"exact");
+            serde_json::to_string(&child_ours(
+                name,
+                Path::new(csv),
+                num(steps, "steps")?,
+                threads,
+                exact,
+            )?)
         }
         ["ensemble", threads, dir, members, steps] => serde_json::to_string(&child_ensemble(
             num(threads, "threads")? as usize,
@@ -311,13 +354,40 @@ pub fn child(spec: &str) -> Result<String, StudyError> {
 /// seconds, steps, atoms) from the log's "Loop time of T on P procs for N steps with M atoms"
 /// and the process's wall time.
 pub fn run_lammps(work: &Path) -> Result<(f64, u64, usize, f64), StudyError> {
+    run_lammps_on(work, 1)
+}
+
+/// The MPI launcher's command for `np` ranks of `lmp` ([`run_lammps_on`]).
+pub const MPIRUN: &str = "mpirun -np <np> --bind-to none lmp";
+
+/// [`run_lammps`] on `np` MPI processes (`mpirun -np <np> --bind-to none lmp ...`, one OpenMP
+/// thread each; Open MPI's refusal to run as root is lifted for the call) when `np > 1`.
+pub fn run_lammps_on(work: &Path, np: usize) -> Result<(f64, u64, usize, f64), StudyError> {
     let t0 = Instant::now();
-    let out = Command::new("lmp")
-        .args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
+    let lmp = ["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"];
+    let mut cmd = if np > 1 {
+        let mut c = Command::new("mpirun");
+        c.args(["-np", &np.to_string(), "--bind-to", "none", "lmp"])
+            .args(lmp)
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+        c
+    } else {
+        let mut c = Command::new("lmp");
+        c.args(lmp);
+        c
+    };
+    let out = cmd
         .env("OMP_NUM_THREADS", "1")
         .current_dir(work)
         .output()
-        .map_err(|e| ext(format!("cannot start LAMMPS (`lmp`): {e}")))?;
+        .map_err(|e| {
+            ext(if np > 1 {
+                format!("cannot start `mpirun` (Debian: apt-get install openmpi-bin): {e}")
+            } else {
+                format!("cannot start LAMMPS (`lmp`): {e}")
+            })
+        })?;
     let wall = t0.elapsed().as_secs_f64();
     let log_path = work.join("log.lammps");
     let log =
@@ -340,8 +410,10 @@ pub fn run_lammps(work: &Path) -> Result<(f64, u64, usize, f64), StudyError> {
     let procs: u64 = w.get(5).and_then(|s| s.parse().ok()).ok_or_else(bad)?;
     let steps: u64 = w.get(8).and_then(|s| s.parse().ok()).ok_or_else(bad)?;
     let atoms: usize = w.get(11).and_then(|s| s.parse().ok()).ok_or_else(bad)?;
-    if procs != 1 {
-        return Err(ext(format!("LAMMPS ran on {procs} processes, expected 1")));
+    if procs != np as u64 {
+        return Err(ext(format!(
+            "LAMMPS ran on {procs} processes, expected {np}"
+        )));
     }
     Ok((t, steps, atoms, wall))
 }
@@ -363,7 +435,19 @@ pub fn lammps_version() -> String {
 
 /// Build `name` (poured and settled, single thread) with run seed `seed` (the scene's when
 /// `None`).
-fn settled(name: &str, seed: Option<u64>) -> Result<(ValidScene, State, String), StudyError> {
+pub(super) fn settled(
+    name: &str,
+    seed: Option<u64>,
+) -> Result<(ValidScene, State, String), StudyError> {
+    settled_on(name, seed, 1)
+}
+
+/// [`settled`] on `threads` threads (the same bits).
+pub(super) fn settled_on(
+    name: &str,
+    seed: Option<u64>,
+    threads: usize,
+) -> Result<(ValidScene, State, String), StudyError> {
     let path = scene_path(name);
     let mut scene = Scene::from_file(&path)?;
     if let Some(s) = seed {
@@ -371,15 +455,19 @@ fn settled(name: &str, seed: Option<u64>) -> Result<(ValidScene, State, String),
     }
     let file = path.display().to_string();
     let scene = scene.validate(&file)?;
-    let sim = build_valid(&scene, &single_thread())?;
+    let opts = crate::build::BuildOptions {
+        threads,
+        ..single_thread()
+    };
+    let sim = build_valid(&scene, &opts)?;
     Ok((scene, sim.state, file))
 }
 
-fn write_file(p: PathBuf, b: &str) -> Result<(), StudyError> {
+pub(super) fn write_file(p: PathBuf, b: &str) -> Result<(), StudyError> {
     std::fs::write(&p, b).map_err(|e| StudyError::io("write", p, e))
 }
 
-fn create_dir(d: &Path) -> Result<(), StudyError> {
+pub(super) fn create_dir(d: &Path) -> Result<(), StudyError> {
     std::fs::create_dir_all(d).map_err(|e| StudyError::io("create", d, e))
 }
 

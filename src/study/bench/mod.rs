@@ -1,5 +1,6 @@
-//! The engine's benchmarks: throughput on the paper's scenes ([`engine`], `bench_engine`) and
-//! the speed against LAMMPS on the same deck ([`lammps`], `bench_vs_lammps`).
+//! The engine's benchmarks: throughput on the paper's scenes ([`engine`], `bench_engine`), the
+//! speed against LAMMPS on the same deck ([`lammps`], `bench_vs_lammps`), and one run on 1 and 2
+//! threads against LAMMPS serial and on 2 MPI ranks ([`threads`], `bench_threads`).
 //!
 //! Every measurement runs in a fresh child process (the benchmark binary started again with
 //! `--child <spec>`, which calls the measurement here and prints its result as JSON), so that
@@ -10,6 +11,7 @@
 
 pub mod engine;
 pub mod lammps;
+pub mod threads;
 
 use crate::build::BuildOptions;
 use crate::study::error::StudyError;
