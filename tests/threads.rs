@@ -123,3 +123,36 @@ fn small_scenes_use_one_thread_and_say_why() {
     assert_eq!(p.used, 1);
     assert!(p.to_string().contains("curved walls"), "{p}");
 }
+
+#[test]
+fn a_blow_up_stops_every_team_with_the_same_error() {
+    // the cubic cell with a grain-grain damping of 1e300 (the blow-up of issue 33): the
+    // contacts' forces overflow within steps; every team stops with the single-thread error
+    let (valid, st) = poured("cubic3d.toml");
+    let run = |members: usize| {
+        let mut cfg = build::sim_config(&valid, &st, &opts());
+        cfg.grain_grain.gamma_n = 1e300;
+        let mut s = Simulation::new(st.clone(), cfg).expect("simulation");
+        s.use_threads_exactly(members).expect("threads");
+        let mut out = Vec::new();
+        for _ in 0..4 {
+            match s.run(50) {
+                Ok(()) => out.push(s.state.digest()),
+                Err(e) => {
+                    out.push(format!("error at step {}: {e}", s.step));
+                    break;
+                }
+            }
+        }
+        out
+    };
+    let one = run(1);
+    let last = one.last().expect("chunks");
+    assert!(
+        last.starts_with("error") && last.contains("non-finite"),
+        "{one:?}"
+    );
+    for members in [2, 3, 7] {
+        assert_eq!(run(members), one, "{members} threads");
+    }
+}

@@ -483,7 +483,7 @@ fn member<const PF: bool, const RF: bool, const G: bool>(x: &Ctx, m: usize) {
         far = unsafe { any(x, |s| s.far) };
         halo_due = true;
     }
-    write_back(x, m, me, true);
+    write_back(x, m, me);
     if m == 0 {
         // SAFETY: member 0 alone writes the end.
         let end = unsafe { x.end.at_mut(0) };
@@ -678,7 +678,8 @@ fn part_wall(
 /// stops (an error or a violation, left for [`Simulation::advance_team`]).
 fn rebuild<const PF: bool>(x: &Ctx, m: usize, me: &mut Part, step: u64) -> bool {
     let team = x.team;
-    write_back(x, m, me, false);
+    // forces and torques too: the finite-state check reads them, as it does on one thread
+    write_back(x, m, me);
     team.barrier(m);
     if m == 0 {
         // SAFETY: the other members wait at the next barrier and hold no reference into the
@@ -963,9 +964,9 @@ fn load(x: &Ctx, m: usize, me: &mut Part) {
     };
 }
 
-/// Member `m`'s owned grains, the histories it writes and its wall histories back into the
-/// simulation (`all`: the forces and torques too).
-fn write_back(x: &Ctx, m: usize, me: &mut Part, all: bool) {
+/// Member `m`'s owned grains (forces and torques included), the histories it writes and its
+/// wall histories back into the simulation.
+fn write_back(x: &Ctx, m: usize, me: &mut Part) {
     // SAFETY: each member writes its own grains and pairs (`writes`: those whose first grain it
     // owns, each pair once); nobody reads them during this phase.
     unsafe {
@@ -976,10 +977,8 @@ fn write_back(x: &Ctx, m: usize, me: &mut Part, all: bool) {
             *g.pos.at_mut(k) = *v.pos.at(l);
             *g.vel.at_mut(k) = *v.vel.at(l);
             *g.omega.at_mut(k) = *v.omega.at(l);
-            if all {
-                *g.force.at_mut(k) = me.force[l];
-                *g.torque.at_mut(k) = me.torque[l];
-            }
+            *g.force.at_mut(k) = me.force[l];
+            *g.torque.at_mut(k) = me.torque[l];
         }
         if !me.shear.is_empty() {
             for &q in &me.writes {

@@ -7,7 +7,7 @@
 //!
 //! # Measures and decision rules (fixed before any run)
 //!
-//! Every run measures `Omega_c` and `Z` every [`super::contacts::SAMPLE_STEPS`] steps (`Z` with
+//! Every run measures `Omega_c` and `Z` every [`super::rules::COVARIATION_SAMPLE_STEPS`] steps (`Z` with
 //! the neighbour margin [`crate::observe::COORDINATION_DELTA_FRACTION`] of the radius) and
 //! every grain's angles every step ([`crate::observe::rotation`]), at both `Gamma` of
 //! [`GAMMAS`].
@@ -26,13 +26,14 @@
 //! Overall: not reproduced if any check is, else inconclusive if any is, else reproduced.
 
 use super::harness::{self, Finish, Plan, Sizes, SweepConfig};
-use super::rotations::{decide_persistence, persistent_fraction};
-use super::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS, SIGNIFICANCE_K};
+use super::rules::SIGNIFICANCE_K;
+use super::rules::{decide_persistence, persistent_fraction};
+use super::run::{DemRun, Probes, RunResult, Timing, SAMPLE_SECONDS};
 use crate::observe::rotation::RotationOptions;
 use crate::observe::swirl::SwirlRecord;
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, Verdict};
 use crate::util::plot::{palette, Figure, Series};
+use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 /// The cylindrical cell's scene.
@@ -181,11 +182,11 @@ pub fn decide_rotation(runs: &[(f64, f64)]) -> (Verdict, f64) {
     (v, f)
 }
 
-/// The co-variation of one run's `Z` and `Omega_c` ([`super::contacts::analyse`]).
-pub fn covariation_of(rec: &SwirlRecord) -> super::contacts::Covariation {
+/// The co-variation of one run's `Z` and `Omega_c` ([`super::rules::analyse`]).
+pub fn covariation_of(rec: &SwirlRecord) -> super::rules::Covariation {
     let z: Vec<f64> = rec.z.iter().map(|x| *x as f64).collect();
     let w: Vec<f64> = rec.omega_c.iter().map(|x| *x as f64).collect();
-    super::contacts::analyse(&z, &w, rec.interval)
+    super::rules::analyse(&z, &w, rec.interval)
 }
 
 /// The `theta_z` check at `gamma`.
@@ -197,7 +198,7 @@ fn theta_z_check(results: &[RunResult], gamma: f64) -> Check {
             r.rotations.as_ref().map(|rec| {
                 (
                     r.seed,
-                    persistent_fraction(&super::cubic::rates(rec, AXIS_Z)),
+                    persistent_fraction(&super::rules::rates(rec, AXIS_Z)),
                 )
             })
         })
@@ -211,10 +212,10 @@ fn theta_z_check(results: &[RunResult], gamma: f64) -> Check {
         criterion: format!(
             "the rule of claim_rotations about z (|Omega_z| > {} se and >= {} rad/s; median persistent fraction m over \
              the runs at this Gamma: reproduced if m >= {}, not_reproduced if m <= {}, else inconclusive); value = m",
-            super::rotations::PERSIST_K,
-            super::rotations::MIN_PERSISTENT_RATE,
-            super::rotations::PERSISTENT_FRACTION,
-            super::rotations::NOT_PERSISTENT_FRACTION
+            super::rules::PERSIST_K,
+            super::rules::MIN_PERSISTENT_RATE,
+            super::rules::PERSISTENT_FRACTION,
+            super::rules::NOT_PERSISTENT_FRACTION
         ),
         verdict: v,
         value: m,
@@ -229,11 +230,11 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
         .filter_map(|r| r.swirl.as_ref().map(|s| (r, rotation_of(s, r.block))))
         .collect();
     let (rv, rf) = decide_rotation(&rot.iter().map(|x| x.1).collect::<Vec<_>>());
-    let cov: Vec<(&RunResult, super::contacts::Covariation)> = results
+    let cov: Vec<(&RunResult, super::rules::Covariation)> = results
         .iter()
         .filter_map(|r| r.swirl.as_ref().map(|s| (r, covariation_of(s))))
         .collect();
-    let (cv, ce, cse) = super::contacts::decide_covariation(
+    let (cv, ce, cse) = super::rules::decide_covariation(
         &cov.iter()
             .map(|c| (c.1.excess, c.1.surrogate_sd))
             .collect::<Vec<_>>(),
@@ -248,7 +249,7 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
                 "per run Omega_c = N^-1 sum_i (x_i v_yi - y_i v_xi)/(x_i^2 + y_i^2) sampled every {} steps, window mean \
                  with block errors; rotates if |Omega_c| > {SIGNIFICANCE_K} se; reproduced if at least half of the runs \
                  rotate, not_reproduced if none, else inconclusive; value = fraction rotating",
-                super::contacts::SAMPLE_STEPS
+                super::rules::COVARIATION_SAMPLE_STEPS
             ),
             verdict: rv,
             value: rf,
@@ -281,7 +282,7 @@ pub fn members(scene: &crate::scene::Scene, plan: &Plan) -> Result<Vec<DemRun>, 
             trace_every: Some(TRACE_SECONDS),
             trace_stride: Some(TRACE_STRIDE),
         }),
-        swirl_every: Some(super::contacts::SAMPLE_STEPS),
+        swirl_every: Some(super::rules::COVARIATION_SAMPLE_STEPS),
         ..Default::default()
     };
     harness::members(&[("cylinder".to_string(), scene.clone())], plan, |_| probes)
@@ -304,7 +305,7 @@ pub fn write_figures(
     let mut th = Vec::new();
     for r in &firsts {
         if let Some(c) = &r.swirl {
-            let w = ((super::contacts::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
+            let w = ((super::rules::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
             let t0 = 0.5 * w as f64 * c.interval;
             // drawn at PLOT_POINTS_PER_WINDOW points per smoothing window: the running mean
             // keeps sample-to-sample jitter that, drawn at every sample, looks like two lines;
@@ -312,7 +313,7 @@ pub fn write_figures(
             let every = (w / PLOT_POINTS_PER_WINDOW).max(1);
             let sm = |x: &[f32]| -> Vec<(f64, f64)> {
                 let x: Vec<f64> = x.iter().map(|v| *v as f64).collect();
-                super::contacts::running_mean(&x, w)
+                super::rules::running_mean(&x, w)
                     .iter()
                     .enumerate()
                     .step_by(every)
@@ -370,6 +371,22 @@ pub fn write_figures(
     ])
 }
 
+/// `claim_cylinder --help`: the checks, the sizes and the measured cost.
+pub fn help() -> String {
+    format!(
+        "The cell of experiments/scenes/{SCENE}.toml (assumed dimensions, report/cylinder/ASSUMPTIONS.md; \
+         --geometry runs a pre-registered variant under <report>/geometries/NAME/).\n\n{}\n\n{} The default's \
+         short windows allow few blocks and few changes, so its verdicts carry little weight; the full size is \
+         the test. Measured: the default 145 s wall, 280 s of run time for its 2 runs on 2 shared cores at load ~7 \
+         (19-27 s of run time per simulated second); --full 2849 CPU-s (257-297 CPU-s per run), 0.4 h on 2 cores \
+         (report/claim_cylinder/); the theta_z traces keep the {PANEL_GRAINS} grains drawn, so a stored full run is \
+         about 13 MB. --gammas is refused. {}",
+        harness::checks_help(&checks(&[])),
+        sizes().help("pour seeds per Gamma"),
+        harness::resume_help(super::CYLINDER.runs_dir())
+    )
+}
+
 /// `claim_cylinder`: run the sweep (or a shard), decide [`checks`], write the report. `None`
 /// after a shard slice.
 pub fn claim_cylinder(
@@ -377,7 +394,7 @@ pub fn claim_cylinder(
     geometry: Geometry,
     started: std::time::Instant,
 ) -> Result<Option<Verdict>, StudyError> {
-    const CLAIM: &str = "claim_cylinder";
+    let claim = &super::CYLINDER;
     if cfg.gammas.is_some() {
         return Err(StudyError::invalid(
             "--gammas",
@@ -388,31 +405,30 @@ pub fn claim_cylinder(
     let plan = cfg.plan(&sizes())?;
     let scene = cfg.scene(geometry.scene)?;
     let members = members(&scene, &plan)?;
-    eprintln!(
-        "{CLAIM}: {} runs (cylindrical cell, geometry {}, Gamma {:?}, {} seeds, {} s transient + {} s measured each)",
-        members.len(),
+    let what = format!(
+        "cylindrical cell, geometry {}, Gamma {:?}, {} seeds, {} s transient + {} s measured each",
         geometry.name,
         plan.gammas,
         plan.seeds.len(),
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some((results, ran, reused)) =
-        harness::run(&members, cfg, "cylinder")?.into_complete(CLAIM)
+    let Some(harness::Complete {
+        results,
+        ran,
+        reused,
+    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
-    let dir = cfg.report_dir(CLAIM);
+    let dir = cfg.report_dir(claim.binary);
     harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
     let figures = write_figures(&dir, &results)?;
     let scenes = vec![("cylinder".to_string(), scene)];
     harness::finish(
         cfg,
         Finish {
-            claim: CLAIM,
-            statement: "in the 3D cylindrical cell with a conical base (2600 grains, f = 200 Hz) the collective motion is a \
-                        rotation about the axis (Omega_c), which changes together with Z(t), and single grains rotate \
-                        persistently about z (Fig. 1i, 3d, supplement)",
+            claim,
             criterion: "overall = not_reproduced if any check is, else inconclusive if any is, else reproduced",
             checks: checks(&results),
             metrics: json!({"gammas": GAMMAS, "significance_k": SIGNIFICANCE_K,

@@ -13,12 +13,12 @@
 //! never overwrites the committed full-size results of [`REPORT_ROOT`]`/<claim>/`, which only
 //! `--full` (the paper's size) writes.
 
-use super::{DemRun, Point, Probes, RunResult, Timing};
+use super::run::{DemRun, Point, Probes, RunResult, Timing};
 use crate::scene::{num, Scene};
 use crate::study::error::StudyError;
-use crate::study::experiment::{Check, ClaimReport, Verdict};
 use crate::study::sweep::{self, Shard, SweepOptions};
 use crate::util::plot::{save_png, Figure, Series};
+use crate::verdict::{Check, ClaimReport, Verdict};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -128,6 +128,58 @@ pub struct Sizes {
     pub full_seeds: usize,
     /// `--full`: windows.
     pub full_timing: Timing,
+}
+
+/// A `Gamma` grid for `--help`: the values, or `n values in lo-hi` beyond eight.
+pub fn gammas_text(g: &[f64]) -> String {
+    if g.len() > 8 {
+        let lo = g.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = g.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        return format!("{} values in {lo}-{hi}", g.len());
+    }
+    let v: Vec<String> = g.iter().map(|x| x.to_string()).collect();
+    v.join(", ")
+}
+
+impl Sizes {
+    /// `--help`'s sizes, from the plans themselves: `Default: Gamma ..., n <seeds>, ... --full:
+    /// ...`; `seeds` names the realizations (`pour seeds`, `velocity seeds`).
+    pub fn help(&self, seeds: &str) -> String {
+        let t = &self.timing;
+        let f = &self.full_timing;
+        format!(
+            "Default: Gamma {}, {} {seeds}, {} s transient and {} s measured per run in {} s blocks. \
+             --full: Gamma {}, {} {seeds}, {} s transient and {} s measured.",
+            gammas_text(&self.gammas),
+            self.seeds,
+            t.transient,
+            t.measure,
+            t.block,
+            gammas_text(&self.full_gammas),
+            self.full_seeds,
+            f.transient,
+            f.measure
+        )
+    }
+}
+
+/// `--help`'s list of the checks: every check's name and criterion, as the claim decides them
+/// (the checks computed on no runs, so that the criteria come from the code, constants
+/// formatted in).
+pub fn checks_help(checks: &[Check]) -> String {
+    let mut s = String::from("Checks, each decided by a rule fixed before any run:");
+    for c in checks {
+        s.push_str(&format!("\n- {}: {}", c.name, c.criterion));
+    }
+    s
+}
+
+/// `--help`'s note on resuming and splitting a sweep whose runs live in `<runs-dir>/<dir>`.
+pub fn resume_help(dir: &str) -> String {
+    format!(
+        "Interrupted sweeps resume from the finished runs in --runs-dir/{dir}; --shard k/n and --merge \
+         split a sweep over a job array; --verify N re-runs N finished runs against their stored results."
+    )
 }
 
 impl SweepConfig {
@@ -285,8 +337,25 @@ pub fn members(
     Ok(out)
 }
 
+/// A stored result whose wall-clock and CPU times (which differ from run to run) can be
+/// cleared, so that a re-run compares with it bit for bit (`--verify`).
+pub trait Timed {
+    /// The result with its times zeroed (or dropped).
+    fn without_times(&self) -> Self;
+}
+
+impl Timed for RunResult {
+    fn without_times(&self) -> Self {
+        RunResult {
+            wall_seconds: 0.0,
+            cpu_seconds: None,
+            ..self.clone()
+        }
+    }
+}
+
 /// What [`run`] did.
-pub enum Outcome {
+pub enum Outcome<T = RunResult> {
     /// A `--shard` slice finished; nothing to decide yet.
     Shard {
         /// Members run now.
@@ -299,7 +368,7 @@ pub enum Outcome {
     /// All results are available, in member order.
     Complete {
         /// One result per member, in member order.
-        results: Vec<RunResult>,
+        results: Vec<T>,
         /// Members run now.
         ran: usize,
         /// Members whose result was already stored.
@@ -307,10 +376,21 @@ pub enum Outcome {
     },
 }
 
-impl Outcome {
+/// The results of a complete sweep, in member order, and what ran.
+#[derive(Debug, Clone)]
+pub struct Complete<T = RunResult> {
+    /// One result per member, in member order.
+    pub results: Vec<T>,
+    /// Members run by this invocation.
+    pub ran: usize,
+    /// Members whose result was already stored.
+    pub reused: usize,
+}
+
+impl<T> Outcome<T> {
     /// The results of a complete sweep as `(results, ran, reused)`; after a `--shard` slice,
     /// `None`, having printed `<claim>: shard done: ...` (what every claim binary says then).
-    pub fn into_complete(self, claim: &str) -> Option<(Vec<RunResult>, usize, usize)> {
+    pub fn into_complete(self, claim: &str) -> Option<(Vec<T>, usize, usize)> {
         match self {
             Outcome::Shard {
                 ran,
@@ -332,8 +412,14 @@ impl Outcome {
     }
 }
 
-/// Re-run `n` members spread evenly over `members` and compare with `results` (same order).
-pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usize, StudyError> {
+/// Re-run `n` members spread evenly over `members` and compare with `results` (same order),
+/// as the JSON they are stored as (so that NaN, stored as null, equals NaN), times aside
+/// ([`Timed`]); the error names every member that differs.
+pub fn verify<M>(members: &[M], results: &[M::Output], n: usize) -> Result<usize, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
     let n = n.min(members.len());
     let picks: Vec<usize> = (0..n).map(|k| k * members.len() / n.max(1)).collect();
     let checked: Vec<Result<bool, StudyError>> = {
@@ -341,22 +427,17 @@ pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usi
         picks
             .par_iter()
             .map(|&i| {
-                let again = members[i].execute().map_err(StudyError::Claim)?;
+                let again = members[i].run().map_err(StudyError::Claim)?;
                 let stored = &results[i];
-                let again = RunResult {
-                    wall_seconds: stored.wall_seconds,
-                    cpu_seconds: stored.cpu_seconds,
-                    ..again
-                };
-                // compared as the JSON they are stored as, so that NaN (null) equals NaN
-                Ok(serde_json::to_string(&again).ok() == serde_json::to_string(stored).ok())
+                Ok(serde_json::to_string(&again.without_times()).ok()
+                    == serde_json::to_string(&stored.without_times()).ok())
             })
             .collect()
     };
     let mut differ = Vec::new();
     for (r, &i) in checked.into_iter().zip(&picks) {
         if !r? {
-            differ.push(members[i].key().to_string());
+            differ.push(members[i].key());
         }
     }
     if differ.is_empty() {
@@ -368,7 +449,15 @@ pub fn verify(members: &[DemRun], results: &[RunResult], n: usize) -> Result<usi
 
 /// Run (or merge) the sweep in `<runs-dir>/<family_dir>`; with `verify > 0`, re-run that many
 /// of the finished members and compare.
-pub fn run(members: &[DemRun], cfg: &SweepConfig, family_dir: &str) -> Result<Outcome, StudyError> {
+pub fn run<M>(
+    members: &[M],
+    cfg: &SweepConfig,
+    family_dir: &str,
+) -> Result<Outcome<M::Output>, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
     let out = run_sweep(members, cfg, family_dir)?;
     if let (Outcome::Complete { results, .. }, true) = (&out, cfg.verify > 0) {
         let n = verify(members, results, cfg.verify)?;
@@ -377,11 +466,35 @@ pub fn run(members: &[DemRun], cfg: &SweepConfig, family_dir: &str) -> Result<Ou
     Ok(out)
 }
 
-fn run_sweep(
-    members: &[DemRun],
+/// [`run`] for a claim: prints `<claim>: <n> runs (<what>)` first, then runs (or merges, and
+/// verifies) the sweep in `<runs-dir>/<family_dir>`; `None` after a `--shard` slice (having
+/// said so).
+pub fn complete<M>(
+    claim: &str,
+    members: &[M],
     cfg: &SweepConfig,
     family_dir: &str,
-) -> Result<Outcome, StudyError> {
+    what: &str,
+) -> Result<Option<Complete<M::Output>>, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
+    eprintln!("{claim}: {} runs ({what})", members.len());
+    Ok(run(members, cfg, family_dir)?
+        .into_complete(claim)
+        .map(|(results, ran, reused)| Complete {
+            results,
+            ran,
+            reused,
+        }))
+}
+
+fn run_sweep<M: sweep::Member>(
+    members: &[M],
+    cfg: &SweepConfig,
+    family_dir: &str,
+) -> Result<Outcome<M::Output>, StudyError> {
     let dir = cfg.runs_dir.join(family_dir);
     if cfg.merge {
         let all = sweep::merge(members, &dir)?;
@@ -533,10 +646,8 @@ pub fn save(fig: &Figure, dir: &Path, name: &str) -> Result<PathBuf, StudyError>
 
 /// Everything a claim's summary needs besides its checks.
 pub struct Finish<'a> {
-    /// Claim identifier (binary and report directory).
-    pub claim: &'a str,
-    /// The paper's statement.
-    pub statement: &'a str,
+    /// The claim (its binary names the report directory; its statement is the summary's).
+    pub claim: &'a super::Claim,
     /// How the checks combine.
     pub criterion: &'a str,
     /// One check per statement.
@@ -596,13 +707,15 @@ pub fn points_table(points: &[Point]) -> String {
     )
 }
 
-/// The claims with a row in `claim_robustness`'s table (its README has an anchor per claim,
-/// which their READMEs link; `robustness`'s tests check this list against its rows).
-pub const ROBUSTNESS_CLAIMS: [&str; 3] = ["claim_fluidization", "claim_symmetry", "claim_mirror"];
-
 /// The DEM part of a claim's README, after the verdict table: the runs, the figures, the
 /// tables and the assumptions.
-fn readme_body(f: &Finish, runs: usize, wall_seconds: f64, metrics: &serde_json::Value) -> String {
+fn readme_body(
+    f: &Finish,
+    dir: &Path,
+    runs: usize,
+    wall_seconds: f64,
+    metrics: &serde_json::Value,
+) -> String {
     let mut md = format!(
         "{} runs; Gamma grid {:?}; seeds {:?}; per run {} s transient, {:.3} s measured in blocks of \
          {:.5} s; wall time of this invocation {:.0} s ({} runs run now, {} reused), {:.0} s of run \
@@ -622,11 +735,17 @@ fn readme_body(f: &Finish, runs: usize, wall_seconds: f64, metrics: &serde_json:
             None => String::new(),
         }
     );
-    if ROBUSTNESS_CLAIMS.contains(&f.claim) {
+    if f.claim.robustness_rows {
         md.push_str(&format!(
             "These verdicts under the choices the paper does not fix (stiffness, dt, preparation, \
-             settle, window, reading): [claim_robustness](../claim_robustness/README.md#{}).\n\n",
-            f.claim
+             settle, window, reading): [claim_robustness]({}#{}).\n\n",
+            crate::util::markdown::relative_link(
+                dir,
+                &Path::new(REPORT_ROOT)
+                    .join("claim_robustness")
+                    .join("README.md")
+            ),
+            f.claim.binary
         ));
     }
     for (file, caption) in &f.figures {
@@ -663,7 +782,7 @@ fn sweep_timing(cfg: &SweepConfig, f: &Finish) -> serde_json::Value {
             "cpu_seconds": process_cpu_seconds(), "runs": f.ran, "threads": cfg.worker_threads(),
             "load_average": std::fs::read_to_string("/proc/loadavg").ok().map(|s| s.trim().to_string())});
     }
-    let old = std::fs::read_to_string(cfg.report_dir(f.claim).join("summary.json"))
+    let old = std::fs::read_to_string(cfg.report_dir(f.claim.binary).join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
     let Some(old) = old else {
@@ -690,7 +809,7 @@ pub fn finish(cfg: &SweepConfig, f: Finish) -> Result<Verdict, StudyError> {
         "runs_this_invocation": f.ran,
         "runs_reused": f.reused,
         "run_seconds_total": run_seconds,
-        "blocking_ratio_by_gamma": super::blocking_by_gamma(f.results),
+        "blocking_ratio_by_gamma": super::run::blocking_by_gamma(f.results),
         "blocking_ratio_note": "per Gamma, median over runs of se(blocks 4x longer) / se(blocks as run): \
             about 1 when the blocks outlast the correlation time of Vx_cm, above 1 when the block \
             errors understate the uncertainty",
@@ -702,17 +821,17 @@ pub fn finish(cfg: &SweepConfig, f: Finish) -> Result<Verdict, StudyError> {
         m.extend(extra);
     }
     metrics["sweep_timing"] = sweep_timing(cfg, &f);
-    let dir = cfg.report_dir(f.claim);
+    let dir = cfg.report_dir(f.claim.binary);
     let wall_seconds = f.started.elapsed().as_secs_f64();
     let mut report = ClaimReport {
-        claim: f.claim.to_string(),
+        claim: f.claim.binary.to_string(),
         title: None,
         command: format!(
             "cargo run --release --bin {}{}",
-            f.claim,
+            f.claim.binary,
             if cfg.full { " -- --full" } else { "" }
         ),
-        statement: f.statement.to_string(),
+        statement: f.claim.statement.to_string(),
         criterion: f.criterion.to_string(),
         checks: f.checks.clone(),
         metrics,
@@ -726,7 +845,7 @@ pub fn finish(cfg: &SweepConfig, f: Finish) -> Result<Verdict, StudyError> {
         wall_seconds,
         body: String::new(),
     };
-    report.body = readme_body(&f, report.runs, wall_seconds, &report.metrics);
+    report.body = readme_body(&f, &dir, report.runs, wall_seconds, &report.metrics);
     let summary = report.write(&dir)?;
     println!(
         "{} runs ({} run now, {} reused; {:.0} s of run time), wall {:.1} s; wrote {}",

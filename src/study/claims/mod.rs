@@ -1,23 +1,20 @@
-//! The DEM claims of the paper (Fig. 2): the runs they need, what each run measures, and how
-//! runs combine into the points the verdicts rest on.
+//! The DEM claims of the paper: one registry of claims ([`CLAIMS`]), the runs they need
+//! ([`run`]), the harness that sweeps and reports them ([`harness`]), the shared decision cores
+//! ([`rules`]) and one module per claim.
 //!
-//! * [`DemRun`] is one sweep member: a scene with its vibration `Gamma` and seed overridden,
-//!   run for a transient and then a measured window of whole blocks. It measures only what its
-//!   [`Probes`] ask for; the centre-of-mass drift is always measured.
-//! * [`RunResult`] is what a run leaves behind (small JSON in the sweep directory).
-//! * [`Point`] combines the runs of one layout/packing family at one `Gamma`.
+//! * [`CLAIMS`]: every claim once, with its binary, runs directory, the paper's statement, figure
+//!   and setting; `report.rs`'s claims table, the crate map's table in `lib.rs`, the binaries'
+//!   `--help` ([`Claim::about`], [`Claim::long_about`]) and the README are generated or tested
+//!   from it (`tests/registry.rs`).
+//! * [`run`]: one sweep member ([`run::DemRun`]), what it measures ([`run::Probes`]) and
+//!   leaves behind ([`run::RunResult`]), and how runs combine ([`run::Point`]).
+//! * [`harness`]: the configuration, the sweep driver (generic over
+//!   [`crate::study::sweep::Member`]) and the summary writer shared by the DEM claim binaries.
+//! * [`rules`]: significance, Wilson intervals, persistence, co-variation and intact gating.
 //! * [`ordered`] decides `claim_symmetry` and `claim_mirror`, [`fluid`] `claim_fluidization`;
 //!   their decision rules are plain functions of points, tested on synthetic inputs.
 //!   [`sliding`] decides `claim_sliding` on its own runs (the plate recorded densely), with
 //!   rules on per-run results; [`layouts`] is the layout exploration (`explore_layouts`).
-//! * [`harness`] is the configuration, the sweep driver and the summary writer shared by the
-//!   DEM claim binaries.
-//!
-//! Drift estimator: `<V_x^CM> = (X_cm(t_end) - X_cm(t_0)) / (t_end - t_0)` over the measured
-//! window, with `X_cm` unwrapped across the periodic boundary (exactly the time average of
-//! `V_x^CM`, not a sampled one). Its standard error comes from block averaging: the window is
-//! cut into blocks of [`Timing::block`] seconds, each block's displacement over its length is
-//! one block velocity, and `se = std(block velocities) / sqrt(n_blocks)`.
 
 pub mod contacts;
 pub mod cubic;
@@ -29,852 +26,329 @@ pub mod mirror_pairs;
 pub mod ordered;
 pub mod robustness;
 pub mod rotations;
+pub mod rules;
+pub mod run;
 pub mod scaling;
 pub mod sliding;
 
-/// Sampling interval of `V_x^CM` in every claim's runs: 100 steps of the paper's dt (1.35 ms).
-pub const SAMPLE_SECONDS: f64 = 1.35e-3;
-
-use crate::build::{build_valid, BuildOptions};
-pub use crate::observe::drift::{gammas_pm, GrainStats, PlateStats, Trace};
-use crate::observe::{
-    self,
-    drift::{CmDrift, GrainTracks, PlateRecorder, TraceRecorder},
-    structure, Observer,
-};
-use crate::scene::{HexagonalSpec, MotionSpec, ParticlesSpec, PouredSpec, Scene, VibratingSpec};
-use crate::util::stats;
-use serde::{Deserialize, Serialize};
-
-/// Version of [`RunResult`]'s meaning; part of every member key, so that results written by
-/// an older analysis are never reused.
-pub const RESULT_FORMAT: u32 = 2;
-
-/// Version of [`PlateStats`]; part of the key of the members with [`Probes::plate`] only, so
-/// that a change of the plate's record re-runs just those.
-pub const PLATE_FORMAT: u32 = 2;
-
-/// A result is *significant* when `|mean| > SIGNIFICANCE_K * se` and *consistent with zero*
-/// when `|mean| <= SIGNIFICANCE_K * se` (the issue's "3 standard errors").
-pub const SIGNIFICANCE_K: f64 = 3.0;
-
-/// A null check (no drift expected) fails outright only beyond this many standard errors;
-/// between [`SIGNIFICANCE_K`] and this it is inconclusive.
-pub const NULL_FAIL_K: f64 = 5.0;
-
-/// The time windows of a run, seconds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Timing {
-    /// Vibrated time discarded before measuring (after the scene's settling), s.
-    pub transient: f64,
-    /// Measured time, s (rounded to whole blocks, at least two).
-    pub measure: f64,
-    /// Block length of the block averages, s (rounded to whole samples).
-    pub block: f64,
-    /// Interval between samples of `V_x^CM` (and of the grains), s (rounded to whole steps).
-    pub sample: f64,
+/// One claim of the suite: where the paper makes it, the binary that tests it and the words
+/// every table and `--help` uses. Each text is defined here once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Claim {
+    /// The experiment binary, also the report directory `report/<binary>/`.
+    pub binary: &'static str,
+    /// The directories of its runs under `--runs-dir` (shared with the claims that run the same
+    /// members); empty when it keeps none.
+    pub runs_dirs: &'static [&'static str],
+    /// Where in the paper.
+    pub source: &'static str,
+    /// The claim in one line (the report's claims table, the crate map, `--help`).
+    pub title: &'static str,
+    /// The paper's statement, in the paper's words where it has them (every summary and README
+    /// of the claim).
+    pub statement: &'static str,
+    /// The setting the paper states it in (packing, geometry, Gamma).
+    pub setting: &'static str,
+    /// Whether it runs on the ordered layouts (then its result depends on the reading).
+    pub ordered: bool,
+    /// Whether it is a statement of the paper (`false`: a study over the claims).
+    pub paper: bool,
+    /// Whether `claim_robustness` re-decides its checks (its README then links there).
+    pub robustness_rows: bool,
+    /// The module of its decision rules, from the crate root.
+    pub rules: &'static str,
+    /// The test file of its rules and its tiny real run.
+    pub test: &'static str,
+    /// The files it writes into its report directory.
+    pub outputs: &'static [&'static str],
 }
 
-/// What a run measures besides the centre-of-mass drift and the variance of `V_x^CM`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-pub struct Probes {
-    /// Per-grain unwrapped `x_i(t)`: time mean and variance of its displacement with block
-    /// standard errors, and its deviation from the centre of mass's displacement.
-    pub grains: bool,
-    /// Keep `X_cm(t)` (and `x_i(t)` when `grains`) every this many seconds, for figures.
-    pub trace_every: Option<f64>,
-    /// The bottom plate's forces in every sampled step (recorded in those steps only): total
-    /// x tangential and normal force against the total `v_x` of the grains touching it, and
-    /// per bottom grain the time-averaged normal force and overlap (paper Fig. 3e-h).
-    pub plate: bool,
-    /// The structure probe ([`crate::observe::structure`]) every
-    /// [`crate::observe::structure::SNAPSHOT_SECONDS`] from the start of the vibration: whether
-    /// the ordered layout is intact, its survival time, and the drift over the intact part of
-    /// the measured window. Ordered (hexagonal) scenes only.
-    #[serde(default)]
-    pub structure: bool,
-    /// Keep the mean of `V_x^CM` over every sample interval and store its Welch spectrum
-    /// with these options ([`crate::observe::spectrum`]); `RunResult::spectrum`.
-    #[serde(default)]
-    pub spectrum: Option<crate::util::spectra::PsdOptions>,
-    /// Count the bottom plate's sliding states every this many steps over the measured window
-    /// ([`crate::observe::sliding::SlidingCounter`]: the fraction of the sampled steps in which
-    /// the plate-grain contacts slide, streamed, no record kept); `RunResult::sliding`.
-    #[serde(default)]
-    pub sliding_every: Option<u64>,
-    /// Accumulate every grain's rotation angles `theta_alpha_i(t)` every step over the measured
-    /// window ([`crate::observe::rotation::RotationTracker`]); `RunResult::rotations`.
-    #[serde(default)]
-    pub rotations: Option<crate::observe::rotation::RotationOptions>,
-    /// Record `Z(t)` (neighbour margin [`crate::observe::COORDINATION_DELTA_FRACTION`] of the
-    /// smallest radius) and `V^CM(t)` every this many steps over the measured window
-    /// ([`crate::observe::contacts::ContactRecorder`]); `RunResult::contacts`.
-    #[serde(default)]
-    pub contacts_every: Option<u64>,
-    /// Record `Z(t)` and the collective rotation about the z axis `Omega_c(t)` every this many
-    /// steps over the measured window ([`crate::observe::swirl::SwirlRecorder`]);
-    /// `RunResult::swirl`.
-    #[serde(default)]
-    pub swirl_every: Option<u64>,
-}
-
-impl Probes {
-    /// The part of a member's key that names the probes. The probes that existed before the
-    /// structure probe keep the text of the derived `Debug` of that time, so that the keys of
-    /// runs without the new probe (and their stored results) stay valid.
-    fn key_text(&self) -> String {
-        let mut t = format!(
-            "Probes {{ grains: {:?}, trace_every: {:?}, plate: {:?} }}",
-            self.grains, self.trace_every, self.plate
-        );
-        if self.structure {
-            t.push_str(&format!(
-                "|structure{STRUCTURE_FORMAT}@{}",
-                crate::observe::structure::SNAPSHOT_SECONDS
-            ));
-        }
-        if let Some(o) = &self.spectrum {
-            t.push_str(&format!("|spectrum{o:?}"));
-        }
-        if let Some(k) = self.sliding_every {
-            t.push_str(&format!("|sliding{SLIDING_FORMAT}@{k}"));
-        }
-        if let Some(o) = &self.rotations {
-            t.push_str(&format!(
-                "|rotations{}@{:?}",
-                crate::observe::rotation::ROTATION_FORMAT,
-                o.trace_every
-            ));
-            // only when set, so that the keys of the runs without a stride stay valid
-            if let Some(k) = o.trace_stride {
-                t.push_str(&format!("/stride{k}"));
-            }
-        }
-        if let Some(k) = self.contacts_every {
-            t.push_str(&format!(
-                "|contacts{}@{k}",
-                crate::observe::contacts::CONTACTS_FORMAT
-            ));
-        }
-        if let Some(k) = self.swirl_every {
-            t.push_str(&format!(
-                "|swirl{}@{k}",
-                crate::observe::swirl::SWIRL_FORMAT
-            ));
-        }
-        t
-    }
-}
-
-/// Version of the sliding count ([`crate::observe::sliding::SlidingFraction`] with
-/// [`crate::observe::sliding::SLIDING_EPS`]); part of the key of the members with
-/// [`Probes::sliding_every`] only.
-pub const SLIDING_FORMAT: u32 = 1;
-
-/// Version of [`StructureSummary`]; part of the key of the members with [`Probes::structure`].
-pub const STRUCTURE_FORMAT: u32 = 1;
-
-/// What the structure probe found in a run (see [`Probes::structure`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StructureSummary {
-    /// The record from the start of the vibration (t = 0) to the end of the measured window.
-    pub record: crate::observe::structure::StructureRecord,
-    /// The drift over the intact part of the measured window.
-    pub intact: crate::observe::structure::IntactDrift,
-}
-
-/// One sweep member: a scene at one `Gamma` with one seed.
-#[derive(Debug, Clone)]
-pub struct DemRun {
-    /// Family label (`bl`, `fc`, `random`, ...).
-    pub label: String,
-    /// The scene with `Gamma`, seed and duration applied.
-    pub scene: Scene,
-    pub gamma: f64,
-    pub seed: u64,
-    pub timing: Timing,
-    pub probes: Probes,
-    key: String,
-}
-
-/// What one run leaves behind.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunResult {
-    pub label: String,
-    pub gamma: f64,
-    pub seed: u64,
-    pub grains: usize,
-    /// Length of the measured window, s (whole blocks).
-    pub measured: f64,
-    /// Block length actually used, s.
-    pub block: f64,
-    /// `<V_x^CM>`, m/s (displacement over the window / its length).
-    pub vx_mean: f64,
-    /// Block standard error of `vx_mean`, m/s.
-    pub vx_se: f64,
-    /// The block velocities, m/s.
-    pub vx_blocks: Vec<f64>,
-    /// Time variance `sigma^2(V_x^CM)` of the sampled velocity, m^2/s^2.
-    pub vx_var: f64,
-    /// Block standard error of `vx_var`.
-    pub vx_var_se: f64,
-    pub grain_stats: Option<GrainStats>,
-    pub trace: Option<Trace>,
-    pub plate: Option<PlateStats>,
-    /// The structure probe's record and the drift over the intact part of the window.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub structure: Option<StructureSummary>,
-    /// Welch spectrum of the interval means of `V_x^CM` over the measured window
-    /// ([`Probes::spectrum`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub spectrum: Option<crate::util::spectra::Spectrum>,
-    /// The bottom plate's sliding fraction over the measured window ([`Probes::sliding_every`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sliding: Option<crate::observe::sliding::SlidingFraction>,
-    /// Every grain's rotation angles over the measured window ([`Probes::rotations`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rotations: Option<crate::observe::rotation::RotationRecord>,
-    /// `Z(t)` and `V^CM(t)` over the measured window ([`Probes::contacts_every`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub contacts: Option<crate::observe::contacts::ContactRecord>,
-    /// `Z(t)` and `Omega_c(t)` over the measured window ([`Probes::swirl_every`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub swirl: Option<crate::observe::swirl::SwirlRecord>,
-    /// Wall-clock seconds this run took (build and settling included).
-    pub wall_seconds: f64,
-    /// CPU seconds of the thread that ran it (build and settling included; Linux, 10 ms
-    /// resolution; `None` elsewhere and in results stored before it was recorded).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cpu_seconds: Option<f64>,
-}
-
-impl RunResult {
-    /// `|<V_x^CM>| / se` of this run alone (its block error).
-    pub fn z(&self) -> f64 {
-        self.vx_mean.abs() / self.vx_se
+impl Claim {
+    /// `--help`'s one line: `Paper <source>: <title>`.
+    pub fn about(&self) -> String {
+        format!("Paper {}: {}", self.source, self.title)
     }
 
-    /// The run drifts on its own: `|<V_x^CM>| > SIGNIFICANCE_K * se`.
-    pub fn drifts(&self) -> bool {
-        self.z() > SIGNIFICANCE_K
-    }
-}
-
-/// Set the vibration of every vibrating wall and curved wall to `gamma` (amplitude from
-/// `Gamma`).
-pub fn set_gamma(scene: &mut Scene, gamma: f64) {
-    let motions = scene
-        .walls
-        .iter_mut()
-        .map(|w| &mut w.motion)
-        .chain(scene.surfaces.iter_mut().map(|s| &mut s.motion));
-    for motion in motions {
-        if let MotionSpec::Vibrating(VibratingSpec {
-            amplitude: a,
-            gamma: g,
-            ..
-        }) = motion
-        {
-            *a = None;
-            *g = Some(gamma);
-        }
-    }
-}
-
-/// Set the run seed and the builder's own seed (pour or velocity seed) to `seed`.
-pub fn set_seed(scene: &mut Scene, seed: u64) {
-    scene.run.seed = seed;
-    match &mut scene.particles {
-        ParticlesSpec::Poured(PouredSpec { pour_seed, .. }) => *pour_seed = Some(seed),
-        ParticlesSpec::Hexagonal(HexagonalSpec { velocity_seed, .. }) => {
-            *velocity_seed = Some(seed)
-        }
-        _ => {}
-    }
-}
-
-/// A sweep member's scene: `base` at `gamma` with `seed`, its own output section dropped (a
-/// member writes only its result) and its duration the transient plus the measured window.
-pub fn member_scene(base: &Scene, gamma: f64, seed: u64, timing: Timing) -> Scene {
-    let mut scene = base.clone();
-    set_gamma(&mut scene, gamma);
-    set_seed(&mut scene, seed);
-    scene.output = Default::default();
-    scene.run.duration.steps = None;
-    scene.run.duration.seconds = Some(timing.transient + timing.measure);
-    scene
-}
-
-/// A sweep member's stable key, `{label}-G{gamma}-s{seed}-{hash}`: the first 12 hex digits of
-/// the blake3 hash of the member scene's TOML followed by `extra` (what else the result
-/// depends on: formats, timing, probes, version).
-pub fn member_key(
-    label: &str,
-    gamma: f64,
-    seed: u64,
-    scene: &Scene,
-    extra: &str,
-) -> Result<String, String> {
-    let mut h = blake3::Hasher::new();
-    h.update(scene.to_toml().map_err(|e| e.to_string())?.as_bytes());
-    h.update(extra.as_bytes());
-    let hash = h.finalize().to_hex()[..12].to_string();
-    Ok(format!("{label}-G{gamma}-s{seed}-{hash}"))
-}
-
-/// Version of the structure reference of runs with `run.mirror_x` (part of their key only).
-pub const MIRRORED_STRUCTURE_FORMAT: u32 = 2;
-
-/// The structure probe's reference for a hexagonal scene: its lattice and its vacancies (those
-/// of the built state: mirrored when the lattice spec or the run mirrors the packing); `None`
-/// for another builder.
-pub fn structure_spec(scene: &crate::scene::ValidScene) -> Option<structure::StructureSpec> {
-    let l = scene.lattice()?;
-    // the layout's vacancies as built: mirrored by the lattice's own `mirror_x`, and again by
-    // the run's (`run.mirror_x` mirrors the whole built state)
-    let reference = if l.mirror_x != scene.mirror_x() {
-        l.lattice.mirror_sites_x(&l.vacancies)
-    } else {
-        l.vacancies.clone()
-    };
-    structure::StructureSpec::with_default_tolerance(l.lattice, &reference).ok()
-}
-
-/// CPU time (user + system) of the calling thread so far, s, from `/proc/thread-self/stat`
-/// (Linux; `None` elsewhere).
-pub fn thread_cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
-    let rest = stat.rsplit_once(')')?.1;
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = fields.get(11)?.parse().ok()?;
-    let stime: f64 = fields.get(12)?.parse().ok()?;
-    // USER_HZ is 100 on every Linux configuration in practice.
-    Some((utime + stime) / 100.0)
-}
-
-fn steps(interval: f64, dt: f64) -> u64 {
-    (interval / dt).round().max(1.0) as u64
-}
-
-impl DemRun {
-    /// The member for `base` at `gamma` with `seed`. The scene's duration becomes the
-    /// transient plus the measured window and its own output section is ignored (a member
-    /// writes only its result).
-    pub fn new(
-        label: &str,
-        base: &Scene,
-        gamma: f64,
-        seed: u64,
-        timing: Timing,
-        probes: Probes,
-    ) -> Result<DemRun, String> {
-        if !(gamma >= 0.0 && gamma.is_finite()) {
-            return Err(format!("Gamma {gamma}: must be finite and >= 0"));
-        }
-        for (name, v) in [
-            ("transient", timing.transient),
-            ("measure", timing.measure),
-            ("block", timing.block),
-            ("sample", timing.sample),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err(format!("timing.{name} = {v}: must be finite and >= 0"));
-            }
-        }
-        if !(timing.block > 0.0 && timing.sample > 0.0) {
-            return Err("timing.block and timing.sample must be > 0".into());
-        }
-        if timing.measure < 2.0 * timing.block {
-            return Err(format!(
-                "measured time {} s must hold at least two blocks of {} s",
-                timing.measure, timing.block
-            ));
-        }
-        let scene = member_scene(base, gamma, seed, timing);
-        let key = member_key(
-            label,
-            gamma,
-            seed,
-            &scene,
-            &format!(
-                "{RESULT_FORMAT}|{timing:?}|{}|{}{}{}",
-                probes.key_text(),
-                crate::study::experiment::crate_version(),
-                if probes.plate {
-                    format!("|plate{PLATE_FORMAT}")
-                } else {
-                    String::new()
-                },
-                // the structure reference of a mirrored run was once taken unmirrored: those
-                // stored results must not be reused
-                if probes.structure && scene.run.mirror_x {
-                    format!("|mirrored-reference{MIRRORED_STRUCTURE_FORMAT}")
-                } else {
-                    String::new()
-                }
-            ),
-        )?;
-        Ok(DemRun {
-            label: label.to_string(),
-            scene,
-            gamma,
-            seed,
-            timing,
-            probes,
-            key,
-        })
-    }
-
-    /// The stable key of the member (family, `Gamma`, seed and a hash of everything else).
-    pub fn key(&self) -> &str {
-        &self.key
-    }
-
-    /// Run the simulation and measure: the transient, then the measured window of whole blocks
-    /// with the observers the probes ask for ([`crate::observe::drift`]).
-    pub fn execute(&self) -> Result<RunResult, String> {
-        let started = std::time::Instant::now();
-        let cpu0 = thread_cpu_seconds();
-        let file = format!("{} (Gamma {}, seed {})", self.label, self.gamma, self.seed);
-        let valid = self.scene.validate(&file).map_err(|e| e.to_string())?;
-        let mut sim = build_valid(&valid, &BuildOptions::default()).map_err(|e| e.to_string())?;
-        let dt = sim.dt;
-        let t = self.timing;
-        let sample_steps = steps(t.sample, dt);
-        let block_samples = steps(t.block, dt * sample_steps as f64);
-        let block_steps = block_samples * sample_steps;
-        let n_blocks = ((t.measure / (block_steps as f64 * dt)).round() as u64).max(2);
-        let transient_steps = steps(t.transient, dt);
-        let n = sim.state.len();
-        let err = |e: crate::util::error::RunError| format!("{file}: {e}");
-        let mut structure = if self.probes.structure {
-            let spec = structure_spec(&valid).ok_or_else(|| {
-                format!("{file}: the structure probe needs an ordered (hexagonal) packing")
-            })?;
-            let every = steps(structure::SNAPSHOT_SECONDS, dt);
-            Some(
-                structure::StructureProbe::start(&sim, spec, every)
-                    .map_err(|e| format!("{file}: {e}"))?,
-            )
-        } else {
-            None
-        };
-        if transient_steps > 0 {
-            match structure.as_mut() {
-                Some(p) => observe::drive(&mut sim, transient_steps, &mut [p]).map_err(err)?,
-                None => sim.run(transient_steps).map_err(err)?,
-            }
-        }
-        let bottom = if self.probes.plate {
-            Some(observe::bottom_wall(&sim).ok_or_else(|| {
-                format!(
-                    "{file}: the plate probe needs a bottom plate (a wall facing against gravity)"
-                )
-            })?)
-        } else {
-            None
-        };
-        let mut cm = CmDrift::start(&sim, sample_steps, block_samples);
-        let mut grains = self
-            .probes
-            .grains
-            .then(|| GrainTracks::start(&sim, sample_steps, block_samples));
-        let mut trace = self.probes.trace_every.map(|e| {
-            let every = steps(e, dt * sample_steps as f64);
-            TraceRecorder::start(&sim, sample_steps, every, self.probes.grains)
-        });
-        let mut plate = bottom.map(|b| PlateRecorder::start(&sim, b, sample_steps));
-        let mut series = self
-            .probes
-            .spectrum
-            .map(|_| observe::spectrum::CmVelocitySeries::start(&sim, sample_steps));
-        let measured_steps = n_blocks * block_steps;
-        let mut sliding = match self.probes.sliding_every {
-            Some(k) => {
-                let b = observe::bottom_wall(&sim).ok_or_else(|| {
-                    format!("{file}: the sliding count needs a bottom plate (a wall facing against gravity)")
-                })?;
-                let s0 = sim.step;
-                Some(
-                    observe::sliding::SlidingCounter::new(&sim, b, k, (s0, s0 + measured_steps))
-                        .map_err(|e| format!("{file}: {e}"))?,
-                )
-            }
-            None => None,
-        };
-        let mut rotations = self.probes.rotations.map(|o| {
-            crate::observe::rotation::RotationTracker::start(
-                &sim,
-                block_steps,
-                o.trace_every.map(|e| steps(e, dt)),
-            )
-            .with_trace_stride(o.trace_stride.unwrap_or(1))
-        });
-        let mut contacts = self.probes.contacts_every.map(|k| {
-            let rmin = sim
-                .state
-                .radius
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min);
-            crate::observe::contacts::ContactRecorder::start(
-                &sim,
-                k,
-                observe::COORDINATION_DELTA_FRACTION * rmin,
-            )
-        });
-        let mut swirl = self.probes.swirl_every.map(|k| {
-            let rmin = sim
-                .state
-                .radius
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min);
-            crate::observe::swirl::SwirlRecorder::start(
-                &sim,
-                k,
-                observe::COORDINATION_DELTA_FRACTION * rmin,
-            )
-        });
-        {
-            let mut obs: Vec<&mut dyn Observer> = vec![&mut cm];
-            if let Some(o) = swirl.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = rotations.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = contacts.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = sliding.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = series.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = plate.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = grains.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = trace.as_mut() {
-                obs.push(o);
-            }
-            if let Some(o) = structure.as_mut() {
-                obs.push(o);
-            }
-            observe::drive(&mut sim, measured_steps, &mut obs).map_err(err)?;
-        }
-        let d = cm.finish();
-        let spectrum = match (&series, &self.probes.spectrum) {
-            (Some(s), Some(o)) => Some(
-                s.spectrum(d.samples as usize, o)
-                    .map_err(|e| format!("{file}: spectrum of Vx_cm: {e}"))?,
-            ),
-            _ => None,
-        };
-        let structure = match structure {
-            Some(p) => {
-                let record = p.finish().map_err(|e| format!("{file}: {e}"))?;
-                let t0 = transient_steps as f64 * dt;
-                let t1 = (transient_steps + n_blocks * block_steps) as f64 * dt;
-                let block_snaps = (t.block / structure::SNAPSHOT_SECONDS).round().max(1.0) as usize;
-                let intact = structure::intact_drift(&record, t0, t1, block_snaps);
-                Some(StructureSummary { record, intact })
-            }
-            None => None,
-        };
-        Ok(RunResult {
-            label: self.label.clone(),
-            gamma: self.gamma,
-            seed: self.seed,
-            grains: n,
-            measured: d.measured,
-            block: d.block,
-            vx_mean: d.vx_mean,
-            vx_se: d.vx_se,
-            vx_blocks: d.vx_blocks,
-            vx_var: d.vx_var,
-            vx_var_se: d.vx_var_se,
-            grain_stats: grains.map(|g| g.finish()),
-            trace: trace.map(TraceRecorder::finish),
-            plate: plate.map(|p| p.finish(&sim, d.samples)),
-            structure,
-            spectrum,
-            sliding: sliding.map(|c| c.finish()),
-            rotations: rotations.map(|r| r.finish()),
-            contacts: contacts.map(|c| c.finish()),
-            swirl: swirl.map(|c| c.finish()),
-            wall_seconds: started.elapsed().as_secs_f64(),
-            cpu_seconds: thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a),
-        })
-    }
-}
-
-impl crate::study::sweep::Member for DemRun {
-    type Output = RunResult;
-    fn key(&self) -> String {
-        self.key.clone()
-    }
-    fn run(&self) -> Result<RunResult, String> {
-        self.execute()
-    }
-}
-
-/// The runs of one family at one `Gamma`, combined.
-///
-/// `se = max(se_spread, se_blocks)`: `se_spread = std(run means) / sqrt(n)` is the error of
-/// the mean over independent realizations; `se_blocks = sqrt(sum se_i^2) / n` pools the runs'
-/// block errors. With five realizations the spread alone is a noisy estimate of the error, and
-/// block errors alone miss realization-to-realization differences, so the larger of the two is
-/// used (fixed before any run).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Point {
-    pub label: String,
-    pub gamma: f64,
-    /// Number of runs.
-    pub n: usize,
-    /// Mean over runs of `<V_x^CM>`, m/s.
-    pub mean: f64,
-    /// Its standard error, m/s (see the type's documentation).
-    pub se: f64,
-    pub se_spread: f64,
-    pub se_blocks: f64,
-    /// Standard deviation over runs of `<V_x^CM>`, m/s.
-    pub spread: f64,
-    /// Mean over runs of `sigma^2(V_x^CM)`, m^2/s^2.
-    pub var_mean: f64,
-    /// Standard deviation over runs of `sigma^2(V_x^CM)`.
-    pub var_spread: f64,
-    /// The runs' `<V_x^CM>`, in seed order.
-    pub run_means: Vec<f64>,
-    /// The runs' block errors.
-    pub run_se: Vec<f64>,
-    /// Runs whose own drift is significant (`|mean| > SIGNIFICANCE_K * block se`).
-    pub runs_significant: usize,
-    /// Of those, the ones drifting towards +x.
-    pub runs_significant_positive: usize,
-}
-
-impl Point {
-    /// Combine runs (all of one family and `Gamma`).
-    pub fn from_runs(runs: &[&RunResult]) -> Point {
-        let means: Vec<f64> = runs.iter().map(|r| r.vx_mean).collect();
-        let ses: Vec<f64> = runs.iter().map(|r| r.vx_se).collect();
-        let vars: Vec<f64> = runs.iter().map(|r| r.vx_var).collect();
-        Point::from_estimates(
-            &runs.first().map(|r| r.label.clone()).unwrap_or_default(),
-            runs.first().map(|r| r.gamma).unwrap_or(f64::NAN),
-            means,
-            ses,
-            vars,
+    /// `--help`'s long text: the statement and the setting, then `body` (the claim's rules and
+    /// sizes, written by its module from its constants), then what it writes where.
+    pub fn long_about(&self, body: &str) -> String {
+        format!(
+            "Paper {}: {}.\n\nThe paper's setting: {}.\n\n{}\n\nWrites {} into {}/{b}/ (the quick default, not tracked by \
+             git, so it never overwrites the committed full-size results) or {}/{b}/ (--full); --report DIR writes \
+             DIR/{b}/.",
+            self.source,
+            self.statement,
+            self.setting,
+            body.trim_end(),
+            self.outputs.join(", "),
+            harness::QUICK_REPORT_ROOT,
+            harness::REPORT_ROOT,
+            b = self.binary
         )
     }
 
-    /// Combine per-run estimates `means +- ses` (and the runs' `sigma^2(V_x^CM)`, `vars`) of one
-    /// family at one `Gamma` (see the type's documentation for `se`).
-    pub fn from_estimates(
-        label: &str,
-        gamma: f64,
-        means: Vec<f64>,
-        ses: Vec<f64>,
-        vars: Vec<f64>,
-    ) -> Point {
-        let n = means.len();
-        let se_spread = if n > 1 {
-            stats::std_error(&means)
-        } else {
-            f64::NAN
-        };
-        let se_blocks = ses.iter().map(|s| s * s).sum::<f64>().sqrt() / n.max(1) as f64;
-        let se = if se_spread.is_nan() {
-            se_blocks
-        } else {
-            se_spread.max(se_blocks)
-        };
-        let drifts = |m: f64, e: f64| m.abs() / e > SIGNIFICANCE_K;
-        Point {
-            label: label.to_string(),
-            gamma,
-            n,
-            mean: stats::mean(&means),
-            se,
-            se_spread,
-            se_blocks,
-            spread: if n > 1 {
-                stats::std_dev(&means)
-            } else {
-                f64::NAN
-            },
-            var_mean: stats::mean(&vars),
-            var_spread: if n > 1 {
-                stats::std_dev(&vars)
-            } else {
-                f64::NAN
-            },
-            runs_significant: means
-                .iter()
-                .zip(&ses)
-                .filter(|(m, e)| drifts(**m, **e))
-                .count(),
-            runs_significant_positive: means
-                .iter()
-                .zip(&ses)
-                .filter(|(m, e)| drifts(**m, **e) && **m > 0.0)
-                .count(),
-            run_means: means,
-            run_se: ses,
-        }
+    /// The directory of its own runs under `--runs-dir` (the first of [`Claim::runs_dirs`]).
+    pub fn runs_dir(&self) -> &'static str {
+        self.runs_dirs.first().copied().unwrap_or_default()
     }
 
-    /// A synthetic point (tests and what-if analyses): `mean +- se` from `n` runs.
-    pub fn synthetic(label: &str, gamma: f64, mean: f64, se: f64) -> Point {
-        Point {
-            label: label.to_string(),
-            gamma,
-            n: 5,
-            mean,
-            se,
-            se_spread: se,
-            se_blocks: se,
-            spread: se * 5f64.sqrt(),
-            var_mean: f64::NAN,
-            var_spread: f64::NAN,
-            run_means: Vec::new(),
-            run_se: Vec::new(),
-            runs_significant: 0,
-            runs_significant_positive: 0,
-        }
-    }
-
-    /// `|mean| / se` (infinite when `se == 0` and `mean != 0`).
-    pub fn z(&self) -> f64 {
-        if self.mean == 0.0 {
-            0.0
-        } else {
-            self.mean.abs() / self.se
-        }
-    }
-
-    /// `|mean| > SIGNIFICANCE_K * se`.
-    pub fn significant(&self) -> bool {
-        self.z() > SIGNIFICANCE_K
+    /// The figures among [`Claim::outputs`].
+    pub fn figures(&self) -> Vec<&'static str> {
+        self.outputs
+            .iter()
+            .copied()
+            .filter(|f| f.ends_with(".png"))
+            .collect()
     }
 }
 
-/// Group results by `(label, gamma)` in order of first appearance and combine each group.
-pub fn points(results: &[RunResult]) -> Vec<Point> {
-    let mut order: Vec<(String, u64)> = Vec::new();
-    let mut groups: std::collections::HashMap<(String, u64), Vec<&RunResult>> =
-        std::collections::HashMap::new();
-    for r in results {
-        let k = (r.label.clone(), r.gamma.to_bits());
-        if !groups.contains_key(&k) {
-            order.push(k.clone());
-        }
-        groups.entry(k).or_default().push(r);
+/// The claim whose binary is `binary`.
+pub fn claim(binary: &str) -> Option<&'static Claim> {
+    CLAIMS.iter().copied().find(|c| c.binary == binary)
+}
+
+/// The crate map's claims table (`lib.rs`): one row per claim of [`CLAIMS`] (`tests/registry.rs`
+/// checks that `lib.rs` holds it as generated).
+pub fn crate_map_table() -> String {
+    let mut md = String::from(
+        "| claim (paper) | binary | decision rules | test | figures |\n|---|---|---|---|---|\n",
+    );
+    for c in CLAIMS {
+        let figures: Vec<String> = c
+            .figures()
+            .iter()
+            .map(|f| format!("`report/{}/{f}`", c.binary))
+            .collect();
+        md.push_str(&format!(
+            "| {} ({}) | `{}` | [`{}`] | `{}` | {} |\n",
+            c.title,
+            c.source,
+            c.binary,
+            c.rules,
+            c.test,
+            figures.join(", ")
+        ));
     }
-    order.iter().map(|k| Point::from_runs(&groups[k])).collect()
+    md
 }
 
-/// A run's drift over the intact part of its window counts when the structure held for at
-/// least this long inside the window, s (two of the 1 s blocks, the fewest that give a block
-/// error).
-pub const MIN_INTACT_SECONDS: f64 = 2.0;
+/// `claim_fluidization` (Fig. 2a-b).
+pub const FLUIDIZATION: Claim = Claim {
+    binary: "claim_fluidization",
+    runs_dirs: &["random"],
+    source: "Fig. 2a-b",
+    title: "random packings: coherent drift at low Gamma, variance set by the driving, no drift once fluidized",
+    statement: "At low Gamma all the system moves coherently with the center of mass; sigma^2(Vx_cm) \
+                        is determined by the driving while <Vx_cm> depends on the packing; once the system \
+                        fluidizes (Gamma > 10) <Vx_cm> vanishes",
+    setting: "random quasi-2D packings (60 grains of radii 1.5/2/2.5 mm, poured, x period 32 mm), f = 100 Hz, Gamma 0.5-16; fluidized for Gamma > 10",
+    ordered: false,
+    paper: true,
+    robustness_rows: true,
+    rules: "study::claims::fluid",
+    test: "tests/claims_dem.rs",
+    outputs: &["summary.json", "points.csv", "runs.csv", "grains.csv", "fig2a.png", "fig2b.png", "fig3_force_velocity.png", "fig3_bottom_profile.png", "bottom_grains.csv", "README.md"],
+};
 
-/// A point over intact parts needs at least this many runs whose structure held for
-/// [`MIN_INTACT_SECONDS`] (with five seeds: more than half).
-pub const MIN_INTACT_RUNS: usize = 3;
+/// `claim_symmetry` (Fig. 2c).
+pub const SYMMETRY: Claim = Claim {
+    binary: "claim_symmetry",
+    runs_dirs: &["ordered"],
+    source: "Fig. 2c",
+    title: "FC and SD never drift, every asymmetric layout does; the drift vanishes near Gamma 3",
+    statement: "Net drifts are never observed in the FC and SD cases, whereas for all asymmetric \
+                        configurations they are; <Vx_cm> vanishes for Gamma ~ 3",
+    setting: "the six ordered quasi-2D layouts (hexagonal, R = 2 mm) of the configured reading, f = 100 Hz, Gamma 0.6-3",
+    ordered: true,
+    paper: true,
+    robustness_rows: true,
+    rules: "study::claims::ordered",
+    test: "tests/claims_dem.rs",
+    outputs: &["summary.json", "points.csv", "runs.csv", "fig2c.png", "fig2d.png", "fig2c_whole.png", "fig2d_whole.png", "fig3_force_velocity.png", "fig3_bottom_profile.png", "bottom_grains.csv", "README.md"],
+};
 
-/// The run's drift over the intact part of its window, `(mean, se)`, when it counts (the
-/// structure probe ran, the structure held for [`MIN_INTACT_SECONDS`] and gave a block error).
-pub fn intact_estimate(r: &RunResult) -> Option<(f64, f64)> {
-    let s = r.structure.as_ref()?;
-    let d = &s.intact;
-    (d.intact_time >= MIN_INTACT_SECONDS - 1e-9 && d.vx_se.is_finite() && d.vx_mean.is_finite())
-        .then_some((d.vx_mean, d.vx_se))
-}
+/// `claim_mirror` (Fig. 2c-d).
+pub const MIRROR: Claim = Claim {
+    binary: "claim_mirror",
+    runs_dirs: &["ordered"],
+    source: "Fig. 2c-d",
+    title: "the z-mirror reverses the drift; the x-reflection changes its magnitude; sign changes in 0.8 <= Gamma <= 1.05",
+    statement: "when the defect configuration is mirrored with respect to the z-axis, e.g. BL -> BR \
+                        or TR -> TL, at a given Gamma <Vx_cm> changes its sign remaining with comparable \
+                        magnitude; a reflection with respect to x changes the magnitude, the sign only for \
+                        a few Gamma; at fixed layout the sign changes several times in 0.8 <= Gamma <= 1.05",
+    setting: "the ordered mirror pairs BL/BR and TL/TR and the x-reflections BL/TL, BR/TR of the configured reading, f = 100 Hz, Gamma 0.6-3 (the sign changes in 0.8-1.05)",
+    ordered: true,
+    paper: true,
+    robustness_rows: true,
+    rules: "study::claims::ordered",
+    test: "tests/claims_dem.rs",
+    outputs: &["summary.json", "points.csv", "runs.csv", "fig2c.png", "fig2d.png", "fig2c_whole.png", "fig2d_whole.png", "fig3_force_velocity.png", "fig3_bottom_profile.png", "bottom_grains.csv", "mirror_divergence.png", "README.md"],
+};
 
-/// The point of one family at one `Gamma` over the intact parts of its runs' windows: the runs
-/// with an [`intact_estimate`] combined like [`Point::from_runs`]; `None` with fewer than
-/// [`MIN_INTACT_RUNS`] such runs (the structure the family names does not hold there, so the
-/// point cannot test a claim about it).
-pub fn intact_point(runs: &[&RunResult]) -> Option<Point> {
-    let est: Vec<(f64, f64, f64)> = runs
-        .iter()
-        .filter_map(|r| intact_estimate(r).map(|(m, e)| (m, e, r.vx_var)))
-        .collect();
-    if est.len() < MIN_INTACT_RUNS {
-        return None;
-    }
-    let first = runs.first()?;
-    Some(Point::from_estimates(
-        &first.label,
-        first.gamma,
-        est.iter().map(|e| e.0).collect(),
-        est.iter().map(|e| e.1).collect(),
-        est.iter().map(|e| e.2).collect(),
-    ))
-}
+/// `claim_sliding` (Fig. 3e-h, 4a-c).
+pub const SLIDING: Claim = Claim {
+    binary: "claim_sliding",
+    runs_dirs: &["sliding"],
+    source: "Fig. 3e-h, 4a-c",
+    title: "the drift happens while the bottom layer slides (F_c ~ 0); stick-slip of the two lowest layers; drift towards lower plate friction",
+    statement: "the main contribution to the irreversible motion occurs when F_c = mu|F^N| - |F^T_x| ~ 0 \
+                (the bottom grains slide on the plate); the difference Delta X of the two lowest layers' mean x \
+                shows stick-slip, growing while the bottom layer slides and dropping when sliding ceases; the \
+                plate's friction depends on the sign of the bottom grains' velocity, the drift occurs towards \
+                lower friction and the asymmetry is inverted under z-reflection (Fig. 3f-h, 4a-c)",
+    setting: "BL at Gamma 1.25 (Fig. 4a-c); ordered packings with defects and random packings at Gamma 0.7 (Fig. 3f-h); f = 100 Hz",
+    ordered: true,
+    paper: true,
+    robustness_rows: false,
+    rules: "study::claims::sliding",
+    test: "tests/sliding.rs",
+    outputs: &["summary.json", "runs.csv", "fig4a_fc.png", "fig4a_per_grain.png", "fig4b_displacements.png", "fig4c_stick_slip.png", "fig4c_aligned.png", "fig3fh_force_velocity.png", "README.md"],
+};
 
-/// [`intact_point`] of every family and `Gamma` that has one, in order of first appearance.
-pub fn intact_points(results: &[RunResult]) -> Vec<Point> {
-    points(results)
-        .iter()
-        .filter_map(|p| {
-            let runs: Vec<&RunResult> = results
-                .iter()
-                .filter(|r| r.label == p.label && r.gamma.to_bits() == p.gamma.to_bits())
-                .collect();
-            intact_point(&runs)
-        })
-        .collect()
-}
+/// `claim_scaling` (Fig. 4d-e, SM size figure).
+pub const SCALING: Claim = Claim {
+    binary: "claim_scaling",
+    runs_dirs: &["scaling"],
+    source: "Fig. 4d-e, SM size figure",
+    title: "random drift ~ N^-1/2, D ~ 1/N above Gamma 1, D/<V>^2 flat; ordered rows with c = 1/N weaken, finite c levels off, stacks suppress",
+    statement: "Random packings scaled horizontally: a reduction of the drift as 1/sqrt(N); for \
+    Gamma > 1 the diffusivity of the fast fluctuations follows D ~ 1/N and D/<Vx_cm>^2 is independent of N. Ordered \
+    packings: along x, c = 1/N weakens the drift while finite c keeps a non-zero asymptotic <Vx_cm>; along z the \
+    drift is suppressed for large N",
+    setting: "random packings of N modules of 60 grains (N x 32 mm period), f = 100 Hz, Gamma 0.7, 1.5, 3; ordered BL modules along x and z (the paper gives no Gamma for Fig. 4d)",
+    ordered: true,
+    paper: true,
+    robustness_rows: false,
+    rules: "study::claims::scaling",
+    test: "tests/scaling.rs",
+    outputs: &["summary.json", "README.md", "points.csv", "runs.csv", "run_fits.csv", "ordered_points.csv", "ordered_runs.csv", "fig4e.png", "sm_psd.png", "fig4d.png"],
+};
 
-/// The point of `label` at `gamma`, if any.
-pub fn find<'a>(points: &'a [Point], label: &str, gamma: f64) -> Option<&'a Point> {
-    points
-        .iter()
-        .find(|p| p.label == label && p.gamma.to_bits() == gamma.to_bits())
-}
+/// `claim_ratchet` (SM Fig. 4).
+pub const RATCHET: Claim = Claim {
+    binary: "claim_ratchet",
+    runs_dirs: &[],
+    source: "SM Fig. 4",
+    title: "the stick-slip ratchet model: threshold, symmetry and sign changes of the drift",
+    statement: crate::ratchet::report::STATEMENT,
+    setting: "the supplement's ratchet model with its Fig. 4 caption parameters",
+    ordered: false,
+    paper: true,
+    robustness_rows: false,
+    rules: "ratchet::claims",
+    test: "tests/ratchet_claims.rs",
+    outputs: &[
+        "summary.json",
+        "drift.csv",
+        "points.csv",
+        "*.png",
+        "README.md",
+    ],
+};
 
-/// Blocking check of a run's error: the standard error from blocks `k` times longer (block
-/// velocities averaged `k` at a time, remainder dropped) over the standard error from the
-/// blocks as run. About 1 when the blocks outlast the velocity's correlation time; clearly
-/// above 1 when they do not, and the block error then understates the uncertainty. `NaN` with
-/// fewer than `2 k` blocks.
-pub fn blocking_ratio(blocks: &[f64], k: usize) -> f64 {
-    if k == 0 || blocks.len() < 2 * k {
-        return f64::NAN;
-    }
-    let coarse: Vec<f64> = blocks.chunks_exact(k).map(stats::mean).collect();
-    stats::std_error(&coarse) / stats::std_error(blocks)
-}
+/// `claim_contacts` (Fig. 3a-b).
+pub const CONTACTS: Claim = Claim {
+    binary: "claim_contacts",
+    runs_dirs: &["contacts"],
+    source: "Fig. 3a-b",
+    title: "the drift changes together with the coordination number Z(t) of the contact network (changes < 1 %): the collective motion is sensitive to small deformations of the network",
+    statement: "in random packings the coordination number Z(t) of the contact network and V_x^CM(t), smoothed \
+                        with a running average, often change together; such changes of Z can be smaller than 1 % (Fig. 3a-b)",
+    setting: "random quasi-2D packings of Fig. 2a, f = 100 Hz (the paper does not give their Gamma)",
+    ordered: false,
+    paper: true,
+    robustness_rows: false,
+    rules: "study::claims::contacts",
+    test: "tests/contacts.rs",
+    outputs: &["summary.json", "runs.csv", "fig3ab.png", "README.md"],
+};
 
-/// Median over runs of [`blocking_ratio`] with `k = 4` (runs with too few blocks skipped),
-/// per `Gamma`, for the summaries.
-pub fn blocking_by_gamma(results: &[RunResult]) -> Vec<(f64, f64)> {
-    let mut gs: Vec<f64> = results.iter().map(|r| r.gamma).collect();
-    gs.sort_by(f64::total_cmp);
-    gs.dedup();
-    gs.into_iter()
-        .map(|g| {
-            let r: Vec<f64> = results
-                .iter()
-                .filter(|r| r.gamma == g)
-                .map(|r| blocking_ratio(&r.vx_blocks, 4))
-                .filter(|x| x.is_finite())
-                .collect();
-            (
-                g,
-                if r.is_empty() {
-                    f64::NAN
-                } else {
-                    stats::median(&r)
-                },
-            )
-        })
-        .collect()
-}
+/// `claim_rotations` (SM theta panels).
+pub const ROTATIONS: Claim = Claim {
+    binary: "claim_rotations",
+    runs_dirs: &["rotations"],
+    source: "SM theta panels",
+    title: "persistent single-grain rotations in every setup, beside the collective drift; none evident in FC; in SD only in the single-grain dynamics; TL/TR distributions roughly specular",
+    statement: "persistent single-grain rotations theta_y(t) = integral omega_y dt: in random packings with hard x \
+                        walls (no drift) and with periodic x (with the drift); none evident in FC; TR and TL roughly \
+                        specular; SD persistent in single grains without a net drift; the bottom grains of TR/TL roll in \
+                        the drift's sense, only partly purely; at Gamma 1.25 they turn both ways; with hard x walls \
+                        they are not persistent while the upper layers are (supplement, theta and bottom-layer panels)",
+    setting: "random packings with hard x walls (Gamma 0.85) and periodic (Gamma 0.7); FC, SD, TR, TL at Gamma 0.7; TR/TL at 1.25 and with hard x walls; f = 100 Hz",
+    ordered: true,
+    paper: true,
+    robustness_rows: false,
+    rules: "study::claims::rotations",
+    test: "tests/rotations.rs",
+    outputs: &["summary.json", "runs.csv", "theta_panels.png", "theta_bottom_tr_tl.png", "theta_bottom_c_d.png", "rolling_ratio.png", "rates.png", "README.md"],
+};
+
+/// `claim_cubic` (Fig. 1h, 3c, SM cubic panels).
+pub const CUBIC: Claim = Claim {
+    binary: "claim_cubic",
+    runs_dirs: &["cubic"],
+    source: "Fig. 1h, 3c, SM cubic panels",
+    title: "collective drifts in the 3D cubic cell, with the same correlation between V_xy^CM and Z(t)",
+    statement: "the 3D cubic cell (2600 grains, x and y periodic, f = 200 Hz, Gamma 10.5) drifts collectively in \
+                        the xy plane, its single grains rotate persistently about x and y, and |V_xy^CM| and its \
+                        orientation theta_xy^CM change together with Z(t) (Fig. 1h, 3c, supplement)",
+    setting: "the 3D cubic cell (98 x 98 mm^2, x and y periodic, 2600 grains of R = 2 mm), f = 200 Hz, Gamma 10.5 (the supplement's trajectories)",
+    ordered: false,
+    paper: true,
+    robustness_rows: false,
+    rules: "study::claims::cubic",
+    test: "tests/cubic.rs",
+    outputs: &["summary.json", "runs.csv", "theta_xy.png", "fig3c.png", "README.md"],
+};
+
+/// `claim_robustness` (all DEM claims (issue 13)).
+pub const ROBUSTNESS: Claim = Claim {
+    binary: "claim_robustness",
+    runs_dirs: &["random", "ordered"],
+    source: "all DEM claims (issue 13)",
+    title: "key verdicts of claim_fluidization, claim_symmetry and claim_mirror kept under the choices the paper does not fix (stiffness x10/x100, dt/2, preparation, settle, window, reading); the ratchet's noise sensitivity beside",
+    statement: "Each DEM claim's key checks keep their verdict under the choices the paper does not fix: \
+                    stiffness (x10, x100, restitution kept), dt / 2, the preparation of the packing, the settle \
+                    time, the measured window and the reading of the ordered layouts",
+    setting: "the claims' own settings, under the choices the paper does not fix",
+    ordered: true,
+    paper: false,
+    robustness_rows: false,
+    rules: "study::robustness",
+    test: "tests/claims_dem.rs",
+    outputs: &["summary.json", "table.csv", "robustness.png", "README.md", "ratchet_noise.md", "ratchet_noise.json", "ratchet_noise.csv", "ratchet_noise.png"],
+};
+
+/// `claim_cylinder` (Fig. 1i, 3d, SM cylinder panels).
+pub const CYLINDER: Claim = Claim {
+    binary: "claim_cylinder",
+    runs_dirs: &["cylinder"],
+    source: "Fig. 1i, 3d, SM cylinder panels",
+    title: "in the 3D cone-base cylinder the collective motion is a rotation about the axis (Omega_c), correlated with Z(t)",
+    statement: "in the 3D cylindrical cell with a conical base (2600 grains, f = 200 Hz) the collective motion is a \
+                        rotation about the axis (Omega_c), which changes together with Z(t), and single grains rotate \
+                        persistently about z (Fig. 1i, 3d, supplement)",
+    setting: "the 3D cylinder with a conical base (2600 grains; dimensions assumed, report/cylinder/ASSUMPTIONS.md), f = 200 Hz, Gamma 19.5 and 39.8",
+    ordered: false,
+    paper: true,
+    robustness_rows: false,
+    rules: "study::claims::cylinder",
+    test: "tests/cylinder.rs",
+    outputs: &["summary.json", "runs.csv", "fig3d.png", "theta_z.png", "README.md"],
+};
+
+/// Every claim, in the order of the report's claims table.
+pub const CLAIMS: [&Claim; 11] = [
+    &FLUIDIZATION,
+    &SYMMETRY,
+    &MIRROR,
+    &SLIDING,
+    &SCALING,
+    &RATCHET,
+    &CONTACTS,
+    &ROTATIONS,
+    &CUBIC,
+    &ROBUSTNESS,
+    &CYLINDER,
+];
