@@ -46,8 +46,9 @@ use crate::model::walls::Wall;
 use crate::util::error::RunError;
 
 /// Fewest grains a thread of the threaded step must own for the threads to pay: below
-/// `2 * MIN_GRAINS_PER_THREAD` grains a run uses one thread whatever it asks for. Measured on
-/// a 2-core machine (`report/bench/THREADS.md`).
+/// `2 * MIN_GRAINS_PER_THREAD` grains a run uses one thread whatever it asks for. To be
+/// confirmed on idle cores: `bench_threads`' curve measures the speed-up against the size, and
+/// on the busy machine of `report/bench/THREADS.md` no size paid.
 pub const MIN_GRAINS_PER_THREAD: usize = 1000;
 
 /// How many threads a simulation uses and why.
