@@ -488,46 +488,33 @@ pub(super) fn lanes_phase2(
     let n = ctx.pos.len();
     let (force, torque, acc) = sums;
     let (force, torque) = (&mut force[..n], &mut torque[..n]);
-    // the violation and overlap bookkeeping is written out in both closures: one closure for
-    // it, called from both, measured 1.035x slower on the ordered BL packing (9 alternating
-    // `bench_engine --child quasi2d_ordered_bl,no_observables,2` runs)
+    let note = Note {
+        frac: ctx.frac,
+        record,
+        max_ov,
+        found,
+        ids,
+    };
     let Some(acc) = acc else {
-        return lanes_batches(ctx, consts, touching, shear_all, 0, |p, [i, j], o| {
-            if o.overlap > ctx.frac * o.rmin {
-                note_violation(found, ids, p, [i, j], o.overlap, o.rmin);
-            }
-            if record {
-                *max_ov = max_ov.max(o.overlap / o.rmin);
-            }
-            scatter_pair::<true>(force, torque, [i, j], o.f, o.tcross, (o.radi, o.radj));
-        });
+        let mut to = ToGrains {
+            note,
+            force,
+            torque,
+        };
+        return lanes_batches(ctx, consts, touching, shear_all, 0, &mut to);
     };
     let acc = &mut acc[..n];
-    let done = lanes_batches(ctx, consts, touching, shear_all, 0, |p, [i, j], o| {
-        if o.overlap > ctx.frac * o.rmin {
-            note_violation(found, ids, p, [i, j], o.overlap, o.rmin);
-        }
-        if record {
-            *max_ov = max_ov.max(o.overlap / o.rmin);
-        }
-        // `scatter_pair` on four-component sums: the same operations on x, y and z
-        let f = [o.f[0], o.f[1], o.f[2], 0.0];
-        let tc = [o.tcross[0], o.tcross[1], o.tcross[2], 0.0];
-        let ai = &mut acc[i].0;
-        for c in 0..4 {
-            ai[0][c] += f[c];
-        }
-        for c in 0..4 {
-            ai[1][c] -= o.radi * tc[c];
-        }
-        let aj = &mut acc[j].0;
-        for c in 0..4 {
-            aj[0][c] -= f[c];
-        }
-        for c in 0..4 {
-            aj[1][c] -= o.radj * tc[c];
-        }
-    });
+    let done = lanes_batches(
+        ctx,
+        consts,
+        touching,
+        shear_all,
+        0,
+        &mut ToSums {
+            note,
+            acc: &mut *acc,
+        },
+    );
     // the sums to the grains (every grain's force and torque are still zero here: the lanes
     // come first), and back to zero for the next evaluation
     for ((f, t), a) in force.iter_mut().zip(torque.iter_mut()).zip(acc.iter_mut()) {
@@ -537,6 +524,91 @@ pub(super) fn lanes_phase2(
         *a = LaneSum::default();
     }
     done
+}
+
+/// Where [`lanes_batches`] hands each evaluated pair, pair by pair in list order. A trait
+/// with an `#[inline(always)]` method rather than a closure: a closure's body is a function of
+/// its own that the compiler may leave as a call (it did on the path without four-component
+/// sums once [`pair_pass`] was shared with the threaded members: 14 % of a cubic3d run in
+/// that call), while this is inlined into each caller, the AVX2 entry point included.
+pub(super) trait Emit {
+    fn emit(&mut self, p: usize, ij: [usize; 2], o: &LaneOut);
+}
+
+/// The violation and overlap bookkeeping of [`add_pair`] on a lane result, shared by
+/// [`ToGrains`] and [`ToSums`] (inlined into both: a shared closure for it was measured 1.035x
+/// slower on the ordered BL packing, 9 alternating
+/// `bench_engine --child quasi2d_ordered_bl,no_observables,2` runs).
+struct Note<'a> {
+    frac: f64,
+    record: bool,
+    max_ov: &'a mut f64,
+    found: &'a mut Option<Found>,
+    ids: &'a [u32],
+}
+
+impl Note<'_> {
+    #[inline(always)]
+    fn note(&mut self, p: usize, [i, j]: [usize; 2], o: &LaneOut) {
+        if o.overlap > self.frac * o.rmin {
+            note_violation(self.found, self.ids, p, [i, j], o.overlap, o.rmin);
+        }
+        if self.record {
+            *self.max_ov = self.max_ov.max(o.overlap / o.rmin);
+        }
+    }
+}
+
+/// Lane results straight into the grains' forces and torques ([`scatter_pair`]).
+struct ToGrains<'a> {
+    note: Note<'a>,
+    force: &'a mut [[f64; 3]],
+    torque: &'a mut [[f64; 3]],
+}
+
+impl Emit for ToGrains<'_> {
+    #[inline(always)]
+    fn emit(&mut self, p: usize, [i, j]: [usize; 2], o: &LaneOut) {
+        self.note.note(p, [i, j], o);
+        scatter_pair::<true>(
+            self.force,
+            self.torque,
+            [i, j],
+            o.f,
+            o.tcross,
+            (o.radi, o.radj),
+        );
+    }
+}
+
+/// Lane results into the four-component sums ([`LaneSum`]): the operations of
+/// [`scatter_pair`] on x, y, z and a fourth component that stays zero.
+struct ToSums<'a> {
+    note: Note<'a>,
+    acc: &'a mut [LaneSum],
+}
+
+impl Emit for ToSums<'_> {
+    #[inline(always)]
+    fn emit(&mut self, p: usize, [i, j]: [usize; 2], o: &LaneOut) {
+        self.note.note(p, [i, j], o);
+        let f = [o.f[0], o.f[1], o.f[2], 0.0];
+        let tc = [o.tcross[0], o.tcross[1], o.tcross[2], 0.0];
+        let ai = &mut self.acc[i].0;
+        for c in 0..4 {
+            ai[0][c] += f[c];
+        }
+        for c in 0..4 {
+            ai[1][c] -= o.radi * tc[c];
+        }
+        let aj = &mut self.acc[j].0;
+        for c in 0..4 {
+            aj[0][c] -= f[c];
+        }
+        for c in 0..4 {
+            aj[1][c] -= o.radj * tc[c];
+        }
+    }
 }
 
 /// One pair's result out of [`lanes_batches`].
@@ -553,7 +625,7 @@ pub(super) struct LaneOut {
 
 /// The frictional contact law ([`lanes::hertz_history_x4`]) on the touching pairs in groups of
 /// [`lanes::LANES`]: the updated histories written back (`shear[p - base]` is pair `p`'s), then
-/// `emit(p, [i, j], result)` called pair by pair in list order. Returns how many leading pairs
+/// `emit.emit(p, [i, j], result)` called pair by pair in list order. Returns how many leading pairs
 /// it handled (a multiple of [`lanes::LANES`]).
 #[inline(always)]
 pub(super) fn lanes_batches(
@@ -562,7 +634,7 @@ pub(super) fn lanes_batches(
     touching: &[u32],
     shear: &mut [[f64; 3]],
     base: usize,
-    mut emit: impl FnMut(usize, [usize; 2], &LaneOut),
+    emit: &mut impl Emit,
 ) -> usize {
     use lanes::{hertz_history_x4, PairsIn, LANES};
     // every per-grain array cut to the grain count and every per-pair one to the pair count,
@@ -617,7 +689,7 @@ pub(super) fn lanes_batches(
                 radi: inp.radi[l],
                 radj: inp.radj[l],
             };
-            emit(p[l], ij[l], &out);
+            emit.emit(p[l], ij[l], &out);
         }
     }
     done
