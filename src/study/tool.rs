@@ -170,10 +170,11 @@ pub fn run(cmd: &RunCommand) -> Result<RunSummary, RunError> {
     eprintln!("building {} ...", cmd.scene.display());
     let mut r = Runner::create(s, &file, opts, free_space(cmd.ignore_free_space))?;
     eprintln!(
-        "running {} grains for {} steps into {}",
+        "running {} grains for {} steps into {} on {}",
         r.sim.state.len(),
         r.end_step,
-        cmd.out.display()
+        cmd.out.display(),
+        r.sim.thread_plan()
     );
     print_projection(&r);
     r.run()
@@ -220,7 +221,12 @@ pub fn resume(
     if let Some(flag) = stop {
         r.stop_on(flag);
     }
-    eprintln!("resuming at step {} up to step {}", r.sim.step, r.end_step);
+    eprintln!(
+        "resuming at step {} up to step {} on {}",
+        r.sim.step,
+        r.end_step,
+        r.sim.thread_plan()
+    );
     print_projection(&r);
     r.run()
 }
