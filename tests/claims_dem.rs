@@ -614,3 +614,91 @@ fn a_broken_layout_run_stores_and_reloads_with_its_nan_intact_drift() {
     assert!(st.record.track.never_broke);
     assert!(st.intact.intact_fraction > 0.8, "{:?}", st.intact);
 }
+
+/// The quick default's grid is the rule's output on the committed full result (issue 30 item
+/// 2): a new full result that moves the survival limit fails here until the grid follows.
+#[test]
+fn quick_grid_is_the_rule_applied_to_the_committed_full_result() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/report/claim_mirror/summary.json"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("committed summary"))
+            .expect("JSON");
+    assert_eq!(
+        s["metrics"]["reading"].as_str(),
+        Some(ordered::DEFAULT_READING),
+        "the committed full result is not of the default reading"
+    );
+    let grid: Vec<f64> = s["metrics"]["gammas"]
+        .as_array()
+        .expect("gammas")
+        .iter()
+        .filter_map(|g| g.as_f64())
+        .collect();
+    let intact: Vec<(String, f64)> = s["metrics"]["intact_points"]
+        .as_array()
+        .expect("intact_points")
+        .iter()
+        .map(|p| {
+            (
+                p["label"].as_str().expect("label").to_string(),
+                p["gamma"].as_f64().expect("gamma"),
+            )
+        })
+        .collect();
+    assert_eq!(ordered::quick_gammas(&grid, &intact), ordered::QUICK_GAMMAS);
+}
+
+/// The rule keeps the Gammas where all four asymmetric layouts hold and adds the next one.
+#[test]
+fn quick_grid_rule_keeps_intact_gammas_and_the_break() {
+    let grid = [0.5, 0.6, 0.7, 0.8, 1.0];
+    let all = |g: f64| {
+        ordered::ASYMMETRIC
+            .iter()
+            .map(move |l| (l.to_string(), g))
+            .collect::<Vec<_>>()
+    };
+    let mut intact: Vec<(String, f64)> = [0.5, 0.6].into_iter().flat_map(all).collect();
+    // three of four at 0.7: not kept
+    intact.extend(all(0.7).into_iter().skip(1));
+    assert_eq!(ordered::quick_gammas(&grid, &intact), vec![0.5, 0.6, 0.7]);
+    assert_eq!(ordered::quick_gammas(&grid, &[]), Vec::<f64>::new());
+    // the largest grid Gamma intact: nothing above to add
+    assert_eq!(ordered::quick_gammas(&grid, &all(1.0)), vec![1.0]);
+}
+
+/// Every run of the quick default (sweep and exact mirror pairs) is a run of `--full`: same
+/// key, so the same bits, and the quick job's points at the intact Gammas equal the committed
+/// ones.
+#[test]
+fn quick_runs_are_full_runs() {
+    use granular_drift::study::claims::{harness::SweepConfig, layouts};
+    let keys = |cfg: &SweepConfig| -> std::collections::BTreeSet<String> {
+        let reading = layouts::reading(None).expect("default reading");
+        let (plan, scenes) = ordered::reading_scenes(cfg, reading).expect("scenes");
+        let mut k: std::collections::BTreeSet<String> =
+            ordered::members(&scenes, &plan, ordered::SeedPolicy::of(cfg))
+                .expect("members")
+                .iter()
+                .map(|m| m.key().to_string())
+                .collect();
+        k.extend(
+            ordered::mirror_pair_members(cfg, &plan, &scenes)
+                .expect("pairs")
+                .iter()
+                .map(|m| m.key().to_string()),
+        );
+        k
+    };
+    let quick = keys(&SweepConfig::default());
+    let full = keys(&SweepConfig {
+        full: true,
+        ..SweepConfig::default()
+    });
+    let missing: Vec<&String> = quick.difference(&full).collect();
+    assert!(!quick.is_empty());
+    assert!(missing.is_empty(), "quick runs not in --full: {missing:?}");
+}

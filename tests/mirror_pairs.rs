@@ -174,7 +174,7 @@ fn the_pair_originals_are_the_sweeps_own_runs() {
     let pairs = ordered::mirror_pair_members(&cfg, &plan, &scenes).expect("pairs");
     let n = plan.seeds.len();
     assert_eq!(pairs.len(), 2 * n);
-    let sweep: Vec<String> = ordered::members(&scenes, &plan, None)
+    let sweep: Vec<String> = ordered::members(&scenes, &plan, ordered::SeedPolicy::of(&cfg))
         .expect("members")
         .iter()
         .map(|m| m.key().to_string())

@@ -11,8 +11,7 @@ use std::collections::BTreeSet;
 fn counts(cfg: &SweepConfig) -> (usize, usize) {
     let reading = layouts::reading(None).expect("the default reading");
     let (plan, scenes) = ordered::reading_scenes(cfg, reading).expect("the layouts' scenes");
-    let zoom = (cfg.full && cfg.gammas.is_none()).then_some(ordered::FULL_ZOOM_SEEDS);
-    let sweep: BTreeSet<String> = ordered::members(&scenes, &plan, zoom)
+    let sweep: BTreeSet<String> = ordered::members(&scenes, &plan, ordered::SeedPolicy::of(cfg))
         .expect("members")
         .iter()
         .map(|m| m.key().to_string())

@@ -101,14 +101,48 @@ pub fn run_claim(
     args: &SweepArgs,
     f: impl FnOnce(&SweepConfig, Instant) -> Result<Option<Verdict>, StudyError>,
 ) -> ExitCode {
-    let started = Instant::now();
-    match f(&args.config(), started) {
-        Ok(_) => ExitCode::SUCCESS,
+    let started = std::time::SystemTime::now();
+    let cfg = args.config();
+    let outcome = f(&cfg, Instant::now()).and_then(|v| match v {
+        Some(_) => decide_v2(claim, &cfg, started),
+        None => Ok(()),
+    });
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{claim}: {e}");
             ExitCode::from(2)
         }
     }
+}
+
+/// After a claim wrote its summary: decide it under the v2 rules, store them beside v1 (its
+/// summary's `metrics.v2` and README) and print the plain-words account. Skipped when the
+/// claim's summary was not written by this invocation.
+fn decide_v2(
+    claim: &str,
+    cfg: &SweepConfig,
+    started: std::time::SystemTime,
+) -> Result<(), StudyError> {
+    let ordered = granular_drift::study::claims::claim(claim).is_some_and(|c| c.ordered);
+    let root = if ordered {
+        granular_drift::study::claims::layouts::reading_config(cfg)?
+            .1
+            .report_root()
+    } else {
+        cfg.report_root()
+    };
+    let summary = root.join(claim).join("summary.json");
+    let fresh = std::fs::metadata(&summary)
+        .and_then(|m| m.modified())
+        .is_ok_and(|t| t >= started);
+    if !fresh {
+        return Ok(());
+    }
+    if let Some(done) = granular_drift::study::verdicts_v2::after_run(&root, claim)? {
+        println!("\n{}", done.plain_words(None));
+    }
+    Ok(())
 }
 
 /// Parse the command line of `claim`'s binary, its `--help` made from the registry of claims

@@ -903,7 +903,7 @@ mod tests {
         let mut claims = keys(&harness::members(&fscenes, &fplan, fluid::probes).expect("members"));
         let (oplan, oscenes) = ordered::reading_scenes(&cfg, base).expect("scenes");
         claims.extend(keys(
-            &ordered::members(&oscenes, &oplan, None).expect("members"),
+            &ordered::members(&oscenes, &oplan, ordered::SeedPolicy::Plan).expect("members"),
         ));
         let lists = [&rm, &om];
         let mut n_base = 0;

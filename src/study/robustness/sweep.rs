@@ -35,7 +35,11 @@ pub fn cell_members(
                 &plan,
                 crate::study::claims::fluid::probes,
             )?,
-            Kind::Ordered => crate::study::claims::ordered::members(&fam, &plan, None)?,
+            Kind::Ordered => crate::study::claims::ordered::members(
+                &fam,
+                &plan,
+                crate::study::claims::ordered::SeedPolicy::Plan,
+            )?,
         });
     }
     Ok(out)

@@ -315,20 +315,57 @@ pub fn full_zoom_gammas() -> Vec<f64> {
         .collect()
 }
 
+/// The quick default's `Gamma` grid, chosen by [`quick_gammas`] (issue 30 item 2) from the
+/// committed full result of `claim_mirror` (`report/claim_mirror/summary.json`, the default
+/// reading): the full grid's `Gamma` where every asymmetric layout has an intact point (0.6, 0.7),
+/// and the next one of the full grid above them (0.8), where they break, to show the break.
+/// `tests/claims_dem.rs` checks that the rule applied to the committed result gives this grid,
+/// so a new full result that moves the survival limit fails the test until the grid follows.
+pub const QUICK_GAMMAS: [f64; 3] = [0.6, 0.7, 0.8];
+
+/// The rule behind [`QUICK_GAMMAS`]; it reads the structure only, never a drift or a verdict:
+/// from a full sweep's grid `full_grid` and its intact points `intact` (`(layout,
+/// Gamma)` pairs, [`super::run::intact_points`]), keep every `Gamma` of the grid at which all
+/// of [`ASYMMETRIC`] have an intact point (the checks of both ordered claims decide only on
+/// intact points), then add the smallest grid `Gamma` above the largest kept one (the survival
+/// limit: the quick job shows the break). Empty when no `Gamma` qualifies.
+pub fn quick_gammas(full_grid: &[f64], intact: &[(String, f64)]) -> Vec<f64> {
+    let mut grid = full_grid.to_vec();
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    let held = |g: f64| {
+        ASYMMETRIC.iter().all(|l| {
+            intact
+                .iter()
+                .any(|(m, h)| m == l && h.to_bits() == g.to_bits())
+        })
+    };
+    let mut out: Vec<f64> = grid.iter().copied().filter(|&g| held(g)).collect();
+    if let Some(&top) = out.last() {
+        if let Some(&next) = grid.iter().find(|&&g| g > top) {
+            out.push(next);
+        }
+    }
+    out
+}
+
 /// Sizes of the ordered-packing sweeps, shared by `claim_symmetry` and `claim_mirror` so that
-/// their runs coincide and are computed once. Default: `Gamma` in {0.7, 0.8, 0.9, 1.0, 1.25},
-/// 5 velocity seeds, 1 s transient, 10 s measured in 1 s blocks. Full: the paper's grid
+/// their runs coincide and are computed once. Default: `Gamma` in [`QUICK_GAMMAS`] with the
+/// full sweep's seeds and windows (5 velocity seeds, [`QUICK_BREAK_SEEDS`] at the break point,
+/// 1 s transient, 20 s measured in 1 s blocks), so that every quick run is one of the full
+/// sweep's runs (same key, same bits) and the quick job's points at the intact `Gamma` equal
+/// the committed ones. Full: the paper's grid
 /// 0.6-3.0 with the zoom 0.8-1.05 in steps of [`FULL_ZOOM_STEP`] ([`FULL_ZOOM_SEEDS`] seeds
 /// there, 5 elsewhere), 20 s measured.
 pub fn sizes() -> super::harness::Sizes {
     let timing = super::run::Timing {
         transient: 1.0,
-        measure: 10.0,
+        measure: 20.0,
         block: 1.0,
         sample: SAMPLE_SECONDS,
     };
     super::harness::Sizes {
-        gammas: vec![0.7, 0.8, 0.9, 1.0, 1.25],
+        gammas: QUICK_GAMMAS.to_vec(),
         seeds: 5,
         timing,
         full_gammas: [0.6, 0.7]
@@ -337,10 +374,7 @@ pub fn sizes() -> super::harness::Sizes {
             .chain([1.25, 1.5, 2.0, 2.5, 3.0])
             .collect(),
         full_seeds: 5,
-        full_timing: super::run::Timing {
-            measure: 20.0,
-            ..timing
-        },
+        full_timing: timing,
     }
 }
 
@@ -365,29 +399,73 @@ pub struct Sweep {
     pub reused: usize,
 }
 
-/// The members of an ordered sweep: every layout, `Gamma` and seed; in a full sweep without a
-/// `--gammas` override the `Gamma` inside [`ZOOM`] get [`FULL_ZOOM_SEEDS`] seeds.
+/// Seeds of the quick default at its last `Gamma`, the break point of [`quick_gammas`]: the
+/// fewest runs an intact point needs ([`super::rules::MIN_INTACT_RUNS`]), enough to show that
+/// the asymmetric layouts break there (no intact point) and to give FC its point, at 3/5 of the
+/// cost (the quick job's budget, issue 30: about 3 minutes of sweep on 2 cores).
+pub const QUICK_BREAK_SEEDS: usize = super::rules::MIN_INTACT_RUNS;
+
+/// How many realizations an ordered sweep runs at each `Gamma`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeedPolicy {
+    /// The plan's seeds at every `Gamma`.
+    Plan,
+    /// [`FULL_ZOOM_SEEDS`] inside [`ZOOM`] (a full sweep without a `--gammas` override).
+    FullZoom,
+    /// [`QUICK_BREAK_SEEDS`] at the largest `Gamma` (the quick default without overrides).
+    QuickBreak,
+}
+
+impl SeedPolicy {
+    /// The policy of `cfg`: [`SeedPolicy::FullZoom`] for `--full` without `--gammas`,
+    /// [`SeedPolicy::QuickBreak`] for the quick default without `--gammas` or `--seeds`,
+    /// otherwise [`SeedPolicy::Plan`].
+    pub fn of(cfg: &super::harness::SweepConfig) -> SeedPolicy {
+        match (cfg.full, cfg.gammas.is_none(), cfg.seeds.is_none()) {
+            (true, true, _) => SeedPolicy::FullZoom,
+            (false, true, true) => SeedPolicy::QuickBreak,
+            _ => SeedPolicy::Plan,
+        }
+    }
+
+    /// The seeds of `plan` at `gamma`.
+    pub fn seeds(self, plan: &super::harness::Plan, gamma: f64) -> Vec<u64> {
+        let first = plan.seeds.first().copied().unwrap_or(1);
+        let top = plan
+            .gammas
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        match self {
+            SeedPolicy::FullZoom
+                if (ZOOM.0..=ZOOM.1).contains(&gamma) && FULL_ZOOM_SEEDS > plan.seeds.len() =>
+            {
+                (0..FULL_ZOOM_SEEDS as u64).map(|i| first + i).collect()
+            }
+            SeedPolicy::QuickBreak if gamma == top && plan.gammas.len() > 1 => {
+                plan.seeds.iter().copied().take(QUICK_BREAK_SEEDS).collect()
+            }
+            _ => plan.seeds.clone(),
+        }
+    }
+}
+
+/// The members of an ordered sweep: every layout, `Gamma` and seed, the seeds per `Gamma` by
+/// `policy`.
 pub fn members(
     scenes: &[(String, crate::scene::Scene)],
     plan: &super::harness::Plan,
-    zoom_seeds: Option<usize>,
+    policy: SeedPolicy,
 ) -> Result<Vec<super::run::DemRun>, StudyError> {
     let mut out = Vec::new();
-    let first = plan.seeds.first().copied().unwrap_or(1);
     for (label, scene) in scenes {
         for &g in &plan.gammas {
-            let seeds: Vec<u64> = match zoom_seeds {
-                Some(n) if (ZOOM.0..=ZOOM.1).contains(&g) && n > plan.seeds.len() => {
-                    (0..n as u64).map(|i| first + i).collect()
-                }
-                _ => plan.seeds.clone(),
-            };
             let probes = super::run::Probes {
                 plate: g == PLATE_GAMMA,
                 structure: true,
                 ..Default::default()
             };
-            for s in seeds {
+            for s in policy.seeds(plan, g) {
                 out.push(
                     super::run::DemRun::new(label, scene, g, s, plan.timing, probes)
                         .map_err(StudyError::Claim)?,
@@ -420,8 +498,8 @@ pub fn run_sweep(
 ) -> Result<Option<Sweep>, StudyError> {
     use super::harness;
     let (plan, scenes) = reading_scenes(cfg, reading)?;
-    let zoom = (cfg.full && cfg.gammas.is_none()).then_some(FULL_ZOOM_SEEDS);
-    let members = members(&scenes, &plan, zoom)?;
+    let policy = SeedPolicy::of(cfg);
+    let members = members(&scenes, &plan, policy)?;
     eprintln!(
         "{claim}: {} runs (reading {}: {} layouts x {} Gamma x {} seeds{}, {} s transient + {} s measured each)",
         members.len(),
@@ -429,10 +507,14 @@ pub fn run_sweep(
         LAYOUTS.len(),
         plan.gammas.len(),
         plan.seeds.len(),
-        if zoom.is_some() {
-            format!(" ({FULL_ZOOM_SEEDS} inside {} <= Gamma <= {})", ZOOM.0, ZOOM.1)
-        } else {
-            String::new()
+        match policy {
+            SeedPolicy::FullZoom =>
+                format!(" ({FULL_ZOOM_SEEDS} inside {} <= Gamma <= {})", ZOOM.0, ZOOM.1),
+            SeedPolicy::QuickBreak => format!(
+                " ({QUICK_BREAK_SEEDS} at the break point Gamma {})",
+                plan.gammas.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            ),
+            SeedPolicy::Plan => String::new(),
         },
         plan.timing.transient,
         plan.timing.measure
@@ -766,7 +848,7 @@ fn sweep_help(other: &str) -> String {
         "{} Inside {} <= Gamma <= {} a full sweep runs {FULL_ZOOM_SEEDS} seeds (grid step {FULL_ZOOM_STEP}). The \
          six layouts follow the reading of --reading (default {DEFAULT_READING}, the layout exploration's \
          selection); the checks decide on the parts of the windows where the layout is intact. Measured: the \
-         default about 7 minutes on 2 cores (414 s wall); --full 870 runs at 4037 s of run time and 34 min wall on 2 \
+         default about 4 minutes on 2 idle cores (258 s wall, 496 CPU-seconds, 2026-12-24); --full 870 runs at 4037 s of run time and 34 min wall on 2 \
          idle cores (reading eight_columns-settle, 2026-12-24), up to about 5 times more on a loaded machine; a job \
          array in experiments/slurm/claim_ordered.sh. The runs are shared with {other}; another reading than the \
          default writes under <report>/readings/<reading>/. {}",
