@@ -211,6 +211,9 @@ pub fn verdict_markdown(checks: &[Check]) -> String {
 
 /// The hand-written discussion kept beside a claim's generated README.
 pub const DISCUSSION_FILE: &str = "discussion.md";
+/// The line of a generated README after which its [`DISCUSSION_FILE`] is copied (so that
+/// `make_report` can refresh the copy when the discussion is revised).
+pub const DISCUSSION_MARK: &str = "<!-- discussion.md follows: hand-written -->";
 
 /// What every claim writes when it has decided: `summary.json`, the generated `README.md`
 /// (title, command, statement, overall verdict, the verdict table, the claim's own body, then
@@ -289,6 +292,8 @@ impl ClaimReport {
         md.push('\n');
         md.push_str(&self.body);
         if let Some(d) = discussion {
+            md.push('\n');
+            md.push_str(DISCUSSION_MARK);
             md.push('\n');
             md.push_str(d);
         }
@@ -755,7 +760,10 @@ mod tests {
         assert!(md.contains("**Overall verdict: inconclusive** (all checks)"));
         assert!(md.contains("| `a` | **reproduced** | 1.0000 | \\|v\\| <= 1 |\n"));
         assert!(md.contains("| `b` | **inconclusive** | NaN |"));
-        assert!(md.ends_with("|\n\nbody\n\n## Discussion\n"), "{md}");
+        assert!(
+            md.ends_with(&format!("|\n\nbody\n\n{DISCUSSION_MARK}\n## Discussion\n")),
+            "{md}"
+        );
         let s = r.summary();
         assert_eq!(s.metrics["k"], 1);
         assert_eq!(s.metrics["checks"][0]["name"], "a");

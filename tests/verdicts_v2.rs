@@ -217,3 +217,156 @@ fn splices_replace_their_sections() {
     );
     assert_eq!(splice_page(&md, &page), md);
 }
+
+/// The v2 step a claim binary runs after writing its summary (issue 29 item 3, issue 30 item
+/// 3), on a copy of the committed claim_mirror result: it stores the same v2 block make_report
+/// stores, and claim_symmetry's rules decided on claim_mirror's runs (the same sweep) give
+/// claim_symmetry's committed v2 verdicts.
+#[test]
+fn after_run_stores_v2_and_decides_the_shared_checks_as_claim_symmetry() {
+    use granular_drift::study::verdicts_v2::{after_run, SHARED_SYMMETRY_CHECKS};
+    let tmp = std::env::temp_dir().join(format!("gd-after-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let dst = tmp.join("claim_mirror");
+    std::fs::create_dir_all(&dst).unwrap();
+    for f in ["summary.json", "runs.csv", "README.md"] {
+        std::fs::copy(report().join("claim_mirror").join(f), dst.join(f)).unwrap();
+    }
+    let done = after_run(&tmp, "claim_mirror")
+        .expect("after_run")
+        .expect("a summary");
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dst.join("summary.json")).unwrap()).unwrap();
+    let old = committed();
+    let mirror = old.iter().find(|c| c.claim == "claim_mirror").unwrap();
+    assert_eq!(
+        stored["metrics"]["v2"],
+        serde_json::to_value(mirror).unwrap()
+    );
+    let symmetry = old.iter().find(|c| c.claim == "claim_symmetry").unwrap();
+    assert_eq!(done.shared.len(), SHARED_SYMMETRY_CHECKS.len());
+    for (claim, c) in &done.shared {
+        assert_eq!(claim, "claim_symmetry");
+        let own = symmetry
+            .checks
+            .iter()
+            .find(|k| k.name == c.name)
+            .unwrap_or_else(|| panic!("claim_symmetry has no {}", c.name));
+        assert_eq!(c.outcome, own.outcome, "{}", c.name);
+        assert_eq!(c.value, own.value, "{}", c.name);
+        assert!(!c.statement.is_empty(), "{} has no statement", c.name);
+    }
+    // the README holds the plain words; the links of a quick README resolve
+    let readme = std::fs::read_to_string(dst.join("README.md")).unwrap();
+    assert!(readme.contains("### In plain words"));
+    let words = done.plain_words(Some(Path::new("report/quick/claim_mirror")));
+    let from = report().join("quick").join("claim_mirror");
+    let mut links = 0;
+    for part in words.split("](").skip(1) {
+        let target = &part[..part.find(')').unwrap()];
+        links += 1;
+        assert!(
+            from.join(target).exists(),
+            "{target} does not resolve from report/quick/claim_mirror"
+        );
+    }
+    assert_eq!(links, 2, "{words}");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+/// Points of the same runs compare bit for bit; a changed mean or a point of other runs does not.
+#[test]
+fn same_points_counts_equal_points_of_the_same_runs() {
+    use granular_drift::study::verdicts_v2::same_points;
+    let s = |pts: serde_json::Value| serde_json::json!({"metrics": {"intact_points": pts}});
+    let p = |l: &str, g: f64, n: u64, m: f64| serde_json::json!({"label": l, "gamma": g, "n": n, "mean": m, "se": 1e-7});
+    let a = s(serde_json::json!([
+        p("bl", 0.6, 5, 1e-6),
+        p("br", 0.6, 5, 2e-6),
+        p("fc", 0.8, 3, 1e-7)
+    ]));
+    let b = s(serde_json::json!([
+        p("bl", 0.6, 5, 1e-6),
+        p("br", 0.6, 5, 2.0000001e-6),
+        p("fc", 0.8, 10, 1e-7)
+    ]));
+    assert_eq!(same_points(&a, &b), Some((1, 2)));
+    assert_eq!(same_points(&a, &a), Some((3, 3)));
+    assert_eq!(same_points(&a, &s(serde_json::json!([]))), None);
+}
+
+/// A discussion is current only when stamped with its summary's verdict digest (issue 29 item
+/// 7): unstamped or stamped for other numbers, it is stale and its README says so; a stamp
+/// made now is current; a changed verdict makes it stale again.
+#[test]
+fn discussions_are_checked_against_their_summaries() {
+    use granular_drift::study::verdicts_v2::{stamp, state, verdict_digest, DiscussionState};
+    let tmp = std::env::temp_dir().join(format!("gd-discussion-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let d = tmp.join("claim_mirror");
+    std::fs::create_dir_all(&d).unwrap();
+    for f in ["summary.json", "runs.csv", "README.md"] {
+        std::fs::copy(report().join("claim_mirror").join(f), d.join(f)).unwrap();
+    }
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let summary = read(&d.join("summary.json"));
+    assert_eq!(state(&d, &summary), DiscussionState::Absent);
+    std::fs::write(d.join("discussion.md"), "## Discussion\n\nIt drifts.\n").unwrap();
+    assert!(matches!(
+        state(&d, &summary),
+        DiscussionState::Stale { stamp: None, .. }
+    ));
+    write_all(&tmp).unwrap();
+    let readme = std::fs::read_to_string(d.join("README.md")).unwrap();
+    assert!(readme.contains("**Stale discussion.**"), "no warning");
+    let digest = stamp(&tmp, "claim_mirror").unwrap();
+    assert_eq!(digest, verdict_digest(&read(&d.join("summary.json"))));
+    let text = std::fs::read_to_string(d.join("discussion.md")).unwrap();
+    assert!(text.ends_with("## Discussion\n\nIt drifts.\n"), "{text}");
+    assert_eq!(
+        state(&d, &read(&d.join("summary.json"))),
+        DiscussionState::Current
+    );
+    write_all(&tmp).unwrap();
+    let readme = std::fs::read_to_string(d.join("README.md")).unwrap();
+    assert!(!readme.contains("**Stale discussion.**"), "warning kept");
+    // stamping twice keeps one stamp line
+    stamp(&tmp, "claim_mirror").unwrap();
+    let again = std::fs::read_to_string(d.join("discussion.md")).unwrap();
+    assert_eq!(again, text);
+    // a changed verdict: stale
+    let mut changed = read(&d.join("summary.json"));
+    changed["verdict"] = serde_json::json!("reproduced");
+    assert_ne!(verdict_digest(&changed), digest);
+    assert!(matches!(state(&d, &changed), DiscussionState::Stale { .. }));
+    // wall times do not enter the digest
+    let mut timed = read(&d.join("summary.json"));
+    timed["wall_seconds"] = serde_json::json!(1.0);
+    assert_eq!(verdict_digest(&timed), digest);
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+/// A revised discussion reaches its README: the copy after the mark is replaced, the rest kept.
+#[test]
+fn a_revised_discussion_replaces_its_copy_in_the_readme() {
+    use granular_drift::study::verdicts_v2::refresh_discussion;
+    use granular_drift::verdict::DISCUSSION_MARK;
+    let tmp = std::env::temp_dir().join(format!("gd-refresh-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    let readme = format!("# x\n\ntables\n\n{DISCUSSION_MARK}\nold words\n");
+    assert_eq!(
+        refresh_discussion(&readme, &tmp),
+        readme,
+        "no discussion.md"
+    );
+    std::fs::write(tmp.join("discussion.md"), "new words\n").unwrap();
+    assert_eq!(
+        refresh_discussion(&readme, &tmp),
+        format!("# x\n\ntables\n\n{DISCUSSION_MARK}\nnew words\n")
+    );
+    assert_eq!(refresh_discussion("# x\n", &tmp), "# x\n", "no mark");
+    let _ = std::fs::remove_dir_all(&tmp);
+}

@@ -127,6 +127,28 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
          Every verdict comes from a criterion written in code before the run; `not_reproduced` is a \
          result, stated with its numbers and, as far as we know, its reason.\n\n",
     );
+    let stale: Vec<String> = v2
+        .iter()
+        .filter_map(|c| {
+            let text = std::fs::read_to_string(dir.join(&c.claim).join("summary.json")).ok()?;
+            let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+            match crate::study::verdicts_v2::state(&dir.join(&c.claim), &summary) {
+                crate::study::verdicts_v2::DiscussionState::Stale { .. } => {
+                    Some(format!("[{0}]({0}/README.md)", c.claim))
+                }
+                _ => None,
+            }
+        })
+        .collect();
+    if !stale.is_empty() {
+        md.push_str(&format!(
+            "**Stale discussions** ({} claims): the hand-written discussions of {} were written \
+             for other numbers than their summaries hold now (their verdict digests differ, or they \
+             have none); each README says so above its tables, which are current.\n\n",
+            stale.len(),
+            stale.join(", ")
+        ));
+    }
     md.push_str("## The paper's claims\n\n| binary | paper | claim | verdict | note |\n|---|---|---|---|---|\n");
     // each claim's runs on other readings or geometries, found once for both tables
     let variants: Vec<_> = CLAIMS
@@ -174,7 +196,8 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         .collect();
     variant_dirs.sort();
     entries.extend(variant_dirs);
-    md.push_str("## Claims\n\n| claim | statement | verdict | checks | runs | sweep wall s |\n|---|---|---|---|---|---|\n");
+    md.push_str("## Claims\n\nEach claim's headline under rules version 2 at the paper's setting beside its version 1 verdict and checks (claim_robustness, not a paper claim, is listed after the table in its own words).\n\n| claim | statement | v2 (paper setting) | v1 verdict | v1 checks | runs | sweep wall s |\n|---|---|---|---|---|---|---|\n");
+    let mut robustness_line = String::new();
     let mut details = String::new();
     for e in &entries {
         // only claim summaries (other binaries keep their own summary formats)
@@ -198,9 +221,22 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
             .iter()
             .filter(|c| c["verdict"].as_str() == Some("reproduced"))
             .count();
-        let _ = writeln!(
+        let v2_word = v2
+            .iter()
+            .find(|c| c.claim == name)
+            .map_or("-".to_string(), |c| c.headline_paper.display());
+        if name == "claim_robustness" {
+            robustness_line = format!(
+                "\n[claim_robustness](claim_robustness/) is not a paper claim: whether the claims' \
+                 checks keep their verdicts under the choices the paper leaves open, in its own words \
+                 (robust / not_robust / undecided): the robustness table of the reproduction summary \
+                 above ({} runs).\n",
+                s["runs"]
+            );
+        } else {
+            let _ = writeln!(
             md,
-            "| [{name}]({name}/) | {} | **{}** | {passed}/{} reproduced | {} | {:.1} |",
+            "| [{name}]({name}/) | {} | **{v2_word}** | {} | {passed}/{} reproduced | {} | {:.1} |",
             s["statement"].as_str().unwrap_or("").replace('|', "/"),
             s["verdict"].as_str().unwrap_or("?"),
             checks.len(),
@@ -210,7 +246,8 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
                 .as_f64()
                 .or(s["wall_seconds"].as_f64())
                 .unwrap_or(f64::NAN)
-        );
+            );
+        }
         let _ = writeln!(details, "### {name}\n\nDetails, the numbers behind each check and what did not reproduce: [{name}/README.md]({name}/README.md).\n");
         for c in &checks {
             let _ = writeln!(
@@ -249,6 +286,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         }
         details.push('\n');
     }
+    md.push_str(&robustness_line);
     md.push('\n');
     md.push_str(&details);
     // benchmarks
@@ -396,7 +434,7 @@ mod tests {
         std::fs::create_dir_all(dir.join("packings")).expect("dir");
         let md = std::fs::read_to_string(write_report(&dir).expect("report")).expect("README");
         assert!(md.contains(
-            "| [claim_x](claim_x/) | a / b | **reproduced** | 1/1 reproduced | 3 | 2.0 |"
+            "| [claim_x](claim_x/) | a / b | **-** | reproduced | 1/1 reproduced | 3 | 2.0 |"
         ));
         assert!(md.contains("- `c`: **reproduced** (value 0.5000): k"));
         assert!(md.contains("- `packings`: [packings/](packings/)"));
@@ -443,7 +481,7 @@ mod tests {
             "{md}"
         );
         assert!(
-            md.contains("| [readings/r1/claim_mirror](readings/r1/claim_mirror/) | s | **inconclusive** | 0/0 reproduced | 2 |"),
+            md.contains("| [readings/r1/claim_mirror](readings/r1/claim_mirror/) | s | **-** | inconclusive | 0/0 reproduced | 2 |"),
             "{md}"
         );
         assert!(!md.contains("- `readings`"), "{md}");

@@ -64,8 +64,10 @@ pub const BLOCKING_K: usize = 2;
 /// grains). Reason: a tenth of a radius is about what a video tracking of the grains at a few
 /// pixels per radius resolves; a smaller displacement, however significant statistically,
 /// leaves no visible trace in trajectories like the paper's Fig. 2a and would not be called a
-/// drift in an experiment. (The verdicts' own floors are issue 29's; this one gates the map.)
-pub const DRIFT_FLOOR_RMIN: f64 = 0.1;
+/// drift in an experiment. It is the verdicts' floor, defined once
+/// ([`crate::study::claims::rules::DRIFT_FLOOR_RADII`]), so that the map and the checks call the
+/// same motion a drift.
+pub const DRIFT_FLOOR_RMIN: f64 = crate::study::claims::rules::DRIFT_FLOOR_RADII;
 
 /// A vote is clear when its Wilson score interval at this many standard errors excludes 1/2.
 pub const CLEAR_Z: f64 = 1.0;

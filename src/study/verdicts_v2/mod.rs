@@ -13,10 +13,18 @@
 //! verdict and checks stay where they were) and a "Rules version 2" section in its README
 //! (between [`BEGIN`] and [`END`], replaced on every run, so the step is idempotent).
 
+mod after_run;
 mod claims;
+mod discussion;
 mod inputs;
 
+pub use after_run::{
+    after_run, same_points, shared_checks, why_undecided, AfterRun, SHARED_SYMMETRY_CHECKS,
+};
 pub use claims::{compute, CLAIMS_V2, IDENTITIES};
+pub use discussion::{
+    stamp, stamp_of, state, verdict_digest, DiscussionState, STAMP_CLOSE, STAMP_OPEN,
+};
 pub use inputs::Inputs;
 
 use crate::study::error::StudyError;
@@ -88,6 +96,11 @@ impl ClaimV2 {
 
     /// The README section (between [`BEGIN`] and [`END`]).
     pub fn readme_section(&self) -> String {
+        self.readme_section_with("")
+    }
+
+    /// The README section with `extra` (Markdown) at its end.
+    pub fn readme_section_with(&self, extra: &str) -> String {
         let mut md = format!("{BEGIN}\n## Rules version 2 (beside version 1)\n\n");
         md.push_str(&format!(
             "Decided by the rules of `report/RULES_V2.md` (issue 29). **Headline at the paper's \
@@ -115,6 +128,10 @@ impl ClaimV2 {
         }
         for n in &self.notes {
             md.push_str(&format!("* {n}\n"));
+        }
+        if !extra.is_empty() {
+            md.push('\n');
+            md.push_str(extra);
         }
         md.push_str(&format!("\n{END}\n"));
         md
@@ -233,24 +250,59 @@ pub fn write_all(dir: &Path) -> Result<Vec<ClaimV2>, StudyError> {
             continue;
         };
         let v2 = compute(&inputs, &out)?;
-        let mut summary = inputs.summary.clone();
-        summary["metrics"]["v2"] = serde_json::to_value(&v2).map_err(|e| {
-            StudyError::Claim(format!("{claim}: cannot serialize its v2 block: {e}"))
-        })?;
-        let spath = dir.join(claim).join("summary.json");
-        let text = serde_json::to_string_pretty(&summary)
-            .map_err(|e| StudyError::Claim(format!("{}: {e}", spath.display())))?;
-        write_atomic(&spath, format!("{text}\n").as_bytes())?;
-        let rpath = dir.join(claim).join("README.md");
-        if let Ok(readme) = std::fs::read_to_string(&rpath) {
-            write_atomic(
-                &rpath,
-                splice_readme(&readme, &v2.readme_section()).as_bytes(),
-            )?;
-        }
+        store(dir, &inputs, &v2)?;
         out.push(v2);
     }
     Ok(out)
+}
+
+/// Store `v2` at `metrics.v2` of `dir/<claim>/summary.json` (the rest of `inputs.summary`
+/// unchanged) and splice its section, with the plain-words account, into the claim's README.
+fn store(dir: &Path, inputs: &Inputs, v2: &ClaimV2) -> Result<(), StudyError> {
+    let done = AfterRun {
+        v2: v2.clone(),
+        shared: after_run::shared_checks(inputs)?,
+        root: dir.to_path_buf(),
+        committed_points: None,
+    };
+    store_with(&done, inputs)
+}
+
+/// [`store`] of an [`AfterRun`] (its plain words in the README section).
+fn store_with(done: &AfterRun, inputs: &Inputs) -> Result<(), StudyError> {
+    let (dir, claim, v2) = (&done.root, done.v2.claim.as_str(), &done.v2);
+    let mut summary = inputs.summary.clone();
+    summary["metrics"]["v2"] = serde_json::to_value(v2)
+        .map_err(|e| StudyError::Claim(format!("{claim}: cannot serialize its v2 block: {e}")))?;
+    let spath = dir.join(claim).join("summary.json");
+    let text = serde_json::to_string_pretty(&summary)
+        .map_err(|e| StudyError::Claim(format!("{}: {e}", spath.display())))?;
+    write_atomic(&spath, format!("{text}\n").as_bytes())?;
+    let rpath = dir.join(claim).join("README.md");
+    if let Ok(readme) = std::fs::read_to_string(&rpath) {
+        let stale = discussion::state(&dir.join(claim), &summary).warning();
+        let words = format!("{stale}{}", done.plain_words(Some(&dir.join(claim))));
+        let readme = splice_readme(&readme, &v2.readme_section_with(&words));
+        write_atomic(
+            &rpath,
+            refresh_discussion(&readme, &dir.join(claim)).as_bytes(),
+        )?;
+    }
+    Ok(())
+}
+
+/// A README with the copy of its discussion (everything after
+/// [`crate::verdict::DISCUSSION_MARK`]) replaced by the current `claim_dir/discussion.md`;
+/// unchanged when it has no mark or the discussion is absent.
+pub fn refresh_discussion(readme: &str, claim_dir: &Path) -> String {
+    let mark = crate::verdict::DISCUSSION_MARK;
+    let (Some(i), Ok(d)) = (
+        readme.find(mark),
+        std::fs::read_to_string(claim_dir.join(crate::verdict::DISCUSSION_FILE)),
+    ) else {
+        return readme.to_string();
+    };
+    format!("{}{mark}\n{d}", &readme[..i])
 }
 
 /// The reproduction summary's first line.
