@@ -46,10 +46,14 @@ use crate::model::walls::Wall;
 use crate::util::error::RunError;
 
 /// Fewest grains a thread of the threaded step must own for the threads to pay: below
-/// `2 * MIN_GRAINS_PER_THREAD` grains a run uses one thread whatever it asks for. To be
-/// confirmed on idle cores: `bench_threads`' curve measures the speed-up against the size, and
-/// on the busy machine of `report/bench/THREADS.md` no size paid.
-pub const MIN_GRAINS_PER_THREAD: usize = 1000;
+/// `2 * MIN_GRAINS_PER_THREAD` grains a run uses one thread whatever it asks for. Measured
+/// (`report/bench/THREADS.md`, "The threshold"): in three sittings of `bench_threads --scale 0.3`
+/// on 2 cores (medians of 3, 5 and 5 pairs) exactly 2 threads gave 1.37x, 1.34x and 0.72x one
+/// thread at 240 grains, 1.73x, 1.59x and 1.20x at 480, 1.76x, 1.70x and 1.84x at 960. The rule:
+/// the smallest measured size at which 2 threads paid (at least 1.1x) in every sitting, 480
+/// grains, 240 a thread. Below it the threads may pay or lose (the machine's noise decides), so
+/// such runs stay on one thread.
+pub const MIN_GRAINS_PER_THREAD: usize = 240;
 
 /// How many threads a simulation uses and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
