@@ -66,6 +66,7 @@ fn v2_recomputes_from_the_repository_alone() {
             }
         }
     }
+    copy_regime_map(tmp.path());
     let fresh = write_all(tmp.path()).expect("v2");
     let old = committed();
     assert_eq!(fresh.len(), old.len());
@@ -201,6 +202,15 @@ fn the_summary_page_says_what_the_summaries_say() {
     assert!(!paper.contains("`claim_robustness`"));
 }
 
+/// The committed regime map, which the v2 rules read (RULES_V2 3), into a copy of the report.
+fn copy_regime_map(root: &Path) {
+    let src = report().join("explore_regimes/summary.json");
+    if src.exists() {
+        std::fs::create_dir_all(root.join("explore_regimes")).unwrap();
+        std::fs::copy(&src, root.join("explore_regimes/summary.json")).unwrap();
+    }
+}
+
 #[test]
 fn splices_replace_their_sections() {
     let r = "# t\n\n**Overall verdict: x** (y)\n\n| table |\n";
@@ -232,6 +242,7 @@ fn after_run_stores_v2_and_decides_the_shared_checks_as_claim_symmetry() {
     for f in ["summary.json", "runs.csv", "README.md"] {
         std::fs::copy(report().join("claim_mirror").join(f), dst.join(f)).unwrap();
     }
+    copy_regime_map(&tmp);
     let done = after_run(&tmp, "claim_mirror")
         .expect("after_run")
         .expect("a summary");
@@ -265,8 +276,18 @@ fn after_run_stores_v2_and_decides_the_shared_checks_as_claim_symmetry() {
     for part in words.split("](").skip(1) {
         let target = &part[..part.find(')').unwrap()];
         links += 1;
+        // resolved lexically: report/quick/ exists only after a quick run
+        let mut resolved = from.clone();
+        for c in Path::new(target).components() {
+            match c {
+                std::path::Component::ParentDir => {
+                    resolved.pop();
+                }
+                c => resolved.push(c),
+            }
+        }
         assert!(
-            from.join(target).exists(),
+            resolved.exists(),
             "{target} does not resolve from report/quick/claim_mirror"
         );
     }
@@ -369,4 +390,50 @@ fn a_revised_discussion_replaces_its_copy_in_the_readme() {
     );
     assert_eq!(refresh_discussion("# x\n", &tmp), "# x\n", "no mark");
     let _ = std::fs::remove_dir_all(&tmp);
+}
+
+/// RULES_V2 3 wired to the committed regime map: with the map, claim_sliding's ordered checks
+/// at the paper's Gamma 1.25 (above the default reading's Gamma_s interval) are inconclusive
+/// with the regime-absent reason and their regime versions at 0.7 count for the paper headline
+/// in their place; without it, the same checks keep their own reason and the regime versions
+/// count with the extensions.
+#[test]
+fn the_regime_map_moves_a_nominal_check_to_its_regime_version() {
+    use granular_drift::verdict::{counts_for_paper, REGIME_ABSENT_REASON};
+    if !report().join("explore_regimes/summary.json").exists() {
+        return;
+    }
+    let decide = |with_map: bool| -> ClaimV2 {
+        let tmp =
+            std::env::temp_dir().join(format!("gd-regime-gate-{}-{with_map}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        let dst = tmp.join("claim_sliding");
+        std::fs::create_dir_all(&dst).unwrap();
+        for f in ["summary.json", "runs.csv", "README.md"] {
+            std::fs::copy(report().join("claim_sliding").join(f), dst.join(f)).unwrap();
+        }
+        if with_map {
+            copy_regime_map(&tmp);
+        }
+        let all = write_all(&tmp).expect("v2");
+        let _ = std::fs::remove_dir_all(&tmp);
+        all.into_iter()
+            .find(|c| c.claim == "claim_sliding")
+            .unwrap()
+    };
+    let nominal = "sliding_carries_displacement_ordered_G1.25";
+    let regime = "sliding_carries_displacement_ordered_G0.7";
+    for with_map in [true, false] {
+        let c = decide(with_map);
+        let n = c.checks.iter().find(|k| k.name == nominal).unwrap();
+        let r = c.checks.iter().find(|k| k.name == regime).unwrap();
+        assert_eq!(
+            n.reason.as_deref() == Some(REGIME_ABSENT_REASON),
+            with_map,
+            "{nominal}: {:?}",
+            n.reason
+        );
+        assert_eq!(counts_for_paper(n, &c.checks), !with_map);
+        assert_eq!(counts_for_paper(r, &c.checks), with_map);
+    }
 }

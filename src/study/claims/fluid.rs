@@ -345,7 +345,10 @@ pub fn write_outputs(
 /// `claim_fluidization --help`: the checks, the sizes and the measured cost.
 pub fn help() -> String {
     format!(
-        "{}\n\n{} The default takes about 2 minutes on 2 cores. {}",
+        "{}\n\n{} The default takes about 2 minutes on 2 cores. {}\n\n`--regime` makes the \
+         regime runs of the v2 check drift_vanishes_when_fluidized_regime (RULES_V2 4.1): 10 pour \
+         seeds at the regime map's two smallest fluid Gammas (22.6 and 32 on the committed map), \
+         40 s windows, about 1.5 minutes on one core, into {REGIME_RUNS_CSV}.",
         super::harness::checks_help(&[
             coherent_motion(&[]),
             variance_set_by_driving(&[]),
@@ -426,4 +429,66 @@ pub fn claim_fluidization(
         },
     )
     .map(Some)
+}
+
+/// The file of the regime runs in the claim's report directory (read by the v2 rules).
+pub const REGIME_RUNS_CSV: &str = "regime_runs.csv";
+
+/// RULES_V2 4.1 and 6.4, the regime runs of `drift_vanishes_when_fluidized_regime`: `seeds`
+/// pour seeds (from `--first-seed`) at each of `gammas` (the regime map's smallest fluid grid
+/// Gammas, chosen by `verdicts_v2::regime_map::RegimeMap::fluid_runs` before any such run),
+/// with the full sweep's windows and probes, so that each is a run of the claim's own kind
+/// (stored in its runs directory, resumable, shardable). Written to
+/// `report/claim_fluidization/regime_runs.csv` in `runs.csv`'s columns and nowhere else: the
+/// claim's own grid, points, figures and v1 checks are unchanged. The number of runs, `None`
+/// after a shard slice.
+pub fn claim_fluidization_regime(
+    cfg: &super::harness::SweepConfig,
+    gammas: &[f64],
+    seeds: usize,
+) -> Result<Option<usize>, crate::study::error::StudyError> {
+    use super::harness;
+    let claim = &super::FLUIDIZATION;
+    let full = sizes();
+    let regime = harness::Sizes {
+        gammas: gammas.to_vec(),
+        seeds,
+        timing: full.full_timing,
+        full_gammas: gammas.to_vec(),
+        full_seeds: seeds,
+        full_timing: full.full_timing,
+    };
+    let plan = cfg.plan(&regime)?;
+    let scenes = vec![(LABEL.to_string(), cfg.scene(SCENE)?)];
+    let members = harness::members(&scenes, &plan, probes)?;
+    let what = format!(
+        "regime runs: Gamma {:?} x {} packings, {} s transient + {} s measured each",
+        plan.gammas,
+        plan.seeds.len(),
+        plan.timing.transient,
+        plan.timing.measure
+    );
+    let Some(done) = harness::complete(
+        &format!("{} --regime", claim.binary),
+        &members,
+        cfg,
+        claim.runs_dir(),
+        &what,
+    )?
+    else {
+        return Ok(None);
+    };
+    let dir = cfg.report_dir(claim.binary);
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| crate::study::error::StudyError::io("create", &dir, e))?;
+    harness::write_runs_csv(&dir.join(REGIME_RUNS_CSV), &done.results)?;
+    eprintln!(
+        "{} --regime: {} runs ({} ran, {} reused) -> {}",
+        claim.binary,
+        done.results.len(),
+        done.ran,
+        done.reused,
+        dir.join(REGIME_RUNS_CSV).display()
+    );
+    Ok(Some(done.results.len()))
 }

@@ -1,6 +1,8 @@
 //! What a claim's v2 rules read from the repository: its committed `summary.json` and
 //! `runs.csv` (RULES_V2 section 10, item 2).
 
+use super::regime_map::RegimeMap;
+use crate::study::claims::fluid::REGIME_RUNS_CSV;
 use crate::study::error::StudyError;
 use crate::verdict::{V1Entry, Verdict};
 use serde_json::Value;
@@ -18,6 +20,11 @@ pub struct Inputs {
     pub runs: Vec<BTreeMap<String, String>>,
     /// The claim's report directory.
     pub dir: std::path::PathBuf,
+    /// The committed regime map's paper variant (`None`: not committed).
+    pub regime: Option<RegimeMap>,
+    /// The committed `regime_runs.csv` (claim_fluidization's runs where the map says the
+    /// packing is fluid, RULES_V2 4.1), one map per row; empty when absent.
+    pub regime_runs: Vec<BTreeMap<String, String>>,
 }
 
 impl Inputs {
@@ -36,6 +43,8 @@ impl Inputs {
             summary,
             runs,
             dir: dir.join(claim),
+            regime: RegimeMap::read(dir)?,
+            regime_runs: read_csv(&dir.join(claim).join(REGIME_RUNS_CSV))?,
         }))
     }
 

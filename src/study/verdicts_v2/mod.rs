@@ -17,6 +17,7 @@ mod after_run;
 mod claims;
 mod discussion;
 mod inputs;
+pub mod regime_map;
 
 pub use after_run::{
     after_run, same_points, shared_checks, why_undecided, AfterRun, SHARED_SYMMETRY_CHECKS,

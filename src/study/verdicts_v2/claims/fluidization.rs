@@ -2,14 +2,16 @@
 //! vanishing when fluidized.
 
 use super::super::inputs::num;
+use super::super::regime_map::{FluidRuns, REGIME_SEEDS};
 use super::{count_fraction, spec, with_margin, Builder, Spec, R_RANDOM};
 use crate::study::claims::fluid;
+use crate::study::claims::rules::Decision;
 use crate::study::claims::rules::{
     decide_fraction, decide_null, differ, drift_floor, spread, FRACTION_PASS, MAJORITY,
     MIN_DECIDING_UNITS, MIN_POINT_RUNS,
 };
-use crate::verdict::Setting;
-use serde_json::json;
+use crate::verdict::{Setting, Verdict, REGIME_ABSENT_REASON};
+use serde_json::{json, Value};
 
 const FLUID_SOURCE: &str = "committed report/claim_fluidization/runs.csv";
 
@@ -122,24 +124,41 @@ pub(super) fn fluidization(b: &mut Builder) {
     );
 
     // drift_vanishes_when_fluidized
-    let units: Vec<(f64, f64, f64)> = runs
+    let fluid_units = |rows: &[std::collections::BTreeMap<String, String>],
+                       keep: &dyn Fn(f64) -> bool|
+     -> Vec<(f64, f64, f64)> {
+        rows.iter()
+            .filter(|r| keep(num(r, "gamma")))
+            .map(|r| {
+                (
+                    num(r, "vx_mean_m_per_s"),
+                    num(r, "vx_se_blocks"),
+                    drift_floor(R_RANDOM, num(r, "measured_s")),
+                )
+            })
+            .collect()
+    };
+    let units = fluid_units(runs, &|g| g > fluid::FLUID_GAMMA_MIN);
+    let mut d = decide_null(&units);
+    let grid = distinct(runs.iter().map(|r| num(r, "gamma")));
+    let nominal: Vec<f64> = grid
         .iter()
-        .filter(|r| num(r, "gamma") > fluid::FLUID_GAMMA_MIN)
-        .map(|r| {
-            (
-                num(r, "vx_mean_m_per_s"),
-                num(r, "vx_se_blocks"),
-                drift_floor(R_RANDOM, num(r, "measured_s")),
-            )
-        })
+        .cloned()
+        .filter(|g| *g > fluid::FLUID_GAMMA_MIN)
         .collect();
-    let d = decide_null(&units);
+    let map = b.inp.regime.clone();
+    if map.as_ref().is_some_and(|m| m.fluid_absent(&nominal)) {
+        d.verdict = Verdict::Inconclusive;
+        d.reason = Some(REGIME_ABSENT_REASON.into());
+    }
     b.evidence(
         Spec {
             criterion: format!(
                 "null rule over the runs with Gamma > {}: reproduced when every run is still \
                  (|m| + 3 se < v_f, or |m| <= 3 se with 3 se < v_f; v_f = 0.15 mm / T); \
-                 not_reproduced when a run has |m| > 5 se and |m| >= v_f",
+                 not_reproduced when a run has |m| > 5 se and |m| >= v_f; inconclusive with \
+                 the reason \"{REGIME_ABSENT_REASON}\" when every such Gamma of the grid lies \
+                 below the lower end of the map's Gamma_f interval (RULES_V2 3)",
                 fluid::FLUID_GAMMA_MIN
             ),
             change: "the drift floor 0.1 R_min over the window (V2_SPEC 2)",
@@ -151,20 +170,96 @@ pub(super) fn fluidization(b: &mut Builder) {
             )
         },
         d,
-        json!({"runs": units.len()}),
+        json!({"runs": units.len(), "gammas": nominal}),
     );
-    b.pending(
-        Spec {
-            statement: "<V_x^CM> vanishes where the packing is fluid (regime version)",
-            criterion: "the null rule over the runs that are fluid by the regime map (RULES_V2 4.1)".into(),
-            v1: None,
-            ..spec(
-                "drift_vanishes_when_fluidized_regime",
-                Setting::regime("drift_vanishes_when_fluidized"),
-                "paper (regime): decided where the runs are fluid by report/explore_regimes",
+    let regime_spec = |criterion: String, source: &'static str| Spec {
+        statement: "<V_x^CM> vanishes where the packing is fluid (regime version)",
+        criterion,
+        v1: None,
+        ..spec(
+            "drift_vanishes_when_fluidized_regime",
+            Setting::regime("drift_vanishes_when_fluidized"),
+            "paper (regime): decided where the runs are fluid by report/explore_regimes",
+            source,
+        )
+    };
+    let Some(map) = map else {
+        b.pending(
+            regime_spec(
+                "the null rule over the runs that are fluid by the regime map (RULES_V2 4.1)"
+                    .into(),
                 "report/explore_regimes/summary.json (not committed)",
-            )
-        },
-        "regime map pending (report/explore_regimes/summary.json)",
-    );
+            ),
+            "regime map pending (report/explore_regimes/summary.json)",
+        );
+        return;
+    };
+    b.notes.push(map.note());
+    let gamma_f = map
+        .gamma_f
+        .as_ref()
+        .map_or("none".to_string(), |i| i.text.clone());
+    match map.fluid_runs(&grid) {
+        FluidRuns::Claim { above } => {
+            let units = fluid_units(runs, &|g| g > above);
+            b.evidence(
+                regime_spec(
+                    format!(
+                        "the null rule over the claim's runs at Gamma above {above}, the upper \
+                         end of the map's Gamma_f {gamma_f} (RULES_V2 4.1)"
+                    ),
+                    FLUID_SOURCE,
+                ),
+                decide_null(&units),
+                json!({"runs": units.len(), "above": above}),
+            );
+        }
+        FluidRuns::Regime { gammas } => {
+            let criterion = format!(
+                "the claim's grid has no Gamma above the map's Gamma_f {gamma_f}: the null rule \
+                 over the regime runs, {REGIME_SEEDS} pour seeds at each of the map's {} \
+                 smallest fluid Gammas {gammas:?}, the claim's full windows (RULES_V2 4.1, 6.4)",
+                gammas.len()
+            );
+            let rows = &b.inp.regime_runs;
+            let units = fluid_units(rows, &|g| gammas.iter().any(|x| (x - g).abs() < 1e-9));
+            let source = "committed report/claim_fluidization/regime_runs.csv";
+            if units.is_empty() {
+                b.pending(
+                    regime_spec(criterion, source),
+                    "regime runs not made (`cargo run --release --bin claim_fluidization -- --regime`)",
+                );
+            } else {
+                let expected = REGIME_SEEDS * gammas.len();
+                let mut d = decide_null(&units);
+                if units.len() < expected {
+                    d = Decision::inconclusive(&format!(
+                        "{} of the {expected} regime runs committed",
+                        units.len()
+                    ));
+                }
+                b.evidence(
+                    regime_spec(criterion, source),
+                    d,
+                    json!({"runs": units.len(), "gammas": gammas}),
+                );
+            }
+        }
+        FluidRuns::NoFluid => b.evidence(
+            regime_spec(
+                "the null rule over the runs the map labels fluid (RULES_V2 4.1)".into(),
+                "report/explore_regimes/summary.json",
+            ),
+            Decision::inconclusive("no fluid run in the model"),
+            Value::Null,
+        ),
+    }
+}
+
+/// The distinct values of `xs`, ascending.
+fn distinct(xs: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = xs.collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
 }

@@ -14,7 +14,7 @@ use super::{ClaimV2, PENDING};
 use crate::study::claims::rules::STRUCTURE_BROKEN;
 use crate::study::claims::rules::{decide_fraction, Decision, FRACTION_PASS, MIN_POINT_RUNS};
 use crate::study::error::StudyError;
-use crate::verdict::{CheckV2, Consistency, Outcome, Setting, Verdict};
+use crate::verdict::{CheckV2, Consistency, Outcome, Setting, Verdict, REGIME_ABSENT_REASON};
 use serde_json::Value;
 
 mod covariation;
@@ -295,6 +295,37 @@ fn gated(
 }
 
 /// The elements of a JSON array (none when `v` is not one).
+/// RULES_V2 3 for an ordered statement whose nominal Gamma range starts at `g_lo`: when the
+/// committed regime map says the claim's reading (`metrics.reading`) has no intact layout there
+/// (`g_lo` above the upper end of its Gamma_s interval), the decision becomes inconclusive with
+/// [`REGIME_ABSENT_REASON`] (its value and margin kept beside). Returns whether it did.
+fn regime_gate(inp: &Inputs, g_lo: f64, d: &mut Decision) -> bool {
+    let reading = inp.metric("reading").as_str().unwrap_or_default();
+    let absent = inp
+        .regime
+        .as_ref()
+        .and_then(|m| m.ordered_absent(reading, g_lo))
+        .unwrap_or(false);
+    if absent {
+        d.verdict = Verdict::Inconclusive;
+        d.reason = Some(REGIME_ABSENT_REASON.into());
+    }
+    absent
+}
+
+/// The map's line for an ordered claim's notes: the Gamma_s of its reading and what it says
+/// about the paper's statements above Gamma 0.8 (issue 28 item 4).
+fn regime_note(inp: &Inputs) -> Option<String> {
+    let reading = inp.metric("reading").as_str()?;
+    let i = inp.regime.as_ref()?.gamma_s_of(reading)?;
+    Some(format!(
+        "regime map (report/explore_regimes, the paper's table): the asymmetric layouts of the \
+         reading {reading} stay intact up to Gamma_s = {}; at the paper's Gamma 1.25 and ~3 the \
+         model has no intact layout (above {}), in 0.8-1.05 only up to {} at most",
+        i.text, i.hi, i.hi
+    ))
+}
+
 fn items(v: &Value) -> impl Iterator<Item = &Value> {
     v.as_array().into_iter().flatten()
 }

@@ -2,7 +2,10 @@
 //! the intact window bounded ([`ostate`]), and the structure notes.
 
 use super::super::inputs::{jf, Inputs};
-use super::{count_fraction, decision, items, spec, verdict_of, Builder, Spec, R_ORDERED};
+use super::{
+    count_fraction, decision, items, regime_gate, regime_note, spec, verdict_of, Builder, Spec,
+    R_ORDERED,
+};
 use crate::study::claims::ordered;
 use crate::study::claims::rules::{
     decide_fraction, decide_null, decide_null_bounded, drift_floor, drift_state,
@@ -114,6 +117,9 @@ fn grid_where(g: &[f64], keep: impl Fn(f64) -> bool) -> Vec<f64> {
 
 pub(super) fn symmetry(b: &mut Builder) {
     let inp = b.inp;
+    if let Some(n) = regime_note(inp) {
+        b.notes.push(n);
+    }
     let t = ordered_window(inp);
     let intact = opoints(inp.metric("intact_points"));
     let whole = opoints(inp.metric("points"));
@@ -332,6 +338,9 @@ fn point<'p>(pts: &'p [OPoint], l: &str, g: f64) -> Option<&'p OPoint> {
 
 pub(super) fn mirror(b: &mut Builder) {
     let inp = b.inp;
+    if let Some(n) = regime_note(inp) {
+        b.notes.push(n);
+    }
     let t = ordered_window(inp);
     let intact = opoints(inp.metric("intact_points"));
     let g = grid(inp);
@@ -483,7 +492,7 @@ pub(super) fn mirror(b: &mut Builder) {
     let zoom_intact = intact
         .iter()
         .any(|p| ordered::ASYMMETRIC.contains(&p.label.as_str()) && p.gamma >= lo && p.gamma <= hi);
-    let d = decide_inv(
+    let mut d = decide_inv(
         best,
         most,
         if zoom_intact {
@@ -492,6 +501,7 @@ pub(super) fn mirror(b: &mut Builder) {
             STRUCTURE_BROKEN
         },
     );
+    regime_gate(inp, lo, &mut d);
     b.evidence(
         Spec {
             criterion: "per asymmetric layout, sign changes between consecutive intact points in the state drifts in 0.8 <= Gamma <= 1.05: reproduced if some layout has >= 2; not_reproduced at 0 changes when some layout has >= 3 drifting points there; else inconclusive".into(),
@@ -508,10 +518,12 @@ pub(super) fn mirror(b: &mut Builder) {
         most,
         "fewer than 2 sign changes between drifting points",
     );
-    d.reason = Some(match d.reason {
-        Some(r) => format!("{r}; regime map pending (counts with the extensions)"),
-        None => "regime map pending (counts with the extensions)".into(),
-    });
+    if inp.regime.is_none() {
+        d.reason = Some(match d.reason {
+            Some(r) => format!("{r}; regime map pending (counts with the extensions)"),
+            None => "regime map pending (counts with the extensions)".into(),
+        });
+    }
     b.evidence(
         Spec {
             statement: "the sign of <V_x^CM> changes with Gamma at fixed (intact) structure (regime version)",

@@ -3,9 +3,12 @@
 
 use super::super::inputs::jf;
 use super::{
-    decision, gated, items, per_run, spec, verdict_of, Builder, Spec, DETAILS_SOURCE, R_ORDERED,
-    R_RANDOM,
+    decision, gated, items, per_run, regime_gate, regime_note, spec, verdict_of, Builder, Spec,
+    DETAILS_SOURCE, R_ORDERED, R_RANDOM,
 };
+
+/// The Gamma of the paper's rotation panel for the bottom layer's two senses (Fig. 2Connect c).
+const ROTATION_PAPER_GAMMA: f64 = 1.25;
 use crate::study::claims::rules::{
     combine, decide_null, decide_persistence_v2, drift_floor, drift_state, intact_window, Decision,
     DriftState, MIN_POINT_RUNS, SIGNIFICANCE_K, STRUCTURE_BROKEN,
@@ -25,6 +28,9 @@ fn run_intact(r: &Value) -> bool {
 
 pub(super) fn rotations(b: &mut Builder) {
     let inp = b.inp;
+    if let Some(n) = regime_note(inp) {
+        b.notes.push(n);
+    }
     let t = jf(inp.metric("measured_seconds"));
     // random_walls: persistence (evidence) and no drift (consistency)
     let det = inp.details("random_walls_persistent_without_drift").clone();
@@ -213,7 +219,12 @@ pub(super) fn rotations(b: &mut Builder) {
             structure: Some(format!("{intact} of {} runs intact", fr.len())),
             ..spec(name, Setting::Paper, words, source)
         };
-        if !fr.is_empty() && intact == 0 {
+        let mut absent = Decision::inconclusive(STRUCTURE_BROKEN);
+        if name.contains("_g125_") && regime_gate(inp, ROTATION_PAPER_GAMMA, &mut absent) {
+            // RULES_V2 3: no intact layout at the paper's Gamma in the model (no regime
+            // version: the statement contrasts 1.25 with 0.7 at one layout, RULES_V2 4.6)
+            b.evidence(gate(DETAILS_SOURCE), absent, Value::Null);
+        } else if !fr.is_empty() && intact == 0 {
             b.evidence(
                 gate(DETAILS_SOURCE),
                 Decision::inconclusive(STRUCTURE_BROKEN),

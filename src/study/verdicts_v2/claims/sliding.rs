@@ -3,7 +3,8 @@
 
 use super::super::inputs::{jf, num};
 use super::{
-    count_fraction, decision, gated, items, spec, verdict_of, Builder, Spec, R_ORDERED, R_RANDOM,
+    count_fraction, decision, gated, items, regime_gate, regime_note, spec, verdict_of, Builder,
+    Spec, R_ORDERED, R_RANDOM,
 };
 use crate::study::claims::rules::{
     combine, drift_floor, drift_state, intact_window, DriftState, FRACTION_PASS,
@@ -17,6 +18,9 @@ const SLIDING_SOURCE: &str = "committed report/claim_sliding/runs.csv and summar
 
 pub(super) fn sliding_checks(b: &mut Builder) {
     let inp = b.inp;
+    if let Some(n) = regime_note(inp) {
+        b.notes.push(n);
+    }
     let t = jf(inp.metric("measured_seconds"));
     let groups: [(&str, f64, bool); 4] = [
         ("ordered", sliding::DRIFT_GAMMA, true),
@@ -88,7 +92,7 @@ pub(super) fn sliding_checks(b: &mut Builder) {
                 q.len()
             )
         };
-        let d = gated(broken, q.len(), too_few, || {
+        let mut d = gated(broken, q.len(), too_few, || {
             let f: Vec<(f64, f64)> = q
                 .iter()
                 .map(|r| (num(r, "f_sliding"), num(r, "f_sliding_se")))
@@ -102,6 +106,10 @@ pub(super) fn sliding_checks(b: &mut Builder) {
                 || "the interval straddles 1/2 or the time fraction".into(),
             )
         });
+        let paper_gamma = ord && (g - sliding::PAPER_GAMMA).abs() < 1e-9;
+        if paper_gamma {
+            regime_gate(inp, g, &mut d);
+        }
         let (st, words) = setting(ord, g);
         b.evidence(
             Spec {
@@ -130,7 +138,7 @@ pub(super) fn sliding_checks(b: &mut Builder) {
                 q.len()
             )
         };
-        let d = gated(broken, q.len(), too_few, || {
+        let mut d = gated(broken, q.len(), too_few, || {
             let excess = |col: &str| -> (f64, f64) {
                 combine(
                     &q.iter()
@@ -150,6 +158,9 @@ pub(super) fn sliding_checks(b: &mut Builder) {
                 || "an excess's interval straddles its bars".into(),
             )
         });
+        if paper_gamma {
+            regime_gate(inp, g, &mut d);
+        }
         let (st, words) = setting(ord, g);
         let st = match st {
             Setting::PaperRegime { .. } => Setting::regime(&format!(
