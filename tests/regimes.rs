@@ -313,6 +313,19 @@ fn the_boundary_rule_reaches_every_outcome() {
     assert!(!b.monotone);
 }
 
+/// Item 4's trigger reads a boundary's interval: a paper value inside it (open ends included)
+/// is reached; no data reaches nothing.
+#[test]
+fn a_paper_value_is_reached_inside_the_interval() {
+    use granular_drift::study::regimes::report::interval_contains;
+    let b = upper_edge(&[v(0.5, 5, 5), v(1.0, 5, 5), v(2.0, 0, 5), v(4.0, 0, 5)]);
+    assert!(interval_contains(&b, 1.5) && interval_contains(&b, 2.0));
+    assert!(!interval_contains(&b, 3.0) && !interval_contains(&b, 0.9));
+    let above = upper_edge(&[v(0.5, 3, 3), v(1.0, 2, 3)]);
+    assert!(interval_contains(&above, 3.0), "open above the grid");
+    assert!(!interval_contains(&upper_edge(&[]), 3.0));
+}
+
 #[test]
 fn a_drift_counts_above_three_corrected_errors_and_the_floor() {
     // 10 s window, R_min 1.5 mm: the floor is 0.1 R_min / 10 s = 15 um/s

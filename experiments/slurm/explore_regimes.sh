@@ -1,7 +1,7 @@
 #!/bin/bash
 # explore_regimes --full as a SLURM job array: 12 shards, then one merge.
 #
-# The full screen is 3504 distinct runs, one thread each (20 variants of the model; random
+# The full screen is 3434 distinct runs, one thread each (20 variants of the model; random
 # packings at 14 Gamma from 0.5 to 45 with 5 pour seeds, 1 s settle + 0.5 s transient + 8 s
 # measured; the BL, BR and FC layouts of two readings at 7 Gamma up to 4 with 3 velocity seeds,
 # 0.5 s settle + 0.5 s + 3 s; the peak-to-peak reading shares the paper's runs but for two low

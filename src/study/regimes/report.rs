@@ -247,7 +247,7 @@ fn clear_majority(n: usize) -> String {
 
 /// The README's description of `summary.json` (schema [`SUMMARY_SCHEMA`]).
 pub const SCHEMA_TEXT: &str = "## summary.json\n\n\
-Schema 1 (`schema`). Top level: `complete` (true only for `--full` with every variant of the list), `full`, `variants_run`, `variants_not_run`, `command_for_the_rest` (null when complete), `plan` (grids, seeds, readings, layouts, `(transient, measured, block)` windows in s), `rules` (each rule in words), `paper_nominal` (the paper's Gamma values drawn on the figures), `restitution`, `plate_restitution`, `null_model`, run counts, `cost`, `command`, `version`, and `variants`, one object per variant run:\n\n\
+Schema 1 (`schema`). Top level: `complete` (true only for `--full` with every variant of the list), `full`, `variants_run`, `variants_not_run`, `command_for_the_rest` (null when complete), `plan` (grids, seeds, readings, layouts, `(transient, measured, block)` windows in s), `rules` (each rule in words), `paper_nominal` (the paper's Gamma values drawn on the figures), `reaching_paper` (the variants that move a boundary to the paper's value, each `{variant, boundary, interval}`: the rule of item 4), `restitution`, `plate_restitution`, `null_model`, run counts, `cost`, `command`, `version`, and `variants`, one object per variant run:\n\n\
 - `name`, `group`, `factor`, `paper_factor`, `families` (`All`, `Random`, `Ordered`: which families it changes), `change`, `justification`, `runs`, `cpu_seconds`;\n\
 - `boundaries`: `gamma_s` (a list, one per reading: `of` the reading, `pooled` its asymmetric layouts voting together, e.g. `[\"bl\", \"br\"]`, `boundary`), `gamma_s_family` (a list, one per ordered family: `of` = `<reading>/<layout>`, `boundary`; both lists empty when the variant runs no ordered layout), `gamma_d`, `gamma_f` (deciding: neighbour changes), `gamma_f_msd` (beside: relative MSD); each of the last three a boundary or null when the variant does not run random packings;\n\
 - a **boundary** is `{edge, estimate, lo, hi, last_yes, first_no, monotone, grid, text}`: `edge` is `NoData` (no point voted), `Below` (not even the grid's lowest point is in the regime: the regime ends below `grid[0]`), `Inside` (the regime's upper edge lies between `last_yes` and `first_no`, `estimate` their geometric mean, the interval `[lo, hi]`, either end null when open beyond the grid), `Above` (the grid's highest point is still in the regime: the edge is above `grid[1]`); `monotone` false flags a regime that comes back above a gap; `text` is the README's rendering. All Gamma are nominal (the variant's own axis: for `peak_to_peak`, the nominal Gamma a reader of the paper would quote);\n\
@@ -256,6 +256,51 @@ Schema 1 (`schema`). Top level: `complete` (true only for `--full` with every va
 A reader that wants \"is Gamma G fluid in the paper's model\" takes the variant `paper`, the label with `family` `random` and `gamma` G and reads `fluid`; \"does an intact structure exist above Gamma 0.8\" reads `intact` of the ordered families' labels with `gamma` > 0.8, or `boundaries.gamma_s_family[*].boundary`. The per-run measurements are in `runs.csv`, the per-point medians in `points.csv`.\n\n";
 
 /// `summary.json`'s content.
+/// Whether `x` lies in the boundary's interval `[lo, hi]` (an open end reaches beyond the grid;
+/// a boundary with no data contains nothing).
+pub fn interval_contains(b: &Boundary, x: f64) -> bool {
+    b.edge != Edge::NoData && b.lo.is_none_or(|lo| lo <= x) && b.hi.is_none_or(|hi| x <= hi)
+}
+
+/// Issue 28 item 4's trigger: a variant **moves a boundary to the paper's value** when the
+/// paper's nominal value lies in the variant's interval and not in the paper table's: `Gamma_s`
+/// of a reading against the paper's `Gamma ~ 3` ([`super::figures::PAPER_ORDERED_DESTROYED`]),
+/// `Gamma_f` against its "typically Gamma > 10" ([`super::figures::PAPER_FLUID`]). Such a
+/// variant is to be rerun on the affected claims as a named model variant. Returns
+/// `(variant, boundary, the variant's interval)` for each.
+pub fn reaching_paper(s: &Screen) -> Vec<(String, String, String)> {
+    use super::figures::{PAPER_FLUID, PAPER_ORDERED_DESTROYED};
+    let Some((_, paper)) = s.maps.iter().find(|(v, _)| v.name == "paper") else {
+        return Vec::new();
+    };
+    let moved = |b: &Boundary, p: Option<&Boundary>, x: f64| {
+        interval_contains(b, x) && !p.is_some_and(|p| interval_contains(p, x))
+    };
+    let mut out = Vec::new();
+    for (v, m) in s.maps.iter().filter(|(v, _)| v.name != "paper") {
+        for b in &m.gamma_s {
+            let p = paper
+                .gamma_s
+                .iter()
+                .find(|q| q.of == b.of)
+                .map(|q| &q.boundary);
+            if moved(&b.boundary, p, PAPER_ORDERED_DESTROYED) {
+                out.push((
+                    v.name.to_string(),
+                    format!("Gamma_s ({})", b.of),
+                    boundary_text(&b.boundary),
+                ));
+            }
+        }
+        if let Some(b) = &m.gamma_f {
+            if moved(b, paper.gamma_f.as_ref(), PAPER_FLUID) {
+                out.push((v.name.to_string(), "Gamma_f".into(), boundary_text(b)));
+            }
+        }
+    }
+    out
+}
+
 pub fn summary(s: &Screen) -> Value {
     let variants: Vec<Value> = s
         .maps
@@ -311,6 +356,7 @@ pub fn summary(s: &Screen) -> Value {
                           "ordered_destroyed": super::figures::PAPER_ORDERED_DESTROYED,
                           "fluid_above": super::figures::PAPER_FLUID},
         "variants": variants,
+        "reaching_paper": reaching_paper(s).iter().map(|(v, b, t)| json!({"variant": v, "boundary": b, "interval": t})).collect::<Vec<_>>(),
         "restitution": s.restitution,
         "plate_restitution": s.plate_restitution.iter().map(|(f, e)| json!({"plate_damping_factor": f, "e": e})).collect::<Vec<_>>(),
         "null_model": s.null.iter().map(|(r, ls)| json!({"reading": r, "layouts": ls})).collect::<Vec<_>>(),
@@ -627,7 +673,25 @@ pub fn readme(s: &Screen, figures: &[(String, String)], discussion: Option<&str>
         s.command, if s.plan.full { "the full screen" } else { "the quick default: a tiny map, not the committed results" },
         s.rows.len(), s.rows.iter().filter(|r| !r.completed()).count(),
         s.rows.iter().map(|r| r.cpu_seconds).sum::<f64>() / 3600.0, s.ran, s.reused);
-    md.push_str("Where, in Gamma, does the model the paper states have the regimes its statements are tied to: ordered layouts keeping their defects, random packings drifting coherently, random packings fluid? And which of the choices the paper leaves open move them? Item 4 of issue 28 (re-deciding claim_fluidization, claim_symmetry and claim_mirror on these measured regimes) is left to the verdicts work: `summary.json` exposes, per variant, the boundaries with their intervals and, per Gamma and family, the regime labels (`intact`, `fluid`, `drift_significant`) for it.\n\n");
+    md.push_str("Where, in Gamma, does the model the paper states have the regimes its statements are tied to: ordered layouts keeping their defects, random packings drifting coherently, random packings fluid? And which of the choices the paper leaves open move them? The claims read the paper table's boundaries (report/RULES_V2.md sections 3 and 11): a statement whose nominal Gamma lies above the asymmetric layouts' Gamma_s interval is inconclusive there (\"regime absent in the model at this Gamma\") and its regime version decides, and claim_fluidization's regime runs sit at the map's smallest fluid Gammas. `summary.json` exposes, per variant, the boundaries with their intervals and, per Gamma and family, the regime labels (`intact`, `fluid`, `drift_significant`).\n\n");
+    md.push_str("## Does a variant bring a regime to the paper's Gamma?\n\n");
+    let _ = writeln!(md, "Rule (issue 28 item 4, `reaching_paper`): a variant moves a boundary to the paper's value when the paper's nominal value lies in the variant's interval and not in the paper table's: Gamma_s of a reading against the paper's Gamma ~ {} (\"moderate vibrations destroy the asymmetric configuration\"), Gamma_f against its \"typically Gamma > {}\". Such a variant would be rerun on the affected claims as a named model variant (never replacing the paper's table).\n", super::figures::PAPER_ORDERED_DESTROYED, super::figures::PAPER_FLUID);
+    let reach = reaching_paper(s);
+    if reach.is_empty() {
+        let _ = writeln!(
+            md,
+            "**None of the {} variants run does**: no claim is rerun under a variant.\n",
+            s.maps.len().saturating_sub(1)
+        );
+    } else {
+        md.push_str(&table(
+            &["variant", "boundary", "its interval"],
+            reach
+                .iter()
+                .map(|(v, b, t)| vec![format!("`{v}`"), b.clone(), t.clone()]),
+        ));
+        md.push('\n');
+    }
     md.push_str("## Coverage\n\n");
     let ran: Vec<String> = s
         .maps

@@ -450,7 +450,7 @@ Default (a tiny map, about a minute of CPU): the variants {qv}; random packings 
 {ql} of the reading {qr} at {qog:?} ({qos} seeds), {qt}; its README estimates the full screen's cost per \
 variant from the measured rates; writes report/quick/explore_regimes/. --full: every variant, the whole grid, \
 {frs} pour seeds and {fos} velocity seeds; random packings {frt}, ordered layouts {fot} (short windows the \
-rules allow; the README states the power they leave); about 1.2 CPU hours; its runs are kept in \
+rules allow; the README states the power they leave); 1.06 CPU hours measured (3434 distinct runs); its runs are kept in \
 {FULL_RUNS_DIR}/ (compact, committed) unless --runs-dir says otherwise; writes report/explore_regimes/. Run it \
 sharded with --shard k/n, then --merge (experiments/slurm/explore_regimes.sh); finished runs are never redone. \
 --variants runs a subset (the paper's is always added; the README then says which variants did not run and \
