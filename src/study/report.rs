@@ -409,8 +409,11 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
     for a in PROJECT_ASSUMPTIONS {
         let _ = writeln!(md, "- {a}");
     }
-    let md =
-        crate::study::verdicts_v2::splice_page(&md, &crate::study::verdicts_v2::summary_page(&v2));
+    let map = crate::study::verdicts_v2::regime_map::RegimeMap::read(dir)?;
+    let md = crate::study::verdicts_v2::splice_page(
+        &md,
+        &crate::study::verdicts_v2::summary_page(&v2, map.as_ref()),
+    );
     let out = dir.join("README.md");
     crate::util::fs::write_atomic(&out, md.as_bytes())?;
     Ok(out)

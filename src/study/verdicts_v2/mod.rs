@@ -315,7 +315,7 @@ pub const PAGE_END: &str = "<!-- end of reproduction summary -->";
 /// paper statement (evidence check) the verdict at the paper's setting or in the extensions,
 /// the deciding number and one line on why; then the consistency checks and the robustness
 /// table. One row per check: `| claim | check | setting | v2 | v1 | value | why |`.
-pub fn summary_page(claims: &[ClaimV2]) -> String {
+pub fn summary_page(claims: &[ClaimV2], map: Option<&regime_map::RegimeMap>) -> String {
     let mut md = format!("{PAGE_BEGIN}\n## Reproduction summary (rules version 2)\n\n");
     md.push_str(
         "Generated from every claim's `metrics.v2` (rules: `report/RULES_V2.md`). The headline \
@@ -334,7 +334,11 @@ pub fn summary_page(claims: &[ClaimV2]) -> String {
             c.v1_verdict.map_or("-", |v| v.as_str())
         ));
     }
-    md.push_str("\n### Per statement\n\n| claim | check | setting | v2 | v1 | value | why |\n|---|---|---|---|---|---|---|\n");
+    md.push('\n');
+    if let Some(m) = map {
+        md.push_str(&m.page_block());
+    }
+    md.push_str("### Per statement\n\n| claim | check | setting | v2 | v1 | value | why |\n|---|---|---|---|---|---|---|\n");
     for c in claims {
         for k in c.evidence() {
             md.push_str(&page_row(c, k));

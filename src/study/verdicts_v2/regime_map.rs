@@ -41,6 +41,10 @@ pub struct RegimeMap {
     pub fluid_gammas: Vec<f64>,
     /// `Gamma_s` per reading of the ordered layouts (pooled asymmetric layouts).
     pub gamma_s: Vec<(String, Interval)>,
+    /// How many variants the screen ran besides the paper's table, and those that move a
+    /// boundary to the paper's value (`variant: boundary interval`, the map's item-4 rule).
+    pub other_variants: usize,
+    pub reaching_paper: Vec<String>,
 }
 
 /// How the regime version of `drift_vanishes_when_fluidized` finds its runs (RULES_V2 4.1).
@@ -98,10 +102,28 @@ impl RegimeMap {
             .filter_map(|l| l["gamma"].as_f64())
             .collect();
         fluid_gammas.sort_by(f64::total_cmp);
+        let other_variants = v["variants"]
+            .as_array()
+            .map_or(0, |a| a.len().saturating_sub(1));
+        let reaching_paper = v["reaching_paper"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|r| {
+                format!(
+                    "{}: {} {}",
+                    r["variant"].as_str().unwrap_or("?"),
+                    r["boundary"].as_str().unwrap_or("?"),
+                    r["interval"].as_str().unwrap_or("?")
+                )
+            })
+            .collect();
         Ok(RegimeMap {
             gamma_f: interval(&b["gamma_f"]),
             fluid_gammas,
             gamma_s,
+            other_variants,
+            reaching_paper,
         })
     }
 
@@ -151,6 +173,54 @@ impl RegimeMap {
                 .cloned()
                 .collect(),
         }
+    }
+
+    /// The reproduction summary's block: where the paper's regimes lie in the model.
+    pub fn page_block(&self) -> String {
+        let s: Vec<String> = self
+            .gamma_s
+            .iter()
+            .map(|(r, i)| format!("Gamma_s = {} ({r})", i.text))
+            .collect();
+        let reach = if self.reaching_paper.is_empty() {
+            format!(
+                "None of the map's {} variants of the choices the paper leaves open brings a boundary to the paper's value.",
+                self.other_variants
+            )
+        } else {
+            format!(
+                "Variants that bring a boundary to the paper's value: {}.",
+                self.reaching_paper.join("; ")
+            )
+        };
+        let ordered = if s.is_empty() {
+            "not mapped".to_string()
+        } else {
+            s.join("; ")
+        };
+        let fluid = self
+            .gamma_f
+            .as_ref()
+            .map_or("not found on the grid", |i| i.text.as_str());
+        let mut md = String::from("### Where the paper's regimes lie in the model\n\n");
+        md.push_str(
+            "From the regime map (report/explore_regimes/, the paper's table; RULES_V2 3 and 11 \
+             say how the checks read it).\n\n| regime | the paper | this model | what the checks \
+             do |\n|---|---|---|---|\n",
+        );
+        md.push_str(&format!(
+            "| asymmetric ordered layouts intact | up to Gamma ~ 3; sign changes \"with fixed \
+             structure\" in 0.8-1.05 | {ordered} | a statement that needs an intact layout at \
+             a Gamma above the interval (the Gamma 1.25 panels) is inconclusive, \"regime absent\", \
+             and its regime version decides where the layout holds |\n"
+        ));
+        md.push_str(&format!(
+            "| random packings fluid | \"typically Gamma > 10\" | Gamma_f = {fluid}; fluid grid \
+             Gammas {:?} | the nominal check decides at the claim's Gamma > 10; the regime version \
+             on runs at the map's smallest fluid Gammas |\n\n{reach}\n\n",
+            self.fluid_gammas
+        ));
+        md
     }
 
     /// One line for a claim's notes: the boundaries the claim reads.
@@ -224,5 +294,19 @@ mod tests {
         assert_eq!(m.ordered_absent("r", 0.8), Some(false));
         assert_eq!(m.ordered_absent("r", 1.0), Some(false));
         assert_eq!(m.ordered_absent("other", 1.25), None);
+    }
+
+    #[test]
+    fn the_page_block_names_the_boundaries_and_the_variants() {
+        let m = map(16.0, 32.0, &[22.6]);
+        let b = m.page_block();
+        assert!(
+            b.contains("Gamma_s = s (r)") && b.contains("Gamma_f = t"),
+            "{b}"
+        );
+        assert!(b.contains("None of the map's 1 variants"), "{b}");
+        let mut r = m.clone();
+        r.reaching_paper = vec!["x: Gamma_f [8, 11]".into()];
+        assert!(r.page_block().contains("x: Gamma_f [8, 11]"));
     }
 }
