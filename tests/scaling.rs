@@ -169,6 +169,47 @@ fn claim_fit_recovers_d_of_an_exact_lorentzian() {
     }
 }
 
+/// The wide band of `d_minimum_gamma_0_7` (RULES_V2 4.9): a Lorentzian with its knee at
+/// 80 Hz (tau = 2 ms, the Gamma 0.7 runs' scale), seen through the interval mean's
+/// sinc^2 response, is recovered by the response-corrected wide-band fit (D and tau within
+/// 1 %); without the correction the same fit is biased by more.
+#[test]
+fn wide_band_fit_undoes_the_interval_mean_response() {
+    let delta = run::SAMPLE_SECONDS;
+    let opts = psd_options(scaling::FULL_MEASURE, delta);
+    let n = (scaling::FULL_MEASURE / delta) as usize;
+    let mut rng = Pcg64::seed_from_u64(5);
+    let white: Vec<f64> = (0..n).map(|_| StandardNormal.sample(&mut rng)).collect();
+    let mut spec: Spectrum = psd(&white, delta, &opts).expect("psd");
+    let (d0, tau0) = (1e-9, 2e-3);
+    for i in 0..spec.len() {
+        let (k0, m, v) = (spec.k_first[i], spec.count[i], spec.rel_var[i]);
+        spec.psd[i] = (k0..k0 + m)
+            .map(|k| {
+                let f = k as f64 * spec.df;
+                lorentzian(f, d0, tau0) * scaling::interval_mean_response(f, delta)
+            })
+            .sum::<f64>()
+            / m as f64
+            * (-v / 2.0 - v * v / 12.0).exp();
+    }
+    let wide = scaling::wide_d(&spec);
+    assert_eq!(wide.method, Some(scaling::DMethod::Lorentzian), "{wide:?}");
+    assert!((wide.d / d0 - 1.0).abs() < 0.01, "D {} vs {d0}", wide.d);
+    assert!(
+        (wide.tau / tau0 - 1.0).abs() < 0.01,
+        "tau {} vs {tau0}",
+        wide.tau
+    );
+    let raw = scaling::estimate_d_in(&spec, &scaling::wide_options(delta));
+    assert!(
+        (raw.d / d0 - 1.0).abs() > (wide.d / d0 - 1.0).abs(),
+        "uncorrected {} corrected {}",
+        raw.d,
+        wide.d
+    );
+}
+
 /// Over many synthetic OU series of the full-size length and sampling, the claim's `D` is
 /// unbiased and its error is right: the pulls `(D - D0)/d_err` have mean ~ 0 and standard
 /// deviation ~ 1.

@@ -65,6 +65,10 @@ fn v2_recomputes_from_the_repository_alone() {
                 std::fs::copy(&p, dst.join(p.file_name().unwrap())).unwrap();
             }
         }
+        // the committed per-run records (claim_scaling's sealed run files, RULES_V2 12)
+        if src.join("runs").is_dir() {
+            copy_tree(&src.join("runs"), &dst.join("runs"));
+        }
     }
     copy_regime_map(tmp.path());
     let fresh = write_all(tmp.path()).expect("v2");
@@ -203,6 +207,77 @@ fn the_summary_page_says_what_the_summaries_say() {
 }
 
 /// The committed regime map, which the v2 rules read (RULES_V2 3), into a copy of the report.
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let q = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_tree(&p, &q);
+        } else {
+            std::fs::copy(&p, &q).unwrap();
+        }
+    }
+}
+
+/// The v2 checks of claim_scaling in a copy of its committed inputs at `root`.
+fn scaling_checks(root: &Path) -> Vec<(String, Option<Verdict>, Option<String>)> {
+    let claims = write_all(root).expect("v2");
+    let c = claims
+        .iter()
+        .find(|c| c.claim == "claim_scaling")
+        .expect("claim_scaling");
+    c.checks
+        .iter()
+        .map(|k| (k.name.clone(), k.verdict(), k.reason.clone()))
+        .collect()
+}
+
+/// claim_scaling's three checks that need per-run records (RULES_V2 12) are decided from the
+/// committed run files, and fall back to pending when one record of the committed runs is
+/// missing: the records are matched to the committed CSV rows, not taken as found.
+#[test]
+fn claim_scalings_records_decide_its_pending_checks() {
+    let tmp = std::env::temp_dir().join(format!("gd-v2-records-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let dst = tmp.join("claim_scaling");
+    std::fs::create_dir_all(&dst).unwrap();
+    let src = report().join("claim_scaling");
+    for f in ["summary.json", "runs.csv", "ordered_runs.csv", "README.md"] {
+        std::fs::copy(src.join(f), dst.join(f)).unwrap();
+    }
+    copy_tree(&src.join("runs"), &dst.join("runs"));
+    let needs = [
+        "d_minimum_gamma_0_7",
+        "ordered_asymptote_depends_on_c",
+        "stack_sliding_never_above_5",
+    ];
+    let pending = |checks: &[(String, Option<Verdict>, Option<String>)], name: &str| {
+        let c = checks.iter().find(|c| c.0 == name).expect(name);
+        c.2.as_deref().is_some_and(|r| r.starts_with("pending"))
+    };
+    let with = scaling_checks(&tmp);
+    for n in needs {
+        assert!(
+            !pending(&with, n),
+            "{n} should be decided from the records: {with:?}"
+        );
+    }
+    // one record of a random run at Gamma 0.7 gone: the spectra rule is pending again
+    let victim = std::fs::read_dir(dst.join("runs/scaling"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().to_string();
+            n.starts_with("random_n24-G0.7-")
+        })
+        .expect("a record of random_n24 at Gamma 0.7");
+    std::fs::remove_file(victim).unwrap();
+    let without = scaling_checks(&tmp);
+    assert!(pending(&without, "d_minimum_gamma_0_7"), "{without:?}");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
 fn copy_regime_map(root: &Path) {
     let src = report().join("explore_regimes/summary.json");
     if src.exists() {

@@ -3,7 +3,9 @@
 
 use super::regime_map::RegimeMap;
 use crate::study::claims::fluid::REGIME_RUNS_CSV;
+use crate::study::claims::run::RunResult;
 use crate::study::error::StudyError;
+use crate::study::sweep::Stored;
 use crate::verdict::{V1Entry, Verdict};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -80,6 +82,70 @@ impl Inputs {
     /// `metrics.<key>`.
     pub fn metric(&self, key: &str) -> &Value {
         &self.summary["metrics"][key]
+    }
+
+    /// The committed per-run records under `<claim dir>/runs/<sub>/` (the sealed run files a
+    /// sweep stores) that are the runs of the committed CSV `csv` (columns `family`, `gamma`,
+    /// `seed`, `measured_s`): the runs the committed summary decided on, in the CSV's order.
+    /// `None` when the directory or the CSV is absent or a CSV row has no record (the records
+    /// are then not committed, and a rule that needs them stays pending). A record that is
+    /// damaged or is not a run result is an error naming the file.
+    pub fn stored_runs(&self, sub: &str, csv: &str) -> Result<Option<Vec<RunResult>>, StudyError> {
+        let dir = self.dir.join("runs").join(sub);
+        let rows = read_csv(&self.dir.join(csv))?;
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            return Ok(None);
+        };
+        if rows.is_empty() {
+            return Ok(None);
+        }
+        let mut paths: Vec<std::path::PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        paths.sort();
+        let mut all = Vec::with_capacity(paths.len());
+        for p in &paths {
+            let key = p.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+            match crate::study::sweep::load_stored::<RunResult>(p, key) {
+                Stored::Valid(r) => all.push(r),
+                Stored::Absent => {}
+                Stored::Unusable(why) => {
+                    return Err(StudyError::Claim(format!("{}: {why}", p.display())))
+                }
+            }
+        }
+        let num = |row: &BTreeMap<String, String>, col: &str| -> Result<f64, StudyError> {
+            row.get(col)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or_else(|| {
+                    StudyError::Claim(format!(
+                        "{}: column `{col}` missing or not a number ({:?})",
+                        self.dir.join(csv).display(),
+                        row.get(col)
+                    ))
+                })
+        };
+        let mut out = Vec::with_capacity(rows.len());
+        for row in &rows {
+            let (gamma, seed, measured) = (
+                num(row, "gamma")?,
+                num(row, "seed")?,
+                num(row, "measured_s")?,
+            );
+            let family = row.get("family").map(String::as_str).unwrap_or_default();
+            let hit = all.iter().find(|r| {
+                r.label == family
+                    && r.gamma == gamma
+                    && r.seed as f64 == seed
+                    && (r.measured - measured).abs() <= 1e-9 * measured.abs().max(1.0)
+            });
+            match hit {
+                Some(r) => out.push(r.clone()),
+                None => return Ok(None),
+            }
+        }
+        Ok(Some(out))
     }
 }
 

@@ -106,6 +106,7 @@ mod report;
 mod rows_stacks;
 mod scenes;
 mod spectra;
+mod wide_band;
 
 pub use self::claim::*;
 pub use self::cost::*;
@@ -114,6 +115,7 @@ pub use self::report::*;
 pub use self::rows_stacks::*;
 pub use self::scenes::*;
 pub use self::spectra::*;
+pub use self::wide_band::*;
 
 // ---------------------------------------------------------------- the sweep
 

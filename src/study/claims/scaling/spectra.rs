@@ -32,8 +32,16 @@ pub fn plateau_tau() -> f64 {
 /// 3. otherwise (the band shows only the `1/f^2` side, or the fit failed for another reason) the
 ///    run has no `D`.
 pub fn estimate_d(spec: &Spectrum) -> RunD {
-    let opts = fit_options();
-    let (lorentz, tau, error) = match fit_lorentzian(spec, &opts) {
+    estimate_d_in(spec, &fit_options())
+}
+
+/// [`estimate_d`]'s rule over the band of `opts` (the plateau test at `tau < 1/(2 pi f_max)`,
+/// [`plateau_tau`] for the default band): the wide band of `d_minimum_gamma_0_7`
+/// ([`super::wide_band`]) uses it with its own edge.
+pub fn estimate_d_in(spec: &Spectrum, opts: &FitOptions) -> RunD {
+    let f_max = opts.f_max.unwrap_or(0.5 / spec.dt);
+    let plateau_tau = 1.0 / (2.0 * std::f64::consts::PI * f_max);
+    let (lorentz, tau, error) = match fit_lorentzian(spec, opts) {
         Ok(f) => {
             let t = f.tau;
             (Some(f), t, None)
@@ -58,8 +66,8 @@ pub fn estimate_d(spec: &Spectrum) -> RunD {
             lorentz,
         };
     }
-    let bins = band_bins(spec, &opts);
-    if tau < plateau_tau() {
+    let bins = band_bins(spec, opts);
+    if tau < plateau_tau {
         if let Some((d, d_err, c)) = plateau_fit(spec, &bins) {
             return RunD {
                 method: Some(DMethod::Plateau),
@@ -82,8 +90,7 @@ pub fn estimate_d(spec: &Spectrum) -> RunD {
         n_bins: bins.len(),
         lorentz_error: error.or_else(|| {
             Some(format!(
-                "tau = {tau:e} s not constrained by the band and above {:e} s (no plateau)",
-                plateau_tau()
+                "tau = {tau:e} s not constrained by the band and above {plateau_tau:e} s (no plateau)"
             ))
         }),
         lorentz,

@@ -78,7 +78,7 @@ pub fn compute(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, StudyError>
         "claim_rotations" => rotations::rotations(&mut b),
         "claim_cubic" => covariation::cubic(&mut b),
         "claim_cylinder" => covariation::cylinder(&mut b),
-        "claim_scaling" => scaling::scaling(&mut b),
+        "claim_scaling" => scaling::scaling(&mut b)?,
         "claim_ratchet" => ratchet::ratchet(&mut b),
         "claim_robustness" => return Ok(robustness::robustness(inp, earlier)),
         other => {
