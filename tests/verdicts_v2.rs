@@ -278,6 +278,61 @@ fn claim_scalings_records_decide_its_pending_checks() {
     let _ = std::fs::remove_dir_all(&tmp);
 }
 
+/// claim_rotations' mirror check (RULES_V2 13): decided from version 1's statistics when every
+/// run of TR and TL is intact (gating removes none), pending when one run is not.
+#[test]
+fn rotations_mirror_check_is_decided_only_when_nothing_is_gated_out() {
+    let tmp = std::env::temp_dir().join(format!("gd-v2-rot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let dst = tmp.join("claim_rotations");
+    std::fs::create_dir_all(&dst).unwrap();
+    let src = report().join("claim_rotations");
+    for f in ["summary.json", "README.md"] {
+        std::fs::copy(src.join(f), dst.join(f)).unwrap();
+    }
+    copy_regime_map(&tmp);
+    let name = "mirror_tr_tl_specular_senses";
+    let check = |root: &Path| {
+        let claims = write_all(root).expect("v2");
+        let c = claims
+            .iter()
+            .find(|c| c.claim == "claim_rotations")
+            .unwrap();
+        let k = c.checks.iter().find(|k| k.name == name).expect(name);
+        (k.verdict(), k.reason.clone())
+    };
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dst.join("summary.json")).unwrap()).unwrap();
+    let fr = s["metrics"]["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|c| c["name"] == name)
+        .expect(name);
+    let fractions = &s["metrics"]["checks"][fr]["details"]["structure"]["intact_fractions"];
+    let all_intact = fractions
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|f| f.as_f64().unwrap() >= 0.8);
+    assert!(all_intact, "the committed TR/TL runs are all intact");
+    let (v, reason) = check(&tmp);
+    let v1 = &s["metrics"]["checks"][fr]["verdict"];
+    assert_eq!(
+        serde_json::to_value(v.unwrap()).unwrap(),
+        *v1,
+        "decided as v1 on the same runs: {reason:?}"
+    );
+    assert!(!reason.as_deref().is_some_and(|r| r.starts_with("pending")));
+    s["metrics"]["checks"][fr]["details"]["structure"]["intact_fractions"][0] =
+        serde_json::json!(0.5);
+    std::fs::write(dst.join("summary.json"), s.to_string()).unwrap();
+    let (v, reason) = check(&tmp);
+    assert_eq!(v, Some(Verdict::Inconclusive), "{reason:?}");
+    assert!(reason.is_some_and(|r| r.starts_with("pending")));
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
 fn copy_regime_map(root: &Path) {
     let src = report().join("explore_regimes/summary.json");
     if src.exists() {

@@ -3,12 +3,13 @@
 
 use super::super::inputs::jf;
 use super::{
-    decision, gated, items, per_run, regime_gate, regime_note, spec, verdict_of, Builder, Spec,
-    DETAILS_SOURCE, R_ORDERED, R_RANDOM,
+    decision, gated, items, per_run, regime_gate, regime_note, spec, v1_result, verdict_of,
+    Builder, Spec, DETAILS_SOURCE, R_ORDERED, R_RANDOM,
 };
 
 /// The Gamma of the paper's rotation panel for the bottom layer's two senses (Fig. 2Connect c).
 const ROTATION_PAPER_GAMMA: f64 = 1.25;
+use crate::study::claims::rotations::{MIRROR_NOISE_FACTOR, MIRROR_PASS_RATIO};
 use crate::study::claims::rules::{
     combine, decide_null, decide_persistence_v2, drift_floor, drift_state, intact_window, Decision,
     DriftState, MIN_POINT_RUNS, SIGNIFICANCE_K, STRUCTURE_BROKEN,
@@ -230,6 +231,26 @@ pub(super) fn rotations(b: &mut Builder) {
                 Decision::inconclusive(STRUCTURE_BROKEN),
                 Value::Null,
             );
+        } else if name == "mirror_tr_tl_specular_senses"
+            && !fr.is_empty()
+            && intact == fr.len()
+            && jf(&inp.details(name)["stats"]["seeds"]) >= MIN_POINT_RUNS as f64
+        {
+            // every run of both layouts is intact: the gated runs are v1's runs, so v1's
+            // statistics on them are the v2 rule's (RULES_V2 4.6: gating, at least
+            // MIN_POINT_RUNS seed pairs, rule unchanged)
+            let st = &inp.details(name)["stats"];
+            let (v, value) = v1_result(inp, name);
+            let d = decision(
+                v,
+                value,
+                json!({
+                    "mirror_over_identity_minus_pass": jf(&st["d_mirror"]) / jf(&st["d_identity"]) - MIRROR_PASS_RATIO,
+                    "asymmetry_over_noise_minus_factor": jf(&st["d_asymmetry"]) / jf(&st["d_noise"]) - MIRROR_NOISE_FACTOR,
+                }),
+                || "not informative, or D_m between 0.5 D_i and D_i".into(),
+            );
+            b.evidence(gate(DETAILS_SOURCE), d, st.clone());
         } else {
             b.pending(
                 gate("per-grain rates of the intact runs (not stored)"),
