@@ -302,7 +302,17 @@ pub fn run_members<M: Member>(members: &[M], opts: &SweepOptions) -> SweepResult
     };
     let round = |todo: &[usize], waiting: bool| -> Vec<Result<Attempt<M::Output>, StudyError>> {
         match &pool {
-            Some(pool) => pool.install(|| todo.par_iter().map(|&i| attempt(i, waiting)).collect()),
+            // one member per rayon job (`with_max_len(1)`): members differ in cost by up to
+            // two orders of magnitude (claim_scaling's 60- to 1440-grain packings), and rayon's
+            // default leaves of many members run serially to their end, so the last leaf kept
+            // one core busy while the other stood idle (claim_scaling --full, 2 threads: its
+            // last 9 runs on one core). The order of the results is the members' either way.
+            Some(pool) => pool.install(|| {
+                todo.par_iter()
+                    .with_max_len(1)
+                    .map(|&i| attempt(i, waiting))
+                    .collect()
+            }),
             None => todo.iter().map(|&i| attempt(i, waiting)).collect(),
         }
     };

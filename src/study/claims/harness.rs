@@ -426,6 +426,7 @@ where
         use rayon::prelude::*;
         picks
             .par_iter()
+            .with_max_len(1)
             .map(|&i| {
                 let again = members[i].run().map_err(StudyError::Claim)?;
                 let stored = &results[i];

@@ -564,8 +564,8 @@ pub(crate) fn row(
     }
 }
 
-/// The asymmetric layouts of the z-mirror pairs.
-pub(crate) const MIRROR_LAYOUTS: [&str; 4] = ["bl", "br", "tl", "tr"];
+/// The asymmetric layouts of the z-mirror pairs (the ordered claims' own list).
+pub(crate) const MIRROR_LAYOUTS: [&str; 4] = crate::study::claims::ordered::ASYMMETRIC;
 
 /// The rows of the quick default (the issue's priorities, at the claims' quick windows):
 /// the fluidized drift at Gamma 12 and 16 under stiffness x10 and x100; the variance at
