@@ -1209,9 +1209,9 @@ fn slurm_script_matches_the_binary() {
         .unwrap(),
     )
     .len();
-    let total =
-        (scaling::FULL_MODULES.len() * scaling::GAMMAS.len() + ordered_runs) * scaling::FULL_SEEDS;
-    assert_eq!(total, 360);
+    let total = scaling::full_sweep_members(ordered_runs);
+    // 360 of the grid and the 60 extra pour seeds of RULES_V2 6.3 at Gamma 1.5 and 3
+    assert_eq!(total, 420);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains(&format!(

@@ -20,8 +20,8 @@ pub fn help() -> String {
          kept a median intact fraction >= {ORDERED_MIN_INTACT} in the committed layout exploration) picks it; \
          --ordered-gamma G runs another candidate (under <report>/ordered_gamma/<G>/). The ordered checks decide on \
          the drift over the intact parts of the windows.\n\n{}\n\nRandom part: {} Ordered part: {} \
-         Measured: the default about 460 CPU-s (under 4 minutes on 2 idle cores); --full 360 runs, about 17-20 CPU \
-         hours (the README's \"Full sweep estimate\"; run it sharded, experiments/slurm/claim_scaling.sh, \
+         Measured: the default about 460 CPU-s (under 4 minutes on 2 idle cores); --full 420 runs (360 + RULES_V2 6.3's 60 extra pour seeds at Gamma 1.5 and 3), 14.8 CPU \
+         hours measured (11.7 + 3.1; the README's \"Full sweep estimate\" gives the estimate; run it sharded, experiments/slurm/claim_scaling.sh, \
          {SLURM_SHARDS} shards). --gammas sets the random packings' grid only; --seeds, --time, --transient and \
          --block apply to both parts; give a merge the same grid options as its shards. Another --reading than the \
          default writes under <report>/readings/<reading>/. {}",
@@ -112,6 +112,44 @@ pub fn ordered_gamma_config(
     Ok(c)
 }
 
+/// The Gammas at which `--full` runs [`FULL_RATIO_SEEDS`] pour seeds per `N` instead of
+/// [`FULL_SEEDS`] (RULES_V2 6.3, fixed before the runs): the `D/<V>^2` checks' Gammas, whose
+/// intervals were too wide at 10 realizations (half-widths 0.55 and 0.51 against 0.5).
+pub const FULL_RATIO_GAMMAS: [f64; 2] = [1.5, 3.0];
+/// Pour seeds per `N` at [`FULL_RATIO_GAMMAS`] in `--full` (RULES_V2 6.3).
+pub const FULL_RATIO_SEEDS: usize = 15;
+
+/// The extra random members of RULES_V2 6.3: for `--full` without `--gammas` or `--seeds`,
+/// the seeds after the plan's up to [`FULL_RATIO_SEEDS`] at each of [`FULL_RATIO_GAMMAS`] in
+/// the plan; otherwise none (an overridden grid runs what it names).
+pub fn ratio_seeds(
+    cfg: &crate::study::claims::harness::SweepConfig,
+    plan: &crate::study::claims::harness::Plan,
+) -> Vec<(f64, Vec<u64>)> {
+    if !(cfg.full && cfg.gammas.is_none() && cfg.seeds.is_none()) {
+        return Vec::new();
+    }
+    let first = plan.seeds.first().copied().unwrap_or(1);
+    let have = plan.seeds.len() as u64;
+    let extra: Vec<u64> = (have..FULL_RATIO_SEEDS as u64).map(|i| first + i).collect();
+    if extra.is_empty() {
+        return Vec::new();
+    }
+    FULL_RATIO_GAMMAS
+        .iter()
+        .filter(|g| plan.gammas.contains(g))
+        .map(|&g| (g, extra.clone()))
+        .collect()
+}
+
+/// Members of `--full` with `ordered_packings` distinct ordered packings: the random grid at
+/// [`FULL_SEEDS`], the extra seeds of [`ratio_seeds`], the ordered packings at [`FULL_SEEDS`].
+pub fn full_sweep_members(ordered_packings: usize) -> usize {
+    FULL_MODULES.len() * GAMMAS.len() * FULL_SEEDS
+        + FULL_MODULES.len() * FULL_RATIO_GAMMAS.len() * (FULL_RATIO_SEEDS - FULL_SEEDS)
+        + ordered_packings * FULL_SEEDS
+}
+
 /// Run (or resume, or merge) `claim_scaling` on `grid`: load and check the random scenes, build
 /// the ordered packings of the configured reading ([`ordered_setup`]), run both parts as one
 /// sweep (so that `--shard`/`--merge` cover both), fit the spectra, decide, write
@@ -166,17 +204,46 @@ pub fn claim_scaling(
         spectrum: Some(popts),
         ..Default::default()
     })?;
+    let extra = ratio_seeds(cfg, &plan);
+    for (label, scene) in &scenes {
+        for &(g, ref seeds) in &extra {
+            for &s in seeds {
+                members.push(
+                    crate::study::claims::run::DemRun::new(
+                        label,
+                        scene,
+                        g,
+                        s,
+                        plan.timing,
+                        crate::study::claims::run::Probes {
+                            spectrum: Some(popts),
+                            ..Default::default()
+                        },
+                    )
+                    .map_err(StudyError::Claim)?,
+                );
+            }
+        }
+    }
     let random_members = members.len();
     if let Some(o) = &ordered {
         members.extend(ordered_members(&o.runs, &o.plan)?);
     }
     eprintln!(
-        "{}: {} runs: random N = {modules:?} x {} Gamma x {} pour seeds, {} s transient + {} s measured each \
+        "{}: {} runs: random N = {modules:?} x {} Gamma x {} pour seeds{}, {} s transient + {} s measured each \
          (Welch segments of {} samples){}",
         claim.binary,
         members.len(),
         plan.gammas.len(),
         plan.seeds.len(),
+        if extra.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({FULL_RATIO_SEEDS} at Gamma {:?}, RULES_V2 6.3)",
+                extra.iter().map(|e| e.0).collect::<Vec<_>>()
+            )
+        },
         plan.timing.transient,
         plan.timing.measure,
         popts.segment_len,
@@ -228,6 +295,21 @@ pub fn claim_scaling(
     let mut m = metrics(&modules, &pts, &fits, &popts, &cost, settle);
     m["cpu_over_run_wall"] = json!(cpu_over_wall);
     let mut tables = tables(&pts, &plan.gammas, &cost);
+    if !extra.is_empty() && !modules.is_empty() {
+        m["extra_seeds"] = json!({
+            "rule": "RULES_V2 6.3",
+            "gammas": extra.iter().map(|e| e.0).collect::<Vec<_>>(),
+            "seeds": extra.first().map(|e| e.1.clone()),
+        });
+        tables.push_str(&format!(
+            "\n## Extra pour seeds (RULES_V2 6.3)\n\nAt Gamma {:?} the random packings run {FULL_RATIO_SEEDS} pour \
+             seeds per N (seeds {:?} beside the grid's {:?}), fixed before the runs for the D/<V>^2 checks, whose \
+             interval width is set by the number of realizations; every check at those Gammas uses all their runs.\n",
+            extra.iter().map(|e| e.0).collect::<Vec<_>>(),
+            extra.first().map(|e| e.1.clone()).unwrap_or_default(),
+            plan.seeds
+        ));
+    }
     if !modules.is_empty() {
         let sens = block_sensitivity(results, &fits, &plan.gammas);
         tables.push_str(&block_sensitivity_table(&sens));
@@ -304,8 +386,7 @@ pub fn claim_scaling(
         let random_cpu = m["full_sweep_cpu_seconds_estimate"]
             .as_f64()
             .unwrap_or(f64::NAN);
-        let full_members =
-            FULL_MODULES.len() * GAMMAS.len() * FULL_SEEDS + full_runs.len() * FULL_SEEDS;
+        let full_members = full_sweep_members(full_runs.len());
         tables.push_str(&format!(
             "\n## Full sweep estimate (from the costs above)\n\n`--full`: {full_members} runs; random part {:.1} CPU hours, \
              ordered part {:.1} CPU hours, total {:.1} CPU hours (one core per run; at the measured costs above, \
