@@ -156,7 +156,7 @@ impl OutputProjection {
 
 /// The projection of the outputs of `scene` with `grains` grains from step `from` (a new run:
 /// 0, whose state is written too) to step `to`, with checkpoints of `checkpoint` bytes
-/// (None: [`CHECKPOINT_BYTES_PER_GRAIN`] per grain and the scene's text).
+/// (None: `CHECKPOINT_BYTES_PER_GRAIN` per grain and the scene's text).
 pub fn project_outputs(
     scene: &ValidScene,
     grains: usize,

@@ -375,7 +375,7 @@ pub fn surface_commands(
 
 /// The `Atoms` lines (`id type diameter density x y z`, atom style sphere, type 1) and the
 /// `Velocities` section (`id vx vy vz wx wy wz`) of a data file, exact to the last digit
-/// ([`num`]); shared by the LAMMPS and LIGGGHTS decks. Appends to `data` after the `Atoms`
+/// (`num`); shared by the LAMMPS and LIGGGHTS decks. Appends to `data` after the `Atoms`
 /// header, which differs between the two codes.
 pub fn write_atoms_and_velocities(data: &mut String, state: &State, rho: f64) {
     for k in 0..state.len() {

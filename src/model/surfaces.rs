@@ -186,7 +186,7 @@ impl ZCylinder {
     }
 }
 
-/// Up to [`CONE_BUFFER`] contacts of one grain with a cone, in LAMMPS's order.
+/// Up to `CONE_BUFFER` contacts of one grain with a cone, in LAMMPS's order.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Contacts {
     n: usize,

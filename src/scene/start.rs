@@ -251,7 +251,7 @@ fn sig4(x: f64) -> f64 {
 /// Checks that depend on the largest grain radius `rmax` (known before building except for
 /// CSV sources): every periodic length holds two largest diameters, facing walls leave room
 /// for one, also at the closest approach of the walls and cone faces that move
-/// ([`super::sweep`]), and the box is not absurdly large for its grains
+/// (`super::sweep`), and the box is not absurdly large for its grains
 /// ([`super::MAX_BOX_CELLS`]).
 pub fn check_grain_size(scene: &ValidScene, rmax: f64) -> Result<(), SceneError> {
     grain_size(

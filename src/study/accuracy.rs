@@ -124,8 +124,8 @@ pub struct PlateImpact {
     pub steps_in_contact: u64,
 }
 
-/// One grain of radius [`IMPACT_RADIUS`] and density `rho` hits the static plate `z = 0` (law
-/// `plate`, normal part only: a head-on impact has no tangential motion) at [`IMPACT_SPEED`],
+/// One grain of radius `IMPACT_RADIUS` and density `rho` hits the static plate `z = 0` (law
+/// `plate`, normal part only: a head-on impact has no tangential motion) at `IMPACT_SPEED`,
 /// starting `2 v dt` above it, no gravity. The overlap's zero crossings are interpolated
 /// linearly between the steps that bracket them ([`follow_impact`]).
 pub fn plate_impact(plate: Coeffs, rho: f64, dt: f64) -> Result<PlateImpact, StudyError> {

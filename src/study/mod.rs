@@ -4,7 +4,7 @@
 //! - [`claims`]: the DEM claims (harness, decision rules, figures).
 //! - [`impact`]: measured binary impacts (restitution, contact time).
 //! - [`accuracy`]: `accuracy_cost`, the cost of the paper's time step and softened moduli.
-//! - [`bench`]: the engine benchmarks (`bench_engine`, `bench_vs_lammps`).
+//! - [`mod@bench`]: the engine benchmarks (`bench_engine`, `bench_vs_lammps`).
 //! - [`packings`]: drawings of the ordered packings.
 //! - [`report`]: the generated `report/README.md`.
 //! - [`robustness`]: `claim_robustness`, the claims' key checks re-decided under the choices the

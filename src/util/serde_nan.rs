@@ -1,6 +1,6 @@
 //! JSON has no NaN: `serde_json` writes a non-finite `f64` as `null` and refuses `null` when it
 //! reads an `f64` back. A field that may legitimately be NaN (an estimate without data, such as
-//! a drift over an empty intact window) is read with [`f64`] here, which takes `null` back as
+//! a drift over an empty intact window) is read with [`prim@f64`] here, which takes `null` back as
 //! NaN, so that a stored result reads back as what was written (and a sweep does not take a
 //! stored result it cannot read for a missing one).
 

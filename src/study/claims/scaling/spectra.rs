@@ -37,7 +37,7 @@ pub fn estimate_d(spec: &Spectrum) -> RunD {
 
 /// [`estimate_d`]'s rule over the band of `opts` (the plateau test at `tau < 1/(2 pi f_max)`,
 /// [`plateau_tau`] for the default band): the wide band of `d_minimum_gamma_0_7`
-/// ([`super::wide_band`]) uses it with its own edge.
+/// (`super::wide_band`) uses it with its own edge.
 pub fn estimate_d_in(spec: &Spectrum, opts: &FitOptions) -> RunD {
     let f_max = opts.f_max.unwrap_or(0.5 / spec.dt);
     let plateau_tau = 1.0 / (2.0 * std::f64::consts::PI * f_max);
