@@ -206,7 +206,20 @@ fn the_summary_page_says_what_the_summaries_say() {
     assert!(!paper.contains("`claim_robustness`"));
 }
 
-/// The committed regime map, which the v2 rules read (RULES_V2 3), into a copy of the report.
+/// A fresh report root in the temporary directory (`gd-<tag>-<pid>`) holding copies of
+/// `files` of the committed `claim`: `(root, claim dir)`.
+fn committed_copy(tag: &str, claim: &str, files: &[&str]) -> (PathBuf, PathBuf) {
+    let root = std::env::temp_dir().join(format!("gd-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let dst = root.join(claim);
+    std::fs::create_dir_all(&dst).unwrap();
+    for f in files {
+        std::fs::copy(report().join(claim).join(f), dst.join(f)).unwrap();
+    }
+    (root, dst)
+}
+
+/// A copy of the directory tree `from` at `to`.
 fn copy_tree(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for e in std::fs::read_dir(from).unwrap() {
@@ -220,13 +233,10 @@ fn copy_tree(from: &Path, to: &Path) {
     }
 }
 
-/// The v2 checks of claim_scaling in a copy of its committed inputs at `root`.
-fn scaling_checks(root: &Path) -> Vec<(String, Option<Verdict>, Option<String>)> {
+/// The v2 checks of `claim` in a copy of its committed inputs at `root`: name, verdict, reason.
+fn claim_checks(root: &Path, claim: &str) -> Vec<(String, Option<Verdict>, Option<String>)> {
     let claims = write_all(root).expect("v2");
-    let c = claims
-        .iter()
-        .find(|c| c.claim == "claim_scaling")
-        .expect("claim_scaling");
+    let c = claims.iter().find(|c| c.claim == claim).expect(claim);
     c.checks
         .iter()
         .map(|k| (k.name.clone(), k.verdict(), k.reason.clone()))
@@ -238,15 +248,12 @@ fn scaling_checks(root: &Path) -> Vec<(String, Option<Verdict>, Option<String>)>
 /// missing: the records are matched to the committed CSV rows, not taken as found.
 #[test]
 fn claim_scalings_records_decide_its_pending_checks() {
-    let tmp = std::env::temp_dir().join(format!("gd-v2-records-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    let dst = tmp.join("claim_scaling");
-    std::fs::create_dir_all(&dst).unwrap();
-    let src = report().join("claim_scaling");
-    for f in ["summary.json", "runs.csv", "ordered_runs.csv", "README.md"] {
-        std::fs::copy(src.join(f), dst.join(f)).unwrap();
-    }
-    copy_tree(&src.join("runs"), &dst.join("runs"));
+    let (tmp, dst) = committed_copy(
+        "v2-records",
+        "claim_scaling",
+        &["summary.json", "runs.csv", "ordered_runs.csv", "README.md"],
+    );
+    copy_tree(&report().join("claim_scaling/runs"), &dst.join("runs"));
     let needs = [
         "d_minimum_gamma_0_7",
         "ordered_asymptote_depends_on_c",
@@ -256,7 +263,7 @@ fn claim_scalings_records_decide_its_pending_checks() {
         let c = checks.iter().find(|c| c.0 == name).expect(name);
         c.2.as_deref().is_some_and(|r| r.starts_with("pending"))
     };
-    let with = scaling_checks(&tmp);
+    let with = claim_checks(&tmp, "claim_scaling");
     for n in needs {
         assert!(
             !pending(&with, n),
@@ -273,7 +280,7 @@ fn claim_scalings_records_decide_its_pending_checks() {
         })
         .expect("a record of random_n24 at Gamma 0.7");
     std::fs::remove_file(victim).unwrap();
-    let without = scaling_checks(&tmp);
+    let without = claim_checks(&tmp, "claim_scaling");
     assert!(pending(&without, "d_minimum_gamma_0_7"), "{without:?}");
     let _ = std::fs::remove_dir_all(&tmp);
 }
@@ -282,24 +289,15 @@ fn claim_scalings_records_decide_its_pending_checks() {
 /// run of TR and TL is intact (gating removes none), pending when one run is not.
 #[test]
 fn rotations_mirror_check_is_decided_only_when_nothing_is_gated_out() {
-    let tmp = std::env::temp_dir().join(format!("gd-v2-rot-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    let dst = tmp.join("claim_rotations");
-    std::fs::create_dir_all(&dst).unwrap();
-    let src = report().join("claim_rotations");
-    for f in ["summary.json", "README.md"] {
-        std::fs::copy(src.join(f), dst.join(f)).unwrap();
-    }
+    let (tmp, dst) = committed_copy("v2-rot", "claim_rotations", &["summary.json", "README.md"]);
     copy_regime_map(&tmp);
     let name = "mirror_tr_tl_specular_senses";
     let check = |root: &Path| {
-        let claims = write_all(root).expect("v2");
-        let c = claims
-            .iter()
-            .find(|c| c.claim == "claim_rotations")
-            .unwrap();
-        let k = c.checks.iter().find(|k| k.name == name).expect(name);
-        (k.verdict(), k.reason.clone())
+        let k = claim_checks(root, "claim_rotations")
+            .into_iter()
+            .find(|k| k.0 == name)
+            .expect(name);
+        (k.1, k.2)
     };
     let mut s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dst.join("summary.json")).unwrap()).unwrap();
@@ -365,13 +363,11 @@ fn splices_replace_their_sections() {
 #[test]
 fn after_run_stores_v2_and_decides_the_shared_checks_as_claim_symmetry() {
     use granular_drift::study::verdicts_v2::{after_run, SHARED_SYMMETRY_CHECKS};
-    let tmp = std::env::temp_dir().join(format!("gd-after-run-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    let dst = tmp.join("claim_mirror");
-    std::fs::create_dir_all(&dst).unwrap();
-    for f in ["summary.json", "runs.csv", "README.md"] {
-        std::fs::copy(report().join("claim_mirror").join(f), dst.join(f)).unwrap();
-    }
+    let (tmp, dst) = committed_copy(
+        "after-run",
+        "claim_mirror",
+        &["summary.json", "runs.csv", "README.md"],
+    );
     copy_regime_map(&tmp);
     let done = after_run(&tmp, "claim_mirror")
         .expect("after_run")
@@ -452,13 +448,11 @@ fn same_points_counts_equal_points_of_the_same_runs() {
 #[test]
 fn discussions_are_checked_against_their_summaries() {
     use granular_drift::study::verdicts_v2::{stamp, state, verdict_digest, DiscussionState};
-    let tmp = std::env::temp_dir().join(format!("gd-discussion-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    let d = tmp.join("claim_mirror");
-    std::fs::create_dir_all(&d).unwrap();
-    for f in ["summary.json", "runs.csv", "README.md"] {
-        std::fs::copy(report().join("claim_mirror").join(f), d.join(f)).unwrap();
-    }
+    let (tmp, d) = committed_copy(
+        "discussion",
+        "claim_mirror",
+        &["summary.json", "runs.csv", "README.md"],
+    );
     let read = |p: &Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
     };
@@ -534,14 +528,11 @@ fn the_regime_map_moves_a_nominal_check_to_its_regime_version() {
         return;
     }
     let decide = |with_map: bool| -> ClaimV2 {
-        let tmp =
-            std::env::temp_dir().join(format!("gd-regime-gate-{}-{with_map}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&tmp);
-        let dst = tmp.join("claim_sliding");
-        std::fs::create_dir_all(&dst).unwrap();
-        for f in ["summary.json", "runs.csv", "README.md"] {
-            std::fs::copy(report().join("claim_sliding").join(f), dst.join(f)).unwrap();
-        }
+        let (tmp, _) = committed_copy(
+            &format!("regime-gate-{with_map}"),
+            "claim_sliding",
+            &["summary.json", "runs.csv", "README.md"],
+        );
         if with_map {
             copy_regime_map(&tmp);
         }

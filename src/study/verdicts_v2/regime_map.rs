@@ -175,6 +175,13 @@ impl RegimeMap {
         }
     }
 
+    /// `Gamma_f`'s interval as the map writes it, or why there is none.
+    fn gamma_f_text(&self) -> &str {
+        self.gamma_f
+            .as_ref()
+            .map_or("not found on the grid", |i| i.text.as_str())
+    }
+
     /// The reproduction summary's block: where the paper's regimes lie in the model.
     pub fn page_block(&self) -> String {
         let s: Vec<String> = self
@@ -198,10 +205,7 @@ impl RegimeMap {
         } else {
             s.join("; ")
         };
-        let fluid = self
-            .gamma_f
-            .as_ref()
-            .map_or("not found on the grid", |i| i.text.as_str());
+        let fluid = self.gamma_f_text();
         let mut md = String::from("### Where the paper's regimes lie in the model\n\n");
         md.push_str(
             "From the regime map (report/explore_regimes/, the paper's table; RULES_V2 3 and 11 \
@@ -232,7 +236,7 @@ impl RegimeMap {
             .collect();
         format!(
             "regime map (report/explore_regimes, the paper's table): Gamma_f {}; {}; fluid grid Gammas {:?}",
-            self.gamma_f.as_ref().map_or("not found on the grid", |i| i.text.as_str()),
+            self.gamma_f_text(),
             if s.is_empty() { "no ordered layouts".to_string() } else { s.join(", ") },
             self.fluid_gammas
         )

@@ -119,27 +119,29 @@ pub const FULL_RATIO_GAMMAS: [f64; 2] = [1.5, 3.0];
 /// Pour seeds per `N` at [`FULL_RATIO_GAMMAS`] in `--full` (RULES_V2 6.3).
 pub const FULL_RATIO_SEEDS: usize = 15;
 
-/// The extra random members of RULES_V2 6.3: for `--full` without `--gammas` or `--seeds`,
-/// the seeds after the plan's up to [`FULL_RATIO_SEEDS`] at each of [`FULL_RATIO_GAMMAS`] in
-/// the plan; otherwise none (an overridden grid runs what it names).
+/// The plan of the extra random members of RULES_V2 6.3: for `--full` without `--gammas` or
+/// `--seeds`, the seeds after the plan's up to [`FULL_RATIO_SEEDS`] at those of
+/// [`FULL_RATIO_GAMMAS`] in the plan, with the plan's windows; otherwise `None` (an overridden
+/// grid runs what it names).
 pub fn ratio_seeds(
     cfg: &crate::study::claims::harness::SweepConfig,
     plan: &crate::study::claims::harness::Plan,
-) -> Vec<(f64, Vec<u64>)> {
+) -> Option<crate::study::claims::harness::Plan> {
     if !(cfg.full && cfg.gammas.is_none() && cfg.seeds.is_none()) {
-        return Vec::new();
+        return None;
     }
     let first = plan.seeds.first().copied().unwrap_or(1);
     let have = plan.seeds.len() as u64;
-    let extra: Vec<u64> = (have..FULL_RATIO_SEEDS as u64).map(|i| first + i).collect();
-    if extra.is_empty() {
-        return Vec::new();
-    }
-    FULL_RATIO_GAMMAS
-        .iter()
+    let seeds: Vec<u64> = (have..FULL_RATIO_SEEDS as u64).map(|i| first + i).collect();
+    let gammas: Vec<f64> = FULL_RATIO_GAMMAS
+        .into_iter()
         .filter(|g| plan.gammas.contains(g))
-        .map(|&g| (g, extra.clone()))
-        .collect()
+        .collect();
+    (!seeds.is_empty() && !gammas.is_empty()).then_some(crate::study::claims::harness::Plan {
+        gammas,
+        seeds,
+        timing: plan.timing,
+    })
 }
 
 /// Members of `--full` with `ordered_packings` distinct ordered packings: the random grid at
@@ -205,25 +207,13 @@ pub fn claim_scaling(
         ..Default::default()
     })?;
     let extra = ratio_seeds(cfg, &plan);
-    for (label, scene) in &scenes {
-        for &(g, ref seeds) in &extra {
-            for &s in seeds {
-                members.push(
-                    crate::study::claims::run::DemRun::new(
-                        label,
-                        scene,
-                        g,
-                        s,
-                        plan.timing,
-                        crate::study::claims::run::Probes {
-                            spectrum: Some(popts),
-                            ..Default::default()
-                        },
-                    )
-                    .map_err(StudyError::Claim)?,
-                );
+    if let Some(x) = &extra {
+        members.extend(harness::members(&scenes, x, |_| {
+            crate::study::claims::run::Probes {
+                spectrum: Some(popts),
+                ..Default::default()
             }
-        }
+        })?);
     }
     let random_members = members.len();
     if let Some(o) = &ordered {
@@ -236,14 +226,10 @@ pub fn claim_scaling(
         members.len(),
         plan.gammas.len(),
         plan.seeds.len(),
-        if extra.is_empty() {
-            String::new()
-        } else {
-            format!(
-                " ({FULL_RATIO_SEEDS} at Gamma {:?}, RULES_V2 6.3)",
-                extra.iter().map(|e| e.0).collect::<Vec<_>>()
-            )
-        },
+        extra.as_ref().map_or(String::new(), |x| format!(
+            " ({FULL_RATIO_SEEDS} at Gamma {:?}, RULES_V2 6.3)",
+            x.gammas
+        )),
         plan.timing.transient,
         plan.timing.measure,
         popts.segment_len,
@@ -295,19 +281,17 @@ pub fn claim_scaling(
     let mut m = metrics(&modules, &pts, &fits, &popts, &cost, settle);
     m["cpu_over_run_wall"] = json!(cpu_over_wall);
     let mut tables = tables(&pts, &plan.gammas, &cost);
-    if !extra.is_empty() && !modules.is_empty() {
+    if let Some(x) = extra.as_ref().filter(|_| !modules.is_empty()) {
         m["extra_seeds"] = json!({
             "rule": "RULES_V2 6.3",
-            "gammas": extra.iter().map(|e| e.0).collect::<Vec<_>>(),
-            "seeds": extra.first().map(|e| e.1.clone()),
+            "gammas": x.gammas,
+            "seeds": x.seeds,
         });
         tables.push_str(&format!(
             "\n## Extra pour seeds (RULES_V2 6.3)\n\nAt Gamma {:?} the random packings run {FULL_RATIO_SEEDS} pour \
              seeds per N (seeds {:?} beside the grid's {:?}), fixed before the runs for the D/<V>^2 checks, whose \
              interval width is set by the number of realizations; every check at those Gammas uses all their runs.\n",
-            extra.iter().map(|e| e.0).collect::<Vec<_>>(),
-            extra.first().map(|e| e.1.clone()).unwrap_or_default(),
-            plan.seeds
+            x.gammas, x.seeds, plan.seeds
         ));
     }
     if !modules.is_empty() {
