@@ -55,12 +55,12 @@ fn v2_recomputes_from_the_repository_alone() {
         }
         let dst = tmp.path().join(c);
         std::fs::create_dir_all(&dst).unwrap();
-        // the committed text inputs (summaries, CSV files, READMEs), no figures
+        // the committed text inputs (summaries, CSV files, READMEs, per-run records), no figures
         for e in std::fs::read_dir(&src).unwrap() {
             let p = e.unwrap().path();
             let keep = p.is_file()
                 && p.extension()
-                    .is_some_and(|x| x == "json" || x == "csv" || x == "md");
+                    .is_some_and(|x| x == "json" || x == "csv" || x == "md" || x == "jsonl");
             if keep {
                 std::fs::copy(&p, dst.join(p.file_name().unwrap())).unwrap();
             }
@@ -366,7 +366,7 @@ fn after_run_stores_v2_and_decides_the_shared_checks_as_claim_symmetry() {
     let (tmp, dst) = committed_copy(
         "after-run",
         "claim_mirror",
-        &["summary.json", "runs.csv", "README.md"],
+        &["summary.json", "runs.csv", "README.md", "runs_v2.jsonl"],
     );
     copy_regime_map(&tmp);
     let done = after_run(&tmp, "claim_mirror")

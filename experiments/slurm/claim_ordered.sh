@@ -2,15 +2,16 @@
 # claim_symmetry and claim_mirror --full as one SLURM job array: 20 shards, then the two merges.
 #
 # The two claims share one sweep (the six layouts of the reading: 18 Gamma x 5 seeds, 10 seeds
-# inside 0.8 <= Gamma <= 1.05: 870 runs of 0.5 s settle + 1 s transient + 20 s measured, one
-# thread each); claim_mirror adds its exact mirror pairs (BL at Gamma 0.7, seeds 1-10, and the
-# runs of their mirrored initial states: 15 more runs, the other 5 are the sweep's own). The
-# shards run claim_mirror, whose slice covers both. Members are dealt to shards round-robin.
-# Cost: 4.6 s of one idle core per run (the whole sweep for reading eight_columns-settle: 4037 s
-# of run time, 34 min wall on 2 idle cores, 2026-12-24), up to 27 s on a loaded one (the layout
-# exploration's runs of the same length: report/explore_layouts/summary.json, 17155 s for 640
-# runs), so 1.1-6.6 CPU hours in all, 4-20 min per shard; the 1 h limit below leaves a factor
-# of three over the worst case.
+# inside 0.8 <= Gamma <= 1.05 and 15 at Gamma 0.6 and 0.7 (report/RULES_V2.md 6.1): 990 runs of
+# 0.5 s settle + 1 s transient + 20 s measured, one thread each); claim_mirror adds its exact
+# mirror pairs (BL at Gamma 0.7, seeds 1-10, and the runs of their mirrored initial states: 10
+# more runs, the originals are the sweep's own). The shards run claim_mirror, whose slice covers
+# both. Members are dealt to shards round-robin.
+# Cost: 7.6 CPU-seconds per run (median; the whole sweep for reading eight_columns-settle: 1000
+# runs, 2.1 CPU hours, 68 min wall on 2 cores shared with builds, 2026-12-25), up to 27 s on a
+# loaded core (the layout exploration's runs of the same length: report/explore_layouts/
+# summary.json, 17155 s for 640 runs), so 2.1-7.5 CPU hours in all, 6-23 min per shard; the 1 h
+# limit below leaves a factor of about 2.5 over the worst case.
 #
 # Usage, from the repository root on the cluster's login node (RUNS_DIR on the filesystem the
 # compute nodes share; default target/claim-runs):

@@ -74,13 +74,9 @@ pub const BOTTOM_LAYER_DZ_RADII: f64 = 1.0;
 /// pure rolling (no sliding: the paper's "only partially satisfied" fails).
 pub const PURE_ROLLING_TOL: f64 = 0.1;
 
-/// Mirror: reproduced when `D_m <= MIRROR_PASS_RATIO D_i`.
-pub const MIRROR_PASS_RATIO: f64 = 0.5;
-
-/// Mirror: the comparison is informative only when `D_a > MIRROR_NOISE_FACTOR D_0` (the
-/// layouts' distributions are asymmetric beyond the seed-to-seed noise); otherwise
-/// inconclusive.
-pub const MIRROR_NOISE_FACTOR: f64 = 2.0;
+/// The mirror rule's bars (shared with the plate profiles of claim_mirror, so they live in the
+/// kit's rules).
+pub use super::rules::{MIRROR_NOISE_FACTOR, MIRROR_PASS_RATIO};
 
 /// Quantiles on which the Wasserstein-1 distance is evaluated.
 pub const W1_QUANTILES: usize = 200;

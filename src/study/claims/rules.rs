@@ -483,6 +483,17 @@ impl Decision {
 /// project's rule for a point over intact parts ([`MIN_INTACT_RUNS`]).
 pub const MIN_POINT_RUNS: usize = 3;
 
+/// The mirror rule (a layout's distribution or profile against its z-mirror partner; claim_rotations'
+/// senses, claim_mirror's plate profiles, RULES_V2 4.3 and 4.6): reproduced when
+/// `D_m <= MIRROR_PASS_RATIO D_i` (the mirror maps one layout onto the other at most half as far
+/// as the identity does).
+pub const MIRROR_PASS_RATIO: f64 = 0.5;
+
+/// The mirror rule is informative only when `D_a > MIRROR_NOISE_FACTOR D_0` (the layouts'
+/// distributions are asymmetric beyond the seed-to-seed noise; a symmetric one is its own
+/// mirror image and cannot tell the mirror from the identity); otherwise inconclusive.
+pub const MIRROR_NOISE_FACTOR: f64 = 2.0;
+
 /// A measurement `(mean, se, floor)` of a unit (a point or a run) of a null rule.
 pub type NullUnit = (f64, f64, f64);
 

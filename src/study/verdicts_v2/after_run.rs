@@ -6,6 +6,7 @@
 
 use super::{compute, store_with, ClaimV2, Inputs, PENDING};
 use crate::study::claims::harness::REPORT_ROOT;
+use crate::study::claims::run::RunRecord;
 use crate::study::error::StudyError;
 use crate::verdict::{CheckKind, CheckV2, Outcome, Verdict};
 use std::path::{Path, PathBuf};
@@ -33,6 +34,11 @@ pub struct AfterRun {
     /// same runs as a point of the committed full result, how many equal it bit for bit
     /// (`(equal, comparable)`); `None` when nothing is comparable.
     pub committed_points: Option<(usize, usize)>,
+    /// Outside the committed report: of this run's records whose key is a record of the
+    /// committed full result (the same member: layout, Gamma, seed, scene, timing and probes),
+    /// how many equal it bit for bit (`(equal, comparable)`, [`same_runs`]); `None` when either
+    /// side has no records or nothing is comparable.
+    pub committed_runs: Option<(usize, usize)>,
 }
 
 /// Decide `claim` under the v2 rules from what its binary just wrote under `root`, store the
@@ -49,17 +55,26 @@ pub fn after_run(root: &Path, claim: &str) -> Result<Option<AfterRun>, StudyErro
     };
     let v2 = compute(&inputs, &earlier)?;
     let shared = shared_checks(&inputs)?;
-    let committed_points = if root != Path::new(REPORT_ROOT) {
+    let committed = if root != Path::new(REPORT_ROOT) {
         Inputs::read(Path::new(REPORT_ROOT), claim)?
-            .and_then(|c| same_points(&inputs.summary, &c.summary))
     } else {
         None
     };
+    let committed_points = committed
+        .as_ref()
+        .and_then(|c| same_points(&inputs.summary, &c.summary));
+    let committed_runs = committed.as_ref().and_then(|c| {
+        let (Some(a), Some(b)) = (&inputs.records, &c.records) else {
+            return None;
+        };
+        same_runs(a, b)
+    });
     let done = AfterRun {
         v2,
         shared,
         root: root.to_path_buf(),
         committed_points,
+        committed_runs,
     };
     store_with(&done, &inputs)?;
     Ok(Some(done))
@@ -85,6 +100,30 @@ pub fn same_points(a: &serde_json::Value, b: &serde_json::Value) -> Option<(usiz
                 if q["mean"] == p["mean"] && q["se"] == p["se"] {
                     same += 1;
                 }
+            }
+        }
+    }
+    (n > 0).then_some((same, n))
+}
+
+/// Of the records `a` whose key is a record of `b` (the same member), how many equal it bit for
+/// bit in every number but the run's wall and CPU time: `(equal, comparable)`, `None` when none
+/// is comparable. The runs are deterministic, so a member whose record differs ran differently
+/// (another engine or platform).
+pub fn same_runs(a: &[RunRecord], b: &[RunRecord]) -> Option<(usize, usize)> {
+    let timeless = |r: &RunRecord| RunRecord {
+        wall_seconds: 0.0,
+        cpu_seconds: None,
+        ..r.clone()
+    };
+    let (mut same, mut n) = (0, 0);
+    for r in a {
+        if let Some(q) = b.iter().find(|q| q.key == r.key) {
+            n += 1;
+            // bit for bit: compare the JSON texts (NaN-safe, exact for f64)
+            let text = |x: &RunRecord| serde_json::to_string(&timeless(x)).unwrap_or_default();
+            if text(r) == text(q) {
+                same += 1;
             }
         }
     }
@@ -251,6 +290,13 @@ impl AfterRun {
         }
         let full = Path::new(REPORT_ROOT).join(claim).join("README.md");
         let page = Path::new(REPORT_ROOT).join("README.md");
+        if let Some((same, n)) = &self.committed_runs {
+            md.push_str(&format!(
+                "\nAgainst the committed full result: {same} of the {n} runs that are runs of it \
+                 (the same member key: layout, Gamma, seed, scene, timing and probes) are equal to \
+                 its committed records (runs_v2.jsonl) bit for bit.\n"
+            ));
+        }
         if let Some((same, n)) = &self.committed_points {
             md.push_str(&format!(
                 "\nAgainst the committed full result: {same} of the {n} points made of the same runs \

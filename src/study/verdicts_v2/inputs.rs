@@ -3,7 +3,7 @@
 
 use super::regime_map::RegimeMap;
 use crate::study::claims::fluid::REGIME_RUNS_CSV;
-use crate::study::claims::run::RunResult;
+use crate::study::claims::run::{RunRecord, RunResult, RECORDS_FILE};
 use crate::study::error::StudyError;
 use crate::study::sweep::Stored;
 use crate::verdict::{V1Entry, Verdict};
@@ -27,6 +27,10 @@ pub struct Inputs {
     /// The committed `regime_runs.csv` (claim_fluidization's runs where the map says the
     /// packing is fluid, RULES_V2 4.1), one map per row; empty when absent.
     pub regime_runs: Vec<BTreeMap<String, String>>,
+    /// The committed per-run records (`runs_v2.jsonl`, RULES_V2 section 8) when they are the
+    /// runs of the committed `runs.csv` (every row has its record); `None` when absent or
+    /// when they are records of other runs (a stale file).
+    pub records: Option<Vec<RunRecord>>,
 }
 
 impl Inputs {
@@ -40,6 +44,9 @@ impl Inputs {
             StudyError::Claim(format!("{}: not a summary (JSON: {e})", p.display()))
         })?;
         let runs = read_csv(&dir.join(claim).join("runs.csv"))?;
+        let records =
+            crate::study::claims::run::record::read(&dir.join(claim).join(RECORDS_FILE), claim)?
+                .filter(|r| records_are_the_runs(r, &runs));
         Ok(Some(Inputs {
             claim: claim.into(),
             summary,
@@ -47,6 +54,7 @@ impl Inputs {
             dir: dir.join(claim),
             regime: RegimeMap::read(dir)?,
             regime_runs: read_csv(&dir.join(claim).join(REGIME_RUNS_CSV))?,
+            records,
         }))
     }
 
@@ -147,6 +155,27 @@ impl Inputs {
         }
         Ok(Some(out))
     }
+}
+
+/// Whether `records` hold a record of every row of `runs` (columns `family`, `gamma`,
+/// `seed`, `measured_s`; the same label, Gamma, seed and measured window): the records are then
+/// the runs the committed summary decided on. False without rows.
+pub fn records_are_the_runs(records: &[RunRecord], runs: &[BTreeMap<String, String>]) -> bool {
+    !runs.is_empty()
+        && runs.iter().all(|row| {
+            let cell = |c: &str| row.get(c).and_then(|v| v.parse::<f64>().ok());
+            let (Some(g), Some(s), Some(t)) = (cell("gamma"), cell("seed"), cell("measured_s"))
+            else {
+                return false;
+            };
+            let family = row.get("family").map(String::as_str).unwrap_or_default();
+            records.iter().any(|r| {
+                r.label == family
+                    && r.gamma == g
+                    && r.seed as f64 == s
+                    && (r.measured - t).abs() <= 1e-9 * t.abs().max(1.0)
+            })
+        })
 }
 
 /// A committed CSV file as maps (simple comma-separated cells, no quoting: the claims write

@@ -20,7 +20,8 @@ mod inputs;
 pub mod regime_map;
 
 pub use after_run::{
-    after_run, same_points, shared_checks, why_undecided, AfterRun, SHARED_SYMMETRY_CHECKS,
+    after_run, same_points, same_runs, shared_checks, why_undecided, AfterRun,
+    SHARED_SYMMETRY_CHECKS,
 };
 pub use claims::{compute, CLAIMS_V2, IDENTITIES};
 pub use discussion::{
@@ -265,6 +266,7 @@ fn store(dir: &Path, inputs: &Inputs, v2: &ClaimV2) -> Result<(), StudyError> {
         shared: after_run::shared_checks(inputs)?,
         root: dir.to_path_buf(),
         committed_points: None,
+        committed_runs: None,
     };
     store_with(&done, inputs)
 }

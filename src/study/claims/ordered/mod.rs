@@ -18,6 +18,7 @@ use crate::verdict::{Check, Verdict};
 use serde_json::json;
 
 pub mod mirror_pairs;
+pub mod plate_profile;
 
 /// The mirror-symmetric layouts (no drift expected).
 pub const SYMMETRIC: [&str; 2] = ["fc", "sd"];
@@ -307,6 +308,15 @@ pub const FULL_ZOOM_STEP: f64 = 0.025;
 /// seeds, five).
 pub const FULL_ZOOM_SEEDS: usize = 10;
 
+/// The `Gamma` of the full sweep below [`ZOOM`] where the default reading's asymmetric layouts
+/// stay intact (report/explore_layouts/): `report/RULES_V2.md` 6.1.
+pub const FULL_LOW_GAMMAS: [f64; 2] = [0.6, 0.7];
+
+/// Realizations of the full sweep at [`FULL_LOW_GAMMAS`] (`report/RULES_V2.md` 6.1, fixed before
+/// the runs: 15 per layout, was the plan's 5): more seeds shrink the points' errors by sqrt(3)
+/// where the structure holds and the drift states are decided.
+pub const FULL_LOW_SEEDS: usize = 15;
+
 /// The full sweep's grid inside [`ZOOM`]: `0.8, 0.825, ..., 1.05`.
 pub fn full_zoom_gammas() -> Vec<f64> {
     let n = ((ZOOM.1 - ZOOM.0) / FULL_ZOOM_STEP).round() as usize;
@@ -386,6 +396,8 @@ pub struct Sweep {
     pub plan: super::harness::Plan,
     /// The layouts' scenes.
     pub scenes: Vec<(String, crate::scene::Scene)>,
+    /// Every member, in order.
+    pub members: Vec<super::run::DemRun>,
     /// Every run, in member order.
     pub results: Vec<super::run::RunResult>,
     /// Points over the whole measured windows.
@@ -410,7 +422,8 @@ pub const QUICK_BREAK_SEEDS: usize = super::rules::MIN_INTACT_RUNS;
 pub enum SeedPolicy {
     /// The plan's seeds at every `Gamma`.
     Plan,
-    /// [`FULL_ZOOM_SEEDS`] inside [`ZOOM`] (a full sweep without a `--gammas` override).
+    /// [`FULL_ZOOM_SEEDS`] inside [`ZOOM`] and [`FULL_LOW_SEEDS`] at [`FULL_LOW_GAMMAS`] (a full
+    /// sweep without a `--gammas` override).
     FullZoom,
     /// [`QUICK_BREAK_SEEDS`] at the largest `Gamma` (the quick default without overrides).
     QuickBreak,
@@ -441,6 +454,11 @@ impl SeedPolicy {
                 if (ZOOM.0..=ZOOM.1).contains(&gamma) && FULL_ZOOM_SEEDS > plan.seeds.len() =>
             {
                 (0..FULL_ZOOM_SEEDS as u64).map(|i| first + i).collect()
+            }
+            SeedPolicy::FullZoom
+                if FULL_LOW_GAMMAS.contains(&gamma) && FULL_LOW_SEEDS > plan.seeds.len() =>
+            {
+                (0..FULL_LOW_SEEDS as u64).map(|i| first + i).collect()
             }
             SeedPolicy::QuickBreak if gamma == top && plan.gammas.len() > 1 => {
                 plan.seeds.iter().copied().take(QUICK_BREAK_SEEDS).collect()
@@ -509,7 +527,10 @@ pub fn run_sweep(
         plan.seeds.len(),
         match policy {
             SeedPolicy::FullZoom =>
-                format!(" ({FULL_ZOOM_SEEDS} inside {} <= Gamma <= {})", ZOOM.0, ZOOM.1),
+                format!(
+                    " ({FULL_ZOOM_SEEDS} inside {} <= Gamma <= {}, {FULL_LOW_SEEDS} at {FULL_LOW_GAMMAS:?})",
+                    ZOOM.0, ZOOM.1
+                ),
             SeedPolicy::QuickBreak => format!(
                 " ({QUICK_BREAK_SEEDS} at the break point Gamma {})",
                 plan.gammas.iter().copied().fold(f64::NEG_INFINITY, f64::max)
@@ -529,10 +550,45 @@ pub fn run_sweep(
         intact: super::run::intact_points(&results),
         plan,
         scenes,
+        members,
         results,
         ran,
         reused,
     }))
+}
+
+/// The per-run records of `sweep` (every member, in order) and of the runs of `pairs` that are
+/// not the sweep's own (the mirrored runs, and originals of seeds the sweep does not run), by
+/// key: what `runs_v2.jsonl` holds (`report/RULES_V2.md` section 8). The pairs' divergence is in
+/// the summary (`metrics.mirror_divergence`), not a record.
+pub fn records(
+    sweep: &Sweep,
+    pairs: Option<(&[super::run::DemRun], &MirrorPairs)>,
+) -> Vec<super::run::RunRecord> {
+    use super::run::RunRecord;
+    let mut out: Vec<RunRecord> = sweep
+        .members
+        .iter()
+        .zip(&sweep.results)
+        .map(|(m, r)| RunRecord::of(m, r))
+        .collect();
+    if let Some((members, p)) = pairs {
+        for (m, r) in members.iter().zip(p.originals.iter().chain(&p.mirrored)) {
+            if !out.iter().any(|x| x.key == m.key()) {
+                out.push(RunRecord::of(m, r));
+            }
+        }
+    }
+    out
+}
+
+/// Write `records` as `dir/runs_v2.jsonl` of `claim`.
+fn write_records(
+    dir: &std::path::Path,
+    claim: &str,
+    records: &[super::run::RunRecord],
+) -> Result<(), StudyError> {
+    super::run::record::write(&dir.join(super::run::RECORDS_FILE), claim, records)
 }
 
 /// Write `points.csv`, `runs.csv`, `fig2c.png` (all layouts, all `Gamma`), `fig2d.png` (the
@@ -845,11 +901,13 @@ pub fn tables(sw: &Sweep, claim: &str) -> String {
 /// The sizes and sweep notes both ordered claims' `--help` share.
 fn sweep_help(other: &str) -> String {
     format!(
-        "{} Inside {} <= Gamma <= {} a full sweep runs {FULL_ZOOM_SEEDS} seeds (grid step {FULL_ZOOM_STEP}). The \
+        "{} Inside {} <= Gamma <= {} a full sweep runs {FULL_ZOOM_SEEDS} seeds (grid step {FULL_ZOOM_STEP}), and \
+         {FULL_LOW_SEEDS} at Gamma {FULL_LOW_GAMMAS:?} (report/RULES_V2.md 6.1). The \
          six layouts follow the reading of --reading (default {DEFAULT_READING}, the layout exploration's \
          selection); the checks decide on the parts of the windows where the layout is intact. Measured: the \
-         default about 4 minutes on 2 idle cores (258 s wall, 496 CPU-seconds, 2026-12-24); --full 870 runs at 4037 s of run time and 34 min wall on 2 \
-         idle cores (reading eight_columns-settle, 2026-12-24), up to about 5 times more on a loaded machine; a job \
+         default about 4 minutes on 2 idle cores (258 s wall, 496 CPU-seconds, 2026-12-24); --full 990 runs and 10 exact-mirror runs at 2.1 CPU hours \
+         (7.6 CPU-seconds a run, median) and 68 min wall on 2 cores shared with builds (reading \
+         eight_columns-settle, 2026-12-25), up to about 3 times more on a loaded machine; a job \
          array in experiments/slurm/claim_ordered.sh. The runs are shared with {other}; another reading than the \
          default writes under <report>/readings/<reading>/. {}",
         sizes().help("velocity seeds"),
@@ -909,7 +967,7 @@ pub fn claim_symmetry(
     let checks = symmetry_checks(&sweep);
     let (plate, figures) = write_outputs(&cfg.report_dir(CLAIM), &sweep)?;
     let gmax = sweep.plan.gammas.iter().cloned().fold(f64::NAN, f64::max);
-    harness::finish(
+    let verdict = harness::finish(
         cfg,
         Finish {
             claim,
@@ -938,8 +996,9 @@ pub fn claim_symmetry(
             figures,
             tables: tables(&sweep, CLAIM),
         },
-    )
-    .map(Some)
+    )?;
+    write_records(&cfg.report_dir(CLAIM), CLAIM, &records(&sweep, None))?;
+    Ok(Some(verdict))
 }
 
 /// `claim_mirror` (paper Fig. 2c-d): run the shared sweep of the configured reading, decide
@@ -979,7 +1038,7 @@ pub fn claim_mirror(
         .iter()
         .map(|l| (l.to_string(), sign_changes(&sweep.intact, l, ZOOM)))
         .collect();
-    harness::finish(
+    let verdict = harness::finish(
         cfg,
         Finish {
             claim,
@@ -1005,8 +1064,11 @@ pub fn claim_mirror(
             figures,
             tables: tables(&sweep, CLAIM),
         },
-    )
-    .map(Some)
+    )?;
+    let pair_members = mirror_pair_members(cfg, &sweep.plan, &sweep.scenes)?;
+    let recs = records(&sweep, pairs.as_ref().map(|p| (pair_members.as_slice(), p)));
+    write_records(&cfg.report_dir(CLAIM), CLAIM, &recs)?;
+    Ok(Some(verdict))
 }
 
 /// Realizations of the exact mirror pairs: the plan's seeds, or [`FULL_ZOOM_SEEDS`] in a full

@@ -8,6 +8,8 @@
 //!   always measured; [`ProbeSet`] starts and finishes the observers they ask for.
 //! * [`RunResult`] ([`result`]) is what a run leaves behind (small JSON in the sweep
 //!   directory), with builders of synthetic results for tests.
+//! * [`RunRecord`] ([`record`]) is the compact record of a run a claim commits
+//!   (`runs_v2.jsonl`, `report/RULES_V2.md` section 8).
 //! * [`Point`] ([`point`]) combines the runs of one layout/packing family at one `Gamma`.
 //!
 //! Drift estimator: `<V_x^CM> = (X_cm(t_end) - X_cm(t_0)) / (t_end - t_0)` over the measured
@@ -19,6 +21,7 @@
 pub mod member;
 pub mod point;
 pub mod probes;
+pub mod record;
 pub mod result;
 
 pub use member::{
@@ -31,4 +34,5 @@ pub use point::{
     Point,
 };
 pub use probes::{ProbeSet, Probes, PLATE_GAMMA, ROTATION_TRACE_SECONDS};
+pub use record::{RunRecord, RECORDS_FILE};
 pub use result::{gammas_pm, GrainStats, PlateStats, RunResult, StructureSummary, Trace};

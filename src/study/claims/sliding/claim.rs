@@ -21,8 +21,9 @@ pub fn help() -> String {
          Gamma {} (--gammas), random packings at Gamma {} (--random-gammas). The plate is recorded every \
          {DENSE_EVERY_STEPS} steps over every measured window; ordered runs carry the structure probe's intact \
          fraction, and a verdict on a broken structure says so. The first two checks are made for every family \
-         and Gamma (shown here for one of each).\n\n{}\n\n{} The default takes a few minutes on 2 cores. Another \
-         reading than the default writes under <report>/readings/<reading>/. {}",
+         and Gamma (shown here for one of each).\n\n{}\n\n{} A full sweep runs {FULL_RANDOM_STICK_SEEDS} pour seeds of \
+         the random packing at Gamma {RANDOM_STICK_GAMMA} (report/RULES_V2.md 6.2). The default takes a few minutes \
+         on 2 cores. Another reading than the default writes under <report>/readings/<reading>/. {}",
         crate::study::claims::harness::gammas_text(&ORDERED_GAMMAS),
         crate::study::claims::harness::gammas_text(&RANDOM_GAMMAS),
         harness::checks_help(&shown),
@@ -162,6 +163,32 @@ pub fn mirror_pair(cfg: &SweepConfig, reading: Candidate) -> Result<[FamilySpec;
     ])
 }
 
+/// The `Gamma` of the random packings whose stick-slip check gets more pour seeds in a full
+/// sweep ([`FULL_RANDOM_STICK_SEEDS`]).
+pub const RANDOM_STICK_GAMMA: f64 = 1.5;
+
+/// Pour seeds of the random packing at [`RANDOM_STICK_GAMMA`] in a full sweep
+/// (`report/RULES_V2.md` 6.2, fixed before the runs: 70, was the plan's 10), for
+/// `stick_slip_between_layers_random_G1.5`.
+pub const FULL_RANDOM_STICK_SEEDS: usize = 70;
+
+/// The seeds beyond the plan's `seeds` that a full sweep without a `--seeds` override runs for
+/// the random packing at [`RANDOM_STICK_GAMMA`] (when it runs that `Gamma`): up to
+/// [`FULL_RANDOM_STICK_SEEDS`] in all, consecutive after the plan's.
+pub fn random_stick_seeds(cfg: &SweepConfig, seeds: &[u64], choice: &SceneChoice) -> Vec<u64> {
+    if !cfg.full
+        || cfg.seeds.is_some()
+        || choice.skip_random
+        || !choice.random_gammas.contains(&RANDOM_STICK_GAMMA)
+    {
+        return Vec::new();
+    }
+    let first = seeds.first().copied().unwrap_or(1);
+    (seeds.len()..FULL_RANDOM_STICK_SEEDS)
+        .map(|i| first + i as u64)
+        .collect()
+}
+
 /// Run (resume, merge, or verify) the sweep in `<runs-dir>/sliding` through
 /// [`harness::complete`]; `None` after a `--shard` slice.
 /// The ordered families (BL and BR of `reading`) run at the plan's `Gamma` (`--gammas`
@@ -210,19 +237,43 @@ pub fn run_sweep(
             choice.random_gammas.clone(),
         ));
     }
-    let members = members(&families, &p.seeds, p.timing).map_err(StudyError::Claim)?;
+    let mut members = members(&families, &p.seeds, p.timing).map_err(StudyError::Claim)?;
+    let extra = random_stick_seeds(cfg, &p.seeds, choice);
+    if let Some((f, _)) = families.iter().find(|f| f.0.family == Family::Random) {
+        for &s in &extra {
+            members.push(
+                SlidingRun::new(
+                    &f.label,
+                    f.family,
+                    &f.scene,
+                    RANDOM_STICK_GAMMA,
+                    s,
+                    p.timing,
+                )
+                .map_err(StudyError::Claim)?,
+            );
+        }
+    }
     let mut all_g: Vec<f64> = families.iter().flat_map(|f| f.1.clone()).collect();
     all_g.sort_by(f64::total_cmp);
     all_g.dedup();
     let plan = Plan { gammas: all_g, ..p };
     let what = format!(
-        "{}{} seeds, {} s transient + {} s measured each, plate recorded every {} steps",
+        "{}{} seeds{}, {} s transient + {} s measured each, plate recorded every {} steps",
         if choice.skip_ordered {
             String::new()
         } else {
             format!("BL/BR of reading {}, ", reading.name())
         },
         plan.seeds.len(),
+        if extra.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({FULL_RANDOM_STICK_SEEDS} of the random packing at Gamma {RANDOM_STICK_GAMMA}, \
+                 report/RULES_V2.md 6.2)"
+            )
+        },
         plan.timing.transient,
         plan.timing.measure,
         DENSE_EVERY_STEPS

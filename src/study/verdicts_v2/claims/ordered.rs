@@ -15,15 +15,19 @@ use crate::study::claims::rules::{
 use crate::verdict::{Setting, Verdict};
 use serde_json::{json, Value};
 
-/// One ordered point: layout, Gamma, mean, se, and per-run means and errors.
+/// One ordered point: layout, Gamma, mean, se, and the window its floor is taken over, known
+/// within `[t_lo, t_hi]` (equal ends when known).
 struct OPoint {
     label: String,
     gamma: f64,
     mean: f64,
     se: f64,
+    t_lo: f64,
+    t_hi: f64,
 }
 
-fn opoints(v: &Value) -> Vec<OPoint> {
+/// The points of `v` (a summary's point list) with their window in `[t_lo, t_hi]`.
+fn opoints(v: &Value, (t_lo, t_hi): (f64, f64)) -> Vec<OPoint> {
     v.as_array()
         .map(|a| {
             a.iter()
@@ -32,15 +36,41 @@ fn opoints(v: &Value) -> Vec<OPoint> {
                     gamma: jf(&p["gamma"]),
                     mean: jf(&p["mean"]),
                     se: jf(&p["se"]),
+                    t_lo,
+                    t_hi,
                 })
                 .collect()
         })
         .unwrap_or_default()
 }
 
-/// A point's row in a check's details, with its `state`.
+/// The intact points of the committed summary. With the committed records (RULES_V2 section 2.2
+/// and section 14) a point's window is the mean intact time of the runs that enter it (those
+/// with an intact estimate, as many as the point's runs); without them, or when the records do
+/// not give the point's runs, it is bounded in [MIN_INTACT_SECONDS, window] (section 10 item 3).
+fn intact_opoints(inp: &Inputs, window: f64) -> Vec<OPoint> {
+    let mut pts = opoints(inp.metric("intact_points"), (MIN_INTACT_SECONDS, window));
+    let (Some(recs), Some(raw)) = (&inp.records, inp.metric("intact_points").as_array()) else {
+        return pts;
+    };
+    for (p, r) in pts.iter_mut().zip(raw) {
+        let times: Vec<f64> = recs
+            .iter()
+            .filter(|x| x.label == p.label && x.gamma == p.gamma)
+            .filter_map(|x| x.intact_estimate().map(|e| e.2))
+            .collect();
+        if !times.is_empty() && Some(times.len() as u64) == r["n"].as_u64() {
+            let t = times.iter().sum::<f64>() / times.len() as f64;
+            (p.t_lo, p.t_hi) = (t, t);
+        }
+    }
+    pts
+}
+
+/// A point's row in a check's details, with its `state` and its window.
 fn opoint_row(p: &OPoint, state: DriftState) -> Value {
-    json!({"layout": p.label, "gamma": p.gamma, "mean": p.mean, "se": p.se, "state": state.as_str()})
+    json!({"layout": p.label, "gamma": p.gamma, "mean": p.mean, "se": p.se, "state": state.as_str(),
+        "window_s": if p.t_lo == p.t_hi { json!(p.t_lo) } else { json!([p.t_lo, p.t_hi]) }})
 }
 
 /// The measured window of the ordered sweep, s.
@@ -58,13 +88,50 @@ fn bounded_state(mean: f64, se: f64, window: f64) -> DriftState {
     drift_state_bounded(mean, se, R_ORDERED, MIN_INTACT_SECONDS, window)
 }
 
-/// An intact point's state with its window bounded in [MIN_INTACT_SECONDS, window].
-fn ostate(p: &OPoint, window: f64) -> DriftState {
-    bounded_state(p.mean, p.se, window)
+/// A drift's state over an intact time `t` when the records give it, else bounded in
+/// [MIN_INTACT_SECONDS, window].
+fn run_state(mean: f64, se: f64, t: Option<f64>, window: f64) -> DriftState {
+    match t {
+        Some(t) => drift_state(mean, se, drift_floor(R_ORDERED, t)),
+        None => bounded_state(mean, se, window),
+    }
 }
 
-const ORDERED_SOURCE: &str = "committed summary.json (intact_points, points, v1 details); intact \
-     times not stored: floors bounded with T in [2 s, the window] (RULES_V2 section 10 item 3)";
+/// The intact time of the run of `label` at `gamma` with `seed` in the committed records, when
+/// they hold it.
+fn intact_time(inp: &Inputs, label: &str, gamma: f64, seed: Option<u64>) -> Option<f64> {
+    let seed = seed?;
+    inp.records
+        .as_ref()?
+        .iter()
+        .find(|r| r.label == label && r.gamma == gamma && r.seed == seed)
+        .and_then(|r| r.structure.as_ref().map(|s| s.intact_time))
+}
+
+/// The label of the exact mirror pairs' mirrored runs.
+fn mirrored_label() -> String {
+    format!("{}_mirror", ordered::MIRROR_PAIR_LAYOUT)
+}
+
+/// An intact point's state over its window (exact or bounded).
+fn ostate(p: &OPoint) -> DriftState {
+    drift_state_bounded(p.mean, p.se, R_ORDERED, p.t_lo, p.t_hi)
+}
+
+const ORDERED_SOURCE_BOUNDED: &str = "committed summary.json (intact_points, points, v1 details); \
+     intact times not stored: floors bounded with T in [2 s, the window] (RULES_V2 section 10 item 3)";
+
+const ORDERED_SOURCE_RECORDS: &str = "committed summary.json (intact_points, points, v1 details) \
+     and runs_v2.jsonl (the runs' intact times: T of every floor, RULES_V2 sections 2.2 and 14)";
+
+/// The source of the ordered checks: with or without the committed records.
+fn ordered_source(inp: &Inputs) -> &'static str {
+    if inp.records.is_some() {
+        ORDERED_SOURCE_RECORDS
+    } else {
+        ORDERED_SOURCE_BOUNDED
+    }
+}
 
 fn reading_setting(inp: &Inputs, paper: Setting) -> Setting {
     if inp.metric("reading").as_str() == Some(ordered::DEFAULT_READING) {
@@ -80,7 +147,7 @@ fn ordered_spec<'s>(inp: &Inputs, name: &'s str, words: &'s str) -> Spec<'s> {
         name,
         reading_setting(inp, Setting::Paper),
         words,
-        ORDERED_SOURCE,
+        ordered_source(inp),
     )
 }
 
@@ -121,8 +188,8 @@ pub(super) fn symmetry(b: &mut Builder) {
         b.notes.push(n);
     }
     let t = ordered_window(inp);
-    let intact = opoints(inp.metric("intact_points"));
-    let whole = opoints(inp.metric("points"));
+    let intact = intact_opoints(inp, t);
+    let whole = opoints(inp.metric("points"), (t, t));
     let g = grid(inp);
 
     // symmetric_layouts_no_drift
@@ -136,8 +203,8 @@ pub(super) fn symmetry(b: &mut Builder) {
             (
                 p.mean,
                 p.se,
-                drift_floor(R_ORDERED, t),
-                drift_floor(R_ORDERED, MIN_INTACT_SECONDS),
+                drift_floor(R_ORDERED, p.t_hi),
+                drift_floor(R_ORDERED, p.t_lo),
             )
         })
         .collect();
@@ -154,7 +221,7 @@ pub(super) fn symmetry(b: &mut Builder) {
             ..ordered_spec(inp, "symmetric_layouts_no_drift", "Net drifts are never observed in the FC and SD cases (Fig. 2c)")
         },
         d,
-        json!({"points": sym.iter().map(|p| opoint_row(p, ostate(p, t))).collect::<Vec<_>>()}),
+        json!({"points": sym.iter().map(|p| opoint_row(p, ostate(p))).collect::<Vec<_>>()}),
     );
 
     // asymmetric_layouts_drift: per layout
@@ -166,7 +233,7 @@ pub(super) fn symmetry(b: &mut Builder) {
             .iter()
             .filter(|p| p.label == l && low(p.gamma))
             .collect();
-        let st: Vec<DriftState> = pts.iter().map(|p| ostate(p, t)).collect();
+        let st: Vec<DriftState> = pts.iter().map(|p| ostate(p)).collect();
         let state = if pts.is_empty() {
             "structure broken"
         } else if st.contains(&DriftState::Drifts) {
@@ -174,7 +241,7 @@ pub(super) fn symmetry(b: &mut Builder) {
                 .iter()
                 .zip(&st)
                 .filter(|(_, s)| **s == DriftState::Drifts)
-                .map(|(p, _)| p.mean.abs() / drift_floor(R_ORDERED, MIN_INTACT_SECONDS))
+                .map(|(p, _)| p.mean.abs() / drift_floor(R_ORDERED, p.t_lo))
                 .fold(0.0, f64::max);
             smallest_floors = smallest_floors.min(best);
             "drifts"
@@ -213,7 +280,7 @@ pub(super) fn symmetry(b: &mut Builder) {
                 "asymmetric_layouts_drift",
                 reading_setting(inp, Setting::by_rule("LOW_GAMMA_MAX = 0.8")),
                 "whereas for all asymmetric configurations they are (Fig. 2c)",
-                ORDERED_SOURCE,
+                ordered_source(inp),
             )
         },
         d,
@@ -227,13 +294,19 @@ pub(super) fn symmetry(b: &mut Builder) {
     let mut decided_layouts = 0;
     let mut any_fail = false;
     for l in items(&det["layouts"]) {
-        let runs = items(&l["per_gamma"])
-            .flat_map(|pg| items(&pg["runs"]))
-            .map(|r| (jf(&r["intact_mean"]), jf(&r["intact_se"])));
+        let label = l["layout"].as_str().unwrap_or_default();
+        let runs = items(&l["per_gamma"]).flat_map(|pg| {
+            let g = jf(&pg["gamma"]);
+            items(&pg["runs"]).map(move |r| {
+                let seed = r["seed"].as_u64();
+                let t_run = intact_time(inp, label, g, seed);
+                (jf(&r["intact_mean"]), jf(&r["intact_se"]), t_run)
+            })
+        });
         let (k, n) = count_fraction(
             runs,
-            |&(m, s)| m.is_finite() && bounded_state(m, s, t) == DriftState::Drifts,
-            |&(m, _)| m > 0.0,
+            |&(m, s, tr)| m.is_finite() && run_state(m, s, tr, t) == DriftState::Drifts,
+            |&(m, _, _)| m > 0.0,
         );
         let p = ordered::binomial_two_sided(k as u64, n as u64);
         if n >= ordered::BALANCE_MIN_RUNS {
@@ -318,7 +391,7 @@ pub(super) fn symmetry(b: &mut Builder) {
                 band.0, band.1
             ),
             v1: None,
-            structure: Some("whole windows (the statement is about a destroyed structure); the runs' intact fractions are not stored".into()),
+            structure: Some(near_3_structure(inp, band)),
             ..spec(
                 "ordered_drift_vanishes_near_3",
                 reading_setting(inp, Setting::Paper),
@@ -329,6 +402,34 @@ pub(super) fn symmetry(b: &mut Builder) {
         d,
         json!({"points": near.iter().map(|p| opoint_row(p, drift_state(p.mean, p.se, drift_floor(R_ORDERED, t)))).collect::<Vec<_>>()}),
     );
+}
+
+/// The structure note of ordered_drift_vanishes_near_3: whole windows; with the records, the
+/// asymmetric layouts' mean intact fraction at the grid Gammas of `band`.
+fn near_3_structure(inp: &Inputs, band: (f64, f64)) -> String {
+    let head = "whole windows (the statement is about a destroyed structure)";
+    let Some(recs) = &inp.records else {
+        return format!("{head}; the runs' intact fractions are not stored");
+    };
+    let f: Vec<f64> = recs
+        .iter()
+        .filter(|r| {
+            ordered::ASYMMETRIC.contains(&r.label.as_str())
+                && r.gamma >= band.0
+                && r.gamma <= band.1
+        })
+        .filter_map(|r| r.structure.as_ref().map(|s| s.intact_fraction))
+        .filter(|x| x.is_finite())
+        .collect();
+    if f.is_empty() {
+        return format!("{head}; no asymmetric run in the band");
+    }
+    format!(
+        "{head}; the asymmetric layouts' runs there are intact over {:.2} of their windows on \
+         average ({} runs, records)",
+        f.iter().sum::<f64>() / f.len() as f64,
+        f.len()
+    )
 }
 
 fn point<'p>(pts: &'p [OPoint], l: &str, g: f64) -> Option<&'p OPoint> {
@@ -342,17 +443,15 @@ pub(super) fn mirror(b: &mut Builder) {
         b.notes.push(n);
     }
     let t = ordered_window(inp);
-    let intact = opoints(inp.metric("intact_points"));
+    let intact = intact_opoints(inp, t);
     let g = grid(inp);
-    let f_lo = drift_floor(R_ORDERED, t);
-    let f_hi = drift_floor(R_ORDERED, MIN_INTACT_SECONDS);
 
     // z_mirror_reverses_drift: (qualifies, passes, row) per unit with a point
     let mut units = Vec::new();
     for (a, c) in ordered::Z_MIRROR_PAIRS {
         for &gm in &g {
             let (pa, pc) = (point(&intact, a, gm), point(&intact, c, gm));
-            let (sa, sc) = (pa.map(|p| ostate(p, t)), pc.map(|p| ostate(p, t)));
+            let (sa, sc) = (pa.map(ostate), pc.map(ostate));
             let qualifies = sa == Some(DriftState::Drifts) && sc == Some(DriftState::Drifts);
             let mut pass = false;
             if let (true, Some(pa), Some(pc)) = (qualifies, pa, pc) {
@@ -400,9 +499,12 @@ pub(super) fn mirror(b: &mut Builder) {
             let (Some(pa), Some(pc)) = (point(&intact, a, gm), point(&intact, c, gm)) else {
                 continue;
             };
-            if ostate(pa, t) != DriftState::Drifts || ostate(pc, t) != DriftState::Drifts {
+            if ostate(pa) != DriftState::Drifts || ostate(pc) != DriftState::Drifts {
                 continue;
             }
+            // the pair's floor: the mean of the two points' windows (known or bounded)
+            let f_lo = drift_floor(R_ORDERED, 0.5 * (pa.t_hi + pc.t_hi));
+            let f_hi = drift_floor(R_ORDERED, 0.5 * (pa.t_lo + pc.t_lo));
             let same = pa.mean * pc.mean > 0.0;
             signs.push(same);
             let dm = (pa.mean.abs() - pc.mean.abs()).abs();
@@ -466,7 +568,7 @@ pub(super) fn mirror(b: &mut Builder) {
             let mut pts: Vec<&OPoint> = intact
                 .iter()
                 .filter(|p| p.label == l && p.gamma >= lo - 1e-9 && p.gamma <= hi + 1e-9)
-                .filter(|p| ostate(p, t) == DriftState::Drifts)
+                .filter(|p| ostate(p) == DriftState::Drifts)
                 .collect();
             pts.sort_by(|a, b| a.gamma.total_cmp(&b.gamma));
             let changes = pts
@@ -534,7 +636,7 @@ pub(super) fn mirror(b: &mut Builder) {
                 "sign_inversions_with_gamma_regime",
                 Setting::regime("sign_inversions_with_gamma"),
                 "paper (regime): Fig. 2d, the sign changes with fixed structure",
-                ORDERED_SOURCE,
+                ordered_source(inp),
             )
         },
         d,
@@ -547,8 +649,23 @@ pub(super) fn mirror(b: &mut Builder) {
     let (k, n) = count_fraction(
         items(&det["pairs"]),
         |p| {
-            bounded_state(jf(&p["drift"]), jf(&p["drift_se"]), t) == DriftState::Drifts
-                && bounded_state(jf(&p["mirror_drift"]), jf(&p["mirror_drift_se"]), t)
+            let seed = p["seed"].as_u64();
+            let (ta, tb) = (
+                intact_time(
+                    inp,
+                    ordered::MIRROR_PAIR_LAYOUT,
+                    crate::study::claims::run::PLATE_GAMMA,
+                    seed,
+                ),
+                intact_time(
+                    inp,
+                    &mirrored_label(),
+                    crate::study::claims::run::PLATE_GAMMA,
+                    seed,
+                ),
+            );
+            run_state(jf(&p["drift"]), jf(&p["drift_se"]), ta, t) == DriftState::Drifts
+                && run_state(jf(&p["mirror_drift"]), jf(&p["mirror_drift_se"]), tb, t)
                     == DriftState::Drifts
         },
         |p| jf(&p["drift"]) * jf(&p["mirror_drift"]) < 0.0,
@@ -570,24 +687,146 @@ pub(super) fn mirror(b: &mut Builder) {
                 "exact_mirror_pairs_reverse",
                 Setting::Paper,
                 "Gamma 0.7 of Fig. 3e-h",
-                ORDERED_SOURCE,
+                ordered_source(inp),
             )
         },
         d,
         json!({"pairs_both_drifting": n, "reversed": k}),
     );
-    b.pending(
+    plate_profile(b);
+}
+
+/// plate_profile_inverted_by_z_mirror (RULES_V2 4.3): from the committed records of the BL and
+/// BR plate runs at PLATE_GAMMA whose window is intact; pending without records.
+fn plate_profile(b: &mut Builder) {
+    use crate::study::claims::ordered::plate_profile::{compare, decide, profiles, Profile};
+    use crate::study::claims::rules::{INTACT_WINDOW_FRACTION, MIN_POINT_RUNS};
+    use crate::study::claims::run::PLATE_GAMMA;
+    let inp = b.inp;
+    let spec_of = |source: &'static str| {
         Spec {
-            statement: "Each profile is asymmetric and properly inverted under a z-reflection (Fig. 3e)",
-            criterion: "RULES_V2 4.3 plate_profile_inverted_by_z_mirror".into(),
-            v1: None,
-            ..spec(
-                "plate_profile_inverted_by_z_mirror",
-                reading_setting(inp, Setting::by_rule("PLATE_GAMMA = 0.7")),
-                "The profiles, along x of the mean normal pressure and the mean compenetration ... Fig. 3e",
-                "the plate runs' intact fractions (not stored)",
+        statement: "Each profile is asymmetric and properly inverted under a z-reflection (Fig. 3e)",
+        criterion: format!(
+            "BL and BR plate runs at Gamma {PLATE_GAMMA} intact over >= {INTACT_WINDOW_FRACTION} \
+             of the window (>= {MIN_POINT_RUNS} per layout); per profile (|F^N|, overlap; each \
+             grain over the run's mean) D_m = D(P_BR, M P_BL), D_i = D(P_BR, P_BL) per seed, \
+             D_0 the seed noise, D_a = D(P, M P); asymmetric when D_a > 2 D_0, symmetric when \
+             D_a <= D_0; reproduced when asymmetric and D_m <= 0.5 D_i, not when symmetric or \
+             D_m >= D_i; both profiles (RULES_V2 4.3)"
+        ),
+        v1: None,
+        ..spec(
+            "plate_profile_inverted_by_z_mirror",
+            reading_setting(inp, Setting::by_rule("PLATE_GAMMA = 0.7")),
+            "The profiles, along x of the mean normal pressure and the mean compenetration ... Fig. 3e",
+            source,
+        )
+    }
+    };
+    let Some(recs) = &inp.records else {
+        b.pending(
+            spec_of("the plate runs' records (runs_v2.jsonl, not committed)"),
+            "the plate runs' intact fractions and per-grain profiles are not committed",
+        );
+        return;
+    };
+    let mut runs: [Vec<(u64, Profile, Profile)>; 2] = [Vec::new(), Vec::new()];
+    let mut cell = None;
+    let mut counts = [(0usize, 0usize); 2];
+    for (k, layout) in ["bl", "br"].into_iter().enumerate() {
+        for r in recs
+            .iter()
+            .filter(|r| r.label == layout && r.gamma == PLATE_GAMMA)
+        {
+            let (Some(st), Some(pl)) = (&r.structure, &r.plate) else {
+                continue;
+            };
+            counts[k].0 += 1;
+            if !(st.intact_fraction >= INTACT_WINDOW_FRACTION) {
+                continue;
+            }
+            counts[k].1 += 1;
+            cell = cell.or(pl.x_cell);
+            if let Some((f, o)) = profiles(&pl.bottom) {
+                runs[k].push((r.seed, f, o));
+            }
+        }
+    }
+    let source = "committed runs_v2.jsonl (the plate runs' intact fractions and bottom grains)";
+    let structure = format!(
+        "intact over >= {INTACT_WINDOW_FRACTION} of the window: BL {} of {}, BR {} of {} plate runs",
+        counts[0].1, counts[0].0, counts[1].1, counts[1].0
+    );
+    let Some(cell) = cell else {
+        let d = Decision::inconclusive(if counts.iter().all(|c| c.0 > 0) {
+            STRUCTURE_BROKEN
+        } else {
+            "no plate runs of BL and BR in the records"
+        });
+        b.evidence(
+            Spec {
+                structure: Some(structure),
+                ..spec_of(source)
+            },
+            d,
+            Value::Null,
+        );
+        return;
+    };
+    if runs.iter().any(|r| r.len() < MIN_POINT_RUNS) {
+        let d = Decision::inconclusive(STRUCTURE_BROKEN);
+        b.evidence(
+            Spec {
+                structure: Some(structure),
+                ..spec_of(source)
+            },
+            d,
+            Value::Null,
+        );
+        return;
+    }
+    let tol = 0.5 * R_ORDERED;
+    let kind = |col: usize| {
+        let pick = |v: &[(u64, Profile, Profile)]| -> Vec<(u64, Profile)> {
+            v.iter()
+                .map(|(s, f, o)| (*s, if col == 0 { f.clone() } else { o.clone() }))
+                .collect()
+        };
+        compare(&pick(&runs[0]), &pick(&runs[1]), cell, tol)
+    };
+    let (force, overlap) = (kind(0), kind(1));
+    let (d, details) = match (&force, &overlap) {
+        (Ok(f), Ok(o)) => {
+            let (sf, vf) = decide(f);
+            let (so, vo) = decide(o);
+            let v = match (vf, vo) {
+                (Verdict::Reproduced, Verdict::Reproduced) => Verdict::Reproduced,
+                (Verdict::NotReproduced, _) | (_, Verdict::NotReproduced) => Verdict::NotReproduced,
+                _ => Verdict::Inconclusive,
+            };
+            let margin = |s: &crate::study::claims::ordered::plate_profile::ProfileStats| {
+                json!({"asymmetry_over_noise": s.d_asymmetry / s.d_noise,
+                    "mirror_over_identity_minus_0_5": s.d_mirror / s.d_identity - 0.5})
+            };
+            (
+                decision(
+                    v,
+                    Some(f.d_mirror / f.d_identity),
+                    json!({"normal_force": margin(f), "overlap": margin(o)}),
+                    || format!("normal force {vf} ({sf:?}), overlap {vo} ({so:?})"),
+                ),
+                json!({"normal_force": {"stats": f, "shape": sf, "verdict": vf},
+                    "overlap": {"stats": o, "shape": so, "verdict": vo}, "cell_m": cell}),
             )
+        }
+        (Err(e), _) | (_, Err(e)) => (Decision::inconclusive(e), Value::Null),
+    };
+    b.evidence(
+        Spec {
+            structure: Some(structure),
+            ..spec_of(source)
         },
-        "the plate runs' intact fractions are not in the committed bottom_grains.csv",
+        d,
+        details,
     );
 }

@@ -1,0 +1,356 @@
+//! The compact per-run records a claim commits (`report/RULES_V2.md` section 8):
+//! `report/<claim>/runs_v2.jsonl`, one sealed JSON-lines file with the numbers the rules read
+//! of every run and no time series, so that a claim re-decides from the repository alone after
+//! its runs directory (in `target/`) is gone.
+//!
+//! Format: line 1 a header `{"format": "granular-drift runs_v2", "version": 1, "claim": ...,
+//! "runs": n}`, then one [`RunRecord`] per line, then `{"seal": <blake3 hex of the preceding
+//! lines, newlines included>}`. [`read`] refuses a file whose seal or count does not match
+//! (an edited or truncated record must not decide a verdict).
+
+use super::{DemRun, RunResult};
+use crate::study::error::StudyError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The records' file name in a claim's report directory.
+pub const RECORDS_FILE: &str = "runs_v2.jsonl";
+
+/// The header's `format`.
+pub const RECORDS_FORMAT: &str = "granular-drift runs_v2";
+
+/// The header's `version`.
+pub const RECORDS_VERSION: u32 = 1;
+
+/// The structure probe's summary of an ordered run (the intact part of its window).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StructureFields {
+    /// Time covered by intact segments inside the measured window, s.
+    pub intact_time: f64,
+    /// `intact_time` over the window's length.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
+    pub intact_fraction: f64,
+    /// Time of the layout's break from the start of the vibration, s (censored when
+    /// `never_broke`; NaN without snapshots).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
+    pub survival_time: f64,
+    /// True when the layout never broke (the survival time is a lower bound).
+    pub never_broke: bool,
+    /// `<V_x^CM>` over the intact part of the window, m/s (NaN without intact time).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
+    pub intact_mean: f64,
+    /// Its block standard error, m/s (NaN with fewer than two blocks).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
+    pub intact_se: f64,
+    /// The intact part's block velocities, m/s.
+    pub intact_blocks: Vec<f64>,
+}
+
+/// The bottom plate's figures of a plate run (paper Fig. 3e-h).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlateFields {
+    /// `gamma+`, N s/m (NaN without a sample of that sign).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
+    pub gamma_plus: f64,
+    /// `gamma-`, N s/m.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
+    pub gamma_minus: f64,
+    /// The periodic cell along x, `[x_lo, x_hi]` (m): the z-mirror maps x to
+    /// `x_lo + x_hi - x` (`run.mirror_x`); `None` when the scene does not validate.
+    pub x_cell: Option<[f64; 2]>,
+    /// Per grain that touched the plate: `[x at the window's start (wrapped, m),
+    /// time-averaged |F^N| (N), time-averaged F^T_x (N), time-averaged overlap (m), fraction of
+    /// samples in contact]` (the grain id of [`super::PlateStats::bottom_grains`] dropped).
+    pub bottom: Vec<[f64; 5]>,
+}
+
+/// One run's record: what the v2 rules read of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// The member's key (its run file's name in the runs directory: label, Gamma, seed and
+    /// the hash of scene, timing and probes).
+    pub key: String,
+    /// Layout or packing family.
+    pub label: String,
+    /// Vibration `Gamma`.
+    pub gamma: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Transient before the measured window, s.
+    pub transient: f64,
+    /// Measured window asked for, s.
+    pub measure: f64,
+    /// Measured window run (whole blocks), s.
+    pub measured: f64,
+    /// Block length used, s.
+    pub block: f64,
+    /// Grains.
+    pub grains: usize,
+    /// `<V_x^CM>` over the whole window, m/s.
+    pub vx_mean: f64,
+    /// Its block standard error, m/s.
+    pub vx_se: f64,
+    /// The block velocities, m/s.
+    pub vx_blocks: Vec<f64>,
+    /// Time variance of `V_x^CM`, m^2/s^2.
+    pub vx_var: f64,
+    /// Its block standard error.
+    pub vx_var_se: f64,
+    /// Wall-clock seconds of the run.
+    pub wall_seconds: f64,
+    /// CPU seconds of the thread that ran it (absent where not measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_seconds: Option<f64>,
+    /// The structure summary (ordered runs with the structure probe).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureFields>,
+    /// The plate figures (plate runs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plate: Option<PlateFields>,
+}
+
+impl RunRecord {
+    /// The record of `result`, the output of `member`.
+    pub fn of(member: &DemRun, result: &RunResult) -> RunRecord {
+        let structure = result.structure.as_ref().map(|s| {
+            let t = &s.record.track;
+            StructureFields {
+                intact_time: s.intact.intact_time,
+                intact_fraction: s.intact.intact_fraction,
+                survival_time: t.survival_time.unwrap_or(f64::NAN),
+                never_broke: t.never_broke,
+                intact_mean: s.intact.vx_mean,
+                intact_se: s.intact.vx_se,
+                intact_blocks: s.intact.blocks.clone(),
+            }
+        });
+        let x_cell = member.scene.validate(&member.label).ok().map(|v| {
+            let g = v.geom();
+            [g.lo[0], g.hi[0]]
+        });
+        let plate = result.plate.as_ref().map(|p| PlateFields {
+            gamma_plus: p.gamma_plus,
+            gamma_minus: p.gamma_minus,
+            x_cell,
+            bottom: p
+                .bottom_grains
+                .iter()
+                .map(|g| [g[1], g[2], g[3], g[4], g[5]])
+                .collect(),
+        });
+        RunRecord {
+            key: member.key().to_string(),
+            label: result.label.clone(),
+            gamma: result.gamma,
+            seed: result.seed,
+            transient: member.timing.transient,
+            measure: member.timing.measure,
+            measured: result.measured,
+            block: result.block,
+            grains: result.grains,
+            vx_mean: result.vx_mean,
+            vx_se: result.vx_se,
+            vx_blocks: result.vx_blocks.clone(),
+            vx_var: result.vx_var,
+            vx_var_se: result.vx_var_se,
+            wall_seconds: result.wall_seconds,
+            cpu_seconds: result.cpu_seconds,
+            structure,
+            plate,
+        }
+    }
+
+    /// The run's drift over the intact part of its window, `(mean, se, intact time)`, when it
+    /// counts by the rule of [`super::intact_estimate`] (held for `MIN_INTACT_SECONDS`, a
+    /// finite mean and block error).
+    pub fn intact_estimate(&self) -> Option<(f64, f64, f64)> {
+        let s = self.structure.as_ref()?;
+        (s.intact_time >= crate::study::claims::rules::MIN_INTACT_SECONDS - 1e-9
+            && s.intact_se.is_finite()
+            && s.intact_mean.is_finite())
+        .then_some((s.intact_mean, s.intact_se, s.intact_time))
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+struct Header {
+    format: String,
+    version: u32,
+    claim: String,
+    runs: usize,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Seal {
+    seal: String,
+}
+
+/// The file's text for `records` of `claim`.
+pub fn to_text(claim: &str, records: &[RunRecord]) -> Result<String, StudyError> {
+    let mut text = line(&Header {
+        format: RECORDS_FORMAT.into(),
+        version: RECORDS_VERSION,
+        claim: claim.into(),
+        runs: records.len(),
+    })?;
+    for r in records {
+        text.push_str(&line(r)?);
+    }
+    let seal = blake3::hash(text.as_bytes()).to_hex().to_string();
+    text.push_str(&line(&Seal { seal })?);
+    Ok(text)
+}
+
+/// Write `records` of `claim` to `path` (atomically).
+pub fn write(path: &Path, claim: &str, records: &[RunRecord]) -> Result<(), StudyError> {
+    let text = to_text(claim, records)?;
+    crate::util::fs::write_atomic(path, text.as_bytes())
+        .map_err(|e| StudyError::Claim(format!("{}: {e}", path.display())))
+}
+
+/// The records of `claim` in `path`: `None` when the file is absent; an error naming the file
+/// when it is not a records file of `claim`, its seal does not match its lines, or its count
+/// does not match its header.
+pub fn read(path: &Path, claim: &str) -> Result<Option<Vec<RunRecord>>, StudyError> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(None);
+    };
+    from_text(&text, claim)
+        .map(Some)
+        .map_err(|why| StudyError::Claim(format!("{}: {why}", path.display())))
+}
+
+/// The records of `claim` in `text` (see [`read`]); the error says what is wrong.
+pub fn from_text(text: &str, claim: &str) -> Result<Vec<RunRecord>, String> {
+    let body_end = text
+        .trim_end_matches('\n')
+        .rfind('\n')
+        .map(|i| i + 1)
+        .ok_or("not a records file: fewer than two lines")?;
+    let (body, last) = text.split_at(body_end);
+    let seal: Seal = serde_json::from_str(last.trim_end())
+        .map_err(|e| format!("the last line is not the seal ({e})"))?;
+    let actual = blake3::hash(body.as_bytes()).to_hex().to_string();
+    if seal.seal != actual {
+        return Err(format!(
+            "seal {} does not match the lines above it (blake3 {actual}): the file was edited \
+             or truncated",
+            seal.seal
+        ));
+    }
+    let mut lines = body.lines();
+    let header: Header = lines
+        .next()
+        .ok_or("no header")
+        .and_then(|l| serde_json::from_str(l).map_err(|_| "line 1 is not a header"))
+        .map_err(String::from)?;
+    if header.format != RECORDS_FORMAT || header.version != RECORDS_VERSION {
+        return Err(format!(
+            "format {:?} version {} (expected {RECORDS_FORMAT:?} version {RECORDS_VERSION})",
+            header.format, header.version
+        ));
+    }
+    if header.claim != claim {
+        return Err(format!("records of {:?}, expected {claim:?}", header.claim));
+    }
+    let mut out = Vec::with_capacity(header.runs);
+    for (i, l) in lines.enumerate() {
+        out.push(
+            serde_json::from_str::<RunRecord>(l)
+                .map_err(|e| format!("line {}: not a run record ({e})", i + 2))?,
+        );
+    }
+    if out.len() != header.runs {
+        return Err(format!(
+            "{} records, the header says {}",
+            out.len(),
+            header.runs
+        ));
+    }
+    Ok(out)
+}
+
+/// `v` as one JSON line.
+fn line<T: Serialize>(v: &T) -> Result<String, StudyError> {
+    let mut s = serde_json::to_string(v)
+        .map_err(|e| StudyError::Claim(format!("a run record as JSON: {e}")))?;
+    s.push('\n');
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(seed: u64, intact: Option<f64>) -> RunRecord {
+        RunRecord {
+            key: format!("bl-G0.7-s{seed}-0123456789ab"),
+            label: "bl".into(),
+            gamma: 0.7,
+            seed,
+            transient: 1.0,
+            measure: 20.0,
+            measured: 20.007,
+            block: 1.00035,
+            grains: 61,
+            vx_mean: 1.25e-5,
+            vx_se: 3.0e-7,
+            vx_blocks: vec![1.0e-5, 1.5e-5],
+            vx_var: 2.0e-9,
+            vx_var_se: 1.0e-10,
+            wall_seconds: 9.5,
+            cpu_seconds: Some(9.4),
+            structure: intact.map(|t| StructureFields {
+                intact_time: t,
+                intact_fraction: t / 20.0,
+                survival_time: f64::NAN,
+                never_broke: true,
+                intact_mean: if t > 0.0 { 1.0e-5 } else { f64::NAN },
+                intact_se: if t > 0.0 { 2.0e-7 } else { f64::NAN },
+                intact_blocks: vec![],
+            }),
+            plate: None,
+        }
+    }
+
+    #[test]
+    fn records_round_trip_with_nan_fields() {
+        let recs = vec![rec(1, Some(20.0)), rec(2, Some(0.0)), rec(3, None)];
+        let text = to_text("claim_mirror", &recs).unwrap();
+        let back = from_text(&text, "claim_mirror").unwrap();
+        assert_eq!(back.len(), 3);
+        // NaN != NaN: compare the texts of the records read back
+        assert_eq!(to_text("claim_mirror", &back).unwrap(), text);
+        assert!(back[1].structure.as_ref().unwrap().intact_mean.is_nan());
+        assert_eq!(back[0].intact_estimate(), Some((1.0e-5, 2.0e-7, 20.0)));
+        assert_eq!(back[1].intact_estimate(), None);
+        assert_eq!(back[2].intact_estimate(), None);
+    }
+
+    #[test]
+    fn an_edited_truncated_or_foreign_file_is_refused() {
+        let recs = vec![rec(1, Some(20.0)), rec(2, Some(5.0))];
+        let text = to_text("claim_mirror", &recs).unwrap();
+        let edited = text.replacen("\"seed\":1,", "\"seed\":7,", 1);
+        assert_ne!(edited, text);
+        assert!(from_text(&edited, "claim_mirror")
+            .unwrap_err()
+            .contains("seal"));
+        let mut lines: Vec<&str> = text.lines().collect();
+        lines.remove(2);
+        let cut = lines.join("\n") + "\n";
+        assert!(from_text(&cut, "claim_mirror")
+            .unwrap_err()
+            .contains("seal"));
+        assert!(from_text(&text, "claim_symmetry")
+            .unwrap_err()
+            .contains("expected \"claim_symmetry\""));
+        // a resealed file whose count does not match its header
+        let body: String = text.lines().take(2).map(|l| format!("{l}\n")).collect();
+        let seal = blake3::hash(body.as_bytes()).to_hex().to_string();
+        let short = format!("{body}{{\"seal\":\"{seal}\"}}\n");
+        assert!(from_text(&short, "claim_mirror")
+            .unwrap_err()
+            .contains("1 records, the header says 2"));
+    }
+}

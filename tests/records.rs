@@ -1,0 +1,147 @@
+//! The per-run records a claim commits (`runs_v2.jsonl`, RULES_V2 sections 8 and 14): the
+//! ordered sweep's records are the runs of the committed `runs.csv`, the v2 rules take the
+//! floors' T and the plate profiles from them and fall back to the bounded forms without them,
+//! the quick job compares its runs with them by key, and RULES_V2 6.1 / 6.2's extra seeds are
+//! in the full plans.
+
+use granular_drift::study::claims::harness::SweepConfig;
+use granular_drift::study::claims::run::{record, RunRecord, RECORDS_FILE};
+use granular_drift::study::claims::sliding::{
+    random_stick_seeds, SceneChoice, FULL_RANDOM_STICK_SEEDS,
+};
+use granular_drift::study::verdicts_v2::{same_runs, write_all, Inputs};
+use granular_drift::verdict::Verdict;
+use std::path::{Path, PathBuf};
+
+fn report() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("report")
+}
+
+/// A temporary report root holding copies of `files` of `claim`'s committed report directory.
+fn committed_copy(tag: &str, claim: &str, files: &[&str]) -> PathBuf {
+    let root = std::env::temp_dir().join(format!("gd-records-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(root.join(claim)).unwrap();
+    for f in files {
+        std::fs::copy(report().join(claim).join(f), root.join(claim).join(f)).unwrap();
+    }
+    root
+}
+
+/// The v2 check `name` of `claim` decided under `root`: verdict, reason, source.
+fn check(root: &Path, claim: &str, name: &str) -> (Option<Verdict>, Option<String>, String) {
+    let claims = write_all(root).expect("v2");
+    let c = claims.iter().find(|c| c.claim == claim).expect(claim);
+    let k = c.checks.iter().find(|k| k.name == name).expect(name);
+    (k.verdict(), k.reason.clone(), k.source.clone())
+}
+
+#[test]
+fn the_ordered_claims_commit_the_records_of_their_runs() {
+    for claim in ["claim_mirror", "claim_symmetry"] {
+        let inp = Inputs::read(&report(), claim).unwrap().expect(claim);
+        let recs = inp.records.as_ref().unwrap_or_else(|| {
+            panic!("{claim}: runs_v2.jsonl missing or not the runs of runs.csv")
+        });
+        assert!(recs.len() >= inp.runs.len(), "{claim}");
+        // every ordered run carries its structure summary, every plate run its plate figures
+        for r in recs {
+            assert!(r.structure.is_some(), "{claim} {}: no structure", r.key);
+            if r.gamma == granular_drift::study::claims::run::PLATE_GAMMA {
+                let p = r.plate.as_ref().expect("a plate run's figures");
+                assert!(p.x_cell.is_some() && !p.bottom.is_empty(), "{}", r.key);
+            }
+        }
+    }
+    let size: u64 = ["claim_mirror", "claim_symmetry"]
+        .iter()
+        .map(|c| {
+            std::fs::metadata(report().join(c).join(RECORDS_FILE))
+                .unwrap()
+                .len()
+        })
+        .sum();
+    assert!(
+        size < 5_000_000,
+        "records over section 8's budget: {size} bytes"
+    );
+}
+
+/// With the committed records the plate profile check is computed and the floors use the
+/// runs' intact times; without them (or with records of other runs) the check is pending and
+/// the floors are bounded, never decided on a guess.
+#[test]
+fn the_records_decide_the_plate_profile_and_their_absence_leaves_it_pending() {
+    let name = "plate_profile_inverted_by_z_mirror";
+    let files = ["summary.json", "runs.csv", "README.md", RECORDS_FILE];
+    let root = committed_copy("with", "claim_mirror", &files);
+    let (_, reason, source) = check(&root, "claim_mirror", name);
+    assert!(
+        !reason.clone().unwrap_or_default().starts_with("pending"),
+        "{reason:?}"
+    );
+    assert!(source.contains("runs_v2.jsonl"), "{source}");
+    let (_, _, z_source) = check(&root, "claim_mirror", "z_mirror_reverses_drift");
+    assert!(z_source.contains("runs_v2.jsonl"), "{z_source}");
+
+    // records of other runs: one run's record dropped (resealed, so the file itself is valid)
+    let path = root.join("claim_mirror").join(RECORDS_FILE);
+    let mut recs = record::read(&path, "claim_mirror").unwrap().unwrap();
+    recs.remove(0);
+    record::write(&path, "claim_mirror", &recs).unwrap();
+    let (v, reason, _) = check(&root, "claim_mirror", name);
+    assert_eq!(v, Some(Verdict::Inconclusive));
+    assert!(reason.unwrap().starts_with("pending"));
+    let (_, _, z_source) = check(&root, "claim_mirror", "z_mirror_reverses_drift");
+    assert!(z_source.contains("bounded"), "{z_source}");
+
+    // an edited record is refused with the file named
+    let text = std::fs::read_to_string(&path).unwrap();
+    let edited = text.replacen("\"vx_mean\":", "\"vx_mean\":1e-3,\"x\":", 1);
+    std::fs::write(&path, edited).unwrap();
+    let err = write_all(&root).unwrap_err().to_string();
+    assert!(err.contains(RECORDS_FILE) && err.contains("seal"), "{err}");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn same_runs_compares_by_key_and_ignores_the_runs_time() {
+    let path = report().join("claim_mirror").join(RECORDS_FILE);
+    let recs = record::read(&path, "claim_mirror").unwrap().unwrap();
+    let a: Vec<RunRecord> = recs.iter().take(4).cloned().collect();
+    assert_eq!(same_runs(&a, &recs), Some((4, 4)));
+    let mut b = a.clone();
+    b[0].wall_seconds += 1.0;
+    b[1].vx_mean = f64::from_bits(b[1].vx_mean.to_bits() ^ 1);
+    assert_eq!(same_runs(&b, &recs), Some((3, 4)));
+    b[2].key.push('x');
+    assert_eq!(same_runs(&b, &recs), Some((2, 3)));
+    assert_eq!(same_runs(&b[2..3], &recs), None);
+}
+
+#[test]
+fn the_full_sliding_sweep_adds_the_random_stick_seeds_and_nothing_else_does() {
+    let full = SweepConfig {
+        full: true,
+        ..SweepConfig::default()
+    };
+    let plan_seeds: Vec<u64> = (1..=10).collect();
+    let extra = random_stick_seeds(&full, &plan_seeds, &SceneChoice::default());
+    assert_eq!(
+        extra,
+        (11..=FULL_RANDOM_STICK_SEEDS as u64).collect::<Vec<_>>()
+    );
+    assert!(
+        random_stick_seeds(&SweepConfig::default(), &[1, 2, 3], &SceneChoice::default()).is_empty()
+    );
+    let seeds_given = SweepConfig {
+        seeds: Some(10),
+        ..full.clone()
+    };
+    assert!(random_stick_seeds(&seeds_given, &plan_seeds, &SceneChoice::default()).is_empty());
+    let no_random = SceneChoice {
+        skip_random: true,
+        ..SceneChoice::default()
+    };
+    assert!(random_stick_seeds(&full, &plan_seeds, &no_random).is_empty());
+}
