@@ -45,9 +45,14 @@ pub struct AfterRun {
 /// v2 block in its `summary.json` and README, and return it with the shared checks. `None` when
 /// the claim wrote no summary there.
 pub fn after_run(root: &Path, claim: &str) -> Result<Option<AfterRun>, StudyError> {
-    let Some(inputs) = Inputs::read(root, claim)? else {
+    let Some(mut inputs) = Inputs::read(root, claim)? else {
         return Ok(None);
     };
+    if inputs.regime.is_none() && root != Path::new(REPORT_ROOT) {
+        // a run outside the committed report (the quick default, `--report DIR`) reads the
+        // committed regime map: it is a property of the model, not of this run's grid
+        inputs.regime = super::regime_map::RegimeMap::read(Path::new(REPORT_ROOT))?;
+    }
     let earlier = if claim == "claim_robustness" {
         earlier_claims(root)?
     } else {

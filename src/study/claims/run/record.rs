@@ -87,14 +87,18 @@ pub struct RunRecord {
     /// Grains.
     pub grains: usize,
     /// `<V_x^CM>` over the whole window, m/s.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx_mean: f64,
     /// Its block standard error, m/s.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx_se: f64,
     /// The block velocities, m/s.
     pub vx_blocks: Vec<f64>,
     /// Time variance of `V_x^CM`, m^2/s^2.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx_var: f64,
     /// Its block standard error.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx_var_se: f64,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
@@ -212,8 +216,15 @@ pub fn write(path: &Path, claim: &str, records: &[RunRecord]) -> Result<(), Stud
 /// when it is not a records file of `claim`, its seal does not match its lines, or its count
 /// does not match its header.
 pub fn read(path: &Path, claim: &str) -> Result<Option<Vec<RunRecord>>, StudyError> {
-    let Ok(text) = std::fs::read_to_string(path) else {
-        return Ok(None);
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => {
+            return Err(StudyError::Claim(format!(
+                "{}: cannot be read as a records file ({e})",
+                path.display()
+            )))
+        }
     };
     from_text(&text, claim)
         .map(Some)
@@ -253,7 +264,7 @@ pub fn from_text(text: &str, claim: &str) -> Result<Vec<RunRecord>, String> {
     if header.claim != claim {
         return Err(format!("records of {:?}, expected {claim:?}", header.claim));
     }
-    let mut out = Vec::with_capacity(header.runs);
+    let mut out = Vec::new();
     for (i, l) in lines.enumerate() {
         out.push(
             serde_json::from_str::<RunRecord>(l)
@@ -325,6 +336,24 @@ mod tests {
         assert_eq!(back[0].intact_estimate(), Some((1.0e-5, 2.0e-7, 20.0)));
         assert_eq!(back[1].intact_estimate(), None);
         assert_eq!(back[2].intact_estimate(), None);
+    }
+
+    #[test]
+    fn an_absent_file_is_none_and_an_unreadable_one_an_error() {
+        let dir = std::env::temp_dir().join(format!("gd-records-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert!(read(&dir.join("absent.jsonl"), "claim_mirror")
+            .unwrap()
+            .is_none());
+        // a directory where the file should be: not absent, refused with its path
+        let err = read(&dir, "claim_mirror").unwrap_err().to_string();
+        assert!(err.contains(&dir.display().to_string()), "{err}");
+        // a NaN error (a run with one block) is written as null and read back
+        let mut r = rec(1, Some(20.0));
+        r.vx_se = f64::NAN;
+        let text = to_text("claim_mirror", &[r]).unwrap();
+        assert!(from_text(&text, "claim_mirror").unwrap()[0].vx_se.is_nan());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -122,7 +122,8 @@ const ORDERED_SOURCE_BOUNDED: &str = "committed summary.json (intact_points, poi
      intact times not stored: floors bounded with T in [2 s, the window] (RULES_V2 section 10 item 3)";
 
 const ORDERED_SOURCE_RECORDS: &str = "committed summary.json (intact_points, points, v1 details) \
-     and runs_v2.jsonl (the runs' intact times: T of every floor, RULES_V2 sections 2.2 and 14)";
+     and runs_v2.jsonl (the runs' intact times: T of the floors, RULES_V2 sections 2.2 and 14; a \
+     point whose runs the records do not give keeps its bounds, shown as its window)";
 
 /// The source of the ordered checks: with or without the committed records.
 fn ordered_source(inp: &Inputs) -> &'static str {
@@ -734,10 +735,12 @@ fn plate_profile(b: &mut Builder) {
     let mut cell = None;
     let mut counts = [(0usize, 0usize); 2];
     for (k, layout) in ["bl", "br"].into_iter().enumerate() {
-        for r in recs
-            .iter()
-            .filter(|r| r.label == layout && r.gamma == PLATE_GAMMA)
-        {
+        // the sweep's own runs (the rows of runs.csv): not the exact pairs' extra originals
+        for r in recs.iter().filter(|r| {
+            r.label == layout
+                && r.gamma == PLATE_GAMMA
+                && super::super::inputs::record_in_runs(r, &inp.runs)
+        }) {
             let (Some(st), Some(pl)) = (&r.structure, &r.plate) else {
                 continue;
             };
@@ -754,14 +757,22 @@ fn plate_profile(b: &mut Builder) {
     }
     let source = "committed runs_v2.jsonl (the plate runs' intact fractions and bottom grains)";
     let structure = format!(
-        "intact over >= {INTACT_WINDOW_FRACTION} of the window: BL {} of {}, BR {} of {} plate runs",
-        counts[0].1, counts[0].0, counts[1].1, counts[1].0
+        "intact over >= {INTACT_WINDOW_FRACTION} of the window: BL {} of {}, BR {} of {} plate \
+         runs (with a profile: {} and {})",
+        counts[0].1,
+        counts[0].0,
+        counts[1].1,
+        counts[1].0,
+        runs[0].len(),
+        runs[1].len()
     );
     let Some(cell) = cell else {
-        let d = Decision::inconclusive(if counts.iter().all(|c| c.0 > 0) {
+        let d = Decision::inconclusive(if counts.iter().any(|c| c.0 == 0) {
+            "no plate runs of BL and BR in the records"
+        } else if counts.iter().any(|c| c.1 == 0) {
             STRUCTURE_BROKEN
         } else {
-            "no plate runs of BL and BR in the records"
+            "the plate records carry no periodic x cell"
         });
         b.evidence(
             Spec {
@@ -774,7 +785,11 @@ fn plate_profile(b: &mut Builder) {
         return;
     };
     if runs.iter().any(|r| r.len() < MIN_POINT_RUNS) {
-        let d = Decision::inconclusive(STRUCTURE_BROKEN);
+        let d = Decision::inconclusive(if counts.iter().any(|c| c.1 < MIN_POINT_RUNS) {
+            STRUCTURE_BROKEN
+        } else {
+            "too few intact plate runs with a profile (a mean |F^N| or overlap that is not positive)"
+        });
         b.evidence(
             Spec {
                 structure: Some(structure),
