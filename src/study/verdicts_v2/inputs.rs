@@ -164,18 +164,11 @@ impl Inputs {
 pub fn records_are_the_runs(records: &[RunRecord], runs: &[BTreeMap<String, String>]) -> bool {
     !runs.is_empty()
         && runs.iter().all(|row| {
-            let cell = |c: &str| row.get(c).and_then(|v| v.parse::<f64>().ok());
-            let (Some(g), Some(s), Some(t)) = (cell("gamma"), cell("seed"), cell("measured_s"))
-            else {
-                return false;
-            };
-            let family = row.get("family").map(String::as_str).unwrap_or_default();
-            let vx = cell("vx_mean_m_per_s");
+            let vx = row
+                .get("vx_mean_m_per_s")
+                .and_then(|v| v.parse::<f64>().ok());
             records.iter().any(|r| {
-                r.label == family
-                    && r.gamma == g
-                    && r.seed as f64 == s
-                    && (r.measured - t).abs() <= 1e-9 * t.abs().max(1.0)
+                row_is_record(row, r)
                     // the same numbers, not only the same member (a stale file of another
                     // engine has other drifts); the CSV's decimal text is exact to 1e-12
                     && vx.is_none_or(|v| (r.vx_mean - v).abs() <= 1e-12 * v.abs().max(1e-300))
@@ -185,13 +178,17 @@ pub fn records_are_the_runs(records: &[RunRecord], runs: &[BTreeMap<String, Stri
 
 /// Whether `r` is the run of one of the rows of `runs` (label, Gamma, seed and measured window).
 pub fn record_in_runs(r: &RunRecord, runs: &[BTreeMap<String, String>]) -> bool {
-    runs.iter().any(|row| {
-        let cell = |c: &str| row.get(c).and_then(|v| v.parse::<f64>().ok());
-        row.get("family").map(String::as_str) == Some(r.label.as_str())
-            && cell("gamma") == Some(r.gamma)
-            && cell("seed") == Some(r.seed as f64)
-            && cell("measured_s").is_some_and(|t| (r.measured - t).abs() <= 1e-9 * t.abs().max(1.0))
-    })
+    runs.iter().any(|row| row_is_record(row, r))
+}
+
+/// Whether the CSV row `row` (columns `family`, `gamma`, `seed`, `measured_s`) names the run of
+/// `r`: the same label, Gamma, seed and measured window.
+fn row_is_record(row: &BTreeMap<String, String>, r: &RunRecord) -> bool {
+    let cell = |c: &str| row.get(c).and_then(|v| v.parse::<f64>().ok());
+    row.get("family").map(String::as_str) == Some(r.label.as_str())
+        && cell("gamma") == Some(r.gamma)
+        && cell("seed") == Some(r.seed as f64)
+        && cell("measured_s").is_some_and(|t| (r.measured - t).abs() <= 1e-9 * t.abs().max(1.0))
 }
 
 /// A committed CSV file as maps (simple comma-separated cells, no quoting: the claims write

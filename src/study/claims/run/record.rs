@@ -128,14 +128,14 @@ impl RunRecord {
                 intact_blocks: s.intact.blocks.clone(),
             }
         });
-        let x_cell = member.scene.validate(&member.label).ok().map(|v| {
-            let g = v.geom();
-            [g.lo[0], g.hi[0]]
-        });
         let plate = result.plate.as_ref().map(|p| PlateFields {
             gamma_plus: p.gamma_plus,
             gamma_minus: p.gamma_minus,
-            x_cell,
+            // the scene is validated for a plate run only (the one field that needs its cell)
+            x_cell: member.scene.validate(&member.label).ok().map(|v| {
+                let g = v.geom();
+                [g.lo[0], g.hi[0]]
+            }),
             bottom: p
                 .bottom_grains
                 .iter()

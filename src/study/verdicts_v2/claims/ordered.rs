@@ -731,7 +731,9 @@ fn plate_profile(b: &mut Builder) {
         );
         return;
     };
-    let mut runs: [Vec<(u64, Profile, Profile)>; 2] = [Vec::new(), Vec::new()];
+    // per layout (BL, BR) the intact runs' profiles: normal force and overlap
+    let mut force: [Vec<(u64, Profile)>; 2] = [Vec::new(), Vec::new()];
+    let mut overlap: [Vec<(u64, Profile)>; 2] = [Vec::new(), Vec::new()];
     let mut cell = None;
     let mut counts = [(0usize, 0usize); 2];
     for (k, layout) in ["bl", "br"].into_iter().enumerate() {
@@ -751,7 +753,8 @@ fn plate_profile(b: &mut Builder) {
             counts[k].1 += 1;
             cell = cell.or(pl.x_cell);
             if let Some((f, o)) = profiles(&pl.bottom) {
-                runs[k].push((r.seed, f, o));
+                force[k].push((r.seed, f));
+                overlap[k].push((r.seed, o));
             }
         }
     }
@@ -763,53 +766,39 @@ fn plate_profile(b: &mut Builder) {
         counts[0].0,
         counts[1].1,
         counts[1].0,
-        runs[0].len(),
-        runs[1].len()
+        force[0].len(),
+        force[1].len()
     );
-    let Some(cell) = cell else {
-        let d = Decision::inconclusive(if counts.iter().any(|c| c.0 == 0) {
-            "no plate runs of BL and BR in the records"
-        } else if counts.iter().any(|c| c.1 == 0) {
-            STRUCTURE_BROKEN
-        } else {
-            "the plate records carry no periodic x cell"
-        });
+    let too_few_profiles = force.iter().any(|r| r.len() < MIN_POINT_RUNS);
+    let undecided = match cell {
+        None if counts.iter().any(|c| c.0 == 0) => Some("no plate runs of BL and BR in the records"),
+        None if counts.iter().any(|c| c.1 == 0) => Some(STRUCTURE_BROKEN),
+        None => Some("the plate records carry no periodic x cell"),
+        Some(_) if too_few_profiles && counts.iter().any(|c| c.1 < MIN_POINT_RUNS) => {
+            Some(STRUCTURE_BROKEN)
+        }
+        Some(_) if too_few_profiles => Some(
+            "too few intact plate runs with a profile (a mean |F^N| or overlap that is not positive)",
+        ),
+        Some(_) => None,
+    };
+    let (Some(cell), None) = (cell, undecided) else {
+        let why = undecided.unwrap_or(STRUCTURE_BROKEN);
         b.evidence(
             Spec {
                 structure: Some(structure),
                 ..spec_of(source)
             },
-            d,
+            Decision::inconclusive(why),
             Value::Null,
         );
         return;
     };
-    if runs.iter().any(|r| r.len() < MIN_POINT_RUNS) {
-        let d = Decision::inconclusive(if counts.iter().any(|c| c.1 < MIN_POINT_RUNS) {
-            STRUCTURE_BROKEN
-        } else {
-            "too few intact plate runs with a profile (a mean |F^N| or overlap that is not positive)"
-        });
-        b.evidence(
-            Spec {
-                structure: Some(structure),
-                ..spec_of(source)
-            },
-            d,
-            Value::Null,
-        );
-        return;
-    }
     let tol = 0.5 * R_ORDERED;
-    let kind = |col: usize| {
-        let pick = |v: &[(u64, Profile, Profile)]| -> Vec<(u64, Profile)> {
-            v.iter()
-                .map(|(s, f, o)| (*s, if col == 0 { f.clone() } else { o.clone() }))
-                .collect()
-        };
-        compare(&pick(&runs[0]), &pick(&runs[1]), cell, tol)
-    };
-    let (force, overlap) = (kind(0), kind(1));
+    let (force, overlap) = (
+        compare(&force[0], &force[1], cell, tol),
+        compare(&overlap[0], &overlap[1], cell, tol),
+    );
     let (d, details) = match (&force, &overlap) {
         (Ok(f), Ok(o)) => {
             let (sf, vf) = decide(f);
