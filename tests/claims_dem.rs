@@ -671,8 +671,7 @@ fn quick_grid_rule_keeps_intact_gammas_and_the_break() {
 }
 
 /// Every run of the quick default (sweep and exact mirror pairs) is a run of `--full`: same
-/// key, so the same bits, and the quick job's points at the intact Gammas equal the committed
-/// ones.
+/// key, so the same bits (the quick job compares them with the committed records run by run).
 #[test]
 fn quick_runs_are_full_runs() {
     use granular_drift::study::claims::{harness::SweepConfig, layouts};

@@ -145,3 +145,98 @@ fn the_full_sliding_sweep_adds_the_random_stick_seeds_and_nothing_else_does() {
     };
     assert!(random_stick_seeds(&full, &plan_seeds, &no_random).is_empty());
 }
+
+/// The files of `claim`'s committed directory a merge writes, by name.
+const MERGED_FILES: [&str; 5] = [
+    "summary.json",
+    "runs.csv",
+    "points.csv",
+    "bottom_grains.csv",
+    RECORDS_FILE,
+];
+
+/// `claim --full --merge` with an empty runs directory under `root`: (exit code, stderr).
+fn merge_without_runs(claim_bin: &str, root: &Path) -> (Option<i32>, String) {
+    let runs = root.join("no-runs");
+    std::fs::create_dir_all(&runs).unwrap();
+    let out = std::process::Command::new(claim_bin)
+        .args(["--full", "--merge", "--runs-dir"])
+        .arg(&runs)
+        .arg("--report")
+        .arg(root)
+        .output()
+        .expect("the claim binary starts");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// RULES_V2 section 8's test: with the runs directory gone (a fresh checkout), `--merge`
+/// re-decides the ordered claims from their committed records and writes the committed
+/// summary (all but the merge's own wall time), tables and records again, byte for byte.
+#[test]
+fn a_merge_without_runs_re_decides_the_ordered_claims_from_their_records() {
+    for (claim, bin) in [
+        ("claim_mirror", env!("CARGO_BIN_EXE_claim_mirror")),
+        ("claim_symmetry", env!("CARGO_BIN_EXE_claim_symmetry")),
+    ] {
+        // the committed directory as a fresh checkout has it (the figures that need the
+        // runs' time series are kept from it)
+        let root = committed_copy(&format!("merge-{claim}"), claim, &[]);
+        for e in std::fs::read_dir(report().join(claim)).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_file() {
+                std::fs::copy(e.path(), root.join(claim).join(e.file_name())).unwrap();
+            }
+        }
+        // the merge must rewrite what it checks: remove the tables first
+        for f in ["runs.csv", "points.csv", "bottom_grains.csv"] {
+            std::fs::remove_file(root.join(claim).join(f)).unwrap();
+        }
+        let (code, err) = merge_without_runs(bin, &root);
+        assert_eq!(code, Some(0), "{claim}: {err}");
+        assert!(
+            err.contains("re-decided from the committed records"),
+            "{claim}: {err}"
+        );
+        for f in MERGED_FILES {
+            let (a, b) = (
+                std::fs::read_to_string(report().join(claim).join(f)).unwrap(),
+                std::fs::read_to_string(root.join(claim).join(f)).unwrap(),
+            );
+            if f == "summary.json" {
+                let strip = |t: &str| {
+                    let mut v: serde_json::Value = serde_json::from_str(t).unwrap();
+                    v.as_object_mut().unwrap().remove("wall_seconds");
+                    v
+                };
+                assert_eq!(strip(&a), strip(&b), "{claim}: summary.json differs");
+            } else {
+                assert!(a == b, "{claim}: {f} differs from the committed one");
+            }
+        }
+        let _ = std::fs::remove_dir_all(&root);
+    }
+}
+
+/// A records file that lacks one run cannot stand in for the runs: the merge fails naming the
+/// missing run (it never decides on a subset).
+#[test]
+fn a_merge_without_runs_and_with_a_record_missing_fails() {
+    let claim = "claim_symmetry";
+    let root = committed_copy("merge-short", claim, &["summary.json"]);
+    let recs = record::read(&report().join(claim).join(RECORDS_FILE), claim)
+        .unwrap()
+        .expect("committed records");
+    let dropped = recs[7].key.clone();
+    let short: Vec<RunRecord> = recs.into_iter().filter(|r| r.key != dropped).collect();
+    record::write(&root.join(claim).join(RECORDS_FILE), claim, &short).unwrap();
+    let (code, err) = merge_without_runs(env!("CARGO_BIN_EXE_claim_symmetry"), &root);
+    assert_ne!(code, Some(0), "{err}");
+    assert!(
+        err.contains("have no result yet") && err.contains(&dropped[..12]),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}

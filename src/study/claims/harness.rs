@@ -985,8 +985,24 @@ pub fn plate_outputs(
     )?;
     let a = format!("{prefix}_force_velocity.png");
     let b = format!("{prefix}_bottom_profile.png");
-    save(&fv, dir, &a)?;
+    // Results rebuilt from the per-run records have no force samples (RULES_V2 8): the
+    // binned-force figure is then kept as committed, or left out when there is none.
+    let samples = with
+        .iter()
+        .any(|r| r.plate.as_ref().is_some_and(|p| !p.samples.is_empty()));
+    let fv_caption = format!("Fig. 3f-h after the paper: binned x tangential force of the bottom plate against the total x velocity of the grains touching it, Gamma {gamma}, first seed of each family; gamma+- in the legend");
+    let mut figures = Vec::new();
+    if samples {
+        save(&fv, dir, &a)?;
+        figures.push((a, fv_caption));
+    } else if dir.join(&a).exists() {
+        figures.push((
+            a,
+            format!("{fv_caption} (kept as committed: the plate's force samples are not in the per-run records this merge re-decided from)"),
+        ));
+    }
     save(&prof, dir, &b)?;
+    figures.push((b, format!("Fig. 3e after the paper: time-averaged normal force of the plate on each bottom grain against the grain's x, Gamma {gamma}")));
     let means: Vec<serde_json::Value> = by_family
         .iter()
         .map(|(l, g)| {
@@ -1002,10 +1018,7 @@ pub fn plate_outputs(
         json!({"gamma": gamma, "per_family": means, "per_run": rows,
             "definition": "gamma+- = |<F^T_x | V_b >< 0>| / |<V_b | V_b >< 0>| (paper Fig. 3 caption), \
                 N s/m, from the plate's forces in the sampled steps"}),
-        vec![
-            (a, format!("Fig. 3f-h after the paper: binned x tangential force of the bottom plate against the total x velocity of the grains touching it, Gamma {gamma}, first seed of each family; gamma+- in the legend")),
-            (b, format!("Fig. 3e after the paper: time-averaged normal force of the plate on each bottom grain against the grain's x, Gamma {gamma}")),
-        ],
+        figures,
     ))
 }
 

@@ -360,13 +360,12 @@ pub fn quick_gammas(full_grid: &[f64], intact: &[(String, f64)]) -> Vec<f64> {
 }
 
 /// Sizes of the ordered-packing sweeps, shared by `claim_symmetry` and `claim_mirror` so that
-/// their runs coincide and are computed once. Default: `Gamma` in [`QUICK_GAMMAS`] with the
-/// full sweep's seeds and windows (5 velocity seeds, [`QUICK_BREAK_SEEDS`] at the break point,
-/// 1 s transient, 20 s measured in 1 s blocks), so that every quick run is one of the full
-/// sweep's runs (same key, same bits) and the quick job's points at the intact `Gamma` equal
-/// the committed ones. Full: the paper's grid
+/// their runs coincide and are computed once. Default: `Gamma` in [`QUICK_GAMMAS`] with
+/// [`QUICK_SEEDS`] velocity seeds and the full sweep's windows (1 s transient, 20 s measured in
+/// 1 s blocks), so that every quick run is one of the full sweep's runs (same key, same bits:
+/// the quick job checks them run by run against the committed records). Full: the paper's grid
 /// 0.6-3.0 with the zoom 0.8-1.05 in steps of [`FULL_ZOOM_STEP`] ([`FULL_ZOOM_SEEDS`] seeds
-/// there, 5 elsewhere), 20 s measured.
+/// there, [`FULL_LOW_SEEDS`] at [`FULL_LOW_GAMMAS`], 5 elsewhere), 20 s measured.
 pub fn sizes() -> super::harness::Sizes {
     let timing = super::run::Timing {
         transient: 1.0,
@@ -376,7 +375,7 @@ pub fn sizes() -> super::harness::Sizes {
     };
     super::harness::Sizes {
         gammas: QUICK_GAMMAS.to_vec(),
-        seeds: 5,
+        seeds: QUICK_SEEDS,
         timing,
         full_gammas: [0.6, 0.7]
             .into_iter()
@@ -411,11 +410,12 @@ pub struct Sweep {
     pub reused: usize,
 }
 
-/// Seeds of the quick default at its last `Gamma`, the break point of [`quick_gammas`]: the
-/// fewest runs an intact point needs ([`super::rules::MIN_INTACT_RUNS`]), enough to show that
-/// the asymmetric layouts break there (no intact point) and to give FC its point, at 3/5 of the
-/// cost (the quick job's budget, issue 30: about 3 minutes of sweep on 2 cores).
-pub const QUICK_BREAK_SEEDS: usize = super::rules::MIN_INTACT_RUNS;
+/// Velocity seeds of the quick default at each of its `Gamma` (issue 30: about 3 minutes of
+/// sweep on 2 cores): the fewest runs an intact point needs ([`super::rules::MIN_INTACT_RUNS`]),
+/// fixed by the rules before any quick result was read (was 5, and 3 at the break point: 258 s
+/// of sweep, 1.4 times the budget). The full sweep's first seeds, so every quick run is a run of
+/// the committed full result.
+pub const QUICK_SEEDS: usize = super::rules::MIN_INTACT_RUNS;
 
 /// How many realizations an ordered sweep runs at each `Gamma`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -425,30 +425,22 @@ pub enum SeedPolicy {
     /// [`FULL_ZOOM_SEEDS`] inside [`ZOOM`] and [`FULL_LOW_SEEDS`] at [`FULL_LOW_GAMMAS`] (a full
     /// sweep without a `--gammas` override).
     FullZoom,
-    /// [`QUICK_BREAK_SEEDS`] at the largest `Gamma` (the quick default without overrides).
-    QuickBreak,
 }
 
 impl SeedPolicy {
     /// The policy of `cfg`: [`SeedPolicy::FullZoom`] for `--full` without `--gammas`,
-    /// [`SeedPolicy::QuickBreak`] for the quick default without `--gammas` or `--seeds`,
     /// otherwise [`SeedPolicy::Plan`].
     pub fn of(cfg: &super::harness::SweepConfig) -> SeedPolicy {
-        match (cfg.full, cfg.gammas.is_none(), cfg.seeds.is_none()) {
-            (true, true, _) => SeedPolicy::FullZoom,
-            (false, true, true) => SeedPolicy::QuickBreak,
-            _ => SeedPolicy::Plan,
+        if cfg.full && cfg.gammas.is_none() {
+            SeedPolicy::FullZoom
+        } else {
+            SeedPolicy::Plan
         }
     }
 
     /// The seeds of `plan` at `gamma`.
     pub fn seeds(self, plan: &super::harness::Plan, gamma: f64) -> Vec<u64> {
         let first = plan.seeds.first().copied().unwrap_or(1);
-        let top = plan
-            .gammas
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
         match self {
             SeedPolicy::FullZoom
                 if (ZOOM.0..=ZOOM.1).contains(&gamma) && FULL_ZOOM_SEEDS > plan.seeds.len() =>
@@ -459,9 +451,6 @@ impl SeedPolicy {
                 if FULL_LOW_GAMMAS.contains(&gamma) && FULL_LOW_SEEDS > plan.seeds.len() =>
             {
                 (0..FULL_LOW_SEEDS as u64).map(|i| first + i).collect()
-            }
-            SeedPolicy::QuickBreak if gamma == top && plan.gammas.len() > 1 => {
-                plan.seeds.iter().copied().take(QUICK_BREAK_SEEDS).collect()
             }
             _ => plan.seeds.clone(),
         }
@@ -506,6 +495,52 @@ pub fn reading_scenes(
     ))
 }
 
+/// Run (or resume, or merge) `members` in the runs directory's `ordered/`; a `--merge` that
+/// finds runs missing there re-decides from the committed per-run records of `claim`
+/// (`<report>/<claim>/runs_v2.jsonl`, `report/RULES_V2.md` section 8) when they hold every
+/// member, all of them taken from the records (saying so on stderr); otherwise the missing runs
+/// are the error.
+fn run_or_records(
+    claim: &str,
+    members: &[super::run::DemRun],
+    cfg: &super::harness::SweepConfig,
+) -> Result<super::harness::Outcome, StudyError> {
+    use super::harness::{self, Outcome};
+    match harness::run(members, cfg, "ordered") {
+        Err(StudyError::Missing {
+            dir,
+            missing,
+            total,
+        }) if cfg.merge => {
+            let path = cfg.report_dir(claim).join(super::run::RECORDS_FILE);
+            let keys: Vec<String> = members.iter().map(|m| m.key().to_string()).collect();
+            match super::run::record::results_of(&path, claim, &keys)? {
+                Some(results) => {
+                    eprintln!(
+                        "{claim}: {} of {total} runs are not in {}: every run re-decided from the \
+                         committed records {} (report/RULES_V2.md 8; the figures that need time \
+                         series are kept as committed)",
+                        missing.len(),
+                        dir.display(),
+                        path.display()
+                    );
+                    Ok(Outcome::Complete {
+                        results,
+                        ran: 0,
+                        reused: members.len(),
+                    })
+                }
+                None => Err(StudyError::Missing {
+                    dir,
+                    missing,
+                    total,
+                }),
+            }
+        }
+        other => other,
+    }
+}
+
 /// Run (or resume, or merge) the sweep of the six layouts of `reading` shared by
 /// `claim_symmetry` and `claim_mirror`; `None` after a `--shard` slice. Progress and the size go
 /// to stderr.
@@ -514,7 +549,6 @@ pub fn run_sweep(
     cfg: &super::harness::SweepConfig,
     reading: super::layouts::Candidate,
 ) -> Result<Option<Sweep>, StudyError> {
-    use super::harness;
     let (plan, scenes) = reading_scenes(cfg, reading)?;
     let policy = SeedPolicy::of(cfg);
     let members = members(&scenes, &plan, policy)?;
@@ -531,16 +565,12 @@ pub fn run_sweep(
                     " ({FULL_ZOOM_SEEDS} inside {} <= Gamma <= {}, {FULL_LOW_SEEDS} at {FULL_LOW_GAMMAS:?})",
                     ZOOM.0, ZOOM.1
                 ),
-            SeedPolicy::QuickBreak => format!(
-                " ({QUICK_BREAK_SEEDS} at the break point Gamma {})",
-                plan.gammas.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-            ),
             SeedPolicy::Plan => String::new(),
         },
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some((results, ran, reused)) = harness::run(&members, cfg, "ordered")?.into_complete(claim)
+    let Some((results, ran, reused)) = run_or_records(claim, &members, cfg)?.into_complete(claim)
     else {
         return Ok(None);
     };
@@ -905,7 +935,9 @@ fn sweep_help(other: &str) -> String {
          {FULL_LOW_SEEDS} at Gamma {FULL_LOW_GAMMAS:?} (report/RULES_V2.md 6.1). The \
          six layouts follow the reading of --reading (default {DEFAULT_READING}, the layout exploration's \
          selection); the checks decide on the parts of the windows where the layout is intact. Measured: the \
-         default about 4 minutes on 2 idle cores (258 s wall, 496 CPU-seconds, 2026-12-24); --full 990 runs and 10 exact-mirror runs at 2.1 CPU hours \
+         default 3 to 4 minutes on 2 idle cores (57 runs: 238 s wall, 458 CPU-seconds, 2026-12-25, on a \
+         machine where a run costs 8.0 CPU-seconds; about 3 minutes at the 6.0 of the machine that \
+         measured the former grid); --full 990 runs and 10 exact-mirror runs at 2.1 CPU hours \
          (7.6 CPU-seconds a run, median) and 68 min wall on 2 cores shared with builds (reading \
          eight_columns-settle, 2026-12-25), up to about 3 times more on a loaded machine; a job \
          array in experiments/slurm/claim_ordered.sh. The runs are shared with {other}; another reading than the \
@@ -1147,7 +1179,8 @@ pub fn mirror_pair_sweep(
     plan: &super::harness::Plan,
     scenes: &[(String, crate::scene::Scene)],
 ) -> Result<Option<MirrorPairs>, StudyError> {
-    use super::harness::{self, Outcome};
+    use super::harness::Outcome;
+    use super::MIRROR;
     let members = mirror_pair_members(cfg, plan, scenes)?;
     if members.is_empty() {
         return Ok(None);
@@ -1158,7 +1191,7 @@ pub fn mirror_pair_sweep(
         members.len(),
         MIRROR_PAIR_LAYOUT.to_uppercase()
     );
-    let Outcome::Complete { results, .. } = harness::run(&members, cfg, "ordered")? else {
+    let Outcome::Complete { results, .. } = run_or_records(MIRROR.binary, &members, cfg)? else {
         return Ok(None);
     };
     let mut first = members[0].scene.clone();

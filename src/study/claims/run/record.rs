@@ -60,8 +60,13 @@ pub struct PlateFields {
     pub x_cell: Option<[f64; 2]>,
     /// Per grain that touched the plate: `[x at the window's start (wrapped, m),
     /// time-averaged |F^N| (N), time-averaged F^T_x (N), time-averaged overlap (m), fraction of
-    /// samples in contact]` (the grain id of [`super::PlateStats::bottom_grains`] dropped).
+    /// samples in contact]` (the grain id of [`super::PlateStats::bottom_grains`] in
+    /// [`PlateFields::ids`]).
     pub bottom: Vec<[f64; 5]>,
+    /// The grain id of each entry of [`PlateFields::bottom`] (empty in records written before
+    /// it was kept: a result rebuilt from such a record has no ids).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ids: Vec<u64>,
 }
 
 /// One run's record: what the v2 rules read of it.
@@ -141,6 +146,8 @@ impl RunRecord {
                 .iter()
                 .map(|g| [g[1], g[2], g[3], g[4], g[5]])
                 .collect(),
+            // ids are whole numbers below 2^53 stored as f64 by the probe
+            ids: p.bottom_grains.iter().map(|g| g[0] as u64).collect(),
         });
         RunRecord {
             key: member.key().to_string(),
@@ -161,6 +168,68 @@ impl RunRecord {
             cpu_seconds: result.cpu_seconds,
             structure,
             plate,
+        }
+    }
+
+    /// The run's result as far as the record holds it: every number the claims' rules and
+    /// tables read (the whole-window drift and its blocks, the structure summary, the plate's
+    /// `gamma+-` and bottom profile, the run's times), without the time series a record does not
+    /// keep (the structure's snapshots, the plate's force samples, traces, spectra). The
+    /// intact part's window is `[transient, transient + measured]` from the start of the
+    /// vibration (the probe's, up to a step's rounding; no rule reads it). A result rebuilt
+    /// from [`RunRecord::of`]'s record gives the same record again.
+    pub fn to_result(&self) -> RunResult {
+        use crate::observe::structure::{IntactDrift, StructureRecord, StructureTrack};
+        let structure = self.structure.as_ref().map(|s| {
+            let mut track = StructureTrack::new();
+            track.survival_time = (!s.survival_time.is_nan()).then_some(s.survival_time);
+            track.never_broke = s.never_broke;
+            super::StructureSummary {
+                record: StructureRecord {
+                    track,
+                    x_cm: Vec::new(),
+                },
+                intact: IntactDrift {
+                    window: (self.transient, self.transient + self.measured),
+                    intact_time: s.intact_time,
+                    intact_fraction: s.intact_fraction,
+                    vx_mean: s.intact_mean,
+                    vx_se: s.intact_se,
+                    blocks: s.intact_blocks.clone(),
+                },
+            }
+        });
+        let plate = self.plate.as_ref().map(|p| super::PlateStats {
+            samples: Vec::new(),
+            gamma_plus: p.gamma_plus,
+            gamma_minus: p.gamma_minus,
+            bottom_grains: p
+                .bottom
+                .iter()
+                .enumerate()
+                .map(|(i, g)| {
+                    let id = p.ids.get(i).map_or(f64::NAN, |&id| id as f64);
+                    [id, g[0], g[1], g[2], g[3], g[4]]
+                })
+                .collect(),
+        });
+        RunResult {
+            label: self.label.clone(),
+            gamma: self.gamma,
+            seed: self.seed,
+            grains: self.grains,
+            measured: self.measured,
+            block: self.block,
+            vx_mean: self.vx_mean,
+            vx_se: self.vx_se,
+            vx_blocks: self.vx_blocks.clone(),
+            vx_var: self.vx_var,
+            vx_var_se: self.vx_var_se,
+            structure,
+            plate,
+            wall_seconds: self.wall_seconds,
+            cpu_seconds: self.cpu_seconds,
+            ..RunResult::default()
         }
     }
 
@@ -229,6 +298,26 @@ pub fn read(path: &Path, claim: &str) -> Result<Option<Vec<RunRecord>>, StudyErr
     from_text(&text, claim)
         .map(Some)
         .map_err(|why| StudyError::Claim(format!("{}: {why}", path.display())))
+}
+
+/// The results of the members with keys `keys` (in that order) rebuilt from the records of
+/// `claim` in `path` ([`RunRecord::to_result`]): `None` when the file is absent or lacks one of
+/// them (the caller says which runs are missing), an error when the file is unreadable or not
+/// a sealed records file of `claim` ([`read`]).
+pub fn results_of(
+    path: &Path,
+    claim: &str,
+    keys: &[String],
+) -> Result<Option<Vec<RunResult>>, StudyError> {
+    let Some(records) = read(path, claim)? else {
+        return Ok(None);
+    };
+    let by_key: std::collections::HashMap<&str, &RunRecord> =
+        records.iter().map(|r| (r.key.as_str(), r)).collect();
+    Ok(keys
+        .iter()
+        .map(|k| by_key.get(k.as_str()).map(|r| r.to_result()))
+        .collect())
 }
 
 /// The records of `claim` in `text` (see [`read`]); the error says what is wrong.
