@@ -215,6 +215,7 @@ fn run(gamma: f64, seed: u64, mean: f64, se: f64, var: f64, coherence: f64) -> R
         swirl: None,
         fluidity: None,
         touch: None,
+        derived: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }

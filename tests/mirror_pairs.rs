@@ -108,6 +108,7 @@ fn run(seed: u64, drift: Option<(f64, f64)>) -> RunResult {
         swirl: None,
         fluidity: None,
         touch: None,
+        derived: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }

@@ -53,17 +53,32 @@ fn the_ordered_claims_commit_the_records_of_their_runs() {
             }
         }
     }
-    let size: u64 = ["claim_mirror", "claim_symmetry"]
+}
+
+/// Every committed records file of report/ together stays under section 8's budget (5 MB).
+#[test]
+fn the_committed_records_stay_under_the_budget() {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            // the quick default's output is ignored by git
+            if p.is_dir() && !p.ends_with("quick") {
+                walk(&p, out);
+            } else if p.file_name().is_some_and(|n| n == RECORDS_FILE) {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&report(), &mut files);
+    assert!(files.len() >= 2, "{files:?}");
+    let size: u64 = files
         .iter()
-        .map(|c| {
-            std::fs::metadata(report().join(c).join(RECORDS_FILE))
-                .unwrap()
-                .len()
-        })
+        .map(|f| std::fs::metadata(f).unwrap().len())
         .sum();
     assert!(
         size < 5_000_000,
-        "records over section 8's budget: {size} bytes"
+        "records over section 8's budget: {size} bytes in {files:?}"
     );
 }
 
@@ -146,15 +161,6 @@ fn the_full_sliding_sweep_adds_the_random_stick_seeds_and_nothing_else_does() {
     assert!(random_stick_seeds(&full, &plan_seeds, &no_random).is_empty());
 }
 
-/// The files of `claim`'s committed directory a merge writes, by name.
-const MERGED_FILES: [&str; 5] = [
-    "summary.json",
-    "runs.csv",
-    "points.csv",
-    "bottom_grains.csv",
-    RECORDS_FILE,
-];
-
 /// `claim --full --merge` with an empty runs directory under `root`: (exit code, stderr).
 fn merge_without_runs(claim_bin: &str, root: &Path) -> (Option<i32>, String) {
     let runs = root.join("no-runs");
@@ -172,27 +178,57 @@ fn merge_without_runs(claim_bin: &str, root: &Path) -> (Option<i32>, String) {
     )
 }
 
+/// The claims whose committed records stand in for their runs, with the binary and the tables
+/// their merge writes (each compared byte for byte with the committed one).
+fn claims_with_records() -> Vec<(&'static str, &'static str, &'static [&'static str])> {
+    vec![
+        (
+            "claim_mirror",
+            env!("CARGO_BIN_EXE_claim_mirror"),
+            &["runs.csv", "points.csv", "bottom_grains.csv"],
+        ),
+        (
+            "claim_symmetry",
+            env!("CARGO_BIN_EXE_claim_symmetry"),
+            &["runs.csv", "points.csv", "bottom_grains.csv"],
+        ),
+        (
+            "claim_fluidization",
+            env!("CARGO_BIN_EXE_claim_fluidization"),
+            &["runs.csv", "points.csv", "grains.csv", "bottom_grains.csv"],
+        ),
+        (
+            "claim_contacts",
+            env!("CARGO_BIN_EXE_claim_contacts"),
+            &["runs.csv"],
+        ),
+        (
+            "claim_rotations",
+            env!("CARGO_BIN_EXE_claim_rotations"),
+            &["runs.csv"],
+        ),
+        (
+            "claim_sliding",
+            env!("CARGO_BIN_EXE_claim_sliding"),
+            &["runs.csv"],
+        ),
+    ]
+}
+
 /// RULES_V2 section 8's test: with the runs directory gone (a fresh checkout), `--merge`
-/// re-decides the ordered claims from their committed records and writes the committed
-/// summary (all but the merge's own wall time), tables and records again, byte for byte.
+/// re-decides each claim from its committed records and writes the committed summary (all but
+/// the merge's own wall time), tables and records again, byte for byte.
 #[test]
-fn a_merge_without_runs_re_decides_the_ordered_claims_from_their_records() {
-    for (claim, bin) in [
-        ("claim_mirror", env!("CARGO_BIN_EXE_claim_mirror")),
-        ("claim_symmetry", env!("CARGO_BIN_EXE_claim_symmetry")),
-    ] {
+fn a_merge_without_runs_re_decides_from_the_committed_records() {
+    for (claim, bin, tables) in claims_with_records() {
         // the committed directory as a fresh checkout has it (the figures that need the
-        // runs' time series are kept from it)
+        // runs' time series are kept from it), without the tables the merge must rewrite
         let root = committed_copy(&format!("merge-{claim}"), claim, &[]);
         for e in std::fs::read_dir(report().join(claim)).unwrap() {
             let e = e.unwrap();
-            if e.file_type().unwrap().is_file() {
+            if e.file_type().unwrap().is_file() && !tables.iter().any(|t| e.file_name() == *t) {
                 std::fs::copy(e.path(), root.join(claim).join(e.file_name())).unwrap();
             }
-        }
-        // the merge must rewrite what it checks: remove the tables first
-        for f in ["runs.csv", "points.csv", "bottom_grains.csv"] {
-            std::fs::remove_file(root.join(claim).join(f)).unwrap();
         }
         let (code, err) = merge_without_runs(bin, &root);
         assert_eq!(code, Some(0), "{claim}: {err}");
@@ -200,21 +236,25 @@ fn a_merge_without_runs_re_decides_the_ordered_claims_from_their_records() {
             err.contains("re-decided from the committed records"),
             "{claim}: {err}"
         );
-        for f in MERGED_FILES {
-            let (a, b) = (
-                std::fs::read_to_string(report().join(claim).join(f)).unwrap(),
-                std::fs::read_to_string(root.join(claim).join(f)).unwrap(),
+        let strip = |t: &str| {
+            let mut v: serde_json::Value = serde_json::from_str(t).unwrap();
+            v.as_object_mut().unwrap().remove("wall_seconds");
+            v
+        };
+        let read = |dir: &Path, f: &str| {
+            std::fs::read_to_string(dir.join(claim).join(f))
+                .unwrap_or_else(|e| panic!("{claim}/{f}: {e}"))
+        };
+        assert_eq!(
+            strip(&read(&report(), "summary.json")),
+            strip(&read(&root, "summary.json")),
+            "{claim}: summary.json differs"
+        );
+        for f in tables.iter().copied().chain([RECORDS_FILE]) {
+            assert!(
+                read(&report(), f) == read(&root, f),
+                "{claim}: {f} differs from the committed one"
             );
-            if f == "summary.json" {
-                let strip = |t: &str| {
-                    let mut v: serde_json::Value = serde_json::from_str(t).unwrap();
-                    v.as_object_mut().unwrap().remove("wall_seconds");
-                    v
-                };
-                assert_eq!(strip(&a), strip(&b), "{claim}: summary.json differs");
-            } else {
-                assert!(a == b, "{claim}: {f} differs from the committed one");
-            }
         }
         let _ = std::fs::remove_dir_all(&root);
     }

@@ -68,6 +68,7 @@ fn result(label: &str, seed: u64, vx: (f64, f64), rec: Option<RotationRecord>) -
         swirl: None,
         fluidity: None,
         touch: None,
+        derived: None,
         wall_seconds: 0.0,
         cpu_seconds: None,
     }

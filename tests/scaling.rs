@@ -1031,6 +1031,7 @@ fn ordered_run(label: &str, seed: u64, mean: f64, se: f64, intact: f64) -> RunRe
         swirl: None,
         fluidity: None,
         touch: None,
+        derived: None,
         wall_seconds: 1.0,
         cpu_seconds: None,
     }

@@ -74,6 +74,21 @@ pub fn analyse_record(rec: &ContactRecord) -> Covariation {
     analyse(&z, &v, rec.interval)
 }
 
+/// The run's co-variation: [`analyse_record`] of its series, or, for a result rebuilt from a
+/// committed record, the one the record keeps (`derived.covariation`).
+pub fn covariation(r: &RunResult) -> Option<Covariation> {
+    match &r.contacts {
+        Some(c) => Some(analyse_record(c)),
+        None => r.derived_field("covariation"),
+    }
+}
+
+/// What the claim's records keep of a run beyond the common fields (`report/RULES_V2.md` 8):
+/// its [`covariation`].
+pub fn derived(r: &RunResult) -> Option<serde_json::Value> {
+    covariation(r).map(|c| json!({ "covariation": c }))
+}
+
 /// The "smaller than 1 %" core: the median over runs of their [`Covariation::small_change`];
 /// reproduced below [`SMALL_CHANGE`], not reproduced at or above it, inconclusive without runs.
 pub fn decide_small(values: &[f64]) -> (Verdict, f64) {
@@ -104,11 +119,7 @@ pub fn checks_at(results: &[RunResult], gamma: f64) -> Vec<Check> {
     let runs = group(results, gamma);
     let an: Vec<(u64, f64, bool, Covariation)> = runs
         .iter()
-        .filter_map(|r| {
-            r.contacts
-                .as_ref()
-                .map(|c| (r.seed, r.vx_mean, r.drifts(), analyse_record(c)))
-        })
+        .filter_map(|r| covariation(r).map(|c| (r.seed, r.vx_mean, r.drifts(), c)))
         .collect();
     let ex: Vec<(f64, f64)> = an.iter().map(|a| (a.3.excess, a.3.surrogate_sd)).collect();
     let (v, e, se) = decide_covariation(&ex);
@@ -204,21 +215,22 @@ pub fn write_figures(
             );
         }
     }
+    let caption = format!("Fig. 3a-b after the paper: V_x^CM(t) (left) and Z(t) (right, delta = 0.1 R_min) smoothed with a {SMOOTH_SECONDS} s running mean, first two pour seeds of each Gamma");
+    if panels.is_empty() {
+        // rebuilt from the records, which keep no series: the committed figure stays
+        return Ok(harness::kept_figure(dir, "fig3ab.png", &caption));
+    }
     let h = 300 * panels.len().div_ceil(2).max(1) as u32;
     crate::util::plot::save_panels_png(&panels, 2, &dir.join("fig3ab.png"), 1400, h)
         .map_err(StudyError::from)?;
-    Ok(vec![(
-        "fig3ab.png".into(),
-        format!("Fig. 3a-b after the paper: V_x^CM(t) (left) and Z(t) (right, delta = 0.1 R_min) smoothed with a {SMOOTH_SECONDS} s running mean, first two pour seeds of each Gamma"),
-    )])
+    Ok(vec![("fig3ab.png".into(), caption)])
 }
 
 /// The per-run table of the README.
 pub fn tables(results: &[RunResult]) -> String {
     let mut md = String::from("## Per run\n\n| Gamma | seed | <Vx_cm> (mm/s) | drifts | C | surrogate mean +- sd | excess | median abs(dZ)/<Z> at the top dV | sd(Z_s)/<Z> |\n|---|---|---|---|---|---|---|---|---|\n");
     for r in results {
-        let Some(c) = &r.contacts else { continue };
-        let a = analyse_record(c);
+        let Some(a) = covariation(r) else { continue };
         md.push_str(&format!(
             "| {} | {} | {:.4} | {} | {:.3} | {:.3} +- {:.3} | {:.3} | {:.5} | {:.5} |\n",
             r.gamma,
@@ -264,14 +276,14 @@ pub fn claim_contacts(
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some(done) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
+    let Some(done) = harness::complete_dem(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
     let dir = cfg.report_dir(claim.binary);
     harness::write_runs_csv(&dir.join("runs.csv"), &done.results)?;
     let delta = crate::observe::COORDINATION_DELTA_FRACTION;
-    harness::finish(
+    let verdict = harness::finish(
         cfg,
         Finish {
             claim,
@@ -295,6 +307,7 @@ pub fn claim_contacts(
             figures: write_figures(&dir, &done.results, &plan.gammas)?,
             tables: tables(&done.results),
         },
-    )
-    .map(Some)
+    )?;
+    harness::write_records(cfg, claim.binary, &members, &done.results, derived)?;
+    Ok(Some(verdict))
 }

@@ -128,18 +128,68 @@ pub fn decide_drift(chi2: &[f64]) -> (Verdict, f64) {
     (v, f)
 }
 
+/// The run's horizontal drift ([`drift_xy`] of its series, or the committed record's).
+pub fn drift(r: &RunResult) -> Option<[f64; 5]> {
+    match &r.contacts {
+        Some(c) => Some(drift_xy(c, r.block)),
+        None => {
+            let f = |k: &str| r.derived_f64(k);
+            Some([f("vx")?, f("vx_se")?, f("vy")?, f("vy_se")?, f("chi2")?])
+        }
+    }
+}
+
+/// The run's persistent fraction about `axis` (0: x, 1: y) from its angles, or the record's.
+pub fn persistent_fraction_about(r: &RunResult, axis: usize) -> Option<f64> {
+    match &r.rotations {
+        Some(rec) => Some(persistent_fraction(&super::rules::rates(rec, axis))),
+        None => r.derived_f64(["persistent_fraction_x", "persistent_fraction_y"][axis]),
+    }
+}
+
+/// The run's co-variation of `Z` with `|V_xy^CM|` (`speed`) or with `theta_xy^CM` (not
+/// `speed`), from its series or the record's.
+pub fn covariation(r: &RunResult, speed: bool) -> Option<super::rules::Covariation> {
+    match &r.contacts {
+        Some(c) if speed => {
+            let z: Vec<f64> = c.z.iter().map(|x| *x as f64).collect();
+            let v: Vec<f64> =
+                c.vx.iter()
+                    .zip(&c.vy)
+                    .map(|(a, b)| ((*a as f64).powi(2) + (*b as f64).powi(2)).sqrt())
+                    .collect();
+            Some(super::rules::analyse(&z, &v, c.interval))
+        }
+        Some(c) => Some(orientation_covariation(c)),
+        None if speed => r.derived_field("speed_covariation"),
+        None => r.derived_field("orientation_covariation"),
+    }
+}
+
+/// What the claim's records keep of a run beyond the common fields (`report/RULES_V2.md` 8):
+/// [`drift`], the persistent fractions about x and y, and the two co-variations.
+pub fn derived(r: &RunResult) -> Option<serde_json::Value> {
+    let d = drift(r)?;
+    Some(json!({
+        "vx": d[0], "vx_se": d[1], "vy": d[2], "vy_se": d[3], "chi2": d[4],
+        "persistent_fraction_x": persistent_fraction_about(r, 0)?,
+        "persistent_fraction_y": persistent_fraction_about(r, 1)?,
+        "speed_covariation": covariation(r, true)?,
+        "orientation_covariation": covariation(r, false)?,
+    }))
+}
+
 /// The checks of the claim.
 pub fn checks(results: &[RunResult]) -> Vec<Check> {
     let drifts: Vec<(u64, [f64; 5])> = results
         .iter()
-        .filter_map(|r| r.contacts.as_ref().map(|c| (r.seed, drift_xy(c, r.block))))
+        .filter_map(|r| drift(r).map(|d| (r.seed, d)))
         .collect();
     let (dv, df) = decide_drift(&drifts.iter().map(|d| d.1[4]).collect::<Vec<_>>());
     let frac = |axis: usize| -> Vec<f64> {
         results
             .iter()
-            .filter_map(|r| r.rotations.as_ref())
-            .map(|rec| persistent_fraction(&super::rules::rates(rec, axis)))
+            .filter_map(|r| persistent_fraction_about(r, axis))
             .collect()
     };
     let (fx, fy) = (frac(0), frac(1));
@@ -148,17 +198,7 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
     let rv = Verdict::combine([vx, vy]);
     let cov: Vec<(u64, super::rules::Covariation)> = results
         .iter()
-        .filter_map(|r| {
-            r.contacts.as_ref().map(|c| {
-                let z: Vec<f64> = c.z.iter().map(|x| *x as f64).collect();
-                let v: Vec<f64> =
-                    c.vx.iter()
-                        .zip(&c.vy)
-                        .map(|(a, b)| ((*a as f64).powi(2) + (*b as f64).powi(2)).sqrt())
-                        .collect();
-                (r.seed, super::rules::analyse(&z, &v, c.interval))
-            })
-        })
+        .filter_map(|r| covariation(r, true).map(|c| (r.seed, c)))
         .collect();
     let (cv, ce, cse) = super::rules::decide_covariation(
         &cov.iter()
@@ -167,11 +207,7 @@ pub fn checks(results: &[RunResult]) -> Vec<Check> {
     );
     let ocov: Vec<(u64, super::rules::Covariation)> = results
         .iter()
-        .filter_map(|r| {
-            r.contacts
-                .as_ref()
-                .map(|c| (r.seed, orientation_covariation(c)))
-        })
+        .filter_map(|r| covariation(r, false).map(|c| (r.seed, c)))
         .collect();
     let (ov, oe, ose) = super::rules::decide_covariation(
         &ocov
@@ -274,8 +310,16 @@ pub fn write_figures(
             panels.push(f);
         }
     }
-    crate::util::plot::save_panels_png(&panels, 2, &dir.join("theta_xy.png"), 1400, 500)
-        .map_err(StudyError::from)?;
+    let theta_caption = format!("The supplement's cubic theta panels after the paper: theta_y(t) and theta_x(t) of {PANEL_GRAINS} grains (every 65th), first seed, Gamma {GAMMA}");
+    let mut out = Vec::new();
+    if panels.is_empty() {
+        // rebuilt from the records, which keep no series
+        out.extend(harness::kept_figure(dir, "theta_xy.png", &theta_caption));
+    } else {
+        crate::util::plot::save_panels_png(&panels, 2, &dir.join("theta_xy.png"), 1400, 500)
+            .map_err(StudyError::from)?;
+        out.push(("theta_xy.png".to_string(), theta_caption));
+    }
     let mut c3 = Vec::new();
     if let Some(c) = &r.contacts {
         let w = ((super::rules::SMOOTH_SECONDS / c.interval).round() as usize).max(1);
@@ -311,12 +355,15 @@ pub fn write_figures(
             sm(c.z.iter().map(|x| *x as f64).collect(), 1.0),
         )));
     }
-    crate::util::plot::save_panels_png(&c3, 3, &dir.join("fig3c.png"), 1500, 420)
-        .map_err(StudyError::from)?;
-    Ok(vec![
-        ("theta_xy.png".into(), format!("The supplement's cubic theta panels after the paper: theta_y(t) and theta_x(t) of {PANEL_GRAINS} grains (every 65th), first seed, Gamma {GAMMA}")),
-        ("fig3c.png".into(), "Fig. 3c after the paper: |V_xy^CM| and its orientation theta_xy^CM (unwrapped) of the velocity smoothed over 0.5 s, and Z(t) smoothed alike, first seed".into()),
-    ])
+    let c3_caption = "Fig. 3c after the paper: |V_xy^CM| and its orientation theta_xy^CM (unwrapped) of the velocity smoothed over 0.5 s, and Z(t) smoothed alike, first seed";
+    if c3.is_empty() {
+        out.extend(harness::kept_figure(dir, "fig3c.png", c3_caption));
+    } else {
+        crate::util::plot::save_panels_png(&c3, 3, &dir.join("fig3c.png"), 1500, 420)
+            .map_err(StudyError::from)?;
+        out.push(("fig3c.png".to_string(), c3_caption.to_string()));
+    }
+    Ok(out)
 }
 
 /// `claim_cubic --help`: the checks, the sizes and the measured cost.
@@ -358,7 +405,7 @@ pub fn claim_cubic(
         results,
         ran,
         reused,
-    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
+    }) = harness::complete_dem(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
@@ -366,7 +413,7 @@ pub fn claim_cubic(
     harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
     let figures = write_figures(&dir, &results)?;
     let scenes = vec![("cubic".to_string(), scene)];
-    harness::finish(
+    let verdict = harness::finish(
         cfg,
         Finish {
             claim,
@@ -387,6 +434,7 @@ pub fn claim_cubic(
             figures,
             tables: String::new(),
         },
-    )
-    .map(Some)
+    )?;
+    harness::write_records(cfg, claim.binary, &members, &results, derived)?;
+    Ok(Some(verdict))
 }

@@ -189,19 +189,50 @@ pub fn covariation_of(rec: &SwirlRecord) -> super::rules::Covariation {
     super::rules::analyse(&z, &w, rec.interval)
 }
 
+/// The run's collective rotation `(mean, se)` of `Omega_c` ([`rotation_of`] its series), or
+/// for a result rebuilt from a committed record the one the record keeps.
+pub fn rotation(r: &RunResult) -> Option<(f64, f64)> {
+    match &r.swirl {
+        Some(s) => Some(rotation_of(s, r.block)),
+        None => Some((r.derived_f64("omega_c")?, r.derived_f64("omega_c_se")?)),
+    }
+}
+
+/// The run's co-variation of `Z` and `Omega_c` ([`covariation_of`] its series, or the
+/// record's).
+pub fn covariation(r: &RunResult) -> Option<super::rules::Covariation> {
+    match &r.swirl {
+        Some(s) => Some(covariation_of(s)),
+        None => r.derived_field("covariation"),
+    }
+}
+
+/// The run's persistent fraction about z (the rotation rule on its angles, or the record's).
+pub fn persistent_fraction_z(r: &RunResult) -> Option<f64> {
+    match &r.rotations {
+        Some(rec) => Some(persistent_fraction(&super::rules::rates(rec, AXIS_Z))),
+        None => r.derived_f64("persistent_fraction_z"),
+    }
+}
+
+/// What the claim's records keep of a run beyond the common fields (`report/RULES_V2.md` 8):
+/// [`rotation`], [`covariation`] and [`persistent_fraction_z`].
+pub fn derived(r: &RunResult) -> Option<serde_json::Value> {
+    let (m, se) = rotation(r)?;
+    Some(json!({
+        "omega_c": m,
+        "omega_c_se": se,
+        "covariation": covariation(r)?,
+        "persistent_fraction_z": persistent_fraction_z(r)?,
+    }))
+}
+
 /// The `theta_z` check at `gamma`.
 fn theta_z_check(results: &[RunResult], gamma: f64) -> Check {
     let fr: Vec<(u64, f64)> = results
         .iter()
         .filter(|r| r.gamma.to_bits() == gamma.to_bits())
-        .filter_map(|r| {
-            r.rotations.as_ref().map(|rec| {
-                (
-                    r.seed,
-                    persistent_fraction(&super::rules::rates(rec, AXIS_Z)),
-                )
-            })
-        })
+        .filter_map(|r| persistent_fraction_z(r).map(|f| (r.seed, f)))
         .collect();
     let (v, m) = decide_persistence(&fr.iter().map(|x| x.1).collect::<Vec<_>>(), true);
     Check {
@@ -227,12 +258,12 @@ fn theta_z_check(results: &[RunResult], gamma: f64) -> Check {
 pub fn checks(results: &[RunResult]) -> Vec<Check> {
     let rot: Vec<(&RunResult, (f64, f64))> = results
         .iter()
-        .filter_map(|r| r.swirl.as_ref().map(|s| (r, rotation_of(s, r.block))))
+        .filter_map(|r| rotation(r).map(|x| (r, x)))
         .collect();
     let (rv, rf) = decide_rotation(&rot.iter().map(|x| x.1).collect::<Vec<_>>());
     let cov: Vec<(&RunResult, super::rules::Covariation)> = results
         .iter()
-        .filter_map(|r| r.swirl.as_ref().map(|s| (r, covariation_of(s))))
+        .filter_map(|r| covariation(r).map(|c| (r, c)))
         .collect();
     let (cv, ce, cse) = super::rules::decide_covariation(
         &cov.iter()
@@ -361,14 +392,27 @@ pub fn write_figures(
             th.push(f);
         }
     }
-    crate::util::plot::save_panels_png(&d3, 2, &dir.join("fig3d.png"), 1200, 800)
-        .map_err(StudyError::from)?;
-    crate::util::plot::save_panels_png(&th, 2, &dir.join("theta_z.png"), 1400, 500)
-        .map_err(StudyError::from)?;
-    Ok(vec![
-        ("fig3d.png".into(), "Fig. 3d after the paper: Omega_c(t) and Z(t) smoothed over 0.5 s, the first run at Gamma 19.5 (top) and 39.8 (bottom)".into()),
-        ("theta_z.png".into(), format!("The supplement's cylinder theta panel after the paper: theta_z(t) of {PANEL_GRAINS} grains (every 65th), the first run at Gamma 19.5 and 39.8")),
-    ])
+    let captions = [
+        ("fig3d.png", "Fig. 3d after the paper: Omega_c(t) and Z(t) smoothed over 0.5 s, the first run at Gamma 19.5 (top) and 39.8 (bottom)".to_string()),
+        ("theta_z.png", format!("The supplement's cylinder theta panel after the paper: theta_z(t) of {PANEL_GRAINS} grains (every 65th), the first run at Gamma 19.5 and 39.8")),
+    ];
+    let mut out = Vec::new();
+    for ((name, caption), panels) in captions.into_iter().zip([d3, th]) {
+        if panels.is_empty() {
+            // rebuilt from the records, which keep no series
+            out.extend(harness::kept_figure(dir, name, &caption));
+            continue;
+        }
+        let (w, h) = if name == "fig3d.png" {
+            (1200, 800)
+        } else {
+            (1400, 500)
+        };
+        crate::util::plot::save_panels_png(&panels, 2, &dir.join(name), w, h)
+            .map_err(StudyError::from)?;
+        out.push((name.to_string(), caption));
+    }
+    Ok(out)
 }
 
 /// `claim_cylinder --help`: the checks, the sizes and the measured cost.
@@ -417,7 +461,7 @@ pub fn claim_cylinder(
         results,
         ran,
         reused,
-    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
+    }) = harness::complete_dem(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
@@ -425,7 +469,7 @@ pub fn claim_cylinder(
     harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
     let figures = write_figures(&dir, &results)?;
     let scenes = vec![("cylinder".to_string(), scene)];
-    harness::finish(
+    let verdict = harness::finish(
         cfg,
         Finish {
             claim,
@@ -466,6 +510,7 @@ pub fn claim_cylinder(
             figures,
             tables: String::new(),
         },
-    )
-    .map(Some)
+    )?;
+    harness::write_records(cfg, claim.binary, &members, &results, derived)?;
+    Ok(Some(verdict))
 }

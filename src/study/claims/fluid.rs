@@ -231,7 +231,8 @@ pub fn trajectories_figure(r: &RunResult) -> crate::util::plot::Figure {
 
 /// Write `points.csv`, `runs.csv`, `grains.csv` (per run and grain: time mean and variance of
 /// the unwrapped displacement, with block errors), `fig2a.png`, `fig2b.png` and the plate
-/// figures into `dir`; returns the plate metrics and the plate figures with captions.
+/// figures into `dir`; returns the plate metrics and every figure with its caption (fig2a
+/// kept as committed when no run has its trajectories: a merge from the records).
 pub fn write_outputs(
     dir: &std::path::Path,
     plan: &super::harness::Plan,
@@ -297,13 +298,22 @@ pub fn write_outputs(
         .count()
         .clamp(1, 4);
     let rows_n = panels.len().div_ceil(cols).max(1) as u32;
-    save_panels_png(
-        &panels,
-        cols,
-        &dir.join("fig2a.png"),
-        450 * cols as u32,
-        350 * rows_n,
-    )?;
+    let fig2a = "Fig. 2a: x_i(t) - x_i(t0) of every grain (grey) and of the centre of mass (red) for each packing, at the grid Gamma nearest 0.7 (top) and the largest Gamma (bottom)";
+    let mut figures = Vec::new();
+    if results.iter().any(|r| r.trace.is_some()) {
+        save_panels_png(
+            &panels,
+            cols,
+            &dir.join("fig2a.png"),
+            450 * cols as u32,
+            350 * rows_n,
+        )?;
+        figures.push(("fig2a.png".to_string(), fig2a.to_string()));
+    } else {
+        // rebuilt from the records, which keep no trajectories
+        figures.extend(harness::kept_figure(dir, "fig2a.png", fig2a));
+    }
+    figures.push(("fig2b.png".into(), "Fig. 2b: <Vx_cm> and sigma^2(Vx_cm) against Gamma, mean over packings, error bars the standard deviation over packings (as the paper's)".into()));
     // Fig. 2b: <Vx_cm> and sigma^2(Vx_cm) against Gamma, error bars = spread over packings.
     let mut sorted: Vec<_> = pts.iter().collect();
     sorted.sort_by(|a, b| a.gamma.total_cmp(&b.gamma));
@@ -339,7 +349,9 @@ pub fn write_outputs(
         .with_y_err(sorted.iter().map(|p| p.var_spread * 1e6).collect()),
     );
     save_panels_png(&[mean, var], 2, &dir.join("fig2b.png"), 1400, 550)?;
-    harness::plate_outputs(results, dir, "fig3")
+    let (plate, plate_figs) = harness::plate_outputs(results, dir, "fig3")?;
+    figures.extend(plate_figs);
+    Ok((plate, figures))
 }
 
 /// `claim_fluidization --help`: the checks, the sizes and the measured cost.
@@ -382,7 +394,7 @@ pub fn claim_fluidization(
         results,
         ran,
         reused,
-    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
+    }) = harness::complete_dem(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
@@ -392,8 +404,8 @@ pub fn claim_fluidization(
         variance_set_by_driving(&pts),
         drift_vanishes_when_fluidized(&results),
     ];
-    let (plate, plate_figs) = write_outputs(&cfg.report_dir(claim.binary), &plan, &results, &pts)?;
-    harness::finish(
+    let (plate, figures) = write_outputs(&cfg.report_dir(claim.binary), &plan, &results, &pts)?;
+    let verdict = harness::finish(
         cfg,
         Finish {
             claim,
@@ -421,14 +433,13 @@ pub fn claim_fluidization(
             started,
             ran,
             reused,
-            figures: [vec![
-                ("fig2a.png".into(), "Fig. 2a: x_i(t) - x_i(t0) of every grain (grey) and of the centre of mass (red) for each packing, at the grid Gamma nearest 0.7 (top) and the largest Gamma (bottom)".into()),
-                ("fig2b.png".into(), "Fig. 2b: <Vx_cm> and sigma^2(Vx_cm) against Gamma, mean over packings, error bars the standard deviation over packings (as the paper's)".into()),
-            ], plate_figs].concat(),
+            figures,
             tables: format!("## Points (over packings)\n\n{}", harness::points_table(&pts)),
         },
-    )
-    .map(Some)
+    )?;
+    // the record keeps the grains' statistics (coherence, grains.csv) and the plate's figures
+    harness::write_records(cfg, claim.binary, &members, &results, |_| None)?;
+    Ok(Some(verdict))
 }
 
 /// The file of the regime runs in the claim's report directory (read by the v2 rules).

@@ -467,6 +467,125 @@ where
     Ok(out)
 }
 
+/// [`run`] of DEM members in `<runs-dir>/<family_dir>`; a `--merge` that finds runs missing
+/// there re-decides from the committed per-run records of `claim`
+/// (`<report>/<claim>/runs_v2.jsonl`, `report/RULES_V2.md` section 8) when they hold every
+/// member, all of them taken from the records ([`super::run::RunRecord::to_result`]; the claim
+/// then keeps the figures that need the runs' time series as committed); otherwise the missing
+/// runs are the error.
+pub fn run_or_records(
+    claim: &str,
+    members: &[super::run::DemRun],
+    cfg: &SweepConfig,
+    family_dir: &str,
+) -> Result<Outcome, StudyError> {
+    run_or_records_with(claim, members, cfg, family_dir, |r| Some(r.to_result()))
+}
+
+/// [`run_or_records`] for any member kind: `rebuild` makes a member's output from its record
+/// (`None`: the record cannot stand in for it, and the runs stay missing).
+pub fn run_or_records_with<M>(
+    claim: &str,
+    members: &[M],
+    cfg: &SweepConfig,
+    family_dir: &str,
+    rebuild: impl Fn(&super::run::RunRecord) -> Option<M::Output>,
+) -> Result<Outcome<M::Output>, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
+    match run(members, cfg, family_dir) {
+        Err(StudyError::Missing {
+            dir,
+            missing,
+            total,
+        }) if cfg.merge => {
+            let path = cfg.report_dir(claim).join(super::run::RECORDS_FILE);
+            let keys: Vec<String> = members.iter().map(|m| m.key()).collect();
+            let rebuilt = super::run::record::records_of(&path, claim, &keys)?
+                .and_then(|recs| recs.iter().map(&rebuild).collect::<Option<Vec<_>>>());
+            match rebuilt {
+                Some(results) => {
+                    eprintln!(
+                        "{claim}: {} of {total} runs are not in {}: every run re-decided from the \
+                         committed records {} (report/RULES_V2.md 8; the figures that need time \
+                         series are kept as committed)",
+                        missing.len(),
+                        dir.display(),
+                        path.display()
+                    );
+                    Ok(Outcome::Complete {
+                        results,
+                        ran: 0,
+                        reused: members.len(),
+                    })
+                }
+                None => Err(StudyError::Missing {
+                    dir,
+                    missing,
+                    total,
+                }),
+            }
+        }
+        other => other,
+    }
+}
+
+/// [`complete`] of DEM members through [`run_or_records`]: a `--merge` without the runs
+/// re-decides from the claim's committed records.
+pub fn complete_dem(
+    claim: &str,
+    members: &[super::run::DemRun],
+    cfg: &SweepConfig,
+    family_dir: &str,
+    what: &str,
+) -> Result<Option<Complete>, StudyError> {
+    eprintln!("{claim}: {} runs ({what})", members.len());
+    Ok(run_or_records(claim, members, cfg, family_dir)?
+        .into_complete(claim)
+        .map(|(results, ran, reused)| Complete {
+            results,
+            ran,
+            reused,
+        }))
+}
+
+/// A figure a merge from the records cannot redraw (it needs the runs' time series): kept
+/// as committed when `dir` has it, its caption saying so; left out when it has not.
+pub fn kept_figure(dir: &Path, name: &str, caption: &str) -> Vec<(String, String)> {
+    if dir.join(name).exists() {
+        vec![(
+            name.to_string(),
+            format!("{caption} (kept as committed: its time series are not in the per-run records this merge re-decided from)"),
+        )]
+    } else {
+        Vec::new()
+    }
+}
+
+/// Write the per-run records of `claim` (`<report>/<claim>/runs_v2.jsonl`, `report/RULES_V2.md`
+/// section 8): one [`super::run::RunRecord`] per member, in member order, with the claim's
+/// per-run analysis `derived` of each result.
+pub fn write_records(
+    cfg: &SweepConfig,
+    claim: &str,
+    members: &[super::run::DemRun],
+    results: &[RunResult],
+    derived: impl Fn(&RunResult) -> Option<serde_json::Value>,
+) -> Result<(), StudyError> {
+    let records: Vec<super::run::RunRecord> = members
+        .iter()
+        .zip(results)
+        .map(|(m, r)| super::run::RunRecord::of(m, r).with_derived(derived(r)))
+        .collect();
+    super::run::record::write(
+        &cfg.report_dir(claim).join(super::run::RECORDS_FILE),
+        claim,
+        &records,
+    )
+}
+
 /// [`run`] for a claim: prints `<claim>: <n> runs (<what>)` first, then runs (or merges, and
 /// verifies) the sweep in `<runs-dir>/<family_dir>`; `None` after a `--shard` slice (having
 /// said so).
@@ -995,11 +1114,8 @@ pub fn plate_outputs(
     if samples {
         save(&fv, dir, &a)?;
         figures.push((a, fv_caption));
-    } else if dir.join(&a).exists() {
-        figures.push((
-            a,
-            format!("{fv_caption} (kept as committed: the plate's force samples are not in the per-run records this merge re-decided from)"),
-        ));
+    } else {
+        figures.extend(kept_figure(dir, &a, &fv_caption));
     }
     save(&prof, dir, &b)?;
     figures.push((b, format!("Fig. 3e after the paper: time-averaged normal force of the plate on each bottom grain against the grain's x, Gamma {gamma}")));

@@ -185,6 +185,49 @@ pub fn rates_y(rec: &RotationRecord) -> Vec<(f64, f64)> {
     rates(rec, AXIS_Y)
 }
 
+/// A run's per-grain `(Omega_y, se)`: [`rates_y`] of its angles, or for a result rebuilt from a
+/// committed record the rates the record keeps (`derived.omega_y`, `derived.omega_y_se`).
+pub fn rates_y_of(r: &RunResult) -> Option<Vec<(f64, f64)>> {
+    if let Some(rec) = &r.rotations {
+        return Some(rates_y(rec));
+    }
+    let nan = |k: &str| -> Option<Vec<f64>> {
+        let v = r.derived.as_ref()?.get(k)?.as_array()?;
+        Some(v.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+    };
+    let (w, se) = (nan("omega_y")?, nan("omega_y_se")?);
+    Some(w.into_iter().zip(se).collect())
+}
+
+/// A run's [`bottom_layer`] from its angles, or the record's.
+pub fn bottom_layer_of(r: &RunResult) -> Option<BottomLayer> {
+    match &r.rotations {
+        Some(rec) => bottom_layer(rec),
+        None => r.derived_field("bottom_layer"),
+    }
+}
+
+/// A run's [`layer_senses`] from its angles, or the record's.
+pub fn layer_senses_of(r: &RunResult) -> Option<LayerSenses> {
+    match &r.rotations {
+        Some(rec) => layer_senses(rec),
+        None => r.derived_field("layer_senses"),
+    }
+}
+
+/// What the claim's records keep of a run beyond the common fields and the structure summary
+/// (`report/RULES_V2.md` 8): per grain `(Omega_y, se)`, the bottom layer's block means and
+/// grains ([`bottom_layer`]) and the persistent grains by layer ([`layer_senses`]).
+pub fn derived(r: &RunResult) -> Option<serde_json::Value> {
+    let rates = rates_y_of(r)?;
+    Some(json!({
+        "omega_y": rates.iter().map(|x| x.0).collect::<Vec<_>>(),
+        "omega_y_se": rates.iter().map(|x| x.1).collect::<Vec<_>>(),
+        "bottom_layer": bottom_layer_of(r),
+        "layer_senses": layer_senses_of(r),
+    }))
+}
+
 /// The verdict on "no collective drift" of a point: reproduced when `|mean| <= SIGNIFICANCE_K
 /// se`, not reproduced beyond `NULL_FAIL_K se`, inconclusive between (or without an error).
 pub fn decide_no_drift(p: &Point) -> Verdict {
@@ -355,19 +398,25 @@ pub fn bottom_layer(rec: &RotationRecord) -> Option<BottomLayer> {
 }
 
 /// A run's bottom layer (see [`bottom_layer`]).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BottomLayer {
     /// Grain ids.
     pub grains: Vec<u32>,
     /// Mean over the bottom grains and the window of `R omega_y`, m/s.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub r_omega_y: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub r_omega_y_se: f64,
     /// Mean over the bottom grains and the window of `v_x`, m/s.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub vx_se: f64,
     /// `r = <R omega_y> / <v_x>` (1: pure rolling).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub ratio: f64,
     /// Delta-method error of `ratio`.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub ratio_se: f64,
 }
 
@@ -410,7 +459,7 @@ pub fn decide_rolling(ratios: &[(f64, f64)]) -> (Verdict, f64, f64) {
 
 /// A run's persistent grains ([`persistent`]) split into its bottom layer (as
 /// [`bottom_layer`]) and the grains above it, by sign of `Omega_y`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct LayerSenses {
     /// Grains of the bottom layer.
     pub bottom: usize,
@@ -543,9 +592,7 @@ fn gated(decided: Verdict, gate: &Option<String>) -> Verdict {
 
 /// Per run, its seed and its [`LayerSenses`].
 fn senses_of(runs: &[&RunResult]) -> Vec<(u64, Option<LayerSenses>)> {
-    runs.iter()
-        .map(|r| (r.seed, r.rotations.as_ref().and_then(layer_senses)))
-        .collect()
+    runs.iter().map(|r| (r.seed, layer_senses_of(r))).collect()
 }
 
 /// The structure gate of the bottom-layer panels c and d (fixed before their runs): a check of
@@ -603,18 +650,14 @@ pub fn structure_label(runs: &[&RunResult]) -> (String, serde_json::Value) {
 
 fn fractions(runs: &[&RunResult]) -> Vec<f64> {
     runs.iter()
-        .map(|r| {
-            r.rotations
-                .as_ref()
-                .map_or(f64::NAN, |rec| persistent_fraction(&rates_y(rec)))
-        })
+        .map(|r| rates_y_of(r).map_or(f64::NAN, |x| persistent_fraction(&x)))
         .collect()
 }
 
 fn per_run(runs: &[&RunResult]) -> Vec<serde_json::Value> {
     runs.iter()
         .map(|r| {
-            let rates = r.rotations.as_ref().map(rates_y).unwrap_or_default();
+            let rates = rates_y_of(r).unwrap_or_default();
             let abs: Vec<f64> = rates.iter().map(|x| x.0.abs()).collect();
             let (pos, neg) =
                 rates
@@ -779,9 +822,8 @@ pub fn mirrored_senses(results: &[RunResult], pair: (&str, &str)) -> Check {
             .iter()
             .filter_map(|s| g.iter().find(|r| r.seed == *s))
             .map(|r| {
-                r.rotations
-                    .as_ref()
-                    .map(|rec| rates_y(rec).into_iter().map(|x| x.0).collect())
+                rates_y_of(r)
+                    .map(|x| x.into_iter().map(|x| x.0).collect())
                     .unwrap_or_default()
             })
             .collect()
@@ -819,13 +861,7 @@ pub fn bottom_rolling(results: &[RunResult], label: &str) -> Check {
     let runs = group(results, label);
     let layers: Vec<(u64, Option<BottomLayer>, f64)> = runs
         .iter()
-        .map(|r| {
-            (
-                r.seed,
-                r.rotations.as_ref().and_then(bottom_layer),
-                r.vx_mean,
-            )
-        })
+        .map(|r| (r.seed, bottom_layer_of(r), r.vx_mean))
         .collect();
     let q: Vec<(f64, f64)> = layers
         .iter()
@@ -876,7 +912,7 @@ pub fn bottom_both_senses(results: &[RunResult], label: &str) -> Check {
     let ratios: Vec<serde_json::Value> = runs
         .iter()
         .map(|r| {
-            let b = r.rotations.as_ref().and_then(bottom_layer);
+            let b = bottom_layer_of(r);
             json!({"seed": r.seed, "ratio": b.as_ref().map(|b| b.ratio),
                 "ratio_se": b.as_ref().map(|b| b.ratio_se)})
         })
@@ -1061,17 +1097,16 @@ pub fn write_figures(
         ));
     }
     let err = |e: crate::util::plot::PlotError| StudyError::from(e);
-    crate::util::plot::save_panels_png(&panels, 3, &dir.join("theta_panels.png"), 1500, 900)
-        .map_err(err)?;
+    // results rebuilt from the records have no angle traces: the theta figures stay as committed
+    let traces = results.iter().any(|r| r.rotations.is_some());
+    if traces {
+        crate::util::plot::save_panels_png(&panels, 3, &dir.join("theta_panels.png"), 1500, 900)
+            .map_err(err)?;
+    }
     let mut bottom = Vec::new();
     for l in ["tr", "tl"] {
         if let Some(r) = first(l) {
-            let ids = r
-                .rotations
-                .as_ref()
-                .and_then(bottom_layer)
-                .map(|b| b.grains)
-                .unwrap_or_default();
+            let ids = bottom_layer_of(r).map(|b| b.grains).unwrap_or_default();
             bottom.push(theta_panel(
                 &format!(
                     "{}: bottom layer ({} grains), Gamma {DRIFT_GAMMA}, seed {}",
@@ -1084,8 +1119,16 @@ pub fn write_figures(
             ));
         }
     }
-    crate::util::plot::save_panels_png(&bottom, 2, &dir.join("theta_bottom_tr_tl.png"), 1200, 500)
+    if traces {
+        crate::util::plot::save_panels_png(
+            &bottom,
+            2,
+            &dir.join("theta_bottom_tr_tl.png"),
+            1200,
+            500,
+        )
         .map_err(err)?;
+    }
     // panels c and d: bottom layer at Gamma 1.25, bottom layer and every grain with hard x walls
     let mut cd = Vec::new();
     for l in ["tr", "tl"] {
@@ -1107,12 +1150,7 @@ pub fn write_figures(
             ),
         ] {
             let Some(r) = first(&fam) else { continue };
-            let ids = r
-                .rotations
-                .as_ref()
-                .and_then(bottom_layer)
-                .map(|b| b.grains)
-                .unwrap_or_default();
+            let ids = bottom_layer_of(r).map(|b| b.grains).unwrap_or_default();
             cd.push(theta_panel(
                 &format!("{}: {what}, seed {}", l.to_uppercase(), r.seed),
                 r,
@@ -1121,7 +1159,7 @@ pub fn write_figures(
         }
     }
     let has_cd = !cd.is_empty();
-    if has_cd {
+    if has_cd && traces {
         crate::util::plot::save_panels_png(&cd, 3, &dir.join("theta_bottom_c_d.png"), 1500, 800)
             .map_err(err)?;
     }
@@ -1135,12 +1173,7 @@ pub fn write_figures(
         let pts: Vec<(f64, f64, f64)> = results
             .iter()
             .filter(|r| r.label == l)
-            .filter_map(|r| {
-                r.rotations
-                    .as_ref()
-                    .and_then(bottom_layer)
-                    .map(|b| (r.seed as f64, b.ratio, b.ratio_se))
-            })
+            .filter_map(|r| bottom_layer_of(r).map(|b| (r.seed as f64, b.ratio, b.ratio_se)))
             .collect();
         roll = roll.with(
             Series::scatter(
@@ -1161,8 +1194,8 @@ pub fn write_figures(
         let mut v: Vec<f64> = results
             .iter()
             .filter(|r| r.label == l)
-            .filter_map(|r| r.rotations.as_ref())
-            .flat_map(|rec| rates_y(rec).into_iter().map(|x| x.0))
+            .filter_map(rates_y_of)
+            .flat_map(|x| x.into_iter().map(|x| x.0))
             .collect();
         if v.is_empty() {
             continue;
@@ -1178,15 +1211,22 @@ pub fn write_figures(
         ));
     }
     harness::save(&rates, dir, "rates.png")?;
-    let mut out = vec![
-        ("theta_panels.png".into(), format!(
-            "The supplement's theta panels after the paper: theta_y(t) = integral omega_y dt of every grain over the measured window (first seed): a) random packing with hard x walls (Gamma {HARD_WALL_GAMMA}), b) random packing with periodic x, c) FC, d) TR, e) TL, f) SD (Gamma {DRIFT_GAMMA})")),
-        ("theta_bottom_tr_tl.png".into(), "theta_y(t) of the bottom-layer grains of TR and TL (first seed), after the supplement's bottom-layer panel a".into()),
+    let theta = |name: &str, caption: String| -> Vec<(String, String)> {
+        if traces {
+            vec![(name.to_string(), caption)]
+        } else {
+            harness::kept_figure(dir, name, &caption)
+        }
+    };
+    let mut out = theta("theta_panels.png", format!(
+        "The supplement's theta panels after the paper: theta_y(t) = integral omega_y dt of every grain over the measured window (first seed): a) random packing with hard x walls (Gamma {HARD_WALL_GAMMA}), b) random packing with periodic x, c) FC, d) TR, e) TL, f) SD (Gamma {DRIFT_GAMMA})"));
+    out.extend(theta("theta_bottom_tr_tl.png", "theta_y(t) of the bottom-layer grains of TR and TL (first seed), after the supplement's bottom-layer panel a".into()));
+    out.extend([
         ("rolling_ratio.png".into(), "Per run, <R omega_y>/<v_x> of the bottom layer (1 = pure rolling, 0 = no rotation), with its delta-method error".into()),
         ("rates.png".into(), "Quantile functions of the grains' mean rates Omega_y = theta_y(T)/T, all seeds pooled, per family; TR and TL are specular when one is the other turned upside down".into()),
-    ];
+    ]);
     if has_cd {
-        out.push(("theta_bottom_c_d.png".into(), format!(
+        out.extend(theta("theta_bottom_c_d.png", format!(
             "After the supplement's bottom-layer panels c and d (first seed): theta_y(t) of the bottom layer of TR and TL at Gamma {HIGH_GAMMA}, and of the bottom layer and of every grain of TR and TL with hard x walls at Gamma {DRIFT_GAMMA}")));
     }
     Ok(out)
@@ -1205,8 +1245,8 @@ pub fn tables(results: &[RunResult]) -> String {
         let fr = fractions(&runs);
         let rates: Vec<(f64, f64)> = runs
             .iter()
-            .filter_map(|r| r.rotations.as_ref())
-            .flat_map(rates_y)
+            .filter_map(|r| rates_y_of(r))
+            .flatten()
             .collect();
         let pos = rates
             .iter()
@@ -1238,7 +1278,7 @@ pub fn tables(results: &[RunResult]) -> String {
     md.push_str("\n## Bottom layer and the layers above it (panels c and d)\n\n| family | Gamma | seed | bottom grains | persistent + / - | grains above | persistent above | intact fraction |\n|---|---|---|---|---|---|---|---|\n");
     for l in ["tr", "tl", "tr_g125", "tl_g125", "tr_walls", "tl_walls"] {
         for r in group(results, l) {
-            if let Some(s) = r.rotations.as_ref().and_then(layer_senses) {
+            if let Some(s) = layer_senses_of(r) {
                 md.push_str(&format!(
                     "| {} | {} | {} | {} | {} / {} | {} | {} | {:.2} |\n",
                     l.to_uppercase(),
@@ -1257,7 +1297,7 @@ pub fn tables(results: &[RunResult]) -> String {
     md.push_str("\n## Bottom layer of TR and TL\n\n| family | seed | grains | <R omega_y> (mm/s) | <v_x> (mm/s) | ratio +- se | translates |\n|---|---|---|---|---|---|---|\n");
     for l in ["tr", "tl"] {
         for r in group(results, l) {
-            if let Some(b) = r.rotations.as_ref().and_then(bottom_layer) {
+            if let Some(b) = bottom_layer_of(r) {
                 md.push_str(&format!(
                     "| {} | {} | {} | {:.5} +- {:.5} | {:.5} +- {:.5} | {:.3} +- {:.3} | {} |\n",
                     l.to_uppercase(),
@@ -1358,7 +1398,7 @@ pub fn claim_rotations(
         results,
         ran,
         reused,
-    }) = harness::complete(claim.binary, &members, cfg, claim.runs_dir(), &what)?
+    }) = harness::complete_dem(claim.binary, &members, cfg, claim.runs_dir(), &what)?
     else {
         return Ok(None);
     };
@@ -1366,7 +1406,7 @@ pub fn claim_rotations(
     harness::write_runs_csv(&dir.join("runs.csv"), &results)?;
     let figures = write_figures(&dir, &results)?;
     let checks = checks(&results);
-    harness::finish(
+    let verdict = harness::finish(
         cfg,
         Finish {
             claim,
@@ -1384,6 +1424,7 @@ pub fn claim_rotations(
             figures,
             tables: tables(&results),
         },
-    )
-    .map(Some)
+    )?;
+    harness::write_records(cfg, claim.binary, &members, &results, derived)?;
+    Ok(Some(verdict))
 }

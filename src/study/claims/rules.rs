@@ -229,21 +229,27 @@ pub fn covariation(z: &[f64], v: &[f64], w: usize, lag: usize) -> f64 {
 }
 
 /// One run's co-variation against its surrogates.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Covariation {
     /// `C` of the run.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub c: f64,
     /// Mean over the surrogates.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub surrogate_mean: f64,
     /// Standard deviation over the surrogates.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub surrogate_sd: f64,
     /// Surrogates.
     pub surrogates: usize,
     /// `C - surrogate_mean`.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub excess: f64,
     /// Median `|dZ| / <Z>` over the top [`TOP_FRACTION`] of `|dV|`.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub small_change: f64,
     /// Relative standard deviation of the smoothed `Z` over the window.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64")]
     pub z_relative_sd: f64,
 }
 

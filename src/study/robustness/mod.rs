@@ -924,9 +924,10 @@ mod tests {
                 }
             }
         }
-        // 2 Gamma x 3 seeds twice (fluidized, variance), BL and BR x 5 seeds
-        assert_eq!(n_base, 6 + 6 + 10);
-        assert_eq!(rm.len() + om.len(), 50);
+        // 2 Gamma x 3 seeds twice (fluidized, variance), BL and BR x the quick seeds
+        assert_eq!(n_base, 6 + 6 + 2 * ordered::QUICK_SEEDS);
+        // random: 2 Gamma x 3 seeds x (3 + 2 variants); ordered: BL, BR x 2 variants x the seeds
+        assert_eq!(rm.len() + om.len(), 30 + 2 * 2 * ordered::QUICK_SEEDS);
     }
 
     #[test]

@@ -495,52 +495,6 @@ pub fn reading_scenes(
     ))
 }
 
-/// Run (or resume, or merge) `members` in the runs directory's `ordered/`; a `--merge` that
-/// finds runs missing there re-decides from the committed per-run records of `claim`
-/// (`<report>/<claim>/runs_v2.jsonl`, `report/RULES_V2.md` section 8) when they hold every
-/// member, all of them taken from the records (saying so on stderr); otherwise the missing runs
-/// are the error.
-fn run_or_records(
-    claim: &str,
-    members: &[super::run::DemRun],
-    cfg: &super::harness::SweepConfig,
-) -> Result<super::harness::Outcome, StudyError> {
-    use super::harness::{self, Outcome};
-    match harness::run(members, cfg, "ordered") {
-        Err(StudyError::Missing {
-            dir,
-            missing,
-            total,
-        }) if cfg.merge => {
-            let path = cfg.report_dir(claim).join(super::run::RECORDS_FILE);
-            let keys: Vec<String> = members.iter().map(|m| m.key().to_string()).collect();
-            match super::run::record::results_of(&path, claim, &keys)? {
-                Some(results) => {
-                    eprintln!(
-                        "{claim}: {} of {total} runs are not in {}: every run re-decided from the \
-                         committed records {} (report/RULES_V2.md 8; the figures that need time \
-                         series are kept as committed)",
-                        missing.len(),
-                        dir.display(),
-                        path.display()
-                    );
-                    Ok(Outcome::Complete {
-                        results,
-                        ran: 0,
-                        reused: members.len(),
-                    })
-                }
-                None => Err(StudyError::Missing {
-                    dir,
-                    missing,
-                    total,
-                }),
-            }
-        }
-        other => other,
-    }
-}
-
 /// Run (or resume, or merge) the sweep of the six layouts of `reading` shared by
 /// `claim_symmetry` and `claim_mirror`; `None` after a `--shard` slice. Progress and the size go
 /// to stderr.
@@ -570,7 +524,8 @@ pub fn run_sweep(
         plan.timing.transient,
         plan.timing.measure
     );
-    let Some((results, ran, reused)) = run_or_records(claim, &members, cfg)?.into_complete(claim)
+    let Some((results, ran, reused)) =
+        super::harness::run_or_records(claim, &members, cfg, "ordered")?.into_complete(claim)
     else {
         return Ok(None);
     };
@@ -1191,7 +1146,9 @@ pub fn mirror_pair_sweep(
         members.len(),
         MIRROR_PAIR_LAYOUT.to_uppercase()
     );
-    let Outcome::Complete { results, .. } = run_or_records(MIRROR.binary, &members, cfg)? else {
+    let Outcome::Complete { results, .. } =
+        super::harness::run_or_records(MIRROR.binary, &members, cfg, "ordered")?
+    else {
         return Ok(None);
     };
     let mut first = members[0].scene.clone();

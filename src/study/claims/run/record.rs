@@ -116,6 +116,15 @@ pub struct RunRecord {
     /// The plate figures (plate runs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plate: Option<PlateFields>,
+    /// The per-grain displacement statistics (runs with the grain tracks: claim_fluidization's
+    /// coherence and grains.csv).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grain_stats: Option<super::GrainStats>,
+    /// The claim's own per-run analysis of the time series a record does not keep (its
+    /// co-variations, persistent fractions, ...), in the claim's own form
+    /// ([`RunResult::derived`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub derived: Option<serde_json::Value>,
 }
 
 impl RunRecord {
@@ -168,7 +177,15 @@ impl RunRecord {
             cpu_seconds: result.cpu_seconds,
             structure,
             plate,
+            grain_stats: result.grain_stats.clone(),
+            derived: result.derived.clone(),
         }
+    }
+
+    /// The record with the claim's per-run analysis `derived` ([`RunRecord::derived`]).
+    pub fn with_derived(mut self, derived: Option<serde_json::Value>) -> RunRecord {
+        self.derived = derived;
+        self
     }
 
     /// The run's result as far as the record holds it: every number the claims' rules and
@@ -227,6 +244,8 @@ impl RunRecord {
             vx_var_se: self.vx_var_se,
             structure,
             plate,
+            grain_stats: self.grain_stats.clone(),
+            derived: self.derived.clone(),
             wall_seconds: self.wall_seconds,
             cpu_seconds: self.cpu_seconds,
             ..RunResult::default()
@@ -300,24 +319,20 @@ pub fn read(path: &Path, claim: &str) -> Result<Option<Vec<RunRecord>>, StudyErr
         .map_err(|why| StudyError::Claim(format!("{}: {why}", path.display())))
 }
 
-/// The results of the members with keys `keys` (in that order) rebuilt from the records of
-/// `claim` in `path` ([`RunRecord::to_result`]): `None` when the file is absent or lacks one of
-/// them (the caller says which runs are missing), an error when the file is unreadable or not
-/// a sealed records file of `claim` ([`read`]).
-pub fn results_of(
+/// The records of `claim` in `path` of the members with keys `keys`, in that order: `None`
+/// when the file is absent or lacks one of them (the caller says which runs are missing), an
+/// error when the file is unreadable or not a sealed records file of `claim` ([`read`]).
+pub fn records_of(
     path: &Path,
     claim: &str,
     keys: &[String],
-) -> Result<Option<Vec<RunResult>>, StudyError> {
+) -> Result<Option<Vec<RunRecord>>, StudyError> {
     let Some(records) = read(path, claim)? else {
         return Ok(None);
     };
-    let by_key: std::collections::HashMap<&str, &RunRecord> =
-        records.iter().map(|r| (r.key.as_str(), r)).collect();
-    Ok(keys
-        .iter()
-        .map(|k| by_key.get(k.as_str()).map(|r| r.to_result()))
-        .collect())
+    let mut by_key: std::collections::HashMap<String, RunRecord> =
+        records.into_iter().map(|r| (r.key.clone(), r)).collect();
+    Ok(keys.iter().map(|k| by_key.remove(k)).collect())
 }
 
 /// The records of `claim` in `text` (see [`read`]); the error says what is wrong.
@@ -410,6 +425,8 @@ mod tests {
                 intact_blocks: vec![],
             }),
             plate: None,
+            grain_stats: None,
+            derived: None,
         }
     }
 

@@ -67,6 +67,11 @@ pub struct RunResult {
     /// The bottom layer's flights and the lid's contacts ([`Probes::touch_every`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub touch: Option<crate::observe::touch::TouchRecord>,
+    /// A claim's own per-run analysis of the time series, when this result was rebuilt from a
+    /// committed record ([`super::RunRecord::to_result`]), which keeps the analysis and not the
+    /// series; never in a run file (a run computes it from its series).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub derived: Option<serde_json::Value>,
     /// Wall-clock seconds this run took (build and settling included).
     pub wall_seconds: f64,
     /// CPU seconds of the thread that ran it (build and settling included; Linux, 10 ms
@@ -76,6 +81,25 @@ pub struct RunResult {
 }
 
 impl RunResult {
+    /// Field `name` of the claim's per-run analysis kept in a committed record
+    /// ([`RunResult::derived`]), read as `T`; `None` in a result of a run (which has its series
+    /// instead) or without that field.
+    pub fn derived_field<T: serde::de::DeserializeOwned>(&self, name: &str) -> Option<T> {
+        let v = self.derived.as_ref()?.get(name)?;
+        serde_json::from_value(v.clone()).ok()
+    }
+
+    /// [`RunResult::derived_field`] for a number: `null` (how JSON writes NaN) reads back as
+    /// NaN; `None` without the field.
+    pub fn derived_f64(&self, name: &str) -> Option<f64> {
+        let v = self.derived.as_ref()?.get(name)?;
+        if v.is_null() {
+            Some(f64::NAN)
+        } else {
+            v.as_f64()
+        }
+    }
+
     /// `|<V_x^CM>| / se` of this run alone (its block error).
     pub fn z(&self) -> f64 {
         self.vx_mean.abs() / self.vx_se

@@ -190,7 +190,8 @@ pub fn random_stick_seeds(cfg: &SweepConfig, seeds: &[u64], choice: &SceneChoice
 }
 
 /// Run (resume, merge, or verify) the sweep in `<runs-dir>/sliding` through
-/// [`harness::complete`]; `None` after a `--shard` slice.
+/// [`harness::run_or_records_with`] (a merge without the runs re-decides from the committed
+/// records, [`SlidingResult::from_record`]); `None` after a `--shard` slice.
 /// The ordered families (BL and BR of `reading`) run at the plan's `Gamma` (`--gammas`
 /// overrides them), the random one at `choice.random_gammas`.
 pub fn run_sweep(
@@ -278,14 +279,15 @@ pub fn run_sweep(
         plan.timing.measure,
         DENSE_EVERY_STEPS
     );
-    let Some(done) = harness::complete(
+    eprintln!("{claim}: {} runs ({what})", members.len());
+    let Some((results, ran, reused)) = harness::run_or_records_with(
         claim,
         &members,
         cfg,
         crate::study::claims::SLIDING.runs_dir(),
-        &what,
+        SlidingResult::from_record,
     )?
-    else {
+    .into_complete(claim) else {
         return Ok(None);
     };
     Ok(Some(Sweep {
@@ -293,9 +295,9 @@ pub fn run_sweep(
         plan,
         families,
         members,
-        results: done.results,
-        ran: done.ran,
-        reused: done.reused,
+        results,
+        ran,
+        reused,
     }))
 }
 
@@ -353,7 +355,7 @@ pub fn finish(
             "gamma": r.gamma, "seed": r.seed, "fraction_fc": r.analysis.sliding_fraction.fraction_fc,
             "fraction_cap": r.analysis.sliding_fraction.fraction_cap})).collect::<Vec<_>>(),
     });
-    harness::finish(
+    let verdict = harness::finish(
         cfg,
         harness::Finish {
             claim,
@@ -371,7 +373,19 @@ pub fn finish(
             figures,
             tables: tables(&sweep.results),
         },
-    )
+    )?;
+    let records: Vec<_> = sweep
+        .members
+        .iter()
+        .zip(&sweep.results)
+        .map(|(m, r)| r.record(m))
+        .collect();
+    crate::study::claims::run::record::write(
+        &dir.join(crate::study::claims::run::RECORDS_FILE),
+        claim.binary,
+        &records,
+    )?;
+    Ok(verdict)
 }
 
 /// `claim_sliding` (paper Fig. 3f-h, 4a-c): run the sweep (BL and BR of the configured reading,

@@ -298,3 +298,86 @@ pub fn members(
     }
     Ok(out)
 }
+
+// ---------------------------------------------------------------- the committed record
+
+impl SlidingResult {
+    /// The committed record of this run, the output of `member` (`report/RULES_V2.md` 8): the
+    /// drift's common fields, and as `derived` the family, the plate analysis (decomposition,
+    /// stick-slip, asymmetries, with every number the checks and tables read), the structure
+    /// state and the binned plate force; not the series only figures draw: the excerpts and
+    /// running sums of Fig. 4a-c, the per-grain detail, the aligned stick-slip averages and
+    /// the decomposition's per-block displacements (emptied: the fractions and errors made
+    /// of them are kept).
+    pub fn record(&self, member: &SlidingRun) -> crate::study::claims::run::RunRecord {
+        let d = &self.drift;
+        let mut analysis = json!(self.analysis);
+        for k in ["decomposition", "decomposition_cap"] {
+            if let Some(b) = analysis.get_mut(k).and_then(|x| x.get_mut("blocks")) {
+                *b = json!([]);
+            }
+        }
+        for k in ["stick_slip", "stick_slip_cap"] {
+            if let Some(ss) = analysis.get_mut(k).and_then(|x| x.as_object_mut()) {
+                for series in ["aligned", "aligned_surrogate"] {
+                    if let Some(v) = ss.get_mut(series) {
+                        *v = json!([]);
+                    }
+                }
+            }
+        }
+        crate::study::claims::run::RunRecord {
+            key: member.key.clone(),
+            label: self.label.clone(),
+            gamma: self.gamma,
+            seed: self.seed,
+            transient: member.timing.transient,
+            measure: member.timing.measure,
+            measured: d.measured,
+            block: d.block,
+            grains: d.grains,
+            vx_mean: d.vx_mean,
+            vx_se: d.vx_se,
+            vx_blocks: d.vx_blocks.clone(),
+            vx_var: d.vx_var,
+            vx_var_se: d.vx_var_se,
+            wall_seconds: self.wall_seconds,
+            cpu_seconds: d.cpu_seconds,
+            structure: None,
+            plate: None,
+            grain_stats: None,
+            derived: Some(json!({
+                "family": self.family,
+                "analysis": analysis,
+                "structure": self.structure,
+                "binned": self.binned,
+                "drift_wall_seconds": d.wall_seconds,
+            })),
+        }
+    }
+
+    /// The result [`SlidingResult::record`] keeps, rebuilt (the series it does not keep
+    /// empty); `None` when the record is not a sliding run's.
+    pub fn from_record(rec: &crate::study::claims::run::RunRecord) -> Option<SlidingResult> {
+        let d = rec.derived.as_ref()?;
+        let field = |k: &str| d.get(k).cloned();
+        let mut synthetic = SlidingResult::synthetic(
+            &rec.label,
+            serde_json::from_value(field("family")?).ok()?,
+            rec.gamma,
+            rec.seed,
+            rec.vx_mean,
+            rec.vx_se,
+            serde_json::from_value(field("analysis")?).ok()?,
+        );
+        synthetic.drift = RunResult {
+            wall_seconds: d.get("drift_wall_seconds")?.as_f64()?,
+            derived: None,
+            ..rec.to_result()
+        };
+        synthetic.structure = serde_json::from_value(field("structure")?).ok()?;
+        synthetic.binned = serde_json::from_value(field("binned")?).ok()?;
+        synthetic.wall_seconds = rec.wall_seconds;
+        Some(synthetic)
+    }
+}

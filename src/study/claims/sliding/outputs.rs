@@ -227,7 +227,8 @@ pub fn write_outputs(
             .filter_map(|r| r.analysis.stick_slip.as_ref())
             .filter(|s| s.events >= MIN_EVENTS)
             .collect();
-        if let Some(first) = ss.first() {
+        // (a result rebuilt from its record keeps no aligned series: nothing to average)
+        if let Some(first) = ss.first().filter(|s| !s.aligned.is_empty()) {
             let h = first.half_window;
             let dts_ms = r.analysis.dt_sample * 1e3;
             let same: Vec<&&crate::observe::sliding::StickSlip> =
@@ -263,17 +264,29 @@ pub fn write_outputs(
         }
     }
     let mut figs = Vec::new();
-    if !fa.is_empty() {
-        save(&fa, "fig4a_fc.png")?;
-        figs.push(("fig4a_fc.png".to_string(), "Fig. 4a after the paper: the summed F_c = mu|F^N| - |F^T_x| of the bottom plate over the first 0.1 s of the measured window, one run per family and Gamma; marks: sliding instants (verdicts' definition) and flight".to_string()));
-        save(&fb, "fig4b_displacements.png")?;
-        figs.push(("fig4b_displacements.png".to_string(), "Fig. 4b after the paper: X_cm(t) and the bottom layer's displacement accumulated in the sliding instants (Delta X^b_sl) and in all others (Delta X^b_ot), over the whole measured window".to_string()));
-        save(&fc, "fig4c_stick_slip.png")?;
-        figs.push(("fig4c_stick_slip.png".to_string(), "Fig. 4c after the paper: Delta X(t), the mean x of the lowest layer minus that of the layer above it (relative to its start value), with the sliding instants marked".to_string()));
+    // results rebuilt from the records keep no excerpts: those figures stay as committed
+    let series = results.iter().any(|r| !r.excerpt.t.is_empty());
+    let excerpt_figs = [
+        ("fig4a_fc.png", "Fig. 4a after the paper: the summed F_c = mu|F^N| - |F^T_x| of the bottom plate over the first 0.1 s of the measured window, one run per family and Gamma; marks: sliding instants (verdicts' definition) and flight"),
+        ("fig4b_displacements.png", "Fig. 4b after the paper: X_cm(t) and the bottom layer's displacement accumulated in the sliding instants (Delta X^b_sl) and in all others (Delta X^b_ot), over the whole measured window"),
+        ("fig4c_stick_slip.png", "Fig. 4c after the paper: Delta X(t), the mean x of the lowest layer minus that of the layer above it (relative to its start value), with the sliding instants marked"),
+    ];
+    if !series {
+        for (name, caption) in excerpt_figs {
+            figs.extend(harness::kept_figure(dir, name, caption));
+        }
+    } else if !fa.is_empty() {
+        for ((name, caption), panels) in excerpt_figs.into_iter().zip([&fa, &fb, &fc]) {
+            save(panels, name)?;
+            figs.push((name.to_string(), caption.to_string()));
+        }
     }
-    if !fd.is_empty() {
+    let aligned = "The stick-slip check: Delta X oriented by the direction of the bottom layer's slide, averaged on the ends of sliding intervals (tau = 0), against the surrogate (the same events shifted by j/8 of a period, j = 1..7)";
+    if !series {
+        figs.extend(harness::kept_figure(dir, "fig4c_aligned.png", aligned));
+    } else if !fd.is_empty() {
         save(&fd, "fig4c_aligned.png")?;
-        figs.push(("fig4c_aligned.png".to_string(), "The stick-slip check: Delta X oriented by the direction of the bottom layer's slide, averaged on the ends of sliding intervals (tau = 0), against the surrogate (the same events shifted by j/8 of a period, j = 1..7)".to_string()));
+        figs.push(("fig4c_aligned.png".to_string(), aligned.to_string()));
     }
     // Fig. 3f-h: binned force against velocity, one panel per group, one curve per label/seed 1
     let mut fh = Vec::new();
@@ -314,7 +327,10 @@ pub fn write_outputs(
         figs.push(("fig3fh_force_velocity.png".to_string(), "Fig. 3f-h after the paper: binned x tangential force of the plate against the summed x velocity of the bottom layer, from the dense record (every 10 steps); gamma+- in the legend".to_string()));
     }
     // per-grain F_c of the first run's detail window
-    if let Some(r) = results.first() {
+    let per_grain = "Per-grain F_c,j of the grains touching the plate over the first 0.05 s (first run): zero while a grain slides at its Coulomb cap";
+    if !series {
+        figs.extend(harness::kept_figure(dir, "fig4a_per_grain.png", per_grain));
+    } else if let Some(r) = results.first() {
         let mu = r.analysis.mu;
         let dts = r.analysis.dt_sample;
         let mut grains: Vec<u32> = r.detail.iter().map(|c| c.grain).collect();
@@ -337,7 +353,7 @@ pub fn write_outputs(
             ));
         }
         save(&[fig], "fig4a_per_grain.png")?;
-        figs.push(("fig4a_per_grain.png".to_string(), "Per-grain F_c,j of the grains touching the plate over the first 0.05 s (first run): zero while a grain slides at its Coulomb cap".to_string()));
+        figs.push(("fig4a_per_grain.png".to_string(), per_grain.to_string()));
     }
     Ok(figs)
 }
