@@ -212,6 +212,11 @@ fn claims_with_records() -> Vec<(&'static str, &'static str, &'static [&'static 
             env!("CARGO_BIN_EXE_claim_sliding"),
             &["runs.csv"],
         ),
+        (
+            "claim_cylinder",
+            env!("CARGO_BIN_EXE_claim_cylinder"),
+            &["runs.csv"],
+        ),
     ]
 }
 
