@@ -217,6 +217,11 @@ fn claims_with_records() -> Vec<(&'static str, &'static str, &'static [&'static 
             env!("CARGO_BIN_EXE_claim_cylinder"),
             &["runs.csv"],
         ),
+        (
+            "claim_cubic",
+            env!("CARGO_BIN_EXE_claim_cubic"),
+            &["runs.csv"],
+        ),
     ]
 }
 

@@ -101,11 +101,12 @@ pub fn run_claim(
     args: &SweepArgs,
     f: impl FnOnce(&SweepConfig, Instant) -> Result<Option<Verdict>, StudyError>,
 ) -> ExitCode {
-    let started = std::time::SystemTime::now();
     let cfg = args.config();
-    let outcome = f(&cfg, Instant::now()).and_then(|v| match v {
-        Some(_) => decide_v2(claim, &cfg, started),
-        None => Ok(()),
+    let before = summary_path(claim, &cfg).map(|p| stamp(&p));
+    let outcome = f(&cfg, Instant::now()).and_then(|v| match (v, before) {
+        (Some(_), Ok(before)) => decide_v2(claim, &cfg, before),
+        (Some(_), Err(e)) => Err(e),
+        (None, _) => Ok(()),
     });
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -116,27 +117,45 @@ pub fn run_claim(
     }
 }
 
-/// After a claim wrote its summary: decide it under the v2 rules, store them beside v1 (its
-/// summary's `metrics.v2` and README) and print the plain-words account. Skipped when the
-/// claim's summary was not written by this invocation.
-fn decide_v2(
-    claim: &str,
-    cfg: &SweepConfig,
-    started: std::time::SystemTime,
-) -> Result<(), StudyError> {
+/// The summary `claim` writes under `cfg` (an ordered claim's under its reading's root).
+fn summary_path(claim: &str, cfg: &SweepConfig) -> Result<std::path::PathBuf, StudyError> {
+    Ok(report_root(claim, cfg)?.join(claim).join("summary.json"))
+}
+
+fn report_root(claim: &str, cfg: &SweepConfig) -> Result<std::path::PathBuf, StudyError> {
     let ordered = granular_drift::study::claims::claim(claim).is_some_and(|c| c.ordered);
-    let root = if ordered {
+    Ok(if ordered {
         granular_drift::study::claims::layouts::reading_config(cfg)?
             .1
             .report_root()
     } else {
         cfg.report_root()
-    };
-    let summary = root.join(claim).join("summary.json");
-    let fresh = std::fs::metadata(&summary)
-        .and_then(|m| m.modified())
-        .is_ok_and(|t| t >= started);
-    if !fresh {
+    })
+}
+
+/// What tells a rewritten file from the one before: its modification time, length and (on
+/// Unix) inode; the summary is written by renaming a new file over the old, so a rewrite gets
+/// a new inode even within one tick of the file system's clock, whose coarse mtime can be
+/// earlier than a `SystemTime` read just before (a fast merge took the old summary for fresh
+/// that way).
+type Stamp = Option<(Option<std::time::SystemTime>, u64, u64)>;
+
+fn stamp(path: &std::path::Path) -> Stamp {
+    let m = std::fs::metadata(path).ok()?;
+    #[cfg(unix)]
+    let ino = std::os::unix::fs::MetadataExt::ino(&m);
+    #[cfg(not(unix))]
+    let ino = 0;
+    Some((m.modified().ok(), m.len(), ino))
+}
+
+/// After a claim wrote its summary: decide it under the v2 rules, store them beside v1 (its
+/// summary's `metrics.v2` and README) and print the plain-words account. Skipped when the
+/// claim's summary was not written by this invocation (its stamp is the one from `before`).
+fn decide_v2(claim: &str, cfg: &SweepConfig, before: Stamp) -> Result<(), StudyError> {
+    let root = report_root(claim, cfg)?;
+    let now = stamp(&root.join(claim).join("summary.json"));
+    if now.is_none() || now == before {
         return Ok(());
     }
     if let Some(done) = granular_drift::study::verdicts_v2::after_run(&root, claim)? {
