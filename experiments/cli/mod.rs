@@ -102,9 +102,13 @@ pub fn run_claim(
     f: impl FnOnce(&SweepConfig, Instant) -> Result<Option<Verdict>, StudyError>,
 ) -> ExitCode {
     let cfg = args.config();
-    let before = summary_path(claim, &cfg).map(|p| stamp(&p));
-    let outcome = f(&cfg, Instant::now()).and_then(|v| match (v, before) {
-        (Some(_), Ok(before)) => decide_v2(claim, &cfg, before),
+    let root = report_root(claim, &cfg);
+    let before = root
+        .as_ref()
+        .ok()
+        .and_then(|r| stamp(&r.join(claim).join("summary.json")));
+    let outcome = f(&cfg, Instant::now()).and_then(|v| match (v, root) {
+        (Some(_), Ok(root)) => decide_v2(claim, &root, before),
         (Some(_), Err(e)) => Err(e),
         (None, _) => Ok(()),
     });
@@ -117,11 +121,7 @@ pub fn run_claim(
     }
 }
 
-/// The summary `claim` writes under `cfg` (an ordered claim's under its reading's root).
-fn summary_path(claim: &str, cfg: &SweepConfig) -> Result<std::path::PathBuf, StudyError> {
-    Ok(report_root(claim, cfg)?.join(claim).join("summary.json"))
-}
-
+/// The report root `claim` writes under with `cfg` (an ordered claim's under its reading's).
 fn report_root(claim: &str, cfg: &SweepConfig) -> Result<std::path::PathBuf, StudyError> {
     let ordered = granular_drift::study::claims::claim(claim).is_some_and(|c| c.ordered);
     Ok(if ordered {
@@ -152,13 +152,12 @@ fn stamp(path: &std::path::Path) -> Stamp {
 /// After a claim wrote its summary: decide it under the v2 rules, store them beside v1 (its
 /// summary's `metrics.v2` and README) and print the plain-words account. Skipped when the
 /// claim's summary was not written by this invocation (its stamp is the one from `before`).
-fn decide_v2(claim: &str, cfg: &SweepConfig, before: Stamp) -> Result<(), StudyError> {
-    let root = report_root(claim, cfg)?;
+fn decide_v2(claim: &str, root: &std::path::Path, before: Stamp) -> Result<(), StudyError> {
     let now = stamp(&root.join(claim).join("summary.json"));
     if now.is_none() || now == before {
         return Ok(());
     }
-    if let Some(done) = granular_drift::study::verdicts_v2::after_run(&root, claim)? {
+    if let Some(done) = granular_drift::study::verdicts_v2::after_run(root, claim)? {
         println!("\n{}", done.plain_words(None));
     }
     Ok(())

@@ -541,14 +541,41 @@ pub fn complete_dem(
     family_dir: &str,
     what: &str,
 ) -> Result<Option<Complete>, StudyError> {
+    complete_with(claim, members, cfg, family_dir, what, |r| {
+        Some(r.to_result())
+    })
+}
+
+/// [`complete`] through [`run_or_records_with`]: a `--merge` without the runs re-decides from
+/// the claim's committed records, each member's output rebuilt by `rebuild`.
+pub fn complete_with<M>(
+    claim: &str,
+    members: &[M],
+    cfg: &SweepConfig,
+    family_dir: &str,
+    what: &str,
+    rebuild: impl Fn(&super::run::RunRecord) -> Option<M::Output>,
+) -> Result<Option<Complete<M::Output>>, StudyError>
+where
+    M: sweep::Member,
+    M::Output: Timed + Sync,
+{
     eprintln!("{claim}: {} runs ({what})", members.len());
-    Ok(run_or_records(claim, members, cfg, family_dir)?
+    Ok(completed(
+        claim,
+        run_or_records_with(claim, members, cfg, family_dir, rebuild)?,
+    ))
+}
+
+/// The results of a complete sweep, `None` after a `--shard` slice (having said so).
+fn completed<T>(claim: &str, outcome: Outcome<T>) -> Option<Complete<T>> {
+    outcome
         .into_complete(claim)
         .map(|(results, ran, reused)| Complete {
             results,
             ran,
             reused,
-        }))
+        })
 }
 
 /// A figure a merge from the records cannot redraw (it needs the runs' time series): kept
@@ -579,10 +606,19 @@ pub fn write_records(
         .zip(results)
         .map(|(m, r)| super::run::RunRecord::of(m, r).with_derived(derived(r)))
         .collect();
+    write_record_file(cfg, claim, &records)
+}
+
+/// Write `records` as `<report>/<claim>/runs_v2.jsonl` (sealed, [`super::run::record::write`]).
+pub fn write_record_file(
+    cfg: &SweepConfig,
+    claim: &str,
+    records: &[super::run::RunRecord],
+) -> Result<(), StudyError> {
     super::run::record::write(
         &cfg.report_dir(claim).join(super::run::RECORDS_FILE),
         claim,
-        &records,
+        records,
     )
 }
 
@@ -601,13 +637,7 @@ where
     M::Output: Timed + Sync,
 {
     eprintln!("{claim}: {} runs ({what})", members.len());
-    Ok(run(members, cfg, family_dir)?
-        .into_complete(claim)
-        .map(|(results, ran, reused)| Complete {
-            results,
-            ran,
-            reused,
-        }))
+    Ok(completed(claim, run(members, cfg, family_dir)?))
 }
 
 fn run_sweep<M: sweep::Member>(

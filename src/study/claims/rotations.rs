@@ -191,11 +191,7 @@ pub fn rates_y_of(r: &RunResult) -> Option<Vec<(f64, f64)>> {
     if let Some(rec) = &r.rotations {
         return Some(rates_y(rec));
     }
-    let nan = |k: &str| -> Option<Vec<f64>> {
-        let v = r.derived.as_ref()?.get(k)?.as_array()?;
-        Some(v.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-    };
-    let (w, se) = (nan("omega_y")?, nan("omega_y_se")?);
+    let (w, se) = (r.derived_f64s("omega_y")?, r.derived_f64s("omega_y_se")?);
     Some(w.into_iter().zip(se).collect())
 }
 

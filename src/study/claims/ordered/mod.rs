@@ -567,15 +567,6 @@ pub fn records(
     out
 }
 
-/// Write `records` as `dir/runs_v2.jsonl` of `claim`.
-fn write_records(
-    dir: &std::path::Path,
-    claim: &str,
-    records: &[super::run::RunRecord],
-) -> Result<(), StudyError> {
-    super::run::record::write(&dir.join(super::run::RECORDS_FILE), claim, records)
-}
-
 /// Write `points.csv`, `runs.csv`, `fig2c.png` (all layouts, all `Gamma`), `fig2d.png` (the
 /// zoom) and the plate figures into `dir`; returns the plate metrics and every figure with its
 /// caption.
@@ -984,7 +975,7 @@ pub fn claim_symmetry(
             tables: tables(&sweep, CLAIM),
         },
     )?;
-    write_records(&cfg.report_dir(CLAIM), CLAIM, &records(&sweep, None))?;
+    harness::write_record_file(cfg, CLAIM, &records(&sweep, None))?;
     Ok(Some(verdict))
 }
 
@@ -1054,7 +1045,7 @@ pub fn claim_mirror(
     )?;
     let pair_members = mirror_pair_members(cfg, &sweep.plan, &sweep.scenes)?;
     let recs = records(&sweep, pairs.as_ref().map(|p| (pair_members.as_slice(), p)));
-    write_records(&cfg.report_dir(CLAIM), CLAIM, &recs)?;
+    harness::write_record_file(cfg, CLAIM, &recs)?;
     Ok(Some(verdict))
 }
 

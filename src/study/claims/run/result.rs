@@ -100,6 +100,12 @@ impl RunResult {
         }
     }
 
+    /// [`RunResult::derived_f64`] for an array of numbers (`null` entries read back as NaN).
+    pub fn derived_f64s(&self, name: &str) -> Option<Vec<f64>> {
+        let v = self.derived.as_ref()?.get(name)?.as_array()?;
+        Some(v.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+    }
+
     /// `|<V_x^CM>| / se` of this run alone (its block error).
     pub fn z(&self) -> f64 {
         self.vx_mean.abs() / self.vx_se

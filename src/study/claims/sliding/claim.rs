@@ -190,8 +190,8 @@ pub fn random_stick_seeds(cfg: &SweepConfig, seeds: &[u64], choice: &SceneChoice
 }
 
 /// Run (resume, merge, or verify) the sweep in `<runs-dir>/sliding` through
-/// [`harness::run_or_records_with`] (a merge without the runs re-decides from the committed
-/// records, [`SlidingResult::from_record`]); `None` after a `--shard` slice.
+/// [`harness::complete_with`] (a merge without the runs re-decides from the committed records,
+/// [`SlidingResult::from_record`]); `None` after a `--shard` slice.
 /// The ordered families (BL and BR of `reading`) run at the plan's `Gamma` (`--gammas`
 /// overrides them), the random one at `choice.random_gammas`.
 pub fn run_sweep(
@@ -279,15 +279,15 @@ pub fn run_sweep(
         plan.timing.measure,
         DENSE_EVERY_STEPS
     );
-    eprintln!("{claim}: {} runs ({what})", members.len());
-    let Some((results, ran, reused)) = harness::run_or_records_with(
+    let Some(done) = harness::complete_with(
         claim,
         &members,
         cfg,
         crate::study::claims::SLIDING.runs_dir(),
+        &what,
         SlidingResult::from_record,
     )?
-    .into_complete(claim) else {
+    else {
         return Ok(None);
     };
     Ok(Some(Sweep {
@@ -295,9 +295,9 @@ pub fn run_sweep(
         plan,
         families,
         members,
-        results,
-        ran,
-        reused,
+        results: done.results,
+        ran: done.ran,
+        reused: done.reused,
     }))
 }
 
@@ -380,11 +380,7 @@ pub fn finish(
         .zip(&sweep.results)
         .map(|(m, r)| r.record(m))
         .collect();
-    crate::study::claims::run::record::write(
-        &dir.join(crate::study::claims::run::RECORDS_FILE),
-        claim.binary,
-        &records,
-    )?;
+    harness::write_record_file(cfg, claim.binary, &records)?;
     Ok(verdict)
 }
 
