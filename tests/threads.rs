@@ -12,7 +12,7 @@ mod common;
 
 use common::*;
 use granular_drift::build;
-use granular_drift::engine::{Needs, Simulation, ThreadPlan, MIN_GRAINS_PER_THREAD};
+use granular_drift::engine::{Balance, Needs, Simulation, ThreadPlan, MIN_GRAINS_PER_THREAD};
 use granular_drift::model::state::State;
 use granular_drift::scene::ValidScene;
 
@@ -35,7 +35,19 @@ fn sim(valid: &ValidScene, st: &State, members: usize) -> Simulation {
 /// `chunks` runs of `steps` steps each, every one followed by a recorded step (the pattern of
 /// `drift run` sampling a time series); the digest after each chunk, or the error.
 fn trace(valid: &ValidScene, st: &State, members: usize, chunks: usize, steps: u64) -> Vec<String> {
+    trace_with(valid, st, (members, Balance::Measured), chunks, steps)
+}
+
+/// [`trace`] with the grains shared among the threads by `balance`.
+fn trace_with(
+    valid: &ValidScene,
+    st: &State,
+    (members, balance): (usize, Balance),
+    chunks: usize,
+    steps: u64,
+) -> Vec<String> {
     let mut s = sim(valid, st, members);
+    s.set_balance(balance);
     let mut out = Vec::new();
     for _ in 0..chunks {
         if let Err(e) = s.run(steps) {
@@ -74,6 +86,24 @@ fn same_on_every_team(name: &str, chunks: usize, steps: u64) {
 #[test]
 fn cubic3d_same_bits_on_1_2_3_and_7_threads() {
     same_on_every_team("cubic3d.toml", 6, 400);
+}
+
+/// The split follows the members' measured speed by default; equal and far-from-equal fixed
+/// shares must give the same bits as one thread (a split moves work, never a term).
+#[test]
+fn cubic3d_same_bits_whatever_the_balance() {
+    let (valid, st) = poured("cubic3d.toml");
+    let one = trace(&valid, &st, 1, 4, 400);
+    assert!(!one.last().expect("chunks").starts_with("error"), "{one:?}");
+    for (members, balance) in [
+        (2, Balance::Equal),
+        (2, Balance::Fixed(&[0.8, 0.2])),
+        (3, Balance::Fixed(&[0.15, 0.6, 0.25])),
+        (4, Balance::Fixed(&[0.05, 0.05, 0.1, 0.8])),
+    ] {
+        let many = trace_with(&valid, &st, (members, balance), 4, 400);
+        assert_eq!(one, many, "{members} threads, {balance:?}");
+    }
 }
 
 #[test]

@@ -58,7 +58,7 @@ pub const MAX_THREADS: usize = 1024;
 
 use pairs::PassCache;
 use simd::Simd;
-pub use threaded::{ThreadPlan, MIN_GRAINS_PER_THREAD};
+pub use threaded::{Balance, ThreadPlan, MIN_GRAINS_PER_THREAD, SHARE_RANGE};
 
 /// Which effects the built simulation contains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -331,7 +331,7 @@ impl Simulation {
     pub fn use_threads_exactly(&mut self, members: usize) -> Result<(), RunError> {
         let members = members.clamp(1, MAX_THREADS);
         self.exec.team = None;
-        self.exec.parts = threaded::Parts::default();
+        self.exec.parts.reset();
         if members > 1 {
             self.exec.team = Some(team::Team::new(members).map_err(|e| RunError::Io {
                 file: "(engine threads)".into(),
@@ -344,6 +344,12 @@ impl Simulation {
             reason: None,
         };
         Ok(())
+    }
+
+    /// How the threads share the grains ([`Balance`]; by default by their measured speed). The
+    /// results are the same bits whatever the balance: it moves work, never a term.
+    pub fn set_balance(&mut self, balance: Balance) {
+        self.exec.parts.balance = balance;
     }
 
     /// Simulated time, s.

@@ -2,10 +2,14 @@
 //! stepping its own grains on a local copy, with the same bits as one thread.
 //!
 //! **The split.** At every list build the grains are cut by recursive coordinate bisection
-//! (the longest extent of the set halved at the median grain, in proportion to the members on
-//! each side) into one part per member. A member *owns* the grains of its part; its local list
-//! holds every listed pair with at least one owned grain, in list order, and the other grain of
-//! a pair across the cut is a *ghost* (a local copy of a grain another member owns).
+//! (the longest extent of the set cut in proportion to the shares of the members on each side)
+//! into one part per member. The shares follow the members' measured speed ([`Balance`]): each
+//! member times its ghost copies, forces and kicks between two rebuilds, and a member that
+//! stepped fewer grains a second (a slower core, a core shared with other work, a part with more
+//! contacts) gets fewer grains at the next split. A member *owns* the grains of its part; its
+//! local list holds every listed pair with at least one owned grain, in list order, and the
+//! other grain of a pair across the cut is a *ghost* (a local copy of a grain another member
+//! owns).
 //!
 //! **The same bits.** A grain's force is the sum of its pairs' terms in list order, then its
 //! walls' in scene order, then its weight. A member's local list keeps list order, so each owned
@@ -25,9 +29,11 @@
 //!    thread reports (the first pair in list order, else the first wall and grain);
 //! 4. kicks and drifts the grains it owns and checks how far they moved;
 //! 5. barrier; if a grain moved more than half the skin, the list is rebuilt: the members write
-//!    their grains back, member 0 checks and wraps the state and bins the grains, the members
-//!    search ranges of grains for pairs at the same time, member 0 installs the list, finds the
-//!    wall candidates and splits the grains again, and every member builds its part.
+//!    their grains back with their busy times, member 0 checks and wraps the state and bins the
+//!    grains, the members search ranges of grains for pairs at the same time (claiming
+//!    [`SEARCH_CHUNKS`] ranges each in turn), member 0 installs the list, finds the wall
+//!    candidates, re-weighs the shares and splits the grains again, and every member builds its
+//!    part.
 //!
 //! Two barriers a step, no lock, no allocation; the per-step traffic between members is the
 //! ghosts' 72 bytes each. The steps that need records ([`super::Needs::records`]), and scenes with
@@ -44,6 +50,15 @@ use super::{Simd, Simulation, Violation};
 use crate::model::neighbor::{Grid, Segment};
 use crate::model::walls::Wall;
 use crate::util::error::RunError;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// The neighbour search of a rebuild is cut into this many ranges of grains per member, which
+/// the members claim one after the other: a member that is faster, or whose ranges hold fewer
+/// pairs (the grains are numbered as they were poured, so the dense bottom comes first), takes
+/// more of them. The ranges are installed in order, so the list is the same whoever searched
+/// them.
+const SEARCH_CHUNKS: usize = 8;
 
 /// Fewest grains a thread of the threaded step must own for the threads to pay: below
 /// `2 * MIN_GRAINS_PER_THREAD` grains a run uses one thread whatever it asks for. Measured
@@ -173,6 +188,9 @@ pub(super) struct Part {
     lmap: Vec<u32>,
     /// The list build this part belongs to.
     key: u64,
+    /// Seconds of ghost copies, forces and kicks since the last split (see
+    /// [`Balance::Measured`]).
+    busy: f64,
 }
 
 impl Part {
@@ -217,7 +235,38 @@ struct Slot {
     pair: Option<(usize, Violation)>,
     /// The first wall violation of the member's grains ((wall, grain), the message).
     wall: Option<((usize, usize), Violation)>,
+    /// Written at a rebuild: the seconds the member spent on its ghost copies, forces and kicks
+    /// since the last split ([`Balance::Measured`]), and how many grains it owned.
+    busy: f64,
+    owned: usize,
 }
+
+/// How the members of the threaded step share the grains. Either way every grain sums the same
+/// terms in the same order, so the results are the same bits (`tests/threads.rs` runs both).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Balance {
+    /// In proportion to each member's measured speed (grains stepped per second of ghost
+    /// copies, forces and kicks since the last split; LAMMPS's `fix balance ... weight time`
+    /// idea): a member on a core that runs slower, or that other work shares, gets fewer grains,
+    /// so that the members reach the barriers together. Each rebuild moves the shares halfway to the measured
+    /// ones, within [`SHARE_RANGE`] of an equal share.
+    #[default]
+    Measured,
+    /// The same number of grains to every member (to within one).
+    Equal,
+    /// These shares of the grains, member by member, whatever the speeds (tests: a split far
+    /// from equal must give the same bits).
+    Fixed(&'static [f64]),
+}
+
+/// A member's share of the grains under [`Balance::Measured`] stays within this factor of
+/// an equal share (`1/P`), either way: a member whose core is briefly taken by other work is not
+/// left without grains, and the parts keep enough grains to pay for the thread.
+pub const SHARE_RANGE: f64 = 2.0;
+
+/// A rebuild re-weighs the shares only when every member was busy at least this long since the
+/// last split (s): shorter spans are dominated by the clock's and the scheduler's noise.
+const MIN_MEASURED_BUSY: f64 = 200e-6;
 
 /// The parts of every member and the split, kept by the simulation between runs.
 #[derive(Default)]
@@ -226,14 +275,26 @@ pub(super) struct Parts {
     /// Per grain, its member and its index in the member's part.
     owner: Vec<u32>,
     loc: Vec<u32>,
-    /// Per member, the neighbour search's segment.
+    /// The neighbour search's segments: [`SEARCH_CHUNKS`] per member, claimed in turn.
     segs: Vec<Segment>,
     slots: Vec<Slot>,
+    /// Per member, its share of the grains at the next split (summing to 1).
+    shares: Vec<f64>,
+    /// How the shares are set.
+    pub(super) balance: Balance,
     /// The list the parts were built for: (rebuilds, grains, pairs, pair friction).
     key: Option<(u64, usize, usize, bool)>,
 }
 
 impl Parts {
+    /// Everything dropped but the balance (a new team).
+    pub(super) fn reset(&mut self) {
+        *self = Parts {
+            balance: self.balance,
+            ..Parts::default()
+        };
+    }
+
     /// Bytes held.
     pub(super) fn bytes(&self) -> usize {
         self.parts.iter().map(Part::bytes).sum::<usize>()
@@ -292,7 +353,11 @@ struct Ctx<'a> {
     sim: SimPtr,
     parts: Raw<Part>,
     slots: Raw<Slot>,
+    shares: Raw<f64>,
+    balance: Balance,
     segs: Raw<Segment>,
+    /// The next search chunk to claim (reset by member 0 before each search).
+    next_chunk: &'a AtomicUsize,
     views: Raw<View>,
     owner: Raw<u32>,
     loc: Raw<u32>,
@@ -326,9 +391,17 @@ impl Simulation {
         let key = Some((self.nl.rebuilds, ng, self.nl.pairs.len(), PF));
         let build = parts.key != key || parts.parts.len() != members;
         parts.parts.resize_with(members, Part::default);
-        parts.segs.resize_with(members, Segment::default);
+        parts
+            .segs
+            .resize_with(members * SEARCH_CHUNKS, Segment::default);
         parts.slots.clear();
         parts.slots.resize_with(members, Slot::default);
+        match parts.balance {
+            Balance::Measured if parts.shares.len() == members => {}
+            Balance::Measured | Balance::Equal => parts.shares = equal_shares(members),
+            Balance::Fixed(f) => parts.shares = normalised(f, members),
+        }
+        let balance = parts.balance;
         parts.owner.resize(ng, 0);
         parts.loc.resize(ng, 0);
         let mut views = vec![
@@ -345,6 +418,7 @@ impl Simulation {
             .iter_mut()
             .map(|w| Raw::new(&mut w.history))
             .collect();
+        let next_chunk = AtomicUsize::new(0);
         let mut grid = [None];
         let mut end = [End::default()];
         let simd = self.exec.simd;
@@ -354,7 +428,10 @@ impl Simulation {
             sim: SimPtr(self),
             parts: Raw::new(&mut parts.parts),
             slots: Raw::new(&mut parts.slots),
+            shares: Raw::new(&mut parts.shares),
+            balance,
             segs: Raw::new(&mut parts.segs),
+            next_chunk: &next_chunk,
             views: Raw::new(&mut views),
             owner: Raw::new(&mut parts.owner),
             loc: Raw::new(&mut parts.loc),
@@ -431,9 +508,12 @@ fn member<const PF: bool, const RF: bool, const G: bool>(x: &Ctx, m: usize) {
         (sim.dt, sim.nl.skin)
     };
     let mut step = x.step0 + 1;
+    let timed = x.balance == Balance::Measured;
+    let mut clock = timed.then(Instant::now);
     let far = kick(x, m, me, |g| {
         kick_drift_dispatch::<RF, false>(x.simd, g, dt, skin)
     });
+    lap(&mut clock, &mut me.busy);
     unsafe { x.slots.at_mut(m).far = far };
     team.barrier(m);
     let mut far = unsafe { any(x, |s| s.far) };
@@ -442,6 +522,9 @@ fn member<const PF: bool, const RF: bool, const G: bool>(x: &Ctx, m: usize) {
     let mut halo_due = true;
     let mut violation = false;
     loop {
+        if timed {
+            clock = Some(Instant::now());
+        }
         if far {
             if !rebuild::<PF>(x, m, me, step) {
                 // written back at the start of the rebuild, and the parts no longer match
@@ -454,10 +537,15 @@ fn member<const PF: bool, const RF: bool, const G: bool>(x: &Ctx, m: usize) {
                 }
                 return;
             }
+            if timed {
+                // the rebuild's time is not the member's speed
+                clock = Some(Instant::now());
+            }
         } else if halo_due {
             halo::<RF>(x, m, me);
         }
         forces::<PF, RF, G>(x, m, me, step);
+        lap(&mut clock, &mut me.busy);
         team.barrier(m);
         // SAFETY: the slots were written before the barrier; the next writes come after the
         // next one.
@@ -480,9 +568,13 @@ fn member<const PF: bool, const RF: bool, const G: bool>(x: &Ctx, m: usize) {
             break;
         }
         step += 1;
+        if timed {
+            clock = Some(Instant::now());
+        }
         let f = kick(x, m, me, |g| {
             kick_drift_dispatch::<RF, true>(x.simd, g, dt, skin)
         });
+        lap(&mut clock, &mut me.busy);
         unsafe { x.slots.at_mut(m).far = f };
         team.barrier(m);
         far = unsafe { any(x, |s| s.far) };
@@ -495,6 +587,65 @@ fn member<const PF: bool, const RF: bool, const G: bool>(x: &Ctx, m: usize) {
         end.step = step;
         end.violation = violation;
     }
+}
+
+/// Add the time since `clock` (when timing) to `busy`.
+#[inline(always)]
+fn lap(clock: &mut Option<Instant>, busy: &mut f64) {
+    if let Some(c) = clock.take() {
+        *busy += c.elapsed().as_secs_f64();
+    }
+}
+
+/// `members` equal shares.
+fn equal_shares(members: usize) -> Vec<f64> {
+    vec![1.0 / members as f64; members]
+}
+
+/// `f`'s first `members` shares (a missing, non-finite or non-positive one taken as
+/// `1/members`), scaled to sum to one.
+fn normalised(f: &[f64], members: usize) -> Vec<f64> {
+    unit_sum(
+        (0..members)
+            .map(|i| f.get(i).copied().filter(|s| s.is_finite() && *s > 0.0))
+            .map(|s| s.unwrap_or(1.0 / members as f64))
+            .collect(),
+    )
+}
+
+/// `v` scaled to sum to one.
+fn unit_sum(v: Vec<f64>) -> Vec<f64> {
+    let t: f64 = v.iter().sum();
+    v.iter().map(|s| s / t).collect()
+}
+
+/// The shares after a span in which member `m` owned `owned[m]` grains and was busy `busy[m]`
+/// seconds ([`Balance::Measured`]): each member's speed is `owned / busy`; the shares move
+/// halfway from `old` to the speeds' proportions, each kept within [`SHARE_RANGE`] of `1/P`.
+/// Unchanged when a member was busy less than [`MIN_MEASURED_BUSY`] or owned nothing.
+fn measured_shares(old: &[f64], owned: &[usize], busy: &[f64]) -> Vec<f64> {
+    let p = old.len();
+    if p < 2
+        || owned.contains(&0)
+        || busy
+            .iter()
+            .any(|&b| !(b.is_finite() && b >= MIN_MEASURED_BUSY))
+    {
+        return old.to_vec();
+    }
+    let speed: Vec<f64> = owned
+        .iter()
+        .zip(busy)
+        .map(|(&n, &b)| n as f64 / b)
+        .collect();
+    let total: f64 = speed.iter().sum();
+    let (lo, hi) = (1.0 / (SHARE_RANGE * p as f64), SHARE_RANGE / p as f64);
+    unit_sum(
+        old.iter()
+            .zip(&speed)
+            .map(|(&o, &v)| (0.5 * (o + v / total)).clamp(lo, hi))
+            .collect(),
+    )
 }
 
 /// Kick (and drift) the grains member `m` owns through `f`.
@@ -685,6 +836,12 @@ fn rebuild<const PF: bool>(x: &Ctx, m: usize, me: &mut Part, step: u64) -> bool 
     let team = x.team;
     // forces and torques too: the finite-state check reads them, as it does on one thread
     write_back(x, m, me);
+    {
+        // SAFETY: this member's slot; member 0 reads it after the next barrier.
+        let slot = unsafe { x.slots.at_mut(m) };
+        slot.busy = std::mem::take(&mut me.busy);
+        slot.owned = me.own.len();
+    }
     team.barrier(m);
     if m == 0 {
         // SAFETY: the other members wait at the next barrier and hold no reference into the
@@ -702,6 +859,7 @@ fn rebuild<const PF: bool>(x: &Ctx, m: usize, me: &mut Part, step: u64) -> bool 
                 let geom = sim.geom;
                 let g = sim.nl.bin(&sim.state.pos, &geom);
                 unsafe { *x.grid.at_mut(0) = Some(g) };
+                x.next_chunk.store(0, Ordering::Relaxed);
             }
         }
     }
@@ -715,10 +873,21 @@ fn rebuild<const PF: bool>(x: &Ctx, m: usize, me: &mut Part, step: u64) -> bool 
         let sim = unsafe { &*x.sim.0 };
         let grid = unsafe { x.grid.at(0) }.as_ref().expect("grid");
         let n = sim.state.len();
-        let members = x.segs.len();
-        let range = n * m / members..n * (m + 1) / members;
-        let seg = unsafe { x.segs.at_mut(m) };
-        sim.nl.search(grid, &sim.state.pos, range, seg);
+        let chunks = x.segs.len();
+        loop {
+            let c = x.next_chunk.fetch_add(1, Ordering::Relaxed);
+            if c >= chunks {
+                break;
+            }
+            // SAFETY: chunk `c` is this member's alone (claimed by the addition above)
+            let seg = unsafe { x.segs.at_mut(c) };
+            sim.nl.search(
+                grid,
+                &sim.state.pos,
+                n * c / chunks..n * (c + 1) / chunks,
+                seg,
+            );
+        }
     }
     team.barrier(m);
     if m == 0 {
@@ -730,6 +899,16 @@ fn rebuild<const PF: bool>(x: &Ctx, m: usize, me: &mut Part, step: u64) -> bool 
         if sim.violation.is_some() {
             unsafe { x.slots.at_mut(0).stop = true };
         } else {
+            if x.balance == Balance::Measured {
+                // SAFETY: the slots were written before the first barrier of the rebuild;
+                // member 0 alone writes the shares, the others waiting.
+                let (owned, busy): (Vec<usize>, Vec<f64>) = (0..x.slots.len())
+                    .map(|o| unsafe { (x.slots.at(o).owned, x.slots.at(o).busy) })
+                    .unzip();
+                let shares = unsafe { x.shares.slice_mut(0..x.shares.len()) };
+                let new = measured_shares(shares, &owned, &busy);
+                shares.copy_from_slice(&new);
+            }
             split(x, sim);
         }
         unsafe { *x.globals.at_mut(0) = Globals::of(sim) };
@@ -766,13 +945,15 @@ fn split(x: &Ctx, sim: &Simulation) {
     let mut idx: Vec<u32> = (0..pos.len() as u32).collect();
     // SAFETY: member 0 alone, the others waiting at a barrier.
     let owner = unsafe { x.owner.slice_mut(0..x.owner.len()) };
-    bisect(pos, &mut idx, 0, x.parts.len(), owner);
+    let shares = unsafe { x.shares.slice(0..x.shares.len()) };
+    bisect(pos, &mut idx, 0, shares, owner);
 }
 
-/// Grains `idx` to members `first..first + count`: cut at the median of the longest extent, in
-/// proportion to the members on each side (ties in grain order, so the split is a function of
-/// the positions).
-fn bisect(pos: &[[f64; 3]], idx: &mut [u32], first: usize, count: usize, owner: &mut [u32]) {
+/// Grains `idx` to members `first..first + shares.len()`: cut across the longest extent, in
+/// proportion to the shares of the members on each side (ties in grain order, so the split is
+/// a function of the positions and the shares).
+fn bisect(pos: &[[f64; 3]], idx: &mut [u32], first: usize, shares: &[f64], owner: &mut [u32]) {
+    let count = shares.len();
     if count <= 1 || idx.len() <= 1 {
         for &k in idx.iter() {
             owner[k as usize] = first as u32;
@@ -794,15 +975,20 @@ fn bisect(pos: &[[f64; 3]], idx: &mut [u32], first: usize, count: usize, owner: 
         .max_by(|&a, &b| ext(a).total_cmp(&ext(b)).then(b.cmp(&a)))
         .unwrap_or(0);
     let left = count / 2;
-    let cut = idx.len() * left / count;
+    let (wl, wt) = (
+        shares[..left].iter().sum::<f64>(),
+        shares.iter().sum::<f64>(),
+    );
+    // the share of the left members (floored: equal shares give `len * left / count`)
+    let cut = ((idx.len() as f64 * wl / wt + 1e-9).floor() as usize).clamp(1, idx.len() - 1);
     idx.select_nth_unstable_by(cut, |&a, &b| {
         pos[a as usize][axis]
             .total_cmp(&pos[b as usize][axis])
             .then(a.cmp(&b))
     });
     let (l, r) = idx.split_at_mut(cut);
-    bisect(pos, l, first, left, owner);
-    bisect(pos, r, first + left, count - left, owner);
+    bisect(pos, l, first, &shares[..left], owner);
+    bisect(pos, r, first + left, &shares[left..], owner);
 }
 
 /// Member `m`'s owned grains from the split, and their local indices for the others.
@@ -1001,4 +1187,96 @@ fn write_back(x: &Ctx, m: usize, me: &mut Part) {
         }
     }
     let _ = m;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: &[f64], b: &[f64]) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
+    }
+
+    #[test]
+    fn equal_speeds_keep_equal_shares() {
+        let s = measured_shares(&[0.5, 0.5], &[1300, 1300], &[0.01, 0.01]);
+        assert!(close(&s, &[0.5, 0.5]), "{s:?}");
+    }
+
+    #[test]
+    fn a_slower_member_gets_fewer_grains_halfway_at_each_rebuild() {
+        // member 1 took twice as long for the same grains: speeds 2:1, target 2/3 and 1/3
+        let s = measured_shares(&[0.5, 0.5], &[1000, 1000], &[0.01, 0.02]);
+        assert!(
+            close(&s, &[0.5 * (0.5 + 2.0 / 3.0), 0.5 * (0.5 + 1.0 / 3.0)]),
+            "{s:?}"
+        );
+        // at the target already: unchanged
+        let t = measured_shares(&[2.0 / 3.0, 1.0 / 3.0], &[2000, 1000], &[0.01, 0.01]);
+        assert!(close(&t, &[2.0 / 3.0, 1.0 / 3.0]), "{t:?}");
+    }
+
+    #[test]
+    fn shares_stay_within_the_range_and_sum_to_one() {
+        // member 1 a hundred times slower, again and again
+        let mut s = vec![0.5, 0.5];
+        for _ in 0..50 {
+            let owned: Vec<usize> = s.iter().map(|f| (f * 2600.0) as usize).collect();
+            let busy: Vec<f64> = owned
+                .iter()
+                .zip([1.0, 100.0])
+                .map(|(&n, k)| n as f64 * k * 1e-6)
+                .collect();
+            s = measured_shares(&s, &owned, &busy);
+        }
+        let sum: f64 = s.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-12, "{s:?}");
+        // clamped at 1 / (SHARE_RANGE P) = 0.25, then renormalised with the other below 1
+        assert!(s[1] >= 0.2 && s[1] <= 0.25, "{s:?}");
+        assert!(s[0] > 0.75, "{s:?}");
+    }
+
+    #[test]
+    fn short_or_empty_spans_leave_the_shares() {
+        let old = [0.6, 0.4];
+        assert_eq!(measured_shares(&old, &[10, 10], &[1e-6, 1e-2]), old);
+        assert_eq!(measured_shares(&old, &[0, 10], &[1e-2, 1e-2]), old);
+        assert_eq!(measured_shares(&old, &[10, 10], &[f64::NAN, 1e-2]), old);
+    }
+
+    #[test]
+    fn fixed_shares_are_normalised_and_bad_ones_replaced() {
+        assert!(close(&normalised(&[3.0, 1.0], 2), &[0.75, 0.25]));
+        // too few, a negative and a NaN share: each taken as 1/P before the scaling
+        assert!(close(&normalised(&[0.5], 2), &[0.5, 0.5]));
+        assert!(close(&normalised(&[-1.0, 0.5], 2), &[0.5, 0.5]));
+        let third = 1.0 / 3.0;
+        let t = third + 2.0;
+        assert!(close(
+            &normalised(&[f64::NAN, 1.5, 0.5], 3),
+            &[third / t, 1.5 / t, 0.5 / t]
+        ));
+    }
+
+    #[test]
+    fn bisection_follows_the_shares() {
+        let pos: Vec<[f64; 3]> = (0..1000).map(|k| [k as f64, 0.0, 0.0]).collect();
+        let count = |shares: &[f64]| {
+            let mut idx: Vec<u32> = (0..1000).collect();
+            let mut owner = vec![0u32; 1000];
+            bisect(&pos, &mut idx, 0, shares, &mut owner);
+            (0..shares.len())
+                .map(|m| owner.iter().filter(|&&o| o as usize == m).count())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(count(&equal_shares(2)), [500, 500]);
+        assert_eq!(count(&equal_shares(3)), [333, 333, 334]);
+        assert_eq!(count(&[0.8, 0.2]), [800, 200]);
+        assert_eq!(count(&[0.1, 0.2, 0.3, 0.4]), [100, 200, 300, 400]);
+        // the members' grains are contiguous along the longest extent
+        let mut idx: Vec<u32> = (0..1000).collect();
+        let mut owner = vec![0u32; 1000];
+        bisect(&pos, &mut idx, 0, &[0.25, 0.75], &mut owner);
+        assert!(owner[..250].iter().all(|&o| o == 0) && owner[250..].iter().all(|&o| o == 1));
+    }
 }
