@@ -33,7 +33,8 @@ struct Cli {
     /// Replace the output files if they exist (such as the committed results).
     #[arg(long)]
     overwrite: bool,
-    /// Internal: one measurement (`ours,<scene>,<csv>,<steps>,<threads>[,exact]`); prints JSON.
+    /// Internal: one measurement (`ours,<scene>,<csv>,<steps>,<threads>[,exact][,equal]`);
+    /// prints JSON.
     #[arg(long, hide = true)]
     child: Option<String>,
 }

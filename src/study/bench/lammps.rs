@@ -247,7 +247,7 @@ pub(super) fn child_ours(
     csv: &Path,
     steps: u64,
     threads: usize,
-    exact: bool,
+    (exact, balance): (bool, crate::engine::Balance),
 ) -> Result<OursChild, StudyError> {
     let (scene, file) = csv_scene(name, csv)?;
     let opts = crate::build::BuildOptions {
@@ -258,6 +258,7 @@ pub(super) fn child_ours(
     if exact {
         sim.use_threads_exactly(threads)?;
     }
+    sim.set_balance(balance);
     let t0 = Instant::now();
     sim.run(steps)?;
     let loop_seconds = t0.elapsed().as_secs_f64();
@@ -320,9 +321,9 @@ pub fn child(spec: &str) -> Result<String, StudyError> {
             Path::new(csv),
             num(steps, "steps")?,
             1,
-            false,
+            (false, crate::engine::Balance::Measured),
         )?),
-        ["ours", name, csv, steps, threads] | ["ours", name, csv, steps, threads, _] => {
+        ["ours", name, csv, steps, threads, ref flags @ ..] => {
             let threads = num(threads, "threads")? as usize;
             if !(1..=crate::engine::MAX_THREADS).contains(&threads) {
                 return Err(bad(format!(
@@ -330,13 +331,20 @@ pub fn child(spec: &str) -> Result<String, StudyError> {
                     crate::engine::MAX_THREADS
                 )));
             }
-            let exact = p.get(5) == Some(&"exact");
+            if let Some(f) = flags.iter().find(|f| !matches!(**f, "exact" | "equal")) {
+                return Err(bad(format!("flag `{f}`: allowed exact, equal")));
+            }
+            let balance = if flags.contains(&"equal") {
+                crate::engine::Balance::Equal
+            } else {
+                crate::engine::Balance::Measured
+            };
             serde_json::to_string(&child_ours(
                 name,
                 Path::new(csv),
                 num(steps, "steps")?,
                 threads,
-                exact,
+                (flags.contains(&"exact"), balance),
             )?)
         }
         ["ensemble", threads, dir, members, steps] => serde_json::to_string(&child_ensemble(

@@ -7,7 +7,9 @@
 //! LAMMPS deck of the settled state and the same state as a CSV file (as `bench_vs_lammps`
 //! does), then runs in turn, each in its own process for the same steps: ours with
 //! `--threads 1`, ours with `--threads 2` (the engine's plan decides how many it uses, and the
-//! report says), LAMMPS serial and LAMMPS with `mpirun -np 2`. The order rotates from round to
+//! report says), ours on 2 threads with the grains split equally (the split before
+//! [`crate::engine::Balance::Measured`], to show what the measured balance gains), LAMMPS
+//! serial and LAMMPS with `mpirun -np 2`. The order rotates from round to
 //! round. Loop times only (LAMMPS's `Loop time`, ours the `Simulation::run` call); the speed-up
 //! of each code is the median over the rounds of `loop(1) / loop(2)`. Our two runs must end on
 //! the same digest.
@@ -92,6 +94,9 @@ pub struct Round {
     pub ours_1: f64,
     /// See `ours_1`.
     pub ours_2: f64,
+    /// Ours on `--threads 2` with the grains split equally ([`crate::engine::Balance::Equal`]),
+    /// the split before the measured balance, s.
+    pub ours_2_equal: f64,
     /// LAMMPS's loop times serial and on `mpirun -np 2`, s.
     pub lammps_1: f64,
     /// See `lammps_1`.
@@ -118,11 +123,18 @@ pub struct SceneThreads {
     /// See `median_ours_1`.
     pub median_ours_2: f64,
     /// See `median_ours_1`.
+    pub median_ours_2_equal: f64,
+    /// See `median_ours_1`.
     pub median_lammps_1: f64,
     /// See `median_ours_1`.
     pub median_lammps_2: f64,
     /// Median over the rounds of our `loop(1) / loop(2)`.
     pub ours_speed_up: f64,
+    /// Median over the rounds of our `loop(1) / loop(2)` with the equal split.
+    pub ours_speed_up_equal: f64,
+    /// Median over the rounds of `loop(2, equal split) / loop(2, measured balance)`: above 1,
+    /// the measured balance is faster.
+    pub balance_gain: f64,
     /// Median over the rounds of LAMMPS's `loop(1) / loop(2)`.
     pub lammps_speed_up: f64,
     /// Median over the rounds of `LAMMPS loop(2) / our loop(2)`.
@@ -208,12 +220,13 @@ fn ours(
     csv: &Path,
     steps: u64,
     threads: usize,
-    exact: bool,
+    (exact, equal): (bool, bool),
 ) -> Result<OursChild, StudyError> {
     let spec = format!(
-        "ours,{name},{},{steps},{threads}{}",
+        "ours,{name},{},{steps},{threads}{}{}",
         csv.display(),
-        if exact { ",exact" } else { "" }
+        if exact { ",exact" } else { "" },
+        if equal { ",equal" } else { "" }
     );
     let (o, _): (OursChild, f64) = spawn_child(exe, &spec)?;
     if o.steps != steps {
@@ -254,14 +267,14 @@ fn bench_scene(
     for r in 0..runs {
         let load = load_average();
         eprintln!("{name}: round {} of {runs} (load {load})", r + 1);
-        let mut got = [0.0f64; 4];
-        // the four runs in an order that rotates with the round
-        for k in 0..4 {
-            let which = (k + r) % 4;
+        let mut got = [0.0f64; 5];
+        // the five runs in an order that rotates with the round
+        for k in 0..5 {
+            let which = (k + r) % 5;
             got[which] = match which {
-                0 | 1 => {
-                    let threads = which + 1;
-                    let o = ours(exe, name, &csv, steps, threads, false)?;
+                0 | 1 | 4 => {
+                    let threads = if which == 0 { 1 } else { 2 };
+                    let o = ours(exe, name, &csv, steps, threads, (false, which == 4))?;
                     if digest.is_empty() {
                         digest = o.final_state_digest.clone();
                     } else if o.final_state_digest != digest {
@@ -273,7 +286,7 @@ fn bench_scene(
                             ),
                         ));
                     }
-                    if threads == 2 {
+                    if which == 1 {
                         used = o.threads_used;
                     }
                     o.loop_seconds
@@ -286,6 +299,7 @@ fn bench_scene(
             load_average: load,
             ours_1: got[0],
             ours_2: got[1],
+            ours_2_equal: got[4],
             lammps_1: got[2],
             lammps_2: got[3],
         });
@@ -294,9 +308,10 @@ fn bench_scene(
         plan = crate::engine::ThreadPlan::new(2, grains, false).to_string();
     }
     let col = |f: fn(&Round) -> f64| rounds.iter().map(f).collect::<Vec<_>>();
-    let (o1, o2, l1, l2) = (
+    let (o1, o2, o2e, l1, l2) = (
         col(|r| r.ours_1),
         col(|r| r.ours_2),
+        col(|r| r.ours_2_equal),
         col(|r| r.lammps_1),
         col(|r| r.lammps_2),
     );
@@ -315,9 +330,12 @@ fn bench_scene(
         ours_plan: plan,
         median_ours_1: check_figure(&what("ours 1"), median(&o1))?,
         median_ours_2: check_figure(&what("ours 2"), median(&o2))?,
+        median_ours_2_equal: check_figure(&what("ours 2, equal split"), median(&o2e))?,
         median_lammps_1: check_figure(&what("LAMMPS 1"), median(&l1))?,
         median_lammps_2: check_figure(&what("LAMMPS 2"), median(&l2))?,
         ours_speed_up,
+        ours_speed_up_equal: pair_median(&o1, &o2e),
+        balance_gain: pair_median(&o2e, &o2),
         lammps_speed_up,
         ours_2_over_lammps_2: pair_median(&l2, &o2),
         target,
@@ -343,7 +361,7 @@ fn bench_point(
         let mut got = [0.0; 2];
         let mut digests = Vec::new();
         for t in order {
-            let o = ours(exe, name, &csv, steps, t, true)?;
+            let o = ours(exe, name, &csv, steps, t, (true, false))?;
             got[t - 1] = o.loop_seconds;
             digests.push(o.final_state_digest);
         }
@@ -433,7 +451,7 @@ pub fn run(exe: &Path, cfg: &Config) -> Result<Report, StudyError> {
     let _ = std::fs::remove_dir_all(&work);
     let (scenes, curve) = result?;
     Ok(Report {
-        what: "loop times (set-up excluded: LAMMPS `Loop time`, ours the `Simulation::run` call) from the same settled state for the same steps, each run in its own process, the order rotating from round to round: ours on --threads 1 and --threads 2 (the engine's plan decides how many it uses), LAMMPS serial and on `mpirun -np 2 --bind-to none` (OMP_NUM_THREADS=1); speed-up = median over the rounds of loop(1) / loop(2). Curve: ours on exactly 1 and exactly 2 threads, alternating pairs".into(),
+        what: "loop times (set-up excluded: LAMMPS `Loop time`, ours the `Simulation::run` call) from the same settled state for the same steps, each run in its own process, the order rotating from round to round: ours on --threads 1, --threads 2 (the engine's plan decides how many it uses; the grains shared by the members' measured speed) and --threads 2 with an equal split, LAMMPS serial and on `mpirun -np 2 --bind-to none` (OMP_NUM_THREADS=1); speed-up = median over the rounds of loop(1) / loop(2). Curve: ours on exactly 1 and exactly 2 threads, alternating pairs".into(),
         command: cfg.command.clone(),
         machine: format!(
             "{} logical CPUs, shared (see the load averages: a speed-up measured while the second core is busy is not the engine's)",
@@ -502,6 +520,12 @@ impl Report {
                 p.one.len()
             ));
         }
+        for s in &self.scenes {
+            out.push(format!(
+                "{:<26} equal split on 2 threads: {:.3}s, {:.2}x one thread; the measured balance is {:.2}x faster (median of pairs)",
+                s.scene, s.median_ours_2_equal, s.ours_speed_up_equal, s.balance_gain
+            ));
+        }
         out.push(format!(
             "load average before: {}; after: {}",
             self.load_average_before, self.load_average_after
@@ -531,6 +555,13 @@ impl Report {
                     Series::line_scatter(
                         format!("ours {} ({})", s.scene, s.grains),
                         vec![(1.0, 1.0), (2.0, s.ours_speed_up)],
+                    )
+                    .with_color(palette(i)),
+                )
+                .with(
+                    Series::scatter(
+                        format!("ours {}, equal split", s.scene),
+                        vec![(2.0, s.ours_speed_up_equal)],
                     )
                     .with_color(palette(i)),
                 )
