@@ -163,9 +163,15 @@ fn the_full_sliding_sweep_adds_the_random_stick_seeds_and_nothing_else_does() {
 
 /// `claim --full --merge` with an empty runs directory under `root`: (exit code, stderr).
 fn merge_without_runs(claim_bin: &str, root: &Path) -> (Option<i32>, String) {
+    merge_without_runs_with(claim_bin, &[], root)
+}
+
+/// [`merge_without_runs`] with the claim's `args` too (such as `--reading R`).
+fn merge_without_runs_with(claim_bin: &str, args: &[&str], root: &Path) -> (Option<i32>, String) {
     let runs = root.join("no-runs");
     std::fs::create_dir_all(&runs).unwrap();
     let out = std::process::Command::new(claim_bin)
+        .args(args)
         .args(["--full", "--merge", "--runs-dir"])
         .arg(&runs)
         .arg("--report")
@@ -178,9 +184,40 @@ fn merge_without_runs(claim_bin: &str, root: &Path) -> (Option<i32>, String) {
     )
 }
 
-/// The claims whose committed records stand in for their runs, with the binary and the tables
-/// their merge writes (each compared byte for byte with the committed one).
-fn claims_with_records() -> Vec<(&'static str, &'static str, &'static [&'static str])> {
+/// A claim directory under `report/` whose committed records stand in for its runs: the
+/// directory, the binary, the binary's arguments besides `--full --merge`, and the tables the
+/// merge writes (each compared byte for byte with the committed one).
+type WithRecords = (
+    &'static str,
+    &'static str,
+    &'static [&'static str],
+    &'static [&'static str],
+);
+
+/// The claims whose committed records stand in for their runs (see [`WithRecords`]).
+fn claims_with_records() -> Vec<WithRecords> {
+    let mut v: Vec<WithRecords> = default_reading_claims()
+        .into_iter()
+        .map(|(c, b, t)| (c, b, &[][..], t))
+        .collect();
+    v.push((
+        "readings/plate_mirror-settle/claim_sliding",
+        env!("CARGO_BIN_EXE_claim_sliding"),
+        &["--reading", "plate_mirror-settle"],
+        &["runs.csv"],
+    ));
+    v.push((
+        "geometries/slope10/claim_cylinder",
+        env!("CARGO_BIN_EXE_claim_cylinder"),
+        &["--geometry", "slope10"],
+        &["runs.csv"],
+    ));
+    v
+}
+
+/// The claims of the default reading and geometry with committed records: directory, binary,
+/// tables.
+fn default_reading_claims() -> Vec<(&'static str, &'static str, &'static [&'static str])> {
     vec![
         (
             "claim_mirror",
@@ -230,17 +267,17 @@ fn claims_with_records() -> Vec<(&'static str, &'static str, &'static [&'static 
 /// the merge's own wall time), tables and records again, byte for byte.
 #[test]
 fn a_merge_without_runs_re_decides_from_the_committed_records() {
-    for (claim, bin, tables) in claims_with_records() {
+    for (claim, bin, args, tables) in claims_with_records() {
         // the committed directory as a fresh checkout has it (the figures that need the
         // runs' time series are kept from it), without the tables the merge must rewrite
-        let root = committed_copy(&format!("merge-{claim}"), claim, &[]);
+        let root = committed_copy(&format!("merge-{}", claim.replace('/', "_")), claim, &[]);
         for e in std::fs::read_dir(report().join(claim)).unwrap() {
             let e = e.unwrap();
             if e.file_type().unwrap().is_file() && !tables.iter().any(|t| e.file_name() == *t) {
                 std::fs::copy(e.path(), root.join(claim).join(e.file_name())).unwrap();
             }
         }
-        let (code, err) = merge_without_runs(bin, &root);
+        let (code, err) = merge_without_runs_with(bin, args, &root);
         assert_eq!(code, Some(0), "{claim}: {err}");
         assert!(
             err.contains("re-decided from the committed records"),
