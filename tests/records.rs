@@ -64,7 +64,9 @@ fn the_committed_records_stay_under_the_budget() {
             // the quick default's output is ignored by git
             if p.is_dir() && !p.ends_with("quick") {
                 walk(&p, out);
-            } else if p.file_name().is_some_and(|n| n == RECORDS_FILE) {
+            } else if p.extension().is_some_and(|x| x == "jsonl") {
+                // every records file: the claims' runs_v2.jsonl and claim_robustness's
+                // v2/<variant>.jsonl
                 out.push(p);
             }
         }
@@ -277,6 +279,20 @@ fn a_merge_without_runs_re_decides_from_the_committed_records() {
                 std::fs::copy(e.path(), root.join(claim).join(e.file_name())).unwrap();
             }
         }
+        // a claim that shares another's records reads them from that claim's file
+        let shared = claim.rsplit_once('/').map_or(claim, |(_, c)| c).to_string();
+        if let Some(other) = record::shared_with(&shared) {
+            let dir = Path::new(claim)
+                .parent()
+                .unwrap_or(Path::new(""))
+                .join(other);
+            std::fs::create_dir_all(root.join(&dir)).unwrap();
+            std::fs::copy(
+                report().join(&dir).join(RECORDS_FILE),
+                root.join(&dir).join(RECORDS_FILE),
+            )
+            .unwrap();
+        }
         let (code, err) = merge_without_runs_with(bin, args, &root);
         assert_eq!(code, Some(0), "{claim}: {err}");
         assert!(
@@ -297,12 +313,19 @@ fn a_merge_without_runs_re_decides_from_the_committed_records() {
             strip(&read(&root, "summary.json")),
             "{claim}: summary.json differs"
         );
-        for f in tables.iter().copied().chain([RECORDS_FILE]) {
+        for f in tables.iter().copied() {
             assert!(
                 read(&report(), f) == read(&root, f),
                 "{claim}: {f} differs from the committed one"
             );
         }
+        // the records: written again byte for byte, or (a claim whose records another's file
+        // holds) not written, as committed
+        let records = |dir: &Path| std::fs::read(dir.join(claim).join(RECORDS_FILE)).ok();
+        assert!(
+            records(&report()) == records(&root),
+            "{claim}: {RECORDS_FILE} differs from the committed one (or exists on one side only)"
+        );
         let _ = std::fs::remove_dir_all(&root);
     }
 }
@@ -313,7 +336,8 @@ fn a_merge_without_runs_re_decides_from_the_committed_records() {
 fn a_merge_without_runs_and_with_a_record_missing_fails() {
     let claim = "claim_symmetry";
     let root = committed_copy("merge-short", claim, &["summary.json"]);
-    let recs = record::read(&report().join(claim).join(RECORDS_FILE), claim)
+    // claim_symmetry's committed records are claim_mirror's file (record::SHARED_RECORDS)
+    let recs = record::read_claim(&report(), claim)
         .unwrap()
         .expect("committed records");
     let dropped = recs[7].key.clone();

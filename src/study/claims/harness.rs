@@ -501,12 +501,13 @@ where
             missing,
             total,
         }) if cfg.merge => {
-            let path = cfg.report_dir(claim).join(super::run::RECORDS_FILE);
             let keys: Vec<String> = members.iter().map(|m| m.key()).collect();
-            let rebuilt = super::run::record::records_of(&path, claim, &keys)?
-                .and_then(|recs| recs.iter().map(&rebuild).collect::<Option<Vec<_>>>());
+            let rebuilt = super::run::record::records_of_claim(&cfg.report_root(), claim, &keys)?
+                .and_then(|(recs, path)| {
+                    Some((recs.iter().map(&rebuild).collect::<Option<Vec<_>>>()?, path))
+                });
             match rebuilt {
-                Some(results) => {
+                Some((results, path)) => {
                     eprintln!(
                         "{claim}: {} of {total} runs are not in {}: every run re-decided from the \
                          committed records {} (report/RULES_V2.md 8; the figures that need time \
@@ -609,17 +610,14 @@ pub fn write_records(
     write_record_file(cfg, claim, &records)
 }
 
-/// Write `records` as `<report>/<claim>/runs_v2.jsonl` (sealed, [`super::run::record::write`]).
+/// Write `records` as `<report>/<claim>/runs_v2.jsonl` (sealed; a claim sharing another's
+/// sweep writes none when that claim's file holds them, [`super::run::record::write_claim`]).
 pub fn write_record_file(
     cfg: &SweepConfig,
     claim: &str,
     records: &[super::run::RunRecord],
 ) -> Result<(), StudyError> {
-    super::run::record::write(
-        &cfg.report_dir(claim).join(super::run::RECORDS_FILE),
-        claim,
-        records,
-    )
+    super::run::record::write_claim(&cfg.report_root(), claim, records).map(|_| ())
 }
 
 /// [`run`] for a claim: prints `<claim>: <n> runs (<what>)` first, then runs (or merges, and

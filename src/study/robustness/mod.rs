@@ -27,6 +27,7 @@ use serde::{Deserialize, Serialize};
 
 mod claim;
 mod sweep;
+pub mod v2;
 
 pub use self::claim::*;
 pub use self::sweep::*;

@@ -135,6 +135,41 @@ pub fn rows_of(cfg: &crate::study::claims::harness::SweepConfig, base: Candidate
     rows
 }
 
+/// The family scenes of `cfg` under a variant: the random packing's scene for the family
+/// `random`, else the ordered layout's scene in the variant's reading and preparation
+/// ([`Variant::candidate`]; each candidate's scenes are read once).
+pub(crate) fn scene_source(
+    cfg: &crate::study::claims::harness::SweepConfig,
+    base: Candidate,
+) -> Result<impl FnMut(Variant, &str) -> Result<Scene, StudyError> + '_, StudyError> {
+    let random = cfg.scene(crate::study::claims::fluid::SCENE)?;
+    let mut ordered_cache: Vec<(Candidate, Vec<(String, Scene)>)> = Vec::new();
+    Ok(
+        move |v: Variant, family: &str| -> Result<Scene, StudyError> {
+            if family == crate::study::claims::fluid::LABEL {
+                return Ok(random.clone());
+            }
+            let c = v.candidate(base);
+            if !ordered_cache.iter().any(|(k, _)| *k == c) {
+                let (_, scenes) = crate::study::claims::ordered::reading_scenes(cfg, c)?;
+                ordered_cache.push((c, scenes));
+            }
+            let (_, scenes) = ordered_cache
+                .iter()
+                .find(|(k, _)| *k == c)
+                .ok_or_else(|| StudyError::Claim("reading cache".into()))?;
+            scenes
+                .iter()
+                .find(|(l, _)| l == family)
+                .map(|(_, s)| s.clone())
+                .ok_or_else(|| StudyError::Invalid {
+                    what: format!("family {family}"),
+                    message: "not a layout of the ordered claims".into(),
+                })
+        },
+    )
+}
+
 /// Every cell's members for `cfg`: per row and variant, the member indices into the distinct
 /// members of each kind (the random ones, then the ordered ones).
 #[allow(clippy::type_complexity)]
@@ -143,30 +178,7 @@ pub fn plan_members(
     rows: &[Row],
     base: Candidate,
 ) -> Result<(Vec<DemRun>, Vec<DemRun>, Vec<Vec<Vec<(Kind, usize)>>>), StudyError> {
-    let random = cfg.scene(crate::study::claims::fluid::SCENE)?;
-    let mut ordered_cache: Vec<(Candidate, Vec<(String, Scene)>)> = Vec::new();
-    let mut scene_of = |v: Variant, family: &str| -> Result<Scene, StudyError> {
-        if family == crate::study::claims::fluid::LABEL {
-            return Ok(random.clone());
-        }
-        let c = v.candidate(base);
-        if !ordered_cache.iter().any(|(k, _)| *k == c) {
-            let (_, scenes) = crate::study::claims::ordered::reading_scenes(cfg, c)?;
-            ordered_cache.push((c, scenes));
-        }
-        let (_, scenes) = ordered_cache
-            .iter()
-            .find(|(k, _)| *k == c)
-            .ok_or_else(|| StudyError::Claim("reading cache".into()))?;
-        scenes
-            .iter()
-            .find(|(l, _)| l == family)
-            .map(|(_, s)| s.clone())
-            .ok_or_else(|| StudyError::Invalid {
-                what: format!("family {family}"),
-                message: "not a layout of the ordered claims".into(),
-            })
-    };
+    let mut scene_of = scene_source(cfg, base)?;
     let rp = kind_plan(cfg, Kind::Random)?;
     let op = kind_plan(cfg, Kind::Ordered)?;
     let mut lists: [Vec<DemRun>; 2] = [Vec::new(), Vec::new()];

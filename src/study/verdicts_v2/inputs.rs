@@ -3,7 +3,7 @@
 
 use super::regime_map::RegimeMap;
 use crate::study::claims::fluid::REGIME_RUNS_CSV;
-use crate::study::claims::run::{RunRecord, RunResult, RECORDS_FILE};
+use crate::study::claims::run::{RunRecord, RunResult};
 use crate::study::error::StudyError;
 use crate::study::sweep::Stored;
 use crate::verdict::{V1Entry, Verdict};
@@ -44,9 +44,8 @@ impl Inputs {
             StudyError::Claim(format!("{}: not a summary (JSON: {e})", p.display()))
         })?;
         let runs = read_csv(&dir.join(claim).join("runs.csv"))?;
-        let records =
-            crate::study::claims::run::record::read(&dir.join(claim).join(RECORDS_FILE), claim)?
-                .filter(|r| records_are_the_runs(r, &runs));
+        let records = crate::study::claims::run::record::read_claim(dir, claim)?
+            .filter(|r| records_are_the_runs(r, &runs));
         Ok(Some(Inputs {
             claim: claim.into(),
             summary,

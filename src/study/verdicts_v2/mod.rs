@@ -23,7 +23,7 @@ pub use after_run::{
     after_run, same_points, same_runs, shared_checks, why_undecided, AfterRun,
     SHARED_SYMMETRY_CHECKS,
 };
-pub use claims::{compute, CLAIMS_V2, IDENTITIES};
+pub use claims::{compute, robustness_cell, CLAIMS_V2, IDENTITIES};
 pub use discussion::{
     stamp, stamp_of, state, verdict_digest, DiscussionState, STAMP_CLOSE, STAMP_OPEN,
 };
@@ -208,16 +208,23 @@ pub struct RobustnessRow {
 fn robustness_table(rows: &[RobustnessRow]) -> String {
     let mut md = String::from(
         "### Robustness (its own words: robust / not_robust / undecided; not a paper claim)\n\n\
-         | check | base (claim's committed v2 verdict) | v2 | v1 | reason |\n|---|---|---|---|---|\n",
+         | check | base (claim's committed v2 verdict) | variants (their v2 verdicts) | v2 | v1 | reason |\n|---|---|---|---|---|---|\n",
     );
     for r in rows {
+        let variants = r
+            .variants
+            .iter()
+            .map(|(n, v)| format!("{n} {}", v.map_or("pending", |v| v.as_str())))
+            .collect::<Vec<_>>()
+            .join(", ");
         md.push_str(&format!(
-            "| `{}` | {} | **{}** | {} | {} |\n",
+            "| `{}` | {} | {} | **{}** | {} | {} |\n",
             r.check,
             r.base,
+            escape_cell(&variants),
             r.robustness,
             r.v1.map_or("-", |x| x.as_str()),
-            r.reason.as_deref().unwrap_or("")
+            escape_cell(r.reason.as_deref().unwrap_or(""))
         ));
     }
     md

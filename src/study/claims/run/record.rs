@@ -335,6 +335,87 @@ pub fn records_of(
     Ok(keys.iter().map(|k| by_key.remove(k)).collect())
 }
 
+/// Claims that run another claim's sweep, with that claim: `claim_symmetry` decides on
+/// `claim_mirror`'s ordered sweep, whose records file holds every one of its runs (and the
+/// exact mirror pairs besides), so its records are committed once, in `claim_mirror`'s file
+/// ([`write_claim`]; read back by [`read_claim`] and [`records_of_claim`]).
+pub const SHARED_RECORDS: [(&str, &str); 1] = [("claim_symmetry", "claim_mirror")];
+
+/// The claim whose records file `claim` shares ([`SHARED_RECORDS`]).
+pub fn shared_with(claim: &str) -> Option<&'static str> {
+    SHARED_RECORDS
+        .iter()
+        .find(|(c, _)| *c == claim)
+        .map(|(_, o)| *o)
+}
+
+/// The records of `claim` under the report root `root`: its own file, else (absent) the file
+/// of the claim it shares ([`shared_with`]), which may hold other runs too. Errors as [`read`].
+pub fn read_claim(root: &Path, claim: &str) -> Result<Option<Vec<RunRecord>>, StudyError> {
+    if let Some(r) = read(&root.join(claim).join(RECORDS_FILE), claim)? {
+        return Ok(Some(r));
+    }
+    match shared_with(claim) {
+        Some(o) => read(&root.join(o).join(RECORDS_FILE), o),
+        None => Ok(None),
+    }
+}
+
+/// [`records_of`] for `claim` under the report root `root`: from its own file, else (absent, or
+/// lacking a key) from the file it shares; with the path the records came from.
+pub fn records_of_claim(
+    root: &Path,
+    claim: &str,
+    keys: &[String],
+) -> Result<Option<(Vec<RunRecord>, std::path::PathBuf)>, StudyError> {
+    let own = root.join(claim).join(RECORDS_FILE);
+    if let Some(r) = records_of(&own, claim, keys)? {
+        return Ok(Some((r, own)));
+    }
+    let Some(o) = shared_with(claim) else {
+        return Ok(None);
+    };
+    let other = root.join(o).join(RECORDS_FILE);
+    Ok(records_of(&other, o, keys)?.map(|r| (r, other)))
+}
+
+/// Write `claim`'s records under the report root `root` (`<root>/<claim>/runs_v2.jsonl`),
+/// unless `claim` shares another claim's records and that claim's file there already holds
+/// every one of them, equal to the bit: then its own file is removed (the records are
+/// committed once). Returns the file that holds them.
+pub fn write_claim(
+    root: &Path,
+    claim: &str,
+    records: &[RunRecord],
+) -> Result<std::path::PathBuf, StudyError> {
+    let own = root.join(claim).join(RECORDS_FILE);
+    if let Some(o) = shared_with(claim) {
+        let other = root.join(o).join(RECORDS_FILE);
+        let keys: Vec<String> = records.iter().map(|r| r.key.clone()).collect();
+        // compared as their lines in the file (NaN fields, such as the survival time of a
+        // layout that never broke, are unequal to themselves as numbers)
+        let same = match records_of(&other, o, &keys)? {
+            Some(held) => {
+                let text = |rs: &[RunRecord]| -> Result<Vec<String>, StudyError> {
+                    rs.iter().map(line).collect()
+                };
+                text(&held)? == text(records)?
+            }
+            None => false,
+        };
+        if same {
+            match std::fs::remove_file(&own) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(StudyError::io("remove", &own, e)),
+            }
+            return Ok(other);
+        }
+    }
+    write(&own, claim, records)?;
+    Ok(own)
+}
+
 /// The records of `claim` in `text` (see [`read`]); the error says what is wrong.
 pub fn from_text(text: &str, claim: &str) -> Result<Vec<RunRecord>, String> {
     let body_end = text
@@ -428,6 +509,48 @@ mod tests {
             grain_stats: None,
             derived: None,
         }
+    }
+
+    #[test]
+    fn a_claim_sharing_anothers_records_writes_none_while_that_file_holds_them() {
+        let root = std::env::temp_dir().join(format!("gd-shared-records-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        for c in ["claim_mirror", "claim_symmetry"] {
+            std::fs::create_dir_all(root.join(c)).unwrap();
+        }
+        let mirror = root.join("claim_mirror").join(RECORDS_FILE);
+        let own = root.join("claim_symmetry").join(RECORDS_FILE);
+        // NaN survival times: equal as lines, not as numbers
+        let recs = vec![rec(1, Some(20.0)), rec(2, Some(0.0))];
+        write(&mirror, "claim_mirror", &recs).unwrap();
+        assert_eq!(
+            write_claim(&root, "claim_symmetry", &recs[..1]).unwrap(),
+            mirror
+        );
+        assert!(!own.exists());
+        assert_eq!(
+            read_claim(&root, "claim_symmetry").unwrap().unwrap().len(),
+            2
+        );
+        // another run's numbers: its own file, read first
+        let mut other = recs[..1].to_vec();
+        other[0].vx_mean += 1e-6;
+        assert_eq!(write_claim(&root, "claim_symmetry", &other).unwrap(), own);
+        let back = read_claim(&root, "claim_symmetry").unwrap().unwrap();
+        assert_eq!((back.len(), back[0].vx_mean), (1, other[0].vx_mean));
+        // a key its own file lacks comes from the shared file, which names itself
+        let (r, from) = records_of_claim(&root, "claim_symmetry", &[recs[1].key.clone()])
+            .unwrap()
+            .unwrap();
+        assert_eq!((r.len(), from), (1, mirror.clone()));
+        assert!(records_of_claim(&root, "claim_symmetry", &["nope".into()])
+            .unwrap()
+            .is_none());
+        // a claim that shares nothing always writes its own file
+        std::fs::create_dir_all(root.join("claim_cubic")).unwrap();
+        let p = write_claim(&root, "claim_cubic", &recs).unwrap();
+        assert_eq!(p, root.join("claim_cubic").join(RECORDS_FILE));
+        let _ = std::fs::remove_dir_all(&root);
     }
 
     #[test]

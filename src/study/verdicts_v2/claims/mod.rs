@@ -22,6 +22,7 @@ mod fluidization;
 mod ordered;
 mod ratchet;
 mod robustness;
+pub use robustness::decide_cell as robustness_cell;
 mod rotations;
 mod scaling;
 mod sliding;
@@ -80,7 +81,7 @@ pub fn compute(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, StudyError>
         "claim_cylinder" => covariation::cylinder(&mut b),
         "claim_scaling" => scaling::scaling(&mut b)?,
         "claim_ratchet" => ratchet::ratchet(&mut b),
-        "claim_robustness" => return Ok(robustness::robustness(inp, earlier)),
+        "claim_robustness" => return robustness::robustness(inp, earlier),
         other => {
             return Err(StudyError::Claim(format!(
                 "{other}: no version 2 rules (known: {})",
