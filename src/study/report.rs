@@ -92,6 +92,22 @@ fn other_variants(dir: &Path, binary: &str) -> Vec<(&'static str, String, String
     out
 }
 
+/// A sweep's time for the claims table: its wall time when it was computed in one invocation
+/// (`metrics.sweep_timing`; reused runs cost nothing), else `run s` and the sum of its runs' own
+/// wall times (`metrics.run_seconds_total`), else the invocation's wall time; `-` when none is
+/// known.
+fn sweep_seconds(s: &Value) -> String {
+    if let Some(w) = s["metrics"]["sweep_timing"]["wall_seconds"].as_f64() {
+        return format!("{w:.1}");
+    }
+    if let Some(r) = s["metrics"]["run_seconds_total"].as_f64().filter(|r| *r > 0.0) {
+        return format!("run s {r:.0}");
+    }
+    s["wall_seconds"]
+        .as_f64()
+        .map_or("-".into(), |w| format!("{w:.1}"))
+}
+
 fn read_json(p: &Path) -> Option<Value> {
     serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()
 }
@@ -196,7 +212,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         .collect();
     variant_dirs.sort();
     entries.extend(variant_dirs);
-    md.push_str("## Claims\n\nEach claim's headline under rules version 2 at the paper's setting beside its version 1 verdict and checks (claim_robustness, not a paper claim, is listed after the table in its own words).\n\n| claim | statement | v2 (paper setting) | v1 verdict | v1 checks | runs | sweep wall s |\n|---|---|---|---|---|---|---|\n");
+    md.push_str("## Claims\n\nEach claim's headline under rules version 2 at the paper's setting beside its version 1 verdict and checks (claim_robustness, not a paper claim, is listed after the table in its own words).\n\nThe last column is the sweep's wall time when it was computed in one invocation, else (`run s` followed by the sum) the sum of its runs' own wall times, one core each: a merge that re-decides from stored runs or records costs nothing and is not shown as the sweep's time.\n\n| claim | statement | v2 (paper setting) | v1 verdict | v1 checks | runs | sweep wall s |\n|---|---|---|---|---|---|---|\n");
     let mut robustness_line = String::new();
     let mut details = String::new();
     for e in &entries {
@@ -236,16 +252,12 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
         } else {
             let _ = writeln!(
             md,
-            "| [{name}]({name}/) | {} | **{v2_word}** | {} | {passed}/{} reproduced | {} | {:.1} |",
+            "| [{name}]({name}/) | {} | **{v2_word}** | {} | {passed}/{} reproduced | {} | {} |",
             s["statement"].as_str().unwrap_or("").replace('|', "/"),
             s["verdict"].as_str().unwrap_or("?"),
             checks.len(),
             s["runs"],
-            // The sweep's own timing when it was computed in one go (reused runs cost nothing).
-            s["metrics"]["sweep_timing"]["wall_seconds"]
-                .as_f64()
-                .or(s["wall_seconds"].as_f64())
-                .unwrap_or(f64::NAN)
+            sweep_seconds(&s)
             );
         }
         let _ = writeln!(details, "### {name}\n\nDetails, the numbers behind each check and what did not reproduce: [{name}/README.md]({name}/README.md).\n");
@@ -422,6 +434,20 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sweeps_time_is_its_own_wall_time_else_the_sum_of_its_runs() {
+        let one_go = serde_json::json!({"wall_seconds": 0.1,
+            "metrics": {"sweep_timing": {"wall_seconds": 812.25}, "run_seconds_total": 1600.0}});
+        assert_eq!(sweep_seconds(&one_go), "812.2");
+        // a merge from records: its own 0.1 s is not the sweep's time
+        let merged = serde_json::json!({"wall_seconds": 0.1,
+            "metrics": {"sweep_timing": null, "run_seconds_total": 4300.4}});
+        assert_eq!(sweep_seconds(&merged), "run s 4300");
+        let bare = serde_json::json!({"wall_seconds": 2.0, "metrics": {}});
+        assert_eq!(sweep_seconds(&bare), "2.0");
+        assert_eq!(sweep_seconds(&serde_json::json!({})), "-");
+    }
 
     #[test]
     fn the_report_lists_claims_and_leaves_out_the_quick_results() {

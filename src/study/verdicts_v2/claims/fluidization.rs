@@ -3,7 +3,7 @@
 
 use super::super::inputs::num;
 use super::super::regime_map::{FluidRuns, REGIME_SEEDS};
-use super::{count_fraction, spec, with_margin, Builder, Spec, R_RANDOM};
+use super::{count_fraction, shown_dir, spec, with_margin, Builder, Spec, R_RANDOM};
 use crate::study::claims::fluid;
 use crate::study::claims::rules::Decision;
 use crate::study::claims::rules::{
@@ -13,9 +13,10 @@ use crate::study::claims::rules::{
 use crate::verdict::{Setting, Verdict, REGIME_ABSENT_REASON};
 use serde_json::{json, Value};
 
-const FLUID_SOURCE: &str = "committed report/claim_fluidization/runs.csv";
 
 pub(super) fn fluidization(b: &mut Builder) {
+    let fluid_source = format!("committed {}/runs.csv", shown_dir(&b.inp.dir));
+    let fluid_source = fluid_source.as_str();
     let runs = &b.inp.runs;
     // grains_follow_centre_of_mass
     let low: Vec<f64> = runs
@@ -46,7 +47,7 @@ pub(super) fn fluidization(b: &mut Builder) {
                 "grains_follow_centre_of_mass",
                 Setting::by_rule("COHERENT_GAMMA_MAX = 1"),
                 "At low values of Gamma all the system moves coherently with the center of mass (CM) (Fig. 2a)",
-                FLUID_SOURCE,
+                fluid_source,
             )
         },
         d,
@@ -115,7 +116,7 @@ pub(super) fn fluidization(b: &mut Builder) {
                 "variance_set_by_driving",
                 Setting::by_rule("DRIFT_GAMMA_MAX = 3"),
                 "short time properties as sigma^2(V_x^CM) are fully determined by the driving parameters, while <V_x^CM> sensibly depends on the packing configuration (Fig. 2b)",
-                FLUID_SOURCE,
+                fluid_source,
             )
         },
         count_fraction(&states, |s| s.is_some(), |s| **s == Some(true)),
@@ -166,23 +167,25 @@ pub(super) fn fluidization(b: &mut Builder) {
                 "drift_vanishes_when_fluidized",
                 Setting::Paper,
                 "raising Gamma up to values for which the system fluidizes (typically Gamma > 10), the CM performs Brownian-like trajectories and <V_x^CM> vanishes",
-                FLUID_SOURCE,
+                fluid_source,
             )
         },
         d,
         json!({"runs": units.len(), "gammas": nominal}),
     );
-    let regime_spec = |criterion: String, source: &'static str| Spec {
-        statement: "<V_x^CM> vanishes where the packing is fluid (regime version)",
-        criterion,
-        v1: None,
-        ..spec(
-            "drift_vanishes_when_fluidized_regime",
-            Setting::regime("drift_vanishes_when_fluidized"),
-            "paper (regime): decided where the runs are fluid by report/explore_regimes",
-            source,
-        )
-    };
+    fn regime_spec(criterion: String, source: &str) -> Spec<'_> {
+        Spec {
+            statement: "<V_x^CM> vanishes where the packing is fluid (regime version)",
+            criterion,
+            v1: None,
+            ..spec(
+                "drift_vanishes_when_fluidized_regime",
+                Setting::regime("drift_vanishes_when_fluidized"),
+                "paper (regime): decided where the runs are fluid by report/explore_regimes",
+                source,
+            )
+        }
+    }
     let Some(map) = map else {
         b.pending(
             regime_spec(
@@ -208,7 +211,7 @@ pub(super) fn fluidization(b: &mut Builder) {
                         "the null rule over the claim's runs at Gamma above {above}, the upper \
                          end of the map's Gamma_f {gamma_f} (RULES_V2 4.1)"
                     ),
-                    FLUID_SOURCE,
+                    fluid_source,
                 ),
                 decide_null(&units),
                 json!({"runs": units.len(), "above": above}),
@@ -223,7 +226,8 @@ pub(super) fn fluidization(b: &mut Builder) {
             );
             let rows = &b.inp.regime_runs;
             let units = fluid_units(rows, &|g| gammas.iter().any(|x| (x - g).abs() < 1e-9));
-            let source = "committed report/claim_fluidization/regime_runs.csv";
+            let source = format!("committed {}/regime_runs.csv", shown_dir(&b.inp.dir));
+            let source = source.as_str();
             if units.is_empty() {
                 b.pending(
                     regime_spec(criterion, source),

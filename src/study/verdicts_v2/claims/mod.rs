@@ -210,6 +210,25 @@ fn all_hold(has_points: bool, all_pass: bool) -> Consistency {
     }
 }
 
+/// A claim directory as a source names it: relative as read (`report/readings/.../claim_x`);
+/// an absolute directory (a temporary copy) from its last `report` component on, else by its
+/// last component, so that no machine's path enters a summary.
+fn shown_dir(dir: &std::path::Path) -> String {
+    if dir.is_relative() {
+        return dir.display().to_string();
+    }
+    let parts: Vec<_> = dir.components().collect();
+    let from = parts
+        .iter()
+        .rposition(|c| c.as_os_str() == "report")
+        .unwrap_or(parts.len().saturating_sub(1));
+    parts[from..]
+        .iter()
+        .map(|c| c.as_os_str().to_string_lossy())
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
 fn spec<'s>(name: &'s str, setting: Setting, words: &'s str, source: &'s str) -> Spec<'s> {
     Spec {
         name,

@@ -3,7 +3,7 @@
 
 use super::super::inputs::{jf, num};
 use super::{
-    count_fraction, decision, gated, items, regime_gate, regime_note, spec, verdict_of, Builder,
+    count_fraction, decision, gated, items, regime_gate, regime_note, shown_dir, spec, verdict_of, Builder,
     Spec, R_ORDERED, R_RANDOM,
 };
 use crate::study::claims::rules::{
@@ -14,10 +14,14 @@ use crate::study::claims::sliding;
 use crate::verdict::Setting;
 use serde_json::json;
 
-const SLIDING_SOURCE: &str = "committed report/claim_sliding/runs.csv and summary.json details";
 
 pub(super) fn sliding_checks(b: &mut Builder) {
     let inp = b.inp;
+    let sliding_source = format!(
+        "committed {}/runs.csv and summary.json details",
+        shown_dir(&inp.dir)
+    );
+    let sliding_source = sliding_source.as_str();
     if let Some(n) = regime_note(inp) {
         b.notes.push(n);
     }
@@ -28,9 +32,19 @@ pub(super) fn sliding_checks(b: &mut Builder) {
         ("random", 0.7, false),
         ("random", 1.5, false),
     ];
+    // another reading of the layouts than the default is our extension (RULES_V2 3)
+    let other_reading = inp
+        .metric("reading")
+        .as_str()
+        .is_some_and(|r| r != crate::study::claims::layouts::DEFAULT_READING);
     let setting = |ord: bool, g: f64| -> (Setting, &'static str) {
         if !ord {
             (Setting::Extension, "our extension (random packings)")
+        } else if other_reading {
+            (
+                Setting::Extension,
+                "our extension (another reading of the layouts, RULES_V2 3)",
+            )
         } else if (g - sliding::PAPER_GAMMA).abs() < 1e-9 {
             (
                 Setting::Paper,
@@ -116,7 +130,7 @@ pub(super) fn sliding_checks(b: &mut Builder) {
                 criterion: format!("runs whose drift is visible (state drifts, floor 0.1 R_min / T){}; at least {MIN_POINT_RUNS}; f = Delta X^b_sl / Delta X_cm combined: reproduced if f - 3 se > 0.5 and > the sliding time fraction, not if f + 3 se < 0.5", if ord { " and whose window is intact" } else { "" }),
                 change: "a fraction of a sub-floor displacement is a fraction of nothing; gating; at least 3 runs",
                 structure: structure.clone(),
-                ..spec(&name, st, words, SLIDING_SOURCE)
+                ..spec(&name, st, words, sliding_source)
             },
             d,
             json!({"qualifying_runs": q.len(), "runs": rows.len()}),
@@ -174,7 +188,7 @@ pub(super) fn sliding_checks(b: &mut Builder) {
                 criterion: format!("runs with >= {} sliding ends{}; at least {MIN_POINT_RUNS}; the relative rise and drop excesses combined over runs (spread error): reproduced when both are > 3 se and >= {}, not when either + 3 se < {}", sliding::MIN_EVENTS, if ord { " and an intact window" } else { "" }, sliding::MIN_RELATIVE_EFFECT, sliding::MIN_RELATIVE_EFFECT),
                 change: "v1 decided not_reproduced on BL 0 % intact (gating); the same effect size on both sides",
                 structure,
-                ..spec(&name, st, words, SLIDING_SOURCE)
+                ..spec(&name, st, words, sliding_source)
             },
             d,
             json!({"qualifying_runs": q.len()}),
@@ -198,7 +212,7 @@ pub(super) fn sliding_checks(b: &mut Builder) {
         Spec {
             criterion: format!("runs drifting visibly with a significant gamma+ - gamma-: holds when at least {FRACTION_PASS} of at least {MIN_DECIDING_UNITS} drift towards the lower gamma"),
             change: "momentum balance: gamma+ < gamma- exactly when the bottom layer's mean v_x is positive (its own note); restates the drift's sign. Independent test: none",
-            ..spec("drift_towards_lower_friction", Setting::Paper, "Comparing with Fig. 2d clarifies that the drift occurs towards lower friction (Fig. 3f)", SLIDING_SOURCE)
+            ..spec("drift_towards_lower_friction", if other_reading { Setting::Extension } else { Setting::Paper }, "Comparing with Fig. 2d clarifies that the drift occurs towards lower friction (Fig. 3f)", sliding_source)
         },
         (k, n),
         json!({"runs": n, "agreeing": k}),
@@ -216,7 +230,7 @@ pub(super) fn sliding_checks(b: &mut Builder) {
         Spec {
             criterion: format!("pairs (BL, BR) of the same seed and Gamma, both windows intact, both asymmetries significant: holds when at least {FRACTION_PASS} of at least {MIN_DECIDING_UNITS} swap"),
             change: "by momentum balance the sign of gamma+ - gamma- is the bottom layer's drift's sign: the swap restates that BL and BR drift in opposite directions. Independent test: none beyond z_mirror_reverses_drift",
-            ..spec("mirror_swaps_gammas", Setting::Paper, "also this frictional asymmetry is inverted under z-reflection of packing (Fig. 3f)", SLIDING_SOURCE)
+            ..spec("mirror_swaps_gammas", if other_reading { Setting::Extension } else { Setting::Paper }, "also this frictional asymmetry is inverted under z-reflection of packing (Fig. 3f)", sliding_source)
         },
         (k, n),
         json!({"pairs": n, "swapped": k}),
