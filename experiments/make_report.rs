@@ -29,7 +29,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     // the v2 blocks first (the digest covers them), then the stamps, then the report
     if !cli.stamp.is_empty() {
-        if let Err(e) = granular_drift::study::verdicts_v2::write_all(&cli.dir) {
+        if let Err(e) = granular_drift::study::verdicts_v2::write_all_with(&cli.dir, true) {
             eprintln!("error: {e}");
             return std::process::ExitCode::FAILURE;
         }

@@ -100,7 +100,10 @@ fn sweep_seconds(s: &Value) -> String {
     if let Some(w) = s["metrics"]["sweep_timing"]["wall_seconds"].as_f64() {
         return format!("{w:.1}");
     }
-    if let Some(r) = s["metrics"]["run_seconds_total"].as_f64().filter(|r| *r > 0.0) {
+    if let Some(r) = s["metrics"]["run_seconds_total"]
+        .as_f64()
+        .filter(|r| *r > 0.0)
+    {
         return format!("run s {r:.0}");
     }
     s["wall_seconds"]
@@ -135,7 +138,7 @@ fn quick_dir_name() -> Option<&'static str> {
 /// the report shows the committed full-size results only. Returns the README's path.
 pub fn write_report(dir: &Path) -> Result<PathBuf, StudyError> {
     // rules version 2 first: each claim's summary and README get their v2 block
-    let v2 = crate::study::verdicts_v2::write_all(dir)?;
+    let v2 = crate::study::verdicts_v2::write_all_with(dir, true)?;
     let mut md = String::new();
     md.push_str("# granular-drift report\n\n");
     md.push_str(

@@ -48,11 +48,7 @@ pub fn after_run(root: &Path, claim: &str) -> Result<Option<AfterRun>, StudyErro
     let Some(mut inputs) = Inputs::read(root, claim)? else {
         return Ok(None);
     };
-    if inputs.regime.is_none() && root != Path::new(REPORT_ROOT) {
-        // a run outside the committed report (the quick default, `--report DIR`) reads the
-        // committed regime map: it is a property of the model, not of this run's grid
-        inputs.regime = super::regime_map::RegimeMap::read(Path::new(REPORT_ROOT))?;
-    }
+    inputs.with_committed_regime(root)?;
     let earlier = if claim == "claim_robustness" {
         earlier_claims(root)?
     } else {

@@ -57,6 +57,17 @@ impl Inputs {
         }))
     }
 
+    /// Outside the committed report (the quick default, `--report DIR`, `make_report --dir`),
+    /// inputs under `root` without a regime map of their own read the committed one: the map is
+    /// a property of the model, not of a run's grid.
+    pub fn with_committed_regime(&mut self, root: &Path) -> Result<(), StudyError> {
+        let committed = Path::new(crate::study::claims::harness::REPORT_ROOT);
+        if self.regime.is_none() && root != committed {
+            self.regime = RegimeMap::read(committed)?;
+        }
+        Ok(())
+    }
+
     /// The committed v1 overall verdict.
     pub fn v1_verdict(&self) -> Option<Verdict> {
         serde_json::from_value(self.summary["verdict"].clone()).ok()

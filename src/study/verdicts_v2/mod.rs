@@ -253,11 +253,21 @@ pub fn splice_readme(readme: &str, section: &str) -> String {
 /// `summary.json` (`metrics.v2`) and README, and return them (in [`CLAIMS_V2`] order; claims
 /// without a committed summary are left out).
 pub fn write_all(dir: &Path) -> Result<Vec<ClaimV2>, StudyError> {
+    write_all_with(dir, false)
+}
+
+/// [`write_all`]; with `committed_regime`, claims under a root without a regime map of its own
+/// read the committed one ([`Inputs::with_committed_regime`]: `make_report --dir report/quick`
+/// decides the quick results against the model's map, as the quick run itself does).
+pub fn write_all_with(dir: &Path, committed_regime: bool) -> Result<Vec<ClaimV2>, StudyError> {
     let mut out: Vec<ClaimV2> = Vec::new();
     for claim in CLAIMS_V2 {
-        let Some(inputs) = Inputs::read(dir, claim)? else {
+        let Some(mut inputs) = Inputs::read(dir, claim)? else {
             continue;
         };
+        if committed_regime {
+            inputs.with_committed_regime(dir)?;
+        }
         let v2 = compute(&inputs, &out)?;
         store(dir, &inputs, &v2)?;
         out.push(v2);

@@ -13,7 +13,6 @@ use crate::study::claims::rules::{
 use crate::verdict::{Setting, Verdict, REGIME_ABSENT_REASON};
 use serde_json::{json, Value};
 
-
 pub(super) fn fluidization(b: &mut Builder) {
     let fluid_source = format!("committed {}/runs.csv", shown_dir(&b.inp.dir));
     let fluid_source = fluid_source.as_str();

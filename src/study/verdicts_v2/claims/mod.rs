@@ -211,22 +211,46 @@ fn all_hold(has_points: bool, all_pass: bool) -> Consistency {
 }
 
 /// A claim directory as a source names it: relative as read (`report/readings/.../claim_x`);
-/// an absolute directory (a temporary copy) from its last `report` component on, else by its
-/// last component, so that no machine's path enters a summary.
+/// an absolute one (a `--report` copy) as the committed report would name it, from its last
+/// `report` component on, else `report/` and its part from the last `readings` or `geometries`
+/// component on (or its last component), so that no machine's path enters a summary and a
+/// copy's sources read as the committed ones.
 fn shown_dir(dir: &std::path::Path) -> String {
     if dir.is_relative() {
         return dir.display().to_string();
     }
-    let parts: Vec<_> = dir.components().collect();
+    let parts: Vec<String> = dir
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    if let Some(i) = parts.iter().rposition(|c| c == "report") {
+        return parts[i..].join("/");
+    }
     let from = parts
         .iter()
-        .rposition(|c| c.as_os_str() == "report")
+        .rposition(|c| c == "readings" || c == "geometries")
         .unwrap_or(parts.len().saturating_sub(1));
-    parts[from..]
-        .iter()
-        .map(|c| c.as_os_str().to_string_lossy())
-        .collect::<Vec<_>>()
-        .join("/")
+    format!("report/{}", parts[from..].join("/"))
+}
+
+#[cfg(test)]
+mod shown_dir_tests {
+    use super::shown_dir;
+    use std::path::Path;
+
+    #[test]
+    fn a_source_names_the_directory_as_the_committed_report_does() {
+        assert_eq!(shown_dir(Path::new("report/claim_x")), "report/claim_x");
+        assert_eq!(shown_dir(Path::new("/tmp/gd-1/claim_x")), "report/claim_x");
+        assert_eq!(
+            shown_dir(Path::new("/tmp/gd-1/readings/r/claim_x")),
+            "report/readings/r/claim_x"
+        );
+        assert_eq!(
+            shown_dir(Path::new("/home/u/repo/report/geometries/g/claim_x")),
+            "report/geometries/g/claim_x"
+        );
+    }
 }
 
 fn spec<'s>(name: &'s str, setting: Setting, words: &'s str, source: &'s str) -> Spec<'s> {

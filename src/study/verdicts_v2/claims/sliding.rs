@@ -3,8 +3,8 @@
 
 use super::super::inputs::{jf, num};
 use super::{
-    count_fraction, decision, gated, items, regime_gate, regime_note, shown_dir, spec, verdict_of, Builder,
-    Spec, R_ORDERED, R_RANDOM,
+    count_fraction, decision, gated, items, regime_gate, regime_note, shown_dir, spec, verdict_of,
+    Builder, Spec, R_ORDERED, R_RANDOM,
 };
 use crate::study::claims::rules::{
     combine, drift_floor, drift_state, intact_window, DriftState, FRACTION_PASS,
@@ -13,7 +13,6 @@ use crate::study::claims::rules::{
 use crate::study::claims::sliding;
 use crate::verdict::Setting;
 use serde_json::json;
-
 
 pub(super) fn sliding_checks(b: &mut Builder) {
     let inp = b.inp;
