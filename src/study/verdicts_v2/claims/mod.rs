@@ -233,26 +233,6 @@ fn shown_dir(dir: &std::path::Path) -> String {
     format!("report/{}", parts[from..].join("/"))
 }
 
-#[cfg(test)]
-mod shown_dir_tests {
-    use super::shown_dir;
-    use std::path::Path;
-
-    #[test]
-    fn a_source_names_the_directory_as_the_committed_report_does() {
-        assert_eq!(shown_dir(Path::new("report/claim_x")), "report/claim_x");
-        assert_eq!(shown_dir(Path::new("/tmp/gd-1/claim_x")), "report/claim_x");
-        assert_eq!(
-            shown_dir(Path::new("/tmp/gd-1/readings/r/claim_x")),
-            "report/readings/r/claim_x"
-        );
-        assert_eq!(
-            shown_dir(Path::new("/home/u/repo/report/geometries/g/claim_x")),
-            "report/geometries/g/claim_x"
-        );
-    }
-}
-
 fn spec<'s>(name: &'s str, setting: Setting, words: &'s str, source: &'s str) -> Spec<'s> {
     Spec {
         name,
@@ -386,4 +366,24 @@ fn v1_result(inp: &Inputs, name: &str) -> (Verdict, Option<f64>) {
         .and_then(|c| serde_json::from_value(c["verdict"].clone()).ok())
         .unwrap_or(Verdict::Inconclusive);
     (v, c.and_then(|c| c["value"].as_f64()))
+}
+
+#[cfg(test)]
+mod shown_dir_tests {
+    use super::shown_dir;
+    use std::path::Path;
+
+    #[test]
+    fn a_source_names_the_directory_as_the_committed_report_does() {
+        assert_eq!(shown_dir(Path::new("report/claim_x")), "report/claim_x");
+        assert_eq!(shown_dir(Path::new("/tmp/gd-1/claim_x")), "report/claim_x");
+        assert_eq!(
+            shown_dir(Path::new("/tmp/gd-1/readings/r/claim_x")),
+            "report/readings/r/claim_x"
+        );
+        assert_eq!(
+            shown_dir(Path::new("/home/u/repo/report/geometries/g/claim_x")),
+            "report/geometries/g/claim_x"
+        );
+    }
 }
