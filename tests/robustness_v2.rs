@@ -121,3 +121,31 @@ fn a_variant_without_a_run_in_a_cell_is_pending() {
         None
     );
 }
+
+#[test]
+fn the_v2_cells_need_full_and_a_known_variant() {
+    let bin = env!("CARGO_BIN_EXE_claim_robustness");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(bin)
+            .args(args)
+            .output()
+            .expect("claim_robustness starts");
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (ok, err) = run(&["--v2", "dt_half"]);
+    assert!(
+        !ok && err.contains("--v2") && err.contains("--full"),
+        "{err}"
+    );
+    let (ok, err) = run(&["--full", "--v2", "stiffness_x3"]);
+    assert!(!ok && err.contains("stiffness_x3"), "{err}");
+    assert!(
+        err.contains("dt_half") && err.contains("reading_cluster_flip"),
+        "{err}"
+    );
+    let (ok, err) = run(&["--full", "--reading", "cluster_flip-settle", "--v2"]);
+    assert!(!ok && err.contains("--reading"), "{err}");
+}
