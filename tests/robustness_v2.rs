@@ -149,3 +149,45 @@ fn the_v2_cells_need_full_and_a_known_variant() {
     let (ok, err) = run(&["--full", "--reading", "cluster_flip-settle", "--v2"]);
     assert!(!ok && err.contains("--reading"), "{err}");
 }
+
+/// The cells' base members are the claims' own runs, member key for member key: the v2 grid
+/// and seeds are the claims' (a variant changes only what the variant changes).
+#[test]
+fn the_cells_base_members_are_the_claims_committed_runs() {
+    use granular_drift::study::claims::harness::SweepConfig;
+    let cfg = SweepConfig {
+        full: true,
+        ..SweepConfig::default()
+    };
+    let base = reading(None).unwrap();
+    let mut rows = rows();
+    for r in &mut rows {
+        r.variants = vec![Variant::Base];
+    }
+    let [random, ordered] = rv2::variant_members(&cfg, base, &rows, Variant::Base).unwrap();
+    for (members, claim) in [(&random, "claim_fluidization"), (&ordered, "claim_mirror")] {
+        let keys: std::collections::HashSet<String> = record::read_claim(&report(), claim)
+            .unwrap()
+            .unwrap()
+            .into_iter()
+            .map(|r| r.key)
+            .collect();
+        assert!(!members.is_empty(), "{claim}");
+        for m in members.iter() {
+            assert!(
+                keys.contains(m.key()),
+                "{claim}: {} is not a committed run",
+                m.key()
+            );
+        }
+    }
+    // random: 9 Gammas x 10 seeds; ordered: BL, BR, TL, TR at the intact Gammas, 15 seeds
+    assert_eq!(random.len(), 90);
+    let cells = rows
+        .iter()
+        .find(|r| r.check == KeyCheck::ZMirror)
+        .unwrap()
+        .cells
+        .len();
+    assert_eq!(ordered.len(), cells * 15);
+}
