@@ -69,6 +69,10 @@ fn v2_recomputes_from_the_repository_alone() {
         if src.join("runs").is_dir() {
             copy_tree(&src.join("runs"), &dst.join("runs"));
         }
+        // claim_robustness's per-variant records (RULES_V2 7)
+        if src.join("v2").is_dir() {
+            copy_tree(&src.join("v2"), &dst.join("v2"));
+        }
     }
     copy_regime_map(tmp.path());
     let fresh = write_all(tmp.path()).expect("v2");

@@ -2,7 +2,8 @@
 //! each variant with the check's own **version 2** rule, on the grid where the claim's check
 //! decides, with the claim's seeds. The base is the claim's committed v2 verdict (its own runs
 //! on that grid, so it is not run again here); each variant's runs are committed as one sealed
-//! records file, `report/claim_robustness/v2/<variant>.jsonl` ([`records_path`]), so that the
+//! records file per kind, `report/claim_robustness/v2/<random|ordered>/<variant>.jsonl`
+//! ([`records_path`]), so that the
 //! verdicts recompute from the repository alone and a variant can be run in a session of its
 //! own (`claim_robustness --full --v2 <variant>`).
 //!
@@ -35,9 +36,22 @@ pub struct V2Row {
     pub variants: Vec<Variant>,
 }
 
-/// The records file of `variant` under claim_robustness's report directory `dir`.
-pub fn records_path(dir: &Path, variant: Variant) -> PathBuf {
-    dir.join(V2_DIR).join(format!("{}.jsonl", variant.name()))
+/// The records file of `variant`'s runs of `kind` under claim_robustness's report directory
+/// `dir`: `v2/<random|ordered>/<variant>.jsonl` (one file per kind, so that a variant's random
+/// runs are committed when they are done, whatever its ordered runs).
+pub fn records_path(dir: &Path, kind: Kind, variant: Variant) -> PathBuf {
+    dir.join(V2_DIR)
+        .join(kind_name(kind))
+        .join(format!("{}.jsonl", variant.name()))
+}
+
+/// The kind's name in paths and messages: `random` or `ordered` (also the runs directory's
+/// family folder of the v1 sweep, so that equal members share their stored results).
+pub fn kind_name(kind: Kind) -> &'static str {
+    match kind {
+        Kind::Random => "random",
+        Kind::Ordered => "ordered",
+    }
 }
 
 /// The Gammas of claim_fluidization's full grid in the range of random check `check` (empty
@@ -204,7 +218,7 @@ pub fn compact(mut rec: RunRecord) -> RunRecord {
 
 /// Run (or resume, or merge) the v2 cells of the variants called `names` (every variant of
 /// the rows when empty), write each finished variant's records file and re-decide claim_robustness's v2
-/// block. Returns how many variants were written (0 after a `--shard` slice).
+/// block. Returns how many records files were written (0 after a `--shard` slice).
 pub fn run_v2(cfg: &SweepConfig, base: Candidate, names: &[String]) -> Result<usize, StudyError> {
     if !cfg.full {
         return Err(StudyError::invalid(
@@ -236,54 +250,46 @@ pub fn run_v2(cfg: &SweepConfig, base: Candidate, names: &[String]) -> Result<us
     let mut written = 0;
     for v in chosen {
         let members = variant_members(cfg, base, &rows, v)?;
-        let mut records = Vec::new();
-        let (mut ran, mut reused, mut sharded) = (0, 0, false);
-        for (k, sub) in ["random", "ordered"].into_iter().enumerate() {
+        for (k, kind) in [Kind::Random, Kind::Ordered].into_iter().enumerate() {
             if members[k].is_empty() {
                 continue;
             }
+            let sub = kind_name(kind);
             eprintln!(
                 "{CLAIM} v2: variant {}: {} runs of the {sub} packings",
                 v.name(),
                 members[k].len()
             );
-            match harness::run(&members[k], cfg, sub)? {
-                harness::Outcome::Shard { .. } => sharded = true,
-                harness::Outcome::Complete {
-                    results,
-                    ran: a,
-                    reused: b,
-                } => {
-                    ran += a;
-                    reused += b;
-                    records.extend(
-                        members[k]
-                            .iter()
-                            .zip(&results)
-                            .map(|(m, r)| robustness_record(m, r)),
-                    );
-                }
+            let harness::Outcome::Complete {
+                results,
+                ran,
+                reused,
+            } = harness::run(&members[k], cfg, sub)?
+            else {
+                println!(
+                    "{CLAIM} v2: shard of variant {} ({sub}) done; run with --merge once every shard has finished",
+                    v.name()
+                );
+                continue;
+            };
+            let records: Vec<RunRecord> = members[k]
+                .iter()
+                .zip(&results)
+                .map(|(m, r)| robustness_record(m, r))
+                .collect();
+            let path = records_path(&dir, kind, v);
+            if let Some(parent) = path.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| StudyError::io("create", parent, e))?;
             }
-        }
-        if sharded {
+            record::write(&path, CLAIM, &records)?;
             println!(
-                "{CLAIM} v2: shard of variant {} done; run with --merge once every shard has finished",
-                v.name()
+                "{CLAIM} v2: variant {} ({sub}): {} runs ({ran} run now, {reused} reused) -> {}",
+                v.name(),
+                records.len(),
+                path.display()
             );
-            continue;
+            written += 1;
         }
-        let path = records_path(&dir, v);
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| StudyError::io("create", parent, e))?;
-        }
-        record::write(&path, CLAIM, &records)?;
-        println!(
-            "{CLAIM} v2: variant {}: {} runs ({ran} run now, {reused} reused) -> {}",
-            v.name(),
-            records.len(),
-            path.display()
-        );
-        written += 1;
     }
     if written > 0 {
         if let Some(done) = crate::study::verdicts_v2::after_run(&root, CLAIM)? {

@@ -1,6 +1,7 @@
 //! claim_robustness: not a paper claim; each check's robustness over the variants, its base the
 //! claim's committed v2 verdict, each variant decided by the check's own v2 rule on the
-//! variant's committed runs (`report/claim_robustness/v2/<variant>.jsonl`, RULES_V2 section 7).
+//! variant's committed runs (`report/claim_robustness/v2/<random|ordered>/<variant>.jsonl`,
+//! RULES_V2 section 7).
 
 use super::super::inputs::Inputs;
 use super::super::{ClaimV2, RobustnessRow};
@@ -25,10 +26,15 @@ pub(super) fn robustness(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, S
         ),
     };
     // each variant's committed records, read once
-    let mut recs: BTreeMap<String, Option<Vec<RunRecord>>> = BTreeMap::new();
+    let mut recs: BTreeMap<(&str, String), Option<Vec<RunRecord>>> = BTreeMap::new();
     for v in rv2::all_variants(&rows) {
-        let path = rv2::records_path(&inp.dir, v);
-        recs.insert(v.name(), record::read(&path, CLAIM)?);
+        for kind in [Kind::Random, Kind::Ordered] {
+            let path = rv2::records_path(&inp.dir, kind, v);
+            recs.insert(
+                (rv2::kind_name(kind), v.name()),
+                record::read(&path, CLAIM)?,
+            );
+        }
     }
     let mut out = Vec::new();
     for c in items(&inp.summary["metrics"]["checks"]) {
@@ -68,7 +74,8 @@ pub(super) fn robustness(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, S
         let mut variants = Vec::new();
         let mut pending = Vec::new();
         for &v in &row.variants {
-            let verdict = match recs.get(&v.name()).and_then(|r| r.as_ref()) {
+            let key = (rv2::kind_name(row.check.kind()), v.name());
+            let verdict = match recs.get(&key).and_then(|r| r.as_ref()) {
                 Some(all) => decide_cell(row, v, all, inp)?,
                 None => None,
             };
@@ -125,7 +132,7 @@ pub(super) fn robustness(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, S
         Vec::new(),
         vec![
             "claim_robustness is not a paper claim: its words are robust / not_robust / undecided, its base is the claim's committed v2 verdict (RULES_V2 section 7 and section 10 item 4).".into(),
-            "Each variant is decided by the check's own version 2 rule on the variant's committed runs (report/claim_robustness/v2/<variant>.jsonl) over the cells where the claim's check decides, with the claim's seeds (RULES_V2 section 7); the v1 table below is v1's grid.".into(),
+            "Each variant is decided by the check's own version 2 rule on the variant's committed runs (report/claim_robustness/v2/<random|ordered>/<variant>.jsonl) over the cells where the claim's check decides, with the claim's seeds (RULES_V2 section 7); the v1 table below is v1's grid.".into(),
         ],
     );
     v.headline_paper.note = Some("robustness, not a paper claim".into());
