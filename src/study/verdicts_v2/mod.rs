@@ -195,14 +195,29 @@ pub struct RobustnessRow {
     pub check: String,
     /// The claim's committed v2 verdict of the check.
     pub base: Verdict,
-    /// Variant names and their v2 verdicts.
-    pub variants: Vec<(String, Option<Verdict>)>,
+    /// Each variant's v2 decision on its committed runs.
+    pub variants: Vec<VariantCell>,
     /// The robustness word.
     pub robustness: Robustness,
     /// The v1 row's word, in the robustness words.
     pub v1: Option<Robustness>,
     /// Why it is undecided.
     pub reason: Option<String>,
+}
+
+/// One variant of a robustness row: the check's v2 decision on the variant's committed runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantCell {
+    /// The variant's name (`stiffness_x10`, ...).
+    pub variant: String,
+    /// Its v2 verdict (`None`: its runs are not committed).
+    pub verdict: Option<Verdict>,
+    /// The check's value on those runs.
+    pub value: Option<f64>,
+    /// Why the check is undecided there, when it is.
+    pub reason: Option<String>,
+    /// The check's margin against its bar on those runs.
+    pub margin: serde_json::Value,
 }
 
 fn robustness_table(rows: &[RobustnessRow]) -> String {
@@ -214,7 +229,11 @@ fn robustness_table(rows: &[RobustnessRow]) -> String {
         let variants = r
             .variants
             .iter()
-            .map(|(n, v)| format!("{n} {}", v.map_or("pending", |v| v.as_str())))
+            .map(|c| match (c.verdict, c.value) {
+                (None, _) => format!("{} pending", c.variant),
+                (Some(v), Some(x)) => format!("{} {v} ({})", c.variant, fmt_opt(Some(x))),
+                (Some(v), None) => format!("{} {v}", c.variant),
+            })
             .collect::<Vec<_>>()
             .join(", ");
         md.push_str(&format!(

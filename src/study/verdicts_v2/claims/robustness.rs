@@ -4,13 +4,13 @@
 //! RULES_V2 section 7).
 
 use super::super::inputs::Inputs;
-use super::super::{ClaimV2, RobustnessRow};
+use super::super::{ClaimV2, RobustnessRow, VariantCell};
 use super::{compute, items};
 use crate::study::claims::run::{self, record, RunRecord, RunResult};
 use crate::study::error::StudyError;
 use crate::study::robustness::v2::{self as rv2, V2Row};
 use crate::study::robustness::{Kind, Variant, CLAIM};
-use crate::verdict::{Robustness, Verdict};
+use crate::verdict::{CheckV2, Robustness, Verdict};
 use serde_json::json;
 use std::collections::BTreeMap;
 
@@ -75,25 +75,34 @@ pub(super) fn robustness(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, S
         let mut pending = Vec::new();
         for &v in &row.variants {
             let key = (rv2::kind_name(row.check.kind()), v.name());
-            let verdict = match recs.get(&key).and_then(|r| r.as_ref()) {
-                Some(all) => decide_cell(row, v, all, inp)?,
+            let check = match recs.get(&key).and_then(|r| r.as_ref()) {
+                Some(all) => cell_check(row, v, all, inp)?,
                 None => None,
             };
-            if verdict.is_none() {
+            if check.as_ref().and_then(|k| k.verdict()).is_none() {
                 pending.push(v.name());
             }
-            variants.push((v.name(), verdict));
+            variants.push(VariantCell {
+                variant: v.name(),
+                verdict: check.as_ref().and_then(|k| k.verdict()),
+                value: check.as_ref().and_then(|k| k.value),
+                reason: check.as_ref().and_then(|k| k.reason.clone()),
+                margin: check.map_or(serde_json::Value::Null, |k| k.margin),
+            });
         }
-        let r = Robustness::decide(base, &variants.iter().map(|v| v.1).collect::<Vec<_>>());
+        let r = Robustness::decide(
+            base,
+            &variants.iter().map(|v| v.verdict).collect::<Vec<_>>(),
+        );
         let flipped: Vec<&str> = variants
             .iter()
-            .filter(|(_, x)| matches!(x, Some(x) if *x != Verdict::Inconclusive && *x != base))
-            .map(|(n, _)| n.as_str())
+            .filter(|c| matches!(c.verdict, Some(x) if x != Verdict::Inconclusive && x != base))
+            .map(|c| c.variant.as_str())
             .collect();
         let undecided: Vec<&str> = variants
             .iter()
-            .filter(|(_, x)| *x == Some(Verdict::Inconclusive))
-            .map(|(n, _)| n.as_str())
+            .filter(|c| c.verdict == Some(Verdict::Inconclusive))
+            .map(|c| c.variant.as_str())
             .collect();
         let mut why = Vec::new();
         if base == Verdict::Inconclusive {
@@ -150,6 +159,16 @@ pub fn decide_cell(
     all: &[RunRecord],
     inp: &Inputs,
 ) -> Result<Option<Verdict>, StudyError> {
+    Ok(cell_check(row, variant, all, inp)?.and_then(|k| k.verdict()))
+}
+
+/// [`decide_cell`]'s whole v2 check (verdict, value, margin, reason).
+fn cell_check(
+    row: &V2Row,
+    variant: Variant,
+    all: &[RunRecord],
+    inp: &Inputs,
+) -> Result<Option<CheckV2>, StudyError> {
     let mut cell_runs: Vec<RunRecord> = Vec::new();
     for (label, g) in &row.cells {
         let at: Vec<&RunRecord> = all
@@ -163,11 +182,7 @@ pub fn decide_cell(
     }
     let sub = cell_inputs(row, variant, cell_runs, inp);
     let v2 = compute(&sub, &[])?;
-    Ok(v2
-        .checks
-        .iter()
-        .find(|k| k.name == row.check.name())
-        .and_then(|k| k.verdict()))
+    Ok(v2.checks.into_iter().find(|k| k.name == row.check.name()))
 }
 
 /// The inputs of the check's claim made of `recs` alone, as the claim's committed files would
