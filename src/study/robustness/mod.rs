@@ -92,6 +92,18 @@ pub enum Kind {
     Ordered,
 }
 
+impl Kind {
+    /// The kind's name in paths and messages, `random` or `ordered`: the runs directory's
+    /// folder of its members (v1's sweep and version 2's cells share it, so equal members share
+    /// their stored results) and version 2's records folder.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Random => "random",
+            Kind::Ordered => "ordered",
+        }
+    }
+}
+
 /// One choice the paper leaves open, as it is varied here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -230,7 +230,10 @@ pub fn run(
     );
     let mut results: [Vec<RunResult>; 2] = [Vec::new(), Vec::new()];
     let (mut ran, mut reused, mut sharded) = (0, 0, false);
-    for (k, (members, dir)) in [(&rm, "random"), (&om, "ordered")].into_iter().enumerate() {
+    for (k, (members, dir)) in [(&rm, Kind::Random.name()), (&om, Kind::Ordered.name())]
+        .into_iter()
+        .enumerate()
+    {
         if members.is_empty() {
             continue;
         }

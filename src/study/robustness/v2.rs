@@ -41,17 +41,8 @@ pub struct V2Row {
 /// runs are committed when they are done, whatever its ordered runs).
 pub fn records_path(dir: &Path, kind: Kind, variant: Variant) -> PathBuf {
     dir.join(V2_DIR)
-        .join(kind_name(kind))
+        .join(kind.name())
         .join(format!("{}.jsonl", variant.name()))
-}
-
-/// The kind's name in paths and messages: `random` or `ordered` (also the runs directory's
-/// family folder of the v1 sweep, so that equal members share their stored results).
-pub fn kind_name(kind: Kind) -> &'static str {
-    match kind {
-        Kind::Random => "random",
-        Kind::Ordered => "ordered",
-    }
 }
 
 /// The Gammas of claim_fluidization's full grid in the range of random check `check` (empty
@@ -254,7 +245,7 @@ pub fn run_v2(cfg: &SweepConfig, base: Candidate, names: &[String]) -> Result<us
             if members[k].is_empty() {
                 continue;
             }
-            let sub = kind_name(kind);
+            let sub = kind.name();
             eprintln!(
                 "{CLAIM} v2: variant {}: {} runs of the {sub} packings",
                 v.name(),

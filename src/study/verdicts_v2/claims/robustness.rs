@@ -30,10 +30,7 @@ pub(super) fn robustness(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, S
     for v in rv2::all_variants(&rows) {
         for kind in [Kind::Random, Kind::Ordered] {
             let path = rv2::records_path(&inp.dir, kind, v);
-            recs.insert(
-                (rv2::kind_name(kind), v.name()),
-                record::read(&path, CLAIM)?,
-            );
+            recs.insert((kind.name(), v.name()), record::read(&path, CLAIM)?);
         }
     }
     let mut out = Vec::new();
@@ -74,7 +71,7 @@ pub(super) fn robustness(inp: &Inputs, earlier: &[ClaimV2]) -> Result<ClaimV2, S
         let mut variants = Vec::new();
         let mut pending = Vec::new();
         for &v in &row.variants {
-            let key = (rv2::kind_name(row.check.kind()), v.name());
+            let key = (row.check.kind().name(), v.name());
             let check = match recs.get(&key).and_then(|r| r.as_ref()) {
                 Some(all) => cell_check(row, v, all, inp)?,
                 None => None,
