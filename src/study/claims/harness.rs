@@ -718,45 +718,45 @@ pub fn write_points_csv(path: &Path, points: &[Point]) -> Result<(), StudyError>
     Ok(())
 }
 
+/// The columns of `report/<claim>/runs.csv` ([`runs_csv_row`]).
+pub const RUNS_CSV_COLUMNS: [&str; 11] = [
+    "family",
+    "gamma",
+    "seed",
+    "vx_mean_m_per_s",
+    "vx_se_blocks",
+    "vx_var_m2_per_s2",
+    "vx_var_se",
+    "coherence_over_rmin",
+    "measured_s",
+    "block_s",
+    "wall_seconds",
+];
+
+/// One run's row of `runs.csv`, in [`RUNS_CSV_COLUMNS`] order (numbers as Rust prints them,
+/// which read back exactly; the coherence empty without grain statistics).
+pub fn runs_csv_row(r: &RunResult) -> Vec<String> {
+    vec![
+        r.label.clone(),
+        r.gamma.to_string(),
+        r.seed.to_string(),
+        r.vx_mean.to_string(),
+        r.vx_se.to_string(),
+        r.vx_var.to_string(),
+        r.vx_var_se.to_string(),
+        r.grain_stats
+            .as_ref()
+            .map_or(String::new(), |g| g.coherence.to_string()),
+        r.measured.to_string(),
+        r.block.to_string(),
+        format!("{:.2}", r.wall_seconds),
+    ]
+}
+
 /// `report/<claim>/runs.csv`: one row per run.
 pub fn write_runs_csv(path: &Path, runs: &[RunResult]) -> Result<(), StudyError> {
-    let rows: Vec<Vec<String>> = runs
-        .iter()
-        .map(|r| {
-            vec![
-                r.label.clone(),
-                r.gamma.to_string(),
-                r.seed.to_string(),
-                r.vx_mean.to_string(),
-                r.vx_se.to_string(),
-                r.vx_var.to_string(),
-                r.vx_var_se.to_string(),
-                r.grain_stats
-                    .as_ref()
-                    .map_or(String::new(), |g| g.coherence.to_string()),
-                r.measured.to_string(),
-                r.block.to_string(),
-                format!("{:.2}", r.wall_seconds),
-            ]
-        })
-        .collect();
-    crate::util::fs::write_csv_atomic(
-        path,
-        &[
-            "family",
-            "gamma",
-            "seed",
-            "vx_mean_m_per_s",
-            "vx_se_blocks",
-            "vx_var_m2_per_s2",
-            "vx_var_se",
-            "coherence_over_rmin",
-            "measured_s",
-            "block_s",
-            "wall_seconds",
-        ],
-        &rows,
-    )?;
+    let rows: Vec<Vec<String>> = runs.iter().map(runs_csv_row).collect();
+    crate::util::fs::write_csv_atomic(path, &RUNS_CSV_COLUMNS, &rows)?;
     Ok(())
 }
 

@@ -6,6 +6,7 @@
 use super::super::inputs::Inputs;
 use super::super::{ClaimV2, RobustnessRow, VariantCell};
 use super::{compute, items};
+use crate::study::claims::harness;
 use crate::study::claims::run::{self, record, RunRecord, RunResult};
 use crate::study::error::StudyError;
 use crate::study::robustness::v2::{self as rv2, V2Row};
@@ -224,28 +225,16 @@ fn cell_inputs(row: &V2Row, variant: Variant, recs: Vec<RunRecord>, inp: &Inputs
     }
 }
 
-/// A record as a row of claim_fluidization's `runs.csv` (the columns its v2 rules read, in the
-/// CSV's number format; the coherence from `derived.coherence` or the grain statistics).
+/// A record as a row of claim_fluidization's `runs.csv` ([`harness::runs_csv_row`] of the run
+/// it rebuilds), the coherence from `derived.coherence` where a compacted record keeps it.
 fn fluid_row(r: &RunRecord) -> BTreeMap<String, String> {
-    let coherence = r
-        .derived
-        .as_ref()
-        .and_then(|d| d["coherence"].as_f64())
-        .or_else(|| r.grain_stats.as_ref().map(|g| g.coherence))
-        .map_or(String::new(), |c| c.to_string());
-    [
-        ("family", r.label.clone()),
-        ("gamma", r.gamma.to_string()),
-        ("seed", r.seed.to_string()),
-        ("vx_mean_m_per_s", r.vx_mean.to_string()),
-        ("vx_se_blocks", r.vx_se.to_string()),
-        ("vx_var_m2_per_s2", r.vx_var.to_string()),
-        ("vx_var_se", r.vx_var_se.to_string()),
-        ("coherence_over_rmin", coherence),
-        ("measured_s", r.measured.to_string()),
-        ("block_s", r.block.to_string()),
-    ]
-    .into_iter()
-    .map(|(k, v)| (k.to_string(), v))
-    .collect()
+    let mut row: BTreeMap<String, String> = harness::RUNS_CSV_COLUMNS
+        .iter()
+        .map(|c| c.to_string())
+        .zip(harness::runs_csv_row(&r.to_result()))
+        .collect();
+    if let Some(c) = r.derived.as_ref().and_then(|d| d["coherence"].as_f64()) {
+        row.insert("coherence_over_rmin".into(), c.to_string());
+    }
+    row
 }
